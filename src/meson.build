@@ -1,0 +1,74 @@
+# One static library per stage of the pipeline, in the order the data flows.
+# Each links only the stages before it; tests link the module they test, and
+# libhandtrack takes them all whole. Everything is built with hidden
+# visibility: only HT_API symbols leave the shared library.
+mod_kw = {
+  'include_directories': inc,
+  'gnu_symbol_visibility': 'hidden',
+  'pic': true,
+  'c_args': ['-DHT_BUILDING_LIBRARY'],
+}
+
+lib_util = static_library('ht_util', 'util.c', 'status.c', version_h,
+  dependencies: m_dep, kwargs: mod_kw)
+util_dep = declare_dependency(link_with: lib_util, include_directories: inc,
+  sources: version_h, dependencies: m_dep)
+
+# depth images, point clouds and sequences on disk
+lib_io = static_library('ht_io', 'image_io.c', 'sequence.c', 'pointcloud.c',
+  dependencies: [util_dep, png_dep, cjson_dep], kwargs: mod_kw)
+io_dep = declare_dependency(link_with: lib_io, dependencies: util_dep)
+
+# H-Anim hand model: shape, kinematics, quadric geometry
+lib_model = static_library('ht_model', 'hand_model.c', 'hand_shape.c',
+  dependencies: [util_dep, cjson_dep], kwargs: mod_kw)
+model_dep = declare_dependency(link_with: lib_model, dependencies: util_dep)
+
+# depth renderer (OSMesa backend behind render.h)
+lib_render = static_library('ht_render', 'render.c', 'render_osmesa.c',
+  dependencies: [model_dep, osmesa_dep], kwargs: mod_kw)
+render_dep = declare_dependency(link_with: lib_render,
+  dependencies: [model_dep, osmesa_dep])
+
+# OpenCL context, device choice and program builds
+lib_clctx = static_library('ht_clctx', 'clctx.c',
+  dependencies: [util_dep, opencl_dep], kwargs: mod_kw)
+clctx_dep = declare_dependency(link_with: lib_clctx,
+  dependencies: [util_dep, opencl_dep])
+
+# observed cloud -> voxels -> Meijster EDT (OpenCL, and the C reference)
+lib_volume = static_library('ht_volume', 'volume.c', 'edt_ref.c', kernel_headers,
+  dependencies: [clctx_dep, thread_dep], kwargs: mod_kw)
+volume_dep = declare_dependency(link_with: lib_volume,
+  dependencies: [clctx_dep, thread_dep])
+
+# Torczon's multi-directional search
+lib_mds = static_library('ht_mds', 'mds.c', dependencies: util_dep, kwargs: mod_kw)
+mds_dep = declare_dependency(link_with: lib_mds, dependencies: util_dep)
+
+# the tracker object and the public entry points that need it
+lib_tracker = static_library('ht_tracker', 'tracker.c',
+  dependencies: [io_dep, render_dep, volume_dep, mds_dep], kwargs: mod_kw)
+
+modules = [lib_util, lib_io, lib_model, lib_render, lib_clctx, lib_volume,
+           lib_mds, lib_tracker]
+ext_deps = [m_dep, thread_dep, osmesa_dep, opencl_dep, png_dep, cjson_dep]
+
+libhandtrack = both_libraries('handtrack',
+  link_whole: modules,
+  dependencies: ext_deps,
+  version: meson.project_version(),
+  soversion: meson.project_version().split('.')[0],
+  gnu_symbol_visibility: 'hidden',
+  install: true)
+
+# What tests and tools link: the library as a user would, plus src/ for the
+# internal headers that white-box tests need.
+handtrack_dep = declare_dependency(link_with: libhandtrack.get_shared_lib(),
+  include_directories: inc, sources: version_h)
+
+pkg = import('pkgconfig')
+pkg.generate(libhandtrack.get_shared_lib(),
+  name: 'handtrack',
+  filebase: 'handtrack',
+  description: 'Model-based 26-DOF hand tracking in depth images (OpenCL, OSMesa)')

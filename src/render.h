@@ -1,0 +1,62 @@
+/* Depth renderer interface. A backend draws the quadric geometry of a batch
+ * of poses as tiles of one framebuffer and reads back metric depth.
+ *
+ * Every tile shows the same region of interest (ROI) of the camera image:
+ * pixels u0 <= u < u0 + w, v0 <= v < v0 + h, with the camera's exact
+ * intrinsics. The output is float depth in mm (camera z, 0 = no hand), in
+ * the framebuffer's tile grid: tile k sits at grid column k % cols and row
+ * k / cols, so pixel (x, y) of tile k is at
+ *     out[(row * h + y) * pitch + col * w + x],  pitch = cols * w.
+ * The grid is chosen by the renderer (rd_layout()) and depends only on the
+ * ROI size and the batch size. */
+#ifndef HT_RENDER_H
+#define HT_RENDER_H
+
+#include <stddef.h>
+
+#include "hand_model.h"
+#include "handtrack.h"
+
+typedef struct rd_renderer rd_renderer;
+
+typedef struct rd_roi {
+    int u0, v0, w, h;
+} rd_roi;
+
+typedef struct rd_layout {
+    int cols, rows;   /* tile grid                                 */
+    int pitch;        /* floats per framebuffer row = cols * roi.w */
+    size_t floats;    /* floats in the whole output = pitch * rows * roi.h */
+} rd_layout;
+
+/* Creates a renderer whose framebuffer is fixed at fb_w x fb_h pixels (the
+ * largest tile grid it can draw). backend: NULL or "osmesa". */
+ht_status rd_create(const char *backend, int fb_w, int fb_h, rd_renderer **out,
+                    char *err, size_t err_len);
+void rd_destroy(rd_renderer *r);
+
+/* Grid for n tiles of roi size. HT_ERR_SIZE when they do not fit. */
+ht_status rd_layout_for(const rd_renderer *r, const rd_roi *roi, size_t n,
+                        rd_layout *layout, char *err, size_t err_len);
+
+/* Renders n poses' geometry. `out` holds layout.floats floats (from
+ * rd_layout_for()); it should be 128-byte aligned, so that it can back an
+ * OpenCL buffer without a copy. */
+ht_status rd_render(rd_renderer *r, const ht_camera *cam, const rd_roi *roi,
+                    const hm_geometry *geoms, size_t n, float *out,
+                    char *err, size_t err_len);
+
+/* The backend behind the interface. A new backend (EGL surfaceless, say)
+ * fills one of these. */
+typedef struct rd_backend {
+    const char *name;
+    ht_status (*create)(int fb_w, int fb_h, void **state, char *err, size_t err_len);
+    void (*destroy)(void *state);
+    ht_status (*render)(void *state, const ht_camera *cam, const rd_roi *roi,
+                        const rd_layout *layout, const hm_geometry *geoms, size_t n,
+                        float *out, char *err, size_t err_len);
+} rd_backend;
+
+extern const rd_backend rd_backend_osmesa;
+
+#endif

@@ -1,0 +1,45 @@
+#define _POSIX_C_SOURCE 200809L
+#include "util.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+
+ht_status ht_vfail(char *err, size_t err_len, ht_status s, const char *fmt, va_list ap)
+{
+    if (err && err_len > 0)
+        vsnprintf(err, err_len, fmt, ap);
+    return s;
+}
+
+ht_status ht_fail(char *err, size_t err_len, ht_status s, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    ht_vfail(err, err_len, s, fmt, ap);
+    va_end(ap);
+    return s;
+}
+
+void *ht_aligned_alloc(size_t align, size_t size)
+{
+    void *p = NULL;
+    if (size == 0)
+        size = align;
+    size = (size + align - 1) / align * align;
+    if (posix_memalign(&p, align, size) != 0)
+        return NULL;
+    return p;
+}
+
+void ht_aligned_free(void *p)
+{
+    free(p);
+}
+
+double ht_now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}

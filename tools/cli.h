@@ -1,0 +1,44 @@
+/* Shared pieces of the httrack command-line tool. Each subcommand lives in
+ * its own tools/cmd_*.c and is a function `int cmd_NAME(int argc, char **argv)`
+ * where argv[0] is the subcommand's name. It returns an exit code. */
+#ifndef HT_CLI_H
+#define HT_CLI_H
+
+#include <stdio.h>
+
+#include "handtrack.h"
+
+enum { CLI_OK = 0, CLI_FAIL = 1, CLI_USAGE = 2 };
+
+int cmd_synth(int argc, char **argv);
+int cmd_render(int argc, char **argv);
+int cmd_info(int argc, char **argv);
+int cmd_volume(int argc, char **argv);
+int cmd_bench(int argc, char **argv);
+
+/* bench subcommands, dispatched by cmd_bench(): argv[0] is "edt", ... */
+int bench_edt(int argc, char **argv);
+int bench_mds(int argc, char **argv);
+
+/* Prints "httrack NAME: " and the message to stderr; returns CLI_FAIL. */
+int cli_error(const char *cmd, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+/* Same, for misuse, with a hint to run --help; returns CLI_USAGE. */
+int cli_usage_error(const char *cmd, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+
+/* Strict number parsing: the whole string must be a finite number.
+ * Return 0 on success, -1 otherwise. */
+int cli_parse_double(const char *s, double *out);
+int cli_parse_int(const char *s, int *out);
+
+/* mkdir -p; returns 0 on success. */
+int cli_mkdir_p(const char *path);
+
+#endif

@@ -1,0 +1,7 @@
+/* WIP: being written */
+#include "cli.h"
+int cmd_volume(int argc, char **argv)
+{
+    (void)argc;
+    return cli_error(argv[0], "not built yet");
+}

@@ -1,0 +1,9 @@
+# The CLI links the static library, so the binary stands alone; internal
+# headers (src/) are visible for the benchmarks.
+httrack_exe = executable('httrack',
+  'httrack.c', 'cli.c', 'cmd_synth.c', 'cmd_render.c', 'cmd_info.c',
+  'cmd_volume.c', 'cmd_bench.c', 'bench_edt.c', 'bench_mds.c',
+  include_directories: inc,
+  link_with: libhandtrack.get_static_lib(),
+  dependencies: ext_deps,
+  install: true)
