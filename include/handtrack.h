@@ -318,6 +318,38 @@ HT_API const char *ht_tracker_last_error(const ht_tracker *t);
 HT_API ht_status ht_render_depth(ht_tracker *t, const ht_pose *poses, size_t count,
                                  uint16_t *depth_mm);
 
+/* ------------------------------------------------------------------------ */
+/* Distance volume                                                          */
+/* ------------------------------------------------------------------------ */
+
+/* Geometry of a distance volume: nx * ny * nz cubic voxels of voxel_mm;
+ * voxel (x, y, z) has its centre at origin_mm + voxel_mm * (x + .5, y + .5,
+ * z + .5). */
+typedef struct ht_volume_info {
+    int nx, ny, nz;
+    double origin_mm[3];
+    double voxel_mm;
+} ht_volume_info;
+
+/* The distance volume of a point cloud (xyz interleaved, camera mm) with the
+ * tracker's voxel_mm, margin_mm, max_voxels and backend: each voxel holds the
+ * Euclidean distance in mm from its centre to the nearest feature voxel (a
+ * voxel that a point falls in). dist_mm receives nx * ny * nz floats indexed
+ * [z][y][x]; pass dist_mm NULL (capacity 0) to get the info only. */
+HT_API ht_status ht_distance_volume(ht_tracker *t, const float *points_xyz, size_t count,
+                                    ht_volume_info *info, float *dist_mm,
+                                    size_t capacity);
+
+/* ------------------------------------------------------------------------ */
+/* Multi-directional search (Torczon)                                       */
+/* ------------------------------------------------------------------------ */
+/* (section owned by the optimizer module: src/mds.c) */
+
+/* ------------------------------------------------------------------------ */
+/* Tracking                                                                 */
+/* ------------------------------------------------------------------------ */
+/* (ht_track_frame() and its statistics come with the tracker issue) */
+
 #ifdef __cplusplus
 }
 #endif

@@ -9,7 +9,7 @@ mod_kw = {
   'c_args': ['-DHT_BUILDING_LIBRARY'],
 }
 
-lib_util = static_library('ht_util', 'util.c', 'status.c', version_h,
+lib_util = static_library('ht_util', 'util.c', 'status.c', 'names.c', version_h,
   dependencies: m_dep, kwargs: mod_kw)
 util_dep = declare_dependency(link_with: lib_util, include_directories: inc,
   sources: version_h, dependencies: m_dep)
@@ -42,16 +42,23 @@ lib_volume = static_library('ht_volume', 'volume.c', 'edt_ref.c', kernel_headers
 volume_dep = declare_dependency(link_with: lib_volume,
   dependencies: [clctx_dep, thread_dep])
 
+# costs of a batch of rendered poses: F by volume lookups (OpenCL and C),
+# and the paper's baselines d1, d2 and the silhouette cost
+lib_cost = static_library('ht_cost', 'cost.c', 'cost_ref.c', kernel_headers,
+  dependencies: [volume_dep, render_dep], kwargs: mod_kw)
+cost_dep = declare_dependency(link_with: lib_cost,
+  dependencies: [volume_dep, render_dep])
+
 # Torczon's multi-directional search
 lib_mds = static_library('ht_mds', 'mds.c', dependencies: util_dep, kwargs: mod_kw)
 mds_dep = declare_dependency(link_with: lib_mds, dependencies: util_dep)
 
 # the tracker object and the public entry points that need it
 lib_tracker = static_library('ht_tracker', 'tracker.c',
-  dependencies: [io_dep, render_dep, volume_dep, mds_dep], kwargs: mod_kw)
+  dependencies: [io_dep, render_dep, volume_dep, cost_dep, mds_dep], kwargs: mod_kw)
 
 modules = [lib_util, lib_io, lib_model, lib_render, lib_clctx, lib_volume,
-           lib_mds, lib_tracker]
+           lib_cost, lib_mds, lib_tracker]
 ext_deps = [m_dep, thread_dep, osmesa_dep, opencl_dep, png_dep, cjson_dep]
 
 libhandtrack = both_libraries('handtrack',

@@ -19,6 +19,7 @@ int cmd_bench(int argc, char **argv);
 /* bench subcommands, dispatched by cmd_bench(): argv[0] is "edt", ... */
 int bench_edt(int argc, char **argv);
 int bench_mds(int argc, char **argv);
+int bench_cost(int argc, char **argv);
 
 /* Prints "httrack NAME: " and the message to stderr; returns CLI_FAIL. */
 int cli_error(const char *cmd, const char *fmt, ...)

@@ -11,6 +11,7 @@ static const struct {
 } benches[] = {
     {"edt", bench_edt, "voxelize + Meijster EDT on a synthetic hand frame"},
     {"mds", bench_mds, "Torczon's search on the More-Garbow-Hillstrom problems"},
+    {"cost", bench_cost, "F (nearest, trilinear), d1 and d2 per evaluation"},
 };
 
 static void usage(FILE *f)

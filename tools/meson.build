@@ -2,7 +2,7 @@
 # headers (src/) are visible for the benchmarks.
 httrack_exe = executable('httrack',
   'httrack.c', 'cli.c', 'cmd_synth.c', 'cmd_render.c', 'cmd_info.c',
-  'cmd_volume.c', 'cmd_bench.c', 'bench_edt.c', 'bench_mds.c',
+  'cmd_volume.c', 'cmd_bench.c', 'bench_edt.c', 'bench_mds.c', 'bench_cost.c',
   include_directories: inc,
   link_with: libhandtrack.get_static_lib(),
   dependencies: ext_deps,

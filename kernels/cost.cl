@@ -1,0 +1,2 @@
+/* WIP */
+__kernel void wip2(void) {}

@@ -1,0 +1,44 @@
+/* OpenCL context: platform and device choice, queue, program builds.
+ * One clx_ctx per tracker; nothing is shared between contexts. */
+#ifndef HT_CLCTX_H
+#define HT_CLCTX_H
+
+#define CL_TARGET_OPENCL_VERSION 120
+#include <CL/cl.h>
+
+#include "handtrack.h"
+
+typedef struct clx_ctx {
+    cl_platform_id platform;
+    cl_device_id device;
+    cl_context context;
+    cl_command_queue queue;
+    char platform_name[256];
+    char device_name[256];
+    char device_version[128];
+    cl_ulong local_mem_bytes;
+    size_t max_work_group;
+    cl_uint mem_base_align_bits; /* CL_DEVICE_MEM_BASE_ADDR_ALIGN */
+} clx_ctx;
+
+/* selector: NULL or "" -> the HT_OPENCL_DEVICE environment variable, then the
+ * first device of the first platform. Otherwise "P:D" (platform and device
+ * index) or a case-insensitive substring of the platform or device name.
+ * HT_ERR_NO_PLATFORM when no platform exists, with a message that names the
+ * package that provides one (pocl-opencl-icd). */
+ht_status clx_create(const char *selector, clx_ctx **out, char *err, size_t err_len);
+/* Accepts NULL. Releases every CL object. */
+void clx_destroy(clx_ctx *c);
+
+/* Builds a program from source; on failure the error text carries the
+ * CL_PROGRAM_BUILD_LOG. */
+ht_status clx_build(clx_ctx *c, const char *source, const char *options,
+                    cl_program *out, char *err, size_t err_len);
+
+/* "CL_OUT_OF_RESOURCES" for -5, ... */
+const char *clx_error_name(cl_int code);
+
+/* Lists every platform and device into buf as text (for httrack info). */
+ht_status clx_describe_all(char *buf, size_t len);
+
+#endif

@@ -1,0 +1,2 @@
+/* WIP: being written */
+#include "util.h"
