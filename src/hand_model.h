@@ -50,6 +50,9 @@ typedef struct hm_geometry {
 /* H-Anim names of the 20 finger joints (thumb first, base to distal, then
  * the tip site), e.g. "r_metacarpophalangeal_3". Index: finger * 4 + k. */
 const char *hm_joint_name(int finger, int k);
+/* H-Anim name of the bone from joint k to joint k + 1 (k = 0..2), e.g.
+ * "r_carpal_middle_phalanx_3"; NULL when out of range. */
+const char *hm_segment_name(int finger, int k);
 
 /* Forward kinematics: the 21 keypoints in camera mm (see HT_KP_*).
  * Returns HT_ERR_INVALID_ARG for NULL pointers or a non-finite pose. */
