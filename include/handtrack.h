@@ -300,11 +300,36 @@ typedef struct ht_options {
     double depth_min_mm;     /* hand segmentation depth range            */
     double depth_max_mm;
     int max_batch;           /* most poses rendered per batch, default 64 */
+
+    /* Tracking (ht_track_frame()). */
+    /* Segmentation: observed pixels are kept when they lie inside the box of
+     * the previous pose's model grown by this margin (<= 0: no box, only the
+     * depth range). Default 40 mm. */
+    double segment_margin_mm;
+    /* The rendered region of interest is the previous pose's box grown by
+     * this margin, projected to the image. Default 30 mm. */
+    double roi_margin_mm;
+    int alternations;        /* palm step + finger step rounds, default 2 */
+    double palm_step_mm;     /* start simplex steps: palm translation, 8 */
+    double palm_step_rad;    /* palm rotation, default 0.08 */
+    double finger_step_rad;  /* finger angles, default 0.25 */
+    /* Each step stops when the simplex has shrunk to size_tol of its start
+     * size, or after max_evals evaluations. Defaults 1/64 and 400 (palm),
+     * 1200 (fingers). */
+    double size_tol;
+    int max_evals_palm;
+    int max_evals_fingers;
+    int speculative;         /* 1: Torczon's speculative 3n batches; default 0 */
 } ht_options;
 
 HT_API void ht_options_default(ht_options *opt);
+HT_API ht_status ht_options_check(const ht_options *opt, char *err, size_t err_len);
 
-/* shape may be NULL (default hand); opt may be NULL (defaults). */
+/* shape may be NULL (default hand); opt may be NULL (defaults). Fails only
+ * on invalid arguments (ht_camera_check(), ht_hand_shape_check() and
+ * ht_options_check() give the text) or lack of memory: the renderer and the
+ * OpenCL device are opened on first need, and their errors go to
+ * ht_tracker_last_error(). */
 HT_API ht_status ht_tracker_create(const ht_camera *cam, const ht_hand_shape *shape,
                                    const ht_options *opt, ht_tracker **out);
 /* Accepts NULL. */
@@ -312,6 +337,12 @@ HT_API void ht_tracker_destroy(ht_tracker *t);
 /* Text of the last error on this tracker ("" when none); valid until the next
  * call on it. Accepts NULL. */
 HT_API const char *ht_tracker_last_error(const ht_tracker *t);
+
+/* What computes the distance volume and the costs: "OpenCL: <platform> /
+ * <device>", or "C (...)" with the reason when the plain-C fallback is in
+ * use. The OpenCL device is opened on first need, so this call opens it.
+ * Never NULL. */
+HT_API const char *ht_tracker_device(ht_tracker *t);
 
 /* Renders the depth of `count` poses as full camera images, in mm with
  * 0 = no hand: count * width * height values. */
@@ -343,12 +374,182 @@ HT_API ht_status ht_distance_volume(ht_tracker *t, const float *points_xyz, size
 /* ------------------------------------------------------------------------ */
 /* Multi-directional search (Torczon)                                       */
 /* ------------------------------------------------------------------------ */
-/* (section owned by the optimizer module: src/mds.c) */
+/* Derivative-free minimisation of f: R^n -> R by the multi-directional
+ * search of Dennis and Torczon ("Direct search methods on parallel machines",
+ * SIAM J. Optim. 1:448-474, 1991) and Torczon ("On the convergence of the
+ * multidirectional search algorithm", SIAM J. Optim. 1:123-145, 1991).
+ *
+ * Each iteration, with v0 the best vertex of the simplex v0..vn:
+ *   reflect   r_i = 2 v0 - v_i;
+ *   if min f(r_i) < f(v0): expand e_i = v0 - mu (v_i - v0), and keep the
+ *     expanded simplex if min f(e_i) < min f(r_i), else the reflected one;
+ *   otherwise contract c_i = v0 + theta (v_i - v0);
+ *   then the best vertex of the new simplex becomes v0 (v0 stays on ties).
+ * With mu = 2 and theta = 1/2 (the paper's values) every point lies on a
+ * lattice spanned by the start edges scaled by 2^-k, which is what the
+ * convergence proof rests on; the simplex size relative to the start is
+ * exactly mu^expansions * theta^contractions.
+ *
+ * The objective is a batch callback: one call evaluates all the points of a
+ * step, so a caller that renders poses can render them as one batch.
+ * The search never allocates: it runs in a workspace of
+ * ht_mds_workspace_size() bytes that the caller provides (or, with a NULL
+ * workspace, that the call allocates once before its loop and frees after).
+ * It keeps no state between calls and is reentrant: separate calls may run
+ * in parallel on separate threads with separate workspaces. */
+
+/* Evaluates k points x (row-major, k x n) into f (k values). Returns 0, or
+ * non-zero to abort the search (ht_mds_minimize() then returns
+ * HT_ERR_CALLBACK). A value that is not finite (NaN, +-inf) counts as an
+ * infeasible point: worse than any finite value. x is valid only during the
+ * call. */
+typedef int (*ht_mds_batch_fn)(void *user, const double *x, size_t k, size_t n,
+                               double *f);
+
+typedef enum ht_mds_mode {
+    /* Reflection as one batch of n points, then expansion or contraction as a
+     * second batch of n: at most 2n evaluations in two calls per iteration. */
+    HT_MDS_SEQUENTIAL = 0,
+    /* Reflection, expansion and contraction as one batch of 3n points; the
+     * decisions, hence the simplices, are those of HT_MDS_SEQUENTIAL, and the
+     * n points that sequential mode would not evaluate can only improve the
+     * best point. Pays off when a batch of 3n costs about one of n. */
+    HT_MDS_SPECULATIVE = 1
+} ht_mds_mode;
+
+typedef enum ht_mds_bounds {
+    /* Extreme barrier (default): a point outside the box is never passed to
+     * the callback and counts as infeasible (+inf). The search stays on its
+     * lattice. */
+    HT_MDS_BARRIER = 0,
+    /* Project each point onto the box, then evaluate it; the projected point
+     * is the one kept. Projection leaves the lattice: the simplex can flatten
+     * against a bound, so the convergence proof no longer applies and the
+     * relative size counts only the scalings, not the flattening. */
+    HT_MDS_PROJECT = 1
+} ht_mds_bounds;
+
+/* Which stopping test ended the search; tested in this order at the start of
+ * every iteration. */
+typedef enum ht_mds_stop {
+    HT_MDS_STOP_NONE = 0,         /* not stopped (an error ended the call) */
+    HT_MDS_STOP_TARGET,           /* best f <= f_target                    */
+    HT_MDS_STOP_SIZE,             /* relative simplex size <= size_tol     */
+    HT_MDS_STOP_F_SPREAD,         /* max f - min f over the simplex <= f_tol */
+    HT_MDS_STOP_MAX_ITERATIONS,   /* iterations == max_iterations          */
+    HT_MDS_STOP_MAX_EVALUATIONS   /* the next batch would pass max_evaluations */
+} ht_mds_stop;
+
+/* "target", "size", "f_spread", "max_iterations", "max_evaluations", "none";
+ * never NULL ("unknown" when out of range). */
+HT_API const char *ht_mds_stop_name(ht_mds_stop s);
+
+typedef struct ht_mds_options {
+    ht_mds_mode mode;       /* default HT_MDS_SEQUENTIAL                   */
+    ht_mds_bounds bounds;   /* default HT_MDS_BARRIER                      */
+    /* Stop when mu^expansions * theta^contractions <= size_tol, i.e. when the
+     * simplex edges are size_tol times those of the start. Default 1e-8;
+     * 0 leaves only the underflow of the size to 0. */
+    double size_tol;
+    /* Stop when max f - min f over the n+1 vertices <= f_tol; 0 (default)
+     * turns the test off. */
+    double f_tol;
+    /* Stop when the best f <= f_target; default -HUGE_VAL (off). */
+    double f_target;
+    size_t max_iterations;  /* 0 (default): no limit                       */
+    /* 0 (default): no limit. Otherwise at least n + 1 (the start simplex is
+     * always evaluated); the search stops before a batch that would take the
+     * count past it, so res->evaluations <= max_evaluations. */
+    size_t max_evaluations;
+    double mu;              /* expansion factor, > 1; default 2            */
+    double theta;           /* contraction factor, in (0, 1); default 1/2  */
+} ht_mds_options;
+
+HT_API void ht_mds_options_default(ht_mds_options *opt);
+
+/* The function to minimise. lower and upper (n values each, entries may be
+ * +-HUGE_VAL) bound the search, or are both NULL for no bounds. */
+typedef struct ht_mds_problem {
+    size_t n;
+    ht_mds_batch_fn fn;
+    void *user;
+    const double *lower;
+    const double *upper;
+} ht_mds_problem;
+
+typedef struct ht_mds_result {
+    double f_best;          /* f at x_best: the best value ever evaluated  */
+    size_t iterations;      /* completed iterations                        */
+    size_t evaluations;     /* points passed to the callback               */
+    size_t batches;         /* callback calls                              */
+    size_t expansions;      /* iterations that kept the expanded simplex   */
+    size_t contractions;    /* iterations that contracted                  */
+    double size_rel;        /* mu^expansions * theta^contractions          */
+    ht_mds_stop stop;
+} ht_mds_result;
+
+/* Bytes of workspace that ht_mds_minimize*() need for n parameters with
+ * these options (NULL: defaults); 0 when n is 0 or the size overflows. */
+HT_API size_t ht_mds_workspace_size(size_t n, const ht_mds_options *opt);
+
+/* Minimises from the right-angled simplex x0, x0 + steps[i] e_i (i < n).
+ * steps are per parameter (mm and radians mix), finite and non-zero, and may
+ * be negative; a vertex x0 + steps[i] e_i outside the box is replaced by
+ * x0 - steps[i] e_i when that one is inside. x0 must be finite and inside
+ * the box (else HT_ERR_INFEASIBLE). opt NULL: defaults. work: at least
+ * ht_mds_workspace_size(n, opt) bytes aligned for double, or NULL
+ * (work_size 0) to allocate it once for the call. On HT_OK, x_best (n
+ * values, may be x0) receives the best point ever evaluated and *res the
+ * counts and the stopping test; on HT_ERR_CALLBACK they hold the best point
+ * found before the abort. HT_ERR_INFEASIBLE also when no vertex of the start
+ * simplex has a finite value. res may be NULL. */
+HT_API ht_status ht_mds_minimize(const ht_mds_problem *prob, const double *x0,
+                                 const double *steps, const ht_mds_options *opt,
+                                 void *work, size_t work_size, double *x_best,
+                                 ht_mds_result *res, char *err, size_t err_len);
+
+/* Same from a caller-supplied simplex: n + 1 vertices, row-major
+ * (n + 1) x n, finite, inside the box, with linearly independent edges
+ * v_i - v_0. x_best must not overlap simplex. */
+HT_API ht_status ht_mds_minimize_simplex(const ht_mds_problem *prob,
+                                         const double *simplex,
+                                         const ht_mds_options *opt, void *work,
+                                         size_t work_size, double *x_best,
+                                         ht_mds_result *res, char *err,
+                                         size_t err_len);
 
 /* ------------------------------------------------------------------------ */
 /* Tracking                                                                 */
 /* ------------------------------------------------------------------------ */
-/* (ht_track_frame() and its statistics come with the tracker issue) */
+
+/* What one frame cost. Times are wall-clock seconds. */
+typedef struct ht_frame_stats {
+    double cost;                 /* final cost of the returned pose (mm for F, d1, d2) */
+    size_t observed_points;      /* |A| after segmentation                   */
+    size_t evaluations_palm;     /* poses scored in the palm steps           */
+    size_t evaluations_fingers;  /* poses scored in the finger steps         */
+    size_t iterations_palm;      /* Torczon iterations, palm steps           */
+    size_t iterations_fingers;   /* Torczon iterations, finger steps         */
+    size_t batches;              /* render + cost launches                   */
+    double time_segment_s;       /* segmentation and the observed cloud      */
+    double time_volume_s;        /* voxelization + EDT (or the d1/d2 index)  */
+    double time_render_s;        /* forward kinematics + rendering           */
+    double time_cost_s;          /* cost reduction                           */
+    double time_optimizer_s;     /* Torczon's own bookkeeping                */
+    double time_total_s;
+} ht_frame_stats;
+
+/* Tracks one frame: depth_mm is the frame's depth image (camera size, mm,
+ * 0 = no data); *pose holds the previous frame's pose (or the initial pose)
+ * and receives the new one. Two Torczon steps, alternated
+ * options.alternations times: the 6 palm parameters with the fingers fixed,
+ * then the 20 finger angles within the joint limits with the palm fixed; the
+ * simplex vertices of each iteration are rendered as one tiled batch and
+ * scored by one cost launch.
+ * HT_ERR_NO_HAND when segmentation keeps no pixel: *pose is left unchanged
+ * and the next frame carries on from it. stats may be NULL. */
+HT_API ht_status ht_track_frame(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
+                                ht_frame_stats *stats);
 
 #ifdef __cplusplus
 }

@@ -1,2 +1,634 @@
-/* WIP: being written */
+/* The tracker object: owns the camera, the hand shape, the renderer and,
+ * opened on first need, the OpenCL context and the distance volume. The
+ * public entry points that need such state live here. */
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "clctx.h"
+#include "cost.h"
+#include "hand_model.h"
+#include "handtrack.h"
+#include "render.h"
 #include "util.h"
+#include "volume.h"
+
+/* The renderer's framebuffer: fixed per context (see render.h). 2048^2 holds
+ * 48 full 320x240 frames or 64 tiles of a 256x256 region of interest. */
+enum { FB_SIDE = 2048 };
+
+struct ht_tracker {
+    ht_camera cam;
+    ht_hand_shape shape;
+    ht_options opt;
+    char device_sel[256]; /* copy of opt.opencl_device */
+    char err[4096];
+
+    rd_renderer *rd;
+    float *tiles;       /* 128-byte aligned render output */
+    size_t tiles_cap;   /* floats */
+
+    int compute_ready;  /* 1 once cl/vol were set up (or the C fallback chosen) */
+    clx_ctx *cl;        /* NULL: plain-C backend */
+    vol_ctx *vol;
+    cost_ctx *cost;
+    char device_text[640];
+
+    /* per-frame scratch, grown on demand and kept */
+    uint16_t *mask;     /* segmented depth, camera size */
+    float *points;      /* observed cloud A, xyz */
+    size_t points_cap;  /* points */
+    hm_geometry *geoms; /* opt.max_batch */
+    ht_pose *batch_poses;
+    void *mds_work;
+    size_t mds_work_size;
+};
+
+void ht_options_default(ht_options *opt)
+{
+    if (!opt)
+        return;
+    memset(opt, 0, sizeof *opt);
+    opt->backend = HT_BACKEND_AUTO;
+    opt->opencl_device = NULL;
+    opt->cost = HT_COST_F_TRILINEAR;
+    opt->voxel_mm = 2.0;
+    opt->margin_mm = 30.0;
+    opt->max_voxels = (size_t)64 << 20;
+    opt->depth_min_mm = 100.0;
+    opt->depth_max_mm = 2000.0;
+    opt->max_batch = 64;
+    opt->segment_margin_mm = 40.0;
+    opt->roi_margin_mm = 30.0;
+    opt->alternations = 2;
+    opt->palm_step_mm = 8.0;
+    opt->palm_step_rad = 0.08;
+    opt->finger_step_rad = 0.25;
+    opt->size_tol = 1.0 / 64.0;
+    opt->max_evals_palm = 400;
+    opt->max_evals_fingers = 1200;
+    opt->speculative = 0;
+}
+
+ht_status ht_options_check(const ht_options *o, char *err, size_t len)
+{
+    if (!o)
+        return ht_fail(err, len, HT_ERR_INVALID_ARG, "options is NULL");
+    if (o->backend < HT_BACKEND_AUTO || o->backend > HT_BACKEND_C)
+        return ht_fail(err, len, HT_ERR_INVALID_ARG, "options.backend %d is not a ht_backend",
+                       (int)o->backend);
+    if (o->cost < HT_COST_F_TRILINEAR || o->cost > HT_COST_SILHOUETTE)
+        return ht_fail(err, len, HT_ERR_INVALID_ARG, "options.cost %d is not a ht_cost",
+                       (int)o->cost);
+    if (!isfinite(o->voxel_mm) || !(o->voxel_mm > 0))
+        return ht_fail(err, len, HT_ERR_INVALID_ARG,
+                       "options.voxel_mm %g must be finite and positive", o->voxel_mm);
+    if (!isfinite(o->margin_mm) || o->margin_mm < 0)
+        return ht_fail(err, len, HT_ERR_INVALID_ARG,
+                       "options.margin_mm %g must be finite and >= 0", o->margin_mm);
+    if (o->max_voxels == 0)
+        return ht_fail(err, len, HT_ERR_INVALID_ARG, "options.max_voxels must be > 0");
+    if (!isfinite(o->depth_min_mm) || !isfinite(o->depth_max_mm) || o->depth_min_mm < 0 ||
+        (o->depth_max_mm > 0 && o->depth_max_mm < o->depth_min_mm))
+        return ht_fail(err, len, HT_ERR_INVALID_ARG,
+                       "options depth range [%g, %g] mm is not a range", o->depth_min_mm,
+                       o->depth_max_mm);
+    if (o->max_batch < 1 || o->max_batch > 1024)
+        return ht_fail(err, len, HT_ERR_INVALID_ARG,
+                       "options.max_batch %d is not within 1..1024", o->max_batch);
+    if (!isfinite(o->segment_margin_mm) || !isfinite(o->roi_margin_mm) || o->roi_margin_mm < 0)
+        return ht_fail(err, len, HT_ERR_INVALID_ARG,
+                       "options.segment_margin_mm %g / roi_margin_mm %g must be finite, "
+                       "roi_margin_mm >= 0", o->segment_margin_mm, o->roi_margin_mm);
+    if (o->alternations < 1 || o->alternations > 100)
+        return ht_fail(err, len, HT_ERR_INVALID_ARG,
+                       "options.alternations %d is not within 1..100", o->alternations);
+    if (!isfinite(o->palm_step_mm) || !(o->palm_step_mm > 0) || !isfinite(o->palm_step_rad) ||
+        !(o->palm_step_rad > 0) || !isfinite(o->finger_step_rad) || !(o->finger_step_rad > 0))
+        return ht_fail(err, len, HT_ERR_INVALID_ARG,
+                       "options simplex steps (palm_step_mm %g, palm_step_rad %g, "
+                       "finger_step_rad %g) must be finite and positive",
+                       o->palm_step_mm, o->palm_step_rad, o->finger_step_rad);
+    if (!isfinite(o->size_tol) || !(o->size_tol > 0) || o->size_tol >= 1)
+        return ht_fail(err, len, HT_ERR_INVALID_ARG,
+                       "options.size_tol %g is not within (0, 1)", o->size_tol);
+    if (o->max_evals_palm < 7 || o->max_evals_fingers < 21)
+        return ht_fail(err, len, HT_ERR_INVALID_ARG,
+                       "options.max_evals_palm %d / max_evals_fingers %d must be at least "
+                       "7 / 21 (one start simplex)", o->max_evals_palm, o->max_evals_fingers);
+    if (o->opencl_device && strlen(o->opencl_device) >= 256)
+        return ht_fail(err, len, HT_ERR_INVALID_ARG,
+                       "options.opencl_device is longer than 255 characters");
+    return HT_OK;
+}
+
+static ht_status set_error(ht_tracker *t, ht_status s, const char *fmt, ...) HT_PRINTF(3, 4);
+static ht_status set_error(ht_tracker *t, ht_status s, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    ht_vfail(t->err, sizeof t->err, s, fmt, ap);
+    va_end(ap);
+    return s;
+}
+
+ht_status ht_tracker_create(const ht_camera *cam, const ht_hand_shape *shape,
+                            const ht_options *opt, ht_tracker **out)
+{
+    char err[1024] = "";
+    ht_status s;
+    if (!out)
+        return HT_ERR_INVALID_ARG;
+    *out = NULL;
+    if ((s = ht_camera_check(cam, err, sizeof err)) != HT_OK)
+        return s;
+    ht_tracker *t = calloc(1, sizeof *t);
+    if (!t)
+        return HT_ERR_NO_MEMORY;
+    t->cam = *cam;
+    if (shape)
+        t->shape = *shape;
+    else
+        ht_hand_shape_default(&t->shape);
+    if (opt)
+        t->opt = *opt;
+    else
+        ht_options_default(&t->opt);
+    if ((s = ht_hand_shape_check(&t->shape, err, sizeof err)) != HT_OK ||
+        (s = ht_options_check(&t->opt, err, sizeof err)) != HT_OK) {
+        free(t);
+        return s;
+    }
+    if (t->opt.opencl_device)
+        snprintf(t->device_sel, sizeof t->device_sel, "%s", t->opt.opencl_device);
+    t->opt.opencl_device = t->device_sel;
+    *out = t;
+    return HT_OK;
+}
+
+void ht_tracker_destroy(ht_tracker *t)
+{
+    if (!t)
+        return;
+    cost_destroy(t->cost);
+    vol_destroy(t->vol);
+    clx_destroy(t->cl);
+    rd_destroy(t->rd);
+    ht_aligned_free(t->tiles);
+    free(t->mask);
+    free(t->points);
+    free(t->geoms);
+    free(t->batch_poses);
+    free(t->mds_work);
+    free(t);
+}
+
+const char *ht_tracker_last_error(const ht_tracker *t)
+{
+    return t ? t->err : "tracker is NULL";
+}
+
+/* Opens the compute backend on first need: OpenCL as the options say, or the
+ * plain-C fallback (automatic under HT_BACKEND_AUTO, with the reason kept in
+ * the device text). */
+static ht_status ensure_compute(ht_tracker *t)
+{
+    char err[2048] = "";
+    ht_status s;
+    if (t->compute_ready)
+        return HT_OK;
+    if (t->opt.backend != HT_BACKEND_C) {
+        s = clx_create(t->device_sel, &t->cl, err, sizeof err);
+        if (s == HT_OK)
+            s = vol_create(t->cl, &t->vol, err, sizeof err);
+        if (s == HT_OK)
+            s = cost_create(t->cl, (size_t)t->opt.max_batch, (size_t)FB_SIDE * FB_SIDE,
+                            &t->cost, err, sizeof err);
+        if (s == HT_OK) {
+            snprintf(t->device_text, sizeof t->device_text, "OpenCL: %s / %s",
+                     t->cl->platform_name, t->cl->device_name);
+            t->compute_ready = 1;
+            return HT_OK;
+        }
+        cost_destroy(t->cost);
+        vol_destroy(t->vol);
+        clx_destroy(t->cl);
+        t->cost = NULL;
+        t->vol = NULL;
+        t->cl = NULL;
+        if (t->opt.backend == HT_BACKEND_OPENCL)
+            return set_error(t, s, "%s", err);
+        snprintf(t->device_text, sizeof t->device_text, "C (no OpenCL: %.560s)", err);
+    } else {
+        snprintf(t->device_text, sizeof t->device_text, "C (backend chosen by options)");
+    }
+    if ((s = vol_create(NULL, &t->vol, err, sizeof err)) != HT_OK ||
+        (s = cost_create(NULL, (size_t)t->opt.max_batch, (size_t)FB_SIDE * FB_SIDE, &t->cost,
+                         err, sizeof err)) != HT_OK) {
+        vol_destroy(t->vol);
+        t->vol = NULL;
+        return set_error(t, s, "%s", err);
+    }
+    t->compute_ready = 1;
+    return HT_OK;
+}
+
+const char *ht_tracker_device(ht_tracker *t)
+{
+    if (!t)
+        return "tracker is NULL";
+    if (ensure_compute(t) != HT_OK)
+        return t->err;
+    return t->device_text;
+}
+
+/* The renderer is made on first need, so that its errors reach last_error. */
+static ht_status ensure_renderer(ht_tracker *t)
+{
+    if (t->rd)
+        return HT_OK;
+    return rd_create(NULL, FB_SIDE, FB_SIDE, &t->rd, t->err, sizeof t->err);
+}
+
+static ht_status reserve_tiles(ht_tracker *t, size_t floats)
+{
+    if (floats <= t->tiles_cap)
+        return HT_OK;
+    float *p = ht_aligned_alloc(128, floats * sizeof(float));
+    if (!p)
+        return set_error(t, HT_ERR_NO_MEMORY, "cannot allocate %zu floats of depth tiles",
+                         floats);
+    ht_aligned_free(t->tiles);
+    t->tiles = p;
+    t->tiles_cap = floats;
+    return HT_OK;
+}
+
+ht_status ht_render_depth(ht_tracker *t, const ht_pose *poses, size_t count,
+                          uint16_t *depth_mm)
+{
+    if (!t)
+        return HT_ERR_INVALID_ARG;
+    if (!poses || !depth_mm)
+        return set_error(t, HT_ERR_INVALID_ARG, "ht_render_depth: %s is NULL",
+                         poses ? "depth_mm" : "poses");
+    if (count == 0)
+        return set_error(t, HT_ERR_INVALID_ARG, "ht_render_depth: count is 0");
+
+    const int w = t->cam.width, h = t->cam.height;
+    const rd_roi roi = {0, 0, w, h};
+    rd_layout lay;
+    ht_status s;
+    if ((s = ensure_renderer(t)) != HT_OK)
+        return s;
+    /* The largest batch of full frames that the framebuffer holds. */
+    size_t per_pass = count < (size_t)t->opt.max_batch ? count : (size_t)t->opt.max_batch;
+    while (per_pass > 1 && rd_layout_for(t->rd, &roi, per_pass, &lay, NULL, 0) != HT_OK)
+        per_pass--;
+    if ((s = rd_layout_for(t->rd, &roi, per_pass, &lay, t->err, sizeof t->err)) != HT_OK)
+        return s;
+    hm_geometry *geoms = malloc(per_pass * sizeof *geoms);
+    if (!geoms)
+        return set_error(t, HT_ERR_NO_MEMORY, "cannot allocate %zu geometries", per_pass);
+    if ((s = reserve_tiles(t, lay.floats)) != HT_OK)
+        goto done;
+
+    for (size_t first = 0; first < count; first += per_pass) {
+        size_t n = count - first < per_pass ? count - first : per_pass;
+        for (size_t k = 0; k < n; k++) {
+            s = hm_geometry_of(&t->shape, &poses[first + k], &geoms[k]);
+            if (s != HT_OK) {
+                set_error(t, s, "ht_render_depth: pose %zu is not finite", first + k);
+                goto done;
+            }
+        }
+        if ((s = rd_layout_for(t->rd, &roi, n, &lay, t->err, sizeof t->err)) != HT_OK ||
+            (s = rd_render(t->rd, &t->cam, &roi, geoms, n, t->tiles, t->err,
+                           sizeof t->err)) != HT_OK)
+            goto done;
+        for (size_t k = 0; k < n; k++) {
+            const int col = (int)(k % (size_t)lay.cols), row = (int)(k / (size_t)lay.cols);
+            uint16_t *dst = depth_mm + (first + k) * (size_t)w * (size_t)h;
+            for (int y = 0; y < h; y++) {
+                const float *src = t->tiles + ((size_t)row * h + y) * lay.pitch + (size_t)col * w;
+                for (int x = 0; x < w; x++) {
+                    float z = src[x];
+                    /* Round to the nearest mm; a visible surface never
+                     * becomes "no data" (0) and depth saturates at 65535. */
+                    dst[(size_t)y * w + x] = z <= 0.0f       ? 0
+                                             : z >= 65534.5f ? 65535
+                                             : z < 1.0f      ? 1
+                                                             : (uint16_t)lrintf(z);
+                }
+            }
+        }
+    }
+    s = HT_OK;
+done:
+    free(geoms);
+    return s;
+}
+
+ht_status ht_distance_volume(ht_tracker *t, const float *points_xyz, size_t count,
+                             ht_volume_info *info, float *dist_mm, size_t capacity)
+{
+    ht_status s;
+    if (!t)
+        return HT_ERR_INVALID_ARG;
+    if (!info)
+        return set_error(t, HT_ERR_INVALID_ARG, "ht_distance_volume: info is NULL");
+    if (!points_xyz && count > 0)
+        return set_error(t, HT_ERR_INVALID_ARG, "ht_distance_volume: points_xyz is NULL");
+    if ((s = ensure_compute(t)) != HT_OK)
+        return s;
+    const vol_params p = {t->opt.voxel_mm, t->opt.margin_mm, t->opt.max_voxels};
+    vol_grid g;
+    if ((s = vol_build(t->vol, points_xyz, count, &p, &g, t->err, sizeof t->err)) != HT_OK)
+        return s;
+    info->nx = g.nx;
+    info->ny = g.ny;
+    info->nz = g.nz;
+    memcpy(info->origin_mm, g.origin_mm, sizeof info->origin_mm);
+    info->voxel_mm = g.voxel_mm;
+    if (!dist_mm)
+        return HT_OK;
+    const size_t need = (size_t)g.nx * g.ny * g.nz;
+    if (capacity < need)
+        return set_error(t, HT_ERR_SIZE,
+                         "ht_distance_volume: dist_mm holds %zu floats, the volume has %zu",
+                         capacity, need);
+    return vol_read(t->vol, dist_mm, t->err, sizeof t->err);
+}
+
+/* ------------------------------------------------------------------------ */
+/* ht_track_frame                                                           */
+/* ------------------------------------------------------------------------ */
+
+/* What the Torczon callback needs: the pose it varies, which parameters, the
+ * frame's observation and where to put the time it spends. */
+typedef struct eval_ctx {
+    ht_tracker *t;
+    ht_pose base;          /* the fixed parameters */
+    int first;             /* varied parameters: first .. first + n - 1 */
+    const cost_observation *obs;
+    rd_roi roi;
+    size_t per_batch;      /* tiles per render, <= max_batch */
+    ht_frame_stats *st;
+    double time_in_callback_s;
+    ht_status status;      /* first error inside the callback */
+} eval_ctx;
+
+static int eval_batch(void *user, const double *x, size_t k, size_t n, double *f)
+{
+    eval_ctx *e = user;
+    ht_tracker *t = e->t;
+    const double t0 = ht_now_s();
+    for (size_t first = 0; first < k; first += e->per_batch) {
+        const size_t m = k - first < e->per_batch ? k - first : e->per_batch;
+        const double tr = ht_now_s();
+        for (size_t j = 0; j < m; j++) {
+            ht_pose *p = &t->batch_poses[j];
+            *p = e->base;
+            memcpy(&p->p[e->first], x + (first + j) * n, n * sizeof(double));
+            hm_geometry_of(&t->shape, p, &t->geoms[j]);
+        }
+        float *tiles = NULL;
+        rd_layout lay;
+        ht_status s;
+        if ((s = cost_tiles_acquire(t->cost, &tiles, t->err, sizeof t->err)) != HT_OK ||
+            (s = rd_layout_for(t->rd, &e->roi, m, &lay, t->err, sizeof t->err)) != HT_OK ||
+            (s = rd_render(t->rd, &t->cam, &e->roi, t->geoms, m, tiles, t->err,
+                           sizeof t->err)) != HT_OK) {
+            e->status = s;
+            return 1;
+        }
+        const double tc = ht_now_s();
+        const cost_batch b = {&t->cam, e->roi, lay, tiles, m};
+        if ((s = cost_eval(t->cost, t->opt.cost, e->obs, &b, f + first, t->err,
+                           sizeof t->err)) != HT_OK) {
+            e->status = s;
+            return 1;
+        }
+        const double te = ht_now_s();
+        e->st->time_render_s += tc - tr;
+        e->st->time_cost_s += te - tc;
+        e->st->batches++;
+    }
+    e->time_in_callback_s += ht_now_s() - t0;
+    return 0;
+}
+
+/* Keeps the pixels within the depth range and, when the margin is positive,
+ * inside the previous pose's box grown by it; writes the mask image and the
+ * observed cloud. */
+static size_t segment(ht_tracker *t, const uint16_t *depth, const double lo[3],
+                      const double hi[3])
+{
+    const ht_camera *c = &t->cam;
+    const double m = t->opt.segment_margin_mm;
+    const double dmin = t->opt.depth_min_mm, dmax = t->opt.depth_max_mm;
+    size_t n = 0;
+    for (int v = 0; v < c->height; v++)
+        for (int u = 0; u < c->width; u++) {
+            const size_t i = (size_t)v * c->width + u;
+            const double z = depth[i];
+            t->mask[i] = 0;
+            if (z <= 0 || z < dmin || (dmax > 0 && z > dmax))
+                continue;
+            const double X = (u - c->cx) * z / c->fx, Y = (v - c->cy) * z / c->fy;
+            if (m > 0 && (X < lo[0] - m || X > hi[0] + m || Y < lo[1] - m ||
+                          Y > hi[1] + m || z < lo[2] - m || z > hi[2] + m))
+                continue;
+            t->mask[i] = depth[i];
+            t->points[3 * n + 0] = (float)X;
+            t->points[3 * n + 1] = (float)Y;
+            t->points[3 * n + 2] = (float)z;
+            n++;
+        }
+    return n;
+}
+
+/* The image region that candidate poses may cover: the box's corners grown by
+ * the margin, projected, clipped to the image. */
+static rd_roi roi_of_box(const ht_camera *c, const double lo[3], const double hi[3],
+                         double margin)
+{
+    double umin = HUGE_VAL, umax = -HUGE_VAL, vmin = HUGE_VAL, vmax = -HUGE_VAL;
+    for (int k = 0; k < 8; k++) {
+        const double X = (k & 1 ? hi[0] : lo[0]) + (k & 1 ? margin : -margin);
+        const double Y = (k & 2 ? hi[1] : lo[1]) + (k & 2 ? margin : -margin);
+        double Z = (k & 4 ? hi[2] : lo[2]) + (k & 4 ? margin : -margin);
+        if (Z < 1.0)
+            Z = 1.0;
+        const double u = c->fx * X / Z + c->cx, v = c->fy * Y / Z + c->cy;
+        umin = fmin(umin, u);
+        umax = fmax(umax, u);
+        vmin = fmin(vmin, v);
+        vmax = fmax(vmax, v);
+    }
+    rd_roi r;
+    const double u0 = fmax(0.0, floor(umin)), v0 = fmax(0.0, floor(vmin));
+    const double u1 = fmin((double)c->width, ceil(umax) + 1), v1 = fmin((double)c->height, ceil(vmax) + 1);
+    r.u0 = (int)fmin(u0, c->width - 1);
+    r.v0 = (int)fmin(v0, c->height - 1);
+    r.w = (int)fmax(1.0, u1 - r.u0);
+    r.h = (int)fmax(1.0, v1 - r.v0);
+    return r;
+}
+
+static ht_status reserve_frame(ht_tracker *t)
+{
+    const size_t npix = (size_t)t->cam.width * t->cam.height;
+    if (!t->mask) {
+        t->mask = malloc(npix * sizeof *t->mask);
+        t->points = malloc(npix * 3 * sizeof *t->points);
+        t->geoms = malloc((size_t)t->opt.max_batch * sizeof *t->geoms);
+        t->batch_poses = malloc((size_t)t->opt.max_batch * sizeof *t->batch_poses);
+        t->points_cap = npix;
+        if (!t->mask || !t->points || !t->geoms || !t->batch_poses)
+            return set_error(t, HT_ERR_NO_MEMORY, "cannot allocate the frame buffers");
+    }
+    if (!t->mds_work) {
+        ht_mds_options mo;
+        ht_mds_options_default(&mo);
+        mo.mode = t->opt.speculative ? HT_MDS_SPECULATIVE : HT_MDS_SEQUENTIAL;
+        size_t a = ht_mds_workspace_size(6, &mo), b = ht_mds_workspace_size(20, &mo);
+        t->mds_work_size = a > b ? a : b;
+        t->mds_work = malloc(t->mds_work_size);
+        if (!t->mds_work)
+            return set_error(t, HT_ERR_NO_MEMORY, "cannot allocate the optimizer workspace");
+    }
+    return HT_OK;
+}
+
+/* One Torczon step over parameters first .. first + n - 1 of *pose. */
+static ht_status minimize_step(ht_tracker *t, eval_ctx *e, ht_pose *pose, int first, int n,
+                               const double *steps, int max_evals, const ht_pose *lo,
+                               const ht_pose *hi, double *f_out, size_t *evals,
+                               size_t *iters)
+{
+    ht_mds_options mo;
+    ht_mds_options_default(&mo);
+    mo.mode = t->opt.speculative ? HT_MDS_SPECULATIVE : HT_MDS_SEQUENTIAL;
+    mo.size_tol = t->opt.size_tol;
+    mo.max_evaluations = (size_t)max_evals;
+    double x0[HT_POSE_DOF], xb[HT_POSE_DOF];
+    for (int i = 0; i < n; i++) /* start inside the joint limits */
+        x0[i] = fmin(fmax(pose->p[first + i], lo->p[first + i]), hi->p[first + i]);
+    e->base = *pose;
+    e->first = first;
+    const ht_mds_problem prob = {(size_t)n, eval_batch, e, &lo->p[first], &hi->p[first]};
+    ht_mds_result res;
+    char err[512];
+    const double t0 = ht_now_s();
+    e->time_in_callback_s = 0;
+    e->status = HT_OK;
+    ht_status s = ht_mds_minimize(&prob, x0, steps, &mo, t->mds_work, t->mds_work_size, xb,
+                                  &res, err, sizeof err);
+    e->st->time_optimizer_s += ht_now_s() - t0 - e->time_in_callback_s;
+    if (s == HT_ERR_CALLBACK)
+        return e->status;
+    if (s != HT_OK)
+        return set_error(t, s, "optimizer: %s", err);
+    memcpy(&pose->p[first], xb, (size_t)n * sizeof(double));
+    *f_out = res.f_best;
+    *evals += res.evaluations;
+    *iters += res.iterations;
+    return HT_OK;
+}
+
+ht_status ht_track_frame(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
+                         ht_frame_stats *stats)
+{
+    ht_frame_stats local;
+    ht_frame_stats *st = stats ? stats : &local;
+    ht_status s;
+    if (!t)
+        return HT_ERR_INVALID_ARG;
+    memset(st, 0, sizeof *st);
+    if (!depth_mm || !pose)
+        return set_error(t, HT_ERR_INVALID_ARG, "ht_track_frame: %s is NULL",
+                         depth_mm ? "pose" : "depth_mm");
+    for (int i = 0; i < HT_POSE_DOF; i++)
+        if (!isfinite(pose->p[i]))
+            return set_error(t, HT_ERR_INVALID_ARG,
+                             "ht_track_frame: pose parameter %s is not finite",
+                             ht_pose_param_name(i));
+    const double t_start = ht_now_s();
+    if ((s = ensure_renderer(t)) != HT_OK || (s = ensure_compute(t)) != HT_OK ||
+        (s = reserve_frame(t)) != HT_OK)
+        return s;
+
+    /* 1. segmentation around the previous pose */
+    hm_geometry g;
+    double lo[3], hi[3];
+    if ((s = hm_geometry_of(&t->shape, pose, &g)) != HT_OK)
+        return set_error(t, s, "ht_track_frame: the pose has no geometry");
+    hm_geometry_bounds(&g, lo, hi);
+    const size_t na = segment(t, depth_mm, lo, hi);
+    st->observed_points = na;
+    const double t_seg = ht_now_s();
+    st->time_segment_s = t_seg - t_start;
+    if (na == 0)
+        return set_error(t, HT_ERR_NO_HAND,
+                         "no observed pixel within %g..%g mm and %g mm of the previous pose",
+                         t->opt.depth_min_mm, t->opt.depth_max_mm, t->opt.segment_margin_mm);
+
+    /* 2. the observation: distance volume (F) or exact index (d1, d2) */
+    cost_volume cv;
+    cost_cloud *cloud = NULL;
+    cost_observation obs = {NULL, NULL, t->mask};
+    if (t->opt.cost == HT_COST_F_TRILINEAR || t->opt.cost == HT_COST_F_NEAREST) {
+        const vol_params vp = {t->opt.voxel_mm, t->opt.margin_mm, t->opt.max_voxels};
+        vol_grid grid;
+        if ((s = vol_build(t->vol, t->points, na, &vp, &grid, t->err, sizeof t->err)) != HT_OK)
+            return s;
+        cost_volume_from(t->vol, &cv);
+        obs.volume = &cv;
+    } else if (t->opt.cost != HT_COST_SILHOUETTE) {
+        if ((s = cost_cloud_create(t->points, na, &cloud, t->err, sizeof t->err)) != HT_OK)
+            return s;
+        obs.cloud = cloud;
+    }
+    st->time_volume_s = ht_now_s() - t_seg;
+
+    /* 3.-4. palm step and finger step, alternated */
+    eval_ctx e;
+    memset(&e, 0, sizeof e);
+    e.t = t;
+    e.obs = &obs;
+    e.st = st;
+    e.roi = roi_of_box(&t->cam, lo, hi, t->opt.roi_margin_mm);
+    e.per_batch = (size_t)t->opt.max_batch;
+    rd_layout lay;
+    while (e.per_batch > 1 && rd_layout_for(t->rd, &e.roi, e.per_batch, &lay, NULL, 0) != HT_OK)
+        e.per_batch--;
+    if (e.per_batch > cost_max_batch(t->cost))
+        e.per_batch = cost_max_batch(t->cost);
+
+    ht_pose lim_lo, lim_hi, cur = *pose;
+    ht_pose_limits(&lim_lo, &lim_hi);
+    double palm_steps[6], finger_steps[20], f = HUGE_VAL;
+    for (int i = 0; i < 6; i++)
+        palm_steps[i] = i < 3 ? t->opt.palm_step_mm : t->opt.palm_step_rad;
+    for (int i = 0; i < 20; i++)
+        finger_steps[i] = t->opt.finger_step_rad;
+    for (int a = 0; a < t->opt.alternations; a++) {
+        if ((s = minimize_step(t, &e, &cur, HT_PALM_TX, 6, palm_steps, t->opt.max_evals_palm,
+                               &lim_lo, &lim_hi, &f, &st->evaluations_palm,
+                               &st->iterations_palm)) != HT_OK ||
+            (s = minimize_step(t, &e, &cur, HT_THUMB_CMC_FLEX, 20, finger_steps,
+                               t->opt.max_evals_fingers, &lim_lo, &lim_hi, &f,
+                               &st->evaluations_fingers, &st->iterations_fingers)) != HT_OK) {
+            cost_cloud_destroy(cloud);
+            return s;
+        }
+    }
+    cost_cloud_destroy(cloud);
+    *pose = cur;
+    st->cost = f;
+    st->time_total_s = ht_now_s() - t_start;
+    return HT_OK;
+}

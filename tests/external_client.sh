@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Installs the build into a temporary prefix, then compiles and runs
+# tests/external/client.c with nothing but `pkg-config --cflags --libs
+# handtrack` -- no source tree include paths.
+set -euo pipefail
+build=$1
+src=$2
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+meson install -C "$build" --destdir "$tmp" --quiet >/dev/null
+prefix=$(meson introspect "$build" --buildoptions |
+         python3 -c 'import json,sys; print([o["value"] for o in json.load(sys.stdin) if o["name"]=="prefix"][0])')
+libdir=$(meson introspect "$build" --buildoptions |
+         python3 -c 'import json,sys; print([o["value"] for o in json.load(sys.stdin) if o["name"]=="libdir"][0])')
+root="$tmp$prefix"
+case "$libdir" in /*) lib="$tmp$libdir" ;; *) lib="$root/$libdir" ;; esac
+export PKG_CONFIG_PATH="$lib/pkgconfig"
+# The .pc file names the real prefix; point pkg-config at the staged copy.
+flags=$(pkg-config --define-variable=prefix="$root" --cflags --libs handtrack)
+cc -std=c11 -Wall -Wextra -Werror "$src/external/client.c" -o "$tmp/client" $flags
+LD_LIBRARY_PATH="$lib" "$tmp/client"
+# and as C++
+if command -v c++ >/dev/null; then
+    c++ -x c++ -std=c++17 -Wall -Wextra -Werror "$src/external/client.c" -o "$tmp/client_cxx" $flags
+    LD_LIBRARY_PATH="$lib" "$tmp/client_cxx"
+fi

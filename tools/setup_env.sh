@@ -1,0 +1,60 @@
+# Sourced by tools/main_job.sh and tools/test_all.sh: installs what the
+# project needs on Debian 12 and builds it. Safe to run again: packages that
+# are there are not reinstalled, and an existing build folder is reused.
+#
+#   BUILD_DIR   build folder (default: build)
+#   HT_PYTHON   Python for the venv (default: /usr/bin/python3, else python3)
+set -eu
+
+HT_ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+BUILD_DIR=${BUILD_DIR:-build}
+case "$BUILD_DIR" in /*) ;; *) BUILD_DIR="$HT_ROOT/$BUILD_DIR" ;; esac
+export HT_ROOT BUILD_DIR
+
+HT_DEBS="build-essential pkg-config meson ninja-build \
+libosmesa6-dev ocl-icd-opencl-dev opencl-headers pocl-opencl-icd clinfo \
+libcmocka-dev libpng-dev libcjson-dev python3 python3-venv python3-dev"
+
+ht_install_debs() {
+    local missing=""
+    for p in $HT_DEBS; do
+        dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" ||
+            missing="$missing $p"
+    done
+    [ -z "$missing" ] && return 0
+    echo "== installing Debian packages:$missing"
+    local sudo=""
+    if [ "$(id -u)" != 0 ]; then
+        command -v sudo >/dev/null || { echo "need root (or sudo) to install:$missing" >&2; return 1; }
+        sudo=sudo
+    fi
+    $sudo apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends $missing
+}
+
+ht_build() {
+    cd "$HT_ROOT"
+    if [ -f "$BUILD_DIR/build.ninja" ]; then
+        meson configure "$BUILD_DIR" -Dwerror=true >/dev/null
+    else
+        meson setup "$BUILD_DIR" -Dwerror=true -Dtests=enabled
+    fi
+    ninja -C "$BUILD_DIR"
+}
+
+# A venv under the build folder with the Python side's packages.
+ht_venv() {
+    local py=${HT_PYTHON:-}
+    [ -n "$py" ] || { [ -x /usr/bin/python3 ] && py=/usr/bin/python3 || py=python3; }
+    if [ ! -x "$BUILD_DIR/venv/bin/python" ]; then
+        "$py" -m venv "$BUILD_DIR/venv"
+    fi
+    "$BUILD_DIR/venv/bin/python" -m pip install -q --disable-pip-version-check \
+        -r "$HT_ROOT/bindings/python/requirements-dev.txt"
+    "$BUILD_DIR/venv/bin/python" -m pip install -q --disable-pip-version-check \
+        --no-deps --no-build-isolation -e "$HT_ROOT/bindings/python" 2>/dev/null ||
+    "$BUILD_DIR/venv/bin/python" -m pip install -q --disable-pip-version-check \
+        --no-deps "$HT_ROOT/bindings/python"
+    HT_VENV_PY="$BUILD_DIR/venv/bin/python"
+    export HT_VENV_PY
+}
