@@ -11,6 +11,8 @@ static const struct {
 } commands[] = {
     {"synth", cmd_synth, "write the paper's synthetic benchmark sequence"},
     {"render", cmd_render, "render the depth image (PNG) and point cloud (PLY) of a pose"},
+    {"track", cmd_track, "track a sequence folder, writing poses and keypoints"},
+    {"eval", cmd_eval, "compare tracked poses with the ground truth"},
     {"volume", cmd_volume, "write the distance volume of a depth image as .npy"},
     {"info", cmd_info, "print the version and the OpenCL platform and device"},
     {"bench", cmd_bench, "run a benchmark (edt, mds)"},
