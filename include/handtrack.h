@@ -551,6 +551,17 @@ typedef struct ht_frame_stats {
 HT_API ht_status ht_track_frame(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
                                 ht_frame_stats *stats);
 
+/* Scores `count` poses against one observed depth image with the tracker's
+ * cost (options.cost): costs[k] for poses[k]. The observation is segmented
+ * by the depth range only. F, d1 and d2 are in mm (mean or max distance from
+ * the model's rendered points to the observed cloud); the silhouette cost is
+ * |model xor observed| / |model or observed|. A pose that renders no pixel
+ * costs +INFINITY. HT_ERR_NO_HAND when no observed pixel is in range.
+ * stats (may be NULL) receives the times and the observed point count. */
+HT_API ht_status ht_evaluate_costs(ht_tracker *t, const uint16_t *observed_depth_mm,
+                                   const ht_pose *poses, size_t count, double *costs,
+                                   ht_frame_stats *stats);
+
 #ifdef __cplusplus
 }
 #endif

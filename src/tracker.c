@@ -424,10 +424,9 @@ static int eval_batch(void *user, const double *x, size_t k, size_t n, double *f
  * inside the previous pose's box grown by it; writes the mask image and the
  * observed cloud. */
 static size_t segment(ht_tracker *t, const uint16_t *depth, const double lo[3],
-                      const double hi[3])
+                      const double hi[3], double m)
 {
     const ht_camera *c = &t->cam;
-    const double m = t->opt.segment_margin_mm;
     const double dmin = t->opt.depth_min_mm, dmax = t->opt.depth_max_mm;
     size_t n = 0;
     for (int v = 0; v < c->height; v++)
@@ -539,6 +538,64 @@ static ht_status minimize_step(ht_tracker *t, eval_ctx *e, ht_pose *pose, int fi
     return HT_OK;
 }
 
+/* The observation of one frame, as the costs read it. */
+typedef struct frame_obs {
+    cost_volume cv;
+    cost_cloud *cloud;   /* d1, d2 only; the caller destroys it */
+    cost_observation obs;
+} frame_obs;
+
+/* Segments the frame (depth range, and the box lo..hi grown by margin when
+ * margin > 0), then builds what the tracker's cost needs: the distance
+ * volume for F, the exact index for d1 and d2, the mask for the silhouette. */
+static ht_status observe(ht_tracker *t, const uint16_t *depth, const double lo[3],
+                         const double hi[3], double margin, frame_obs *fo,
+                         ht_frame_stats *st)
+{
+    ht_status s;
+    const double t0 = ht_now_s();
+    memset(fo, 0, sizeof *fo);
+    fo->obs.mask_depth_mm = t->mask;
+    const size_t na = segment(t, depth, lo, hi, margin);
+    st->observed_points = na;
+    const double t1 = ht_now_s();
+    st->time_segment_s = t1 - t0;
+    if (na == 0) {
+        if (margin > 0)
+            return set_error(t, HT_ERR_NO_HAND,
+                             "no observed pixel within %g..%g mm and %g mm of the previous pose",
+                             t->opt.depth_min_mm, t->opt.depth_max_mm, margin);
+        return set_error(t, HT_ERR_NO_HAND, "no observed pixel within %g..%g mm",
+                         t->opt.depth_min_mm, t->opt.depth_max_mm);
+    }
+    if (t->opt.cost == HT_COST_F_TRILINEAR || t->opt.cost == HT_COST_F_NEAREST) {
+        const vol_params vp = {t->opt.voxel_mm, t->opt.margin_mm, t->opt.max_voxels};
+        vol_grid grid;
+        if ((s = vol_build(t->vol, t->points, na, &vp, &grid, t->err, sizeof t->err)) != HT_OK)
+            return s;
+        cost_volume_from(t->vol, &fo->cv);
+        fo->obs.volume = &fo->cv;
+    } else if (t->opt.cost != HT_COST_SILHOUETTE) {
+        if ((s = cost_cloud_create(t->points, na, &fo->cloud, t->err, sizeof t->err)) != HT_OK)
+            return s;
+        fo->obs.cloud = fo->cloud;
+    }
+    st->time_volume_s = ht_now_s() - t1;
+    return HT_OK;
+}
+
+/* Tiles per render for an ROI: what the framebuffer and the cost stage hold. */
+static size_t tiles_per_batch(ht_tracker *t, const rd_roi *roi)
+{
+    rd_layout lay;
+    size_t n = (size_t)t->opt.max_batch;
+    if (n > cost_max_batch(t->cost))
+        n = cost_max_batch(t->cost);
+    while (n > 1 && rd_layout_for(t->rd, roi, n, &lay, NULL, 0) != HT_OK)
+        n--;
+    return n;
+}
+
 ht_status ht_track_frame(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
                          ht_frame_stats *stats)
 {
@@ -567,46 +624,19 @@ ht_status ht_track_frame(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
     if ((s = hm_geometry_of(&t->shape, pose, &g)) != HT_OK)
         return set_error(t, s, "ht_track_frame: the pose has no geometry");
     hm_geometry_bounds(&g, lo, hi);
-    const size_t na = segment(t, depth_mm, lo, hi);
-    st->observed_points = na;
-    const double t_seg = ht_now_s();
-    st->time_segment_s = t_seg - t_start;
-    if (na == 0)
-        return set_error(t, HT_ERR_NO_HAND,
-                         "no observed pixel within %g..%g mm and %g mm of the previous pose",
-                         t->opt.depth_min_mm, t->opt.depth_max_mm, t->opt.segment_margin_mm);
-
     /* 2. the observation: distance volume (F) or exact index (d1, d2) */
-    cost_volume cv;
-    cost_cloud *cloud = NULL;
-    cost_observation obs = {NULL, NULL, t->mask};
-    if (t->opt.cost == HT_COST_F_TRILINEAR || t->opt.cost == HT_COST_F_NEAREST) {
-        const vol_params vp = {t->opt.voxel_mm, t->opt.margin_mm, t->opt.max_voxels};
-        vol_grid grid;
-        if ((s = vol_build(t->vol, t->points, na, &vp, &grid, t->err, sizeof t->err)) != HT_OK)
-            return s;
-        cost_volume_from(t->vol, &cv);
-        obs.volume = &cv;
-    } else if (t->opt.cost != HT_COST_SILHOUETTE) {
-        if ((s = cost_cloud_create(t->points, na, &cloud, t->err, sizeof t->err)) != HT_OK)
-            return s;
-        obs.cloud = cloud;
-    }
-    st->time_volume_s = ht_now_s() - t_seg;
+    frame_obs fo;
+    if ((s = observe(t, depth_mm, lo, hi, t->opt.segment_margin_mm, &fo, st)) != HT_OK)
+        return s;
 
     /* 3.-4. palm step and finger step, alternated */
     eval_ctx e;
     memset(&e, 0, sizeof e);
     e.t = t;
-    e.obs = &obs;
+    e.obs = &fo.obs;
     e.st = st;
     e.roi = roi_of_box(&t->cam, lo, hi, t->opt.roi_margin_mm);
-    e.per_batch = (size_t)t->opt.max_batch;
-    rd_layout lay;
-    while (e.per_batch > 1 && rd_layout_for(t->rd, &e.roi, e.per_batch, &lay, NULL, 0) != HT_OK)
-        e.per_batch--;
-    if (e.per_batch > cost_max_batch(t->cost))
-        e.per_batch = cost_max_batch(t->cost);
+    e.per_batch = tiles_per_batch(t, &e.roi);
 
     ht_pose lim_lo, lim_hi, cur = *pose;
     ht_pose_limits(&lim_lo, &lim_hi);
@@ -622,13 +652,68 @@ ht_status ht_track_frame(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
             (s = minimize_step(t, &e, &cur, HT_THUMB_CMC_FLEX, 20, finger_steps,
                                t->opt.max_evals_fingers, &lim_lo, &lim_hi, &f,
                                &st->evaluations_fingers, &st->iterations_fingers)) != HT_OK) {
-            cost_cloud_destroy(cloud);
+            cost_cloud_destroy(fo.cloud);
             return s;
         }
     }
-    cost_cloud_destroy(cloud);
+    cost_cloud_destroy(fo.cloud);
     *pose = cur;
     st->cost = f;
+    st->time_total_s = ht_now_s() - t_start;
+    return HT_OK;
+}
+
+ht_status ht_evaluate_costs(ht_tracker *t, const uint16_t *observed_depth_mm,
+                            const ht_pose *poses, size_t count, double *costs,
+                            ht_frame_stats *stats)
+{
+    ht_frame_stats local;
+    ht_frame_stats *st = stats ? stats : &local;
+    ht_status s;
+    if (!t)
+        return HT_ERR_INVALID_ARG;
+    memset(st, 0, sizeof *st);
+    if (!observed_depth_mm || !poses || !costs)
+        return set_error(t, HT_ERR_INVALID_ARG, "ht_evaluate_costs: %s is NULL",
+                         !observed_depth_mm ? "observed_depth_mm"
+                         : !poses           ? "poses"
+                                            : "costs");
+    if (count == 0)
+        return set_error(t, HT_ERR_INVALID_ARG, "ht_evaluate_costs: count is 0");
+    const double t_start = ht_now_s();
+    if ((s = ensure_renderer(t)) != HT_OK || (s = ensure_compute(t)) != HT_OK ||
+        (s = reserve_frame(t)) != HT_OK)
+        return s;
+    /* the region of interest covers every pose */
+    double lo[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
+    for (size_t k = 0; k < count; k++) {
+        hm_geometry g;
+        double a[3], b[3];
+        if ((s = hm_geometry_of(&t->shape, &poses[k], &g)) != HT_OK)
+            return set_error(t, s, "ht_evaluate_costs: pose %zu is not finite", k);
+        hm_geometry_bounds(&g, a, b);
+        for (int i = 0; i < 3; i++) {
+            lo[i] = fmin(lo[i], a[i]);
+            hi[i] = fmax(hi[i], b[i]);
+        }
+    }
+    frame_obs fo;
+    if ((s = observe(t, observed_depth_mm, lo, hi, 0.0, &fo, st)) != HT_OK)
+        return s;
+    eval_ctx e;
+    memset(&e, 0, sizeof e);
+    e.t = t;
+    e.obs = &fo.obs;
+    e.st = st;
+    e.roi = roi_of_box(&t->cam, lo, hi, 0.0);
+    e.per_batch = tiles_per_batch(t, &e.roi);
+    e.first = 0;
+    /* an array of ht_pose is a row-major count x 26 matrix: all parameters
+     * vary, in one batch */
+    const int failed = eval_batch(&e, &poses[0].p[0], count, HT_POSE_DOF, costs);
+    cost_cloud_destroy(fo.cloud);
+    if (failed)
+        return e.status;
     st->time_total_s = ht_now_s() - t_start;
     return HT_OK;
 }
