@@ -6,6 +6,7 @@ endif
 # Unit tests: name -> [source, module dependency]. White-box tests link the
 # module they test; black-box tests link libhandtrack like a user.
 unit_tests = {
+  'test_hand_model': ['test_hand_model.c', model_dep],
 }
 
 foreach name, t : unit_tests
