@@ -1,0 +1,104 @@
+#!/usr/bin/env bash
+# The paper's experiment, reproduced: synthesize the 100-frame sequence,
+# track it with F, with the silhouette cost and with d2, and track the
+# harder variants (noise + missing pixels, a 5% larger hand, global palm
+# motion, all three together) with F. Evaluates each run, draws the
+# paper's Figure 4, and writes the table into README.md between the
+# "paper-table" markers.
+#
+# usage: tools/paper_experiment.sh [BUILD_DIR] [--no-readme]
+#   D2_FRAMES   frames tracked with d2 (default 10: its time per frame makes
+#               the full run unreasonable; the table says so)
+set -euo pipefail
+ROOT=$(cd "$(dirname "$0")/.." && pwd)
+BUILD=${1:-$ROOT/build}
+WRITE_README=1
+[ "${2:-}" = "--no-readme" ] && WRITE_README=0
+HT="$BUILD/tools/httrack"
+OUT="$BUILD/paper"
+D2_FRAMES=${D2_FRAMES:-10}
+PY=${HT_VENV_PY:-$BUILD/venv/bin/python}
+mkdir -p "$OUT"
+
+synth() { # name, options...
+    local name=$1; shift
+    "$HT" synth -q -o "$OUT/seq-$name" "$@"
+}
+track() { # run name, sequence name, options...
+    local run=$1 seq=$2; shift 2
+    echo "== track $run"
+    "$HT" track -q "$OUT/seq-$seq" -o "$OUT/run-$run" "$@" | tee "$OUT/run-$run.track.txt"
+    "$HT" eval "$OUT/run-$run" "$OUT/seq-$seq" | tee "$OUT/run-$run.eval.txt"
+}
+
+synth paper
+synth noisy --noise 2.5 --missing 0.05
+synth large --shape "$ROOT/tests/data/shape_large.json"
+synth motion --motion-mm 10 --motion-deg 5
+synth all --noise 2.5 --missing 0.05 --shape "$ROOT/tests/data/shape_large.json" \
+          --motion-mm 10 --motion-deg 5
+
+track f paper --cost f
+track silhouette paper --cost silhouette
+track d2 paper --cost d2 --frames "$D2_FRAMES"
+track f-noisy noisy --cost f
+track f-large large --cost f
+track f-motion motion --cost f
+track f-all all --cost f
+
+# The table, from the eval.json and stats.csv files of each run.
+python3 - "$OUT" "$D2_FRAMES" > "$OUT/table.md" <<'EOF'
+import csv, json, sys
+out, d2_frames = sys.argv[1], sys.argv[2]
+rows = [
+    ("f", "paper sequence", "F (trilinear)"),
+    ("silhouette", "paper sequence", "silhouette"),
+    ("d2", f"paper sequence, first {d2_frames} frames", "d2 (directed Hausdorff)"),
+    ("f-noisy", "noise 2.5 mm + 5% missing pixels", "F (trilinear)"),
+    ("f-large", "hand 5% larger than the model", "F (trilinear)"),
+    ("f-motion", "palm motion 10 mm + 5 deg / frame", "F (trilinear)"),
+    ("f-all", "all three together", "F (trilinear)"),
+]
+print("| sequence | cost | middle PIP error (rad) | all 20 finger angles (rad) "
+      "| keypoint error mean (mm) | worst frame (mm) | frames < 20 mm | s/frame "
+      "| evaluations/frame |")
+print("|---|---|---|---|---|---|---|---|---|")
+for run, seq, cost in rows:
+    ev = json.load(open(f"{out}/run-{run}/eval.json"))["summary"]
+    st = list(csv.DictReader(open(f"{out}/run-{run}/stats.csv")))
+    n = len(st)
+    spf = sum(float(r["t_total_s"]) for r in st) / n
+    epf = sum(int(r["evals_palm"]) + int(r["evals_fingers"]) for r in st) / n
+    u20 = ev["frames_with_max_keypoint_error_under"]["20mm"]
+    print(f"| {seq} | {cost} | {ev['middle_pip_error_rad']:.4f} "
+          f"| {ev['finger_angle_error_rad']:.4f} | {ev['keypoint_error_mean_mm']:.2f} "
+          f"| {ev['keypoint_error_max_mm']:.1f} | {100 * u20:.0f}% | {spf:.3f} | {epf:.0f} |")
+st = list(csv.DictReader(open(f"{out}/run-f/stats.csv")))
+n = len(st)
+parts = {k: sum(float(r[k]) for r in st) / n for k in
+         ("t_render_s", "t_cost_s", "t_volume_s", "t_optimizer_s", "t_segment_s", "t_total_s")}
+print()
+print(f"Time per frame with F, default settings ({n} frames): "
+      f"render {parts['t_render_s']:.3f} s, cost reduction {parts['t_cost_s']:.3f} s, "
+      f"EDT {parts['t_volume_s']:.4f} s, optimizer {parts['t_optimizer_s']:.4f} s, "
+      f"segmentation {parts['t_segment_s']:.4f} s, total {parts['t_total_s']:.3f} s.")
+EOF
+cat "$OUT/table.md"
+
+if [ -x "$PY" ] && "$PY" -c "import matplotlib" 2>/dev/null; then
+    "$PY" "$ROOT/tools/plot_eval.py" "$OUT/seq-paper" "$OUT/run-f=F" \
+        "$OUT/run-silhouette=silhouette" "$OUT/run-d2=d2" \
+        -o "$OUT/fig4_middle_pip.png" --success "$OUT/success_rate.png"
+fi
+
+if [ "$WRITE_README" = 1 ]; then
+    python3 - "$ROOT/README.md" "$OUT/table.md" <<'EOF'
+import sys
+readme, table = sys.argv[1], open(sys.argv[2]).read()
+text = open(readme).read()
+a, b = "<!-- paper-table -->", "<!-- /paper-table -->"
+i, j = text.index(a) + len(a), text.index(b)
+open(readme, "w").write(text[:i] + "\n" + table + text[j:])
+EOF
+    echo "README.md table updated"
+fi
