@@ -1,2 +1,180 @@
-/* WIP: being written */
+/* Depth renderer front end: backend choice, tile layout and argument
+ * checks. The drawing itself is the backend's (render_osmesa.c). */
+#include "render.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
 #include "util.h"
+
+struct rd_renderer {
+    const rd_backend *backend;
+    void *state;
+    int fb_w, fb_h;
+};
+
+static const rd_backend *const backends[] = {&rd_backend_osmesa};
+
+#define RD_NUM_BACKENDS (sizeof backends / sizeof backends[0])
+
+ht_status rd_create(const char *backend, int fb_w, int fb_h, rd_renderer **out,
+                    char *err, size_t err_len)
+{
+    const rd_backend *be = NULL;
+    if (!out)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "renderer output pointer is NULL");
+    *out = NULL;
+    if (!backend || !backend[0])
+        be = backends[0];
+    for (size_t i = 0; !be && i < RD_NUM_BACKENDS; i++)
+        if (strcmp(backend, backends[i]->name) == 0)
+            be = backends[i];
+    if (!be)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
+                       "unknown renderer backend '%s' (known: osmesa)", backend);
+    if (fb_w <= 0 || fb_h <= 0)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
+                       "renderer framebuffer %dx%d must have positive sides", fb_w, fb_h);
+
+    rd_renderer *r = calloc(1, sizeof *r);
+    if (!r)
+        return ht_fail(err, err_len, HT_ERR_NO_MEMORY, "out of memory for the renderer");
+    r->backend = be;
+    r->fb_w = fb_w;
+    r->fb_h = fb_h;
+    ht_status s = be->create(fb_w, fb_h, &r->state, err, err_len);
+    if (s != HT_OK) {
+        free(r);
+        return s;
+    }
+    *out = r;
+    return HT_OK;
+}
+
+void rd_destroy(rd_renderer *r)
+{
+    if (!r)
+        return;
+    r->backend->destroy(r->state);
+    free(r);
+}
+
+const char *rd_backend_name(const rd_renderer *r)
+{
+    return r ? r->backend->name : NULL;
+}
+
+void rd_framebuffer_size(const rd_renderer *r, int *fb_w, int *fb_h)
+{
+    if (fb_w)
+        *fb_w = r ? r->fb_w : 0;
+    if (fb_h)
+        *fb_h = r ? r->fb_h : 0;
+}
+
+ht_status rd_layout_for(const rd_renderer *r, const rd_roi *roi, size_t n,
+                        rd_layout *layout, char *err, size_t err_len)
+{
+    if (!r || !roi || !layout)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "rd_layout_for: %s is NULL",
+                       !r ? "renderer" : !roi ? "roi" : "layout");
+    if (n == 0)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "batch of 0 poses");
+    if (roi->w <= 0 || roi->h <= 0)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
+                       "ROI %dx%d must have positive sides", roi->w, roi->h);
+    size_t max_cols = (size_t)(r->fb_w / roi->w), max_rows = (size_t)(r->fb_h / roi->h);
+    if (max_cols == 0 || max_rows == 0 || n > max_cols * max_rows)
+        return ht_fail(err, err_len, HT_ERR_SIZE,
+                       "%zu tiles of %dx%d do not fit the %dx%d framebuffer (at most "
+                       "%zu)",
+                       n, roi->w, roi->h, r->fb_w, r->fb_h, max_cols * max_rows);
+    /* fewest rows, then as few columns as those rows need: no wasted tiles
+     * beyond the last row's remainder */
+    size_t rows = (n + max_cols - 1) / max_cols;
+    size_t cols = (n + rows - 1) / rows;
+    layout->cols = (int)cols;
+    layout->rows = (int)rows;
+    layout->pitch = (int)cols * roi->w;
+    layout->floats = (size_t)layout->pitch * rows * (size_t)roi->h;
+    return HT_OK;
+}
+
+static int finite3(const double v[3])
+{
+    return isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]);
+}
+
+static ht_status check_geometry(const hm_geometry *g, size_t idx, char *err,
+                                size_t err_len)
+{
+    if (g->n_spheres < 0 || g->n_spheres > HM_MAX_SPHERES || g->n_cones < 0 ||
+        g->n_cones > HM_MAX_CONES || g->n_patches < 0 || g->n_patches > HM_MAX_PATCHES)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
+                       "geometry %zu has %d spheres, %d cones, %d patches (limits %d, "
+                       "%d, %d)",
+                       idx, g->n_spheres, g->n_cones, g->n_patches, HM_MAX_SPHERES,
+                       HM_MAX_CONES, HM_MAX_PATCHES);
+    for (int i = 0; i < g->n_spheres; i++) {
+        const hm_sphere *s = &g->spheres[i];
+        if (!finite3(s->c) || !isfinite(s->r) || s->r < 0)
+            return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
+                           "geometry %zu sphere %d: centre or radius %g is not finite "
+                           "and non-negative",
+                           idx, i, s->r);
+    }
+    for (int i = 0; i < g->n_cones; i++) {
+        const hm_cone *c = &g->cones[i];
+        if (!finite3(c->a) || !finite3(c->b) || !isfinite(c->ra) || !isfinite(c->rb) ||
+            c->ra < 0 || c->rb < 0)
+            return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
+                           "geometry %zu cone %d: ends or radii (%g, %g) are not finite "
+                           "and non-negative",
+                           idx, i, c->ra, c->rb);
+    }
+    for (int i = 0; i < g->n_patches; i++) {
+        const hm_patch *p = &g->patches[i];
+        int ok = isfinite(p->ylo) && isfinite(p->yhi);
+        for (int a = 0; a < 3; a++)
+            for (int b = 0; b < 4; b++)
+                ok = ok && isfinite(p->m[a][b]);
+        if (!ok)
+            return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
+                           "geometry %zu patch %d: map or y range is not finite", idx, i);
+    }
+    return HT_OK;
+}
+
+ht_status rd_render(rd_renderer *r, const ht_camera *cam, const rd_roi *roi,
+                    const hm_geometry *geoms, size_t n, float *out, char *err,
+                    size_t err_len)
+{
+    if (!r || !cam || !roi || !geoms || !out)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "rd_render: %s is NULL",
+                       !r     ? "renderer"
+                       : !cam ? "camera"
+                       : !roi ? "roi"
+                       : !geoms ? "geometry"
+                                : "output");
+    if (n == 0)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "batch of 0 poses");
+    ht_status s = ht_camera_check(cam, err, err_len);
+    if (s != HT_OK)
+        return s;
+    if (roi->w <= 0 || roi->h <= 0 || roi->u0 < 0 || roi->v0 < 0 ||
+        roi->u0 > cam->width - roi->w || roi->v0 > cam->height - roi->h)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
+                       "ROI %dx%d at (%d, %d) is not inside the %dx%d camera image",
+                       roi->w, roi->h, roi->u0, roi->v0, cam->width, cam->height);
+    for (size_t i = 0; i < n; i++) {
+        s = check_geometry(&geoms[i], i, err, err_len);
+        if (s != HT_OK)
+            return s;
+    }
+    rd_layout layout;
+    s = rd_layout_for(r, roi, n, &layout, err, err_len);
+    if (s != HT_OK)
+        return s;
+    return r->backend->render(r->state, cam, roi, &layout, geoms, n, out, err, err_len);
+}

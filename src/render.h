@@ -35,6 +35,23 @@ ht_status rd_create(const char *backend, int fb_w, int fb_h, rd_renderer **out,
                     char *err, size_t err_len);
 void rd_destroy(rd_renderer *r);
 
+/* Name of the renderer's backend ("osmesa"); the framebuffer size it was
+ * created with. */
+const char *rd_backend_name(const rd_renderer *r);
+void rd_framebuffer_size(const rd_renderer *r, int *fb_w, int *fb_h);
+
+/* Threads: one renderer must not be used by two threads at once; separate
+ * renderers (each has its own GL context) may render in parallel. Every call
+ * makes the renderer's context current and releases it before returning, so
+ * a renderer may move between threads from one call to the next.
+ *
+ * rd_render() returns HT_ERR_INVALID_ARG for NULL pointers, n == 0, a bad
+ * camera, an ROI not inside the camera image, geometry counts over HM_MAX_*
+ * or non-finite / negative values; HT_ERR_SIZE when the tiles do not fit.
+ * Degenerate primitives (zero radius or length, flat patch map, empty y
+ * range) draw nothing. Depth is exact to float precision: each primitive is
+ * ray-cast through the pixel centre. */
+
 /* Grid for n tiles of roi size. HT_ERR_SIZE when they do not fit. */
 ht_status rd_layout_for(const rd_renderer *r, const rd_roi *roi, size_t n,
                         rd_layout *layout, char *err, size_t err_len);

@@ -1,2 +1,785 @@
-/* WIP: being written */
+/* OSMesa (llvmpipe) backend of the depth renderer.
+ *
+ * Every primitive is ray-cast in the fragment shader: each instance draws a
+ * box that contains its primitive (a cube around a sphere, an oriented box
+ * around a cone, the s-space box [-1,1] x [ylo,yhi] x [-1,1] mapped through
+ * an ellipsoid patch's map), and the fragment shader intersects the ray
+ * through the pixel centre with the exact quadric. Depth is therefore exact
+ * to float precision and silhouettes follow the pinhole model, with no
+ * tessellation. Only the far faces of a box are drawn, so each covered pixel
+ * runs the shader once per primitive.
+ *
+ * One instanced draw per primitive kind draws the whole batch: the vertex
+ * shader places each instance in its tile and cuts it to the tile rectangle
+ * with gl_ClipDistance. The colour attachment is R32F camera z in mm; the
+ * depth attachment holds z * 2^-20 from gl_FragDepth (an exact scaling, so
+ * the depth test compares camera z exactly and the nearest surface wins). */
+#include <GL/osmesa.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "render.h"
 #include "util.h"
+
+#ifndef APIENTRY
+#define APIENTRY
+#endif
+
+/* GL entry points used here, loaded through OSMesaGetProcAddress. */
+#define RD_GL_FUNCS(X)                                                            \
+    X(GLenum, GetError, (void))                                                   \
+    X(const GLubyte *, GetString, (GLenum))                                       \
+    X(void, GetIntegerv, (GLenum, GLint *))                                       \
+    X(void, Viewport, (GLint, GLint, GLsizei, GLsizei))                           \
+    X(void, Scissor, (GLint, GLint, GLsizei, GLsizei))                            \
+    X(void, Enable, (GLenum))                                                     \
+    X(void, Disable, (GLenum))                                                    \
+    X(void, DepthFunc, (GLenum))                                                  \
+    X(void, CullFace, (GLenum))                                                   \
+    X(void, FrontFace, (GLenum))                                                  \
+    X(void, PixelStorei, (GLenum, GLint))                                         \
+    X(void, ReadBuffer, (GLenum))                                                 \
+    X(void, ReadPixels, (GLint, GLint, GLsizei, GLsizei, GLenum, GLenum, void *)) \
+    X(void, ClearBufferfv, (GLenum, GLint, const GLfloat *))                      \
+    X(void, DrawBuffers, (GLsizei, const GLenum *))                               \
+    X(void, GenFramebuffers, (GLsizei, GLuint *))                                 \
+    X(void, DeleteFramebuffers, (GLsizei, const GLuint *))                        \
+    X(void, BindFramebuffer, (GLenum, GLuint))                                    \
+    X(GLenum, CheckFramebufferStatus, (GLenum))                                   \
+    X(void, FramebufferRenderbuffer, (GLenum, GLenum, GLenum, GLuint))            \
+    X(void, GenRenderbuffers, (GLsizei, GLuint *))                                \
+    X(void, DeleteRenderbuffers, (GLsizei, const GLuint *))                       \
+    X(void, BindRenderbuffer, (GLenum, GLuint))                                   \
+    X(void, RenderbufferStorage, (GLenum, GLenum, GLsizei, GLsizei))              \
+    X(GLuint, CreateShader, (GLenum))                                             \
+    X(void, DeleteShader, (GLuint))                                               \
+    X(void, ShaderSource, (GLuint, GLsizei, const GLchar *const *, const GLint *)) \
+    X(void, CompileShader, (GLuint))                                              \
+    X(void, GetShaderiv, (GLuint, GLenum, GLint *))                               \
+    X(void, GetShaderInfoLog, (GLuint, GLsizei, GLsizei *, GLchar *))             \
+    X(GLuint, CreateProgram, (void))                                              \
+    X(void, DeleteProgram, (GLuint))                                              \
+    X(void, AttachShader, (GLuint, GLuint))                                       \
+    X(void, LinkProgram, (GLuint))                                                \
+    X(void, GetProgramiv, (GLuint, GLenum, GLint *))                              \
+    X(void, GetProgramInfoLog, (GLuint, GLsizei, GLsizei *, GLchar *))            \
+    X(void, UseProgram, (GLuint))                                                 \
+    X(GLint, GetUniformLocation, (GLuint, const GLchar *))                        \
+    X(void, Uniform4f, (GLint, GLfloat, GLfloat, GLfloat, GLfloat))               \
+    X(void, Uniform4i, (GLint, GLint, GLint, GLint, GLint))                       \
+    X(void, Uniform3i, (GLint, GLint, GLint, GLint))                              \
+    X(void, GenVertexArrays, (GLsizei, GLuint *))                                 \
+    X(void, DeleteVertexArrays, (GLsizei, const GLuint *))                        \
+    X(void, BindVertexArray, (GLuint))                                            \
+    X(void, GenBuffers, (GLsizei, GLuint *))                                      \
+    X(void, DeleteBuffers, (GLsizei, const GLuint *))                             \
+    X(void, BindBuffer, (GLenum, GLuint))                                         \
+    X(void, BufferData, (GLenum, GLsizeiptr, const void *, GLenum))               \
+    X(void, EnableVertexAttribArray, (GLuint))                                    \
+    X(void, VertexAttribPointer,                                                  \
+      (GLuint, GLint, GLenum, GLboolean, GLsizei, const void *))                  \
+    X(void, VertexAttribIPointer, (GLuint, GLint, GLenum, GLsizei, const void *)) \
+    X(void, VertexAttribDivisor, (GLuint, GLuint))                                \
+    X(void, DrawElementsInstanced, (GLenum, GLsizei, GLenum, const void *, GLsizei))
+
+typedef struct rd_gl {
+#define RD_GL_MEMBER_(ret, name, args) ret(APIENTRY *name) args;
+    RD_GL_FUNCS(RD_GL_MEMBER_)
+#undef RD_GL_MEMBER_
+} rd_gl;
+
+enum { RD_SPHERE = 0, RD_CONE, RD_PATCH, RD_KINDS };
+
+/* One instance: the box map (3x4, row-major: camera point = box * (v, 1) for
+ * v in [-1,1]^3), four parameter vectors whose meaning depends on the kind
+ * (see the fragment shaders) and the tile index. */
+typedef struct rd_inst {
+    float box[12];
+    float p[16];
+    int32_t tile;
+} rd_inst;
+
+/* A small buffer for OSMesaMakeCurrent; all drawing goes to the FBO. */
+#define RD_DUMMY_SIDE 4
+
+typedef struct rd_osmesa {
+    OSMesaContext ctx;
+    unsigned char dummy[RD_DUMMY_SIDE * RD_DUMMY_SIDE * 4];
+    rd_gl gl;
+    int fb_w, fb_h;
+    GLuint fbo, rb_color, rb_depth;
+    GLuint prog[RD_KINDS];
+    GLint loc_cam[RD_KINDS], loc_roi[RD_KINDS], loc_grid[RD_KINDS];
+    GLuint vao[RD_KINDS], inst_vbo[RD_KINDS];
+    GLuint cube_vbo, cube_ibo;
+    rd_inst *inst[RD_KINDS];
+    size_t inst_cap[RD_KINDS];
+} rd_osmesa;
+
+/* ---------------------------------------------------------------------- */
+/* Shaders                                                                */
+/* ---------------------------------------------------------------------- */
+
+/* Window coordinates: tile (col, row) starts at framebuffer pixel
+ * (col * w, row * h); ROI pixel (x, y) is image coordinate (u0 + x, v0 + y)
+ * and has its centre at window (col * w + x + .5, row * h + y + .5). Rows
+ * grow with v, so glReadPixels (bottom row first) returns the top ROI row
+ * first. Clip w is camera z and clip z is 0: everything in front of the
+ * camera passes, and the depth comes from gl_FragDepth. */
+static const char *const vs_src =
+    "#version 330 core\n"
+    "layout(location = 0) in vec3 corner;\n"
+    "layout(location = 1) in vec4 box0;\n"
+    "layout(location = 2) in vec4 box1;\n"
+    "layout(location = 3) in vec4 box2;\n"
+    "layout(location = 4) in vec4 p0;\n"
+    "layout(location = 5) in vec4 p1;\n"
+    "layout(location = 6) in vec4 p2;\n"
+    "layout(location = 7) in vec4 p3;\n"
+    "layout(location = 8) in int tile;\n"
+    "uniform vec4 cam;   /* fx, fy, cx, cy */\n"
+    "uniform ivec4 roi;  /* u0, v0, w, h */\n"
+    "uniform ivec3 grid; /* cols, fb_w, fb_h */\n"
+    "flat out vec4 q0, q1, q2, q3;\n"
+    "flat out vec2 pix_off;\n"
+    "out float gl_ClipDistance[4];\n"
+    "void main() {\n"
+    "    vec4 c = vec4(corner, 1.0);\n"
+    "    vec3 P = vec3(dot(box0, c), dot(box1, c), dot(box2, c));\n"
+    "    int col = tile % grid.x, row = tile / grid.x;\n"
+    "    float x0 = float(col * roi.z), y0 = float(row * roi.w);\n"
+    "    /* window coordinates times camera z */\n"
+    "    float wxz = cam.x * P.x + (cam.z - float(roi.x) + 0.5 + x0) * P.z;\n"
+    "    float wyz = cam.y * P.y + (cam.w - float(roi.y) + 0.5 + y0) * P.z;\n"
+    "    gl_Position = vec4(2.0 * wxz / float(grid.y) - P.z,\n"
+    "                       2.0 * wyz / float(grid.z) - P.z, 0.0, P.z);\n"
+    "    gl_ClipDistance[0] = wxz - x0 * P.z;\n"
+    "    gl_ClipDistance[1] = (x0 + float(roi.z)) * P.z - wxz;\n"
+    "    gl_ClipDistance[2] = wyz - y0 * P.z;\n"
+    "    gl_ClipDistance[3] = (y0 + float(roi.w)) * P.z - wyz;\n"
+    "    q0 = p0; q1 = p1; q2 = p2; q3 = p3;\n"
+    "    pix_off = vec2(float(roi.x) - x0, float(roi.y) - y0);\n"
+    "}\n";
+
+/* Shared head of the fragment shaders: the ray through the pixel centre,
+ * d = ((u - cx) / fx, (v - cy) / fy, 1), so that the ray parameter is camera
+ * z. Each shader re-bases the ray at t0, the point nearest to the
+ * primitive's centre, so that the quadratic works on quantities of the
+ * primitive's size and float keeps its precision. */
+#define RD_FS_HEAD                                                           \
+    "#version 330 core\n"                                                    \
+    "uniform vec4 cam;\n"                                                    \
+    "flat in vec4 q0, q1, q2, q3;\n"                                         \
+    "flat in vec2 pix_off;\n"                                                \
+    "layout(location = 0) out float depth_mm;\n"                             \
+    "vec3 pixel_ray() {\n"                                                   \
+    "    vec2 uv = floor(gl_FragCoord.xy) + pix_off;\n"                      \
+    "    return vec3((uv.x - cam.z) / cam.x, (uv.y - cam.w) / cam.y, 1.0);\n" \
+    "}\n"                                                                    \
+    "void emit(float z) {\n"                                                 \
+    "    depth_mm = z;\n"                                                    \
+    "    gl_FragDepth = z * (1.0 / 1048576.0);\n"                            \
+    "}\n"                                                                    \
+    /* Roots of A tau^2 + 2 B tau + C = 0, in increasing order; false when \
+     * none are real. */                                                     \
+    "bool roots(float A, float B, float C, out float lo, out float hi) {\n"  \
+    "    float disc = B * B - A * C;\n"                                      \
+    "    if (disc < 0.0) return false;\n"                                    \
+    "    float q = -(B + (B >= 0.0 ? sqrt(disc) : -sqrt(disc)));\n"          \
+    "    if (q == 0.0) return false;\n"                                      \
+    "    float r1 = q / A, r2 = C / q;\n"                                    \
+    "    lo = min(r1, r2); hi = max(r1, r2);\n"                              \
+    "    return true;\n"                                                     \
+    "}\n"
+
+/* Sphere: q0 = (centre, radius). */
+static const char *const fs_sphere_src =
+    RD_FS_HEAD
+    "void main() {\n"
+    "    vec3 d = pixel_ray();\n"
+    "    float dd = dot(d, d);\n"
+    "    float t0 = dot(q0.xyz, d) / dd;\n"
+    "    vec3 o = t0 * d - q0.xyz;\n"
+    "    float disc = q0.w * q0.w - dot(o, o);\n"
+    "    if (disc < 0.0) discard;\n"
+    "    float t = t0 - sqrt(disc / dd);\n"
+    "    if (!(t > 0.0)) discard;\n"
+    "    emit(t);\n"
+    "}\n";
+
+/* Truncated cone side: q0 = (a, ra), q1 = (unit axis e, length L),
+ * q2 = (axis midpoint, k = (rb - ra) / L). Surface: points q with
+ * s = (q - a).e in [0, L] and |q - a - s e| = ra + k s. */
+static const char *const fs_cone_src =
+    RD_FS_HEAD
+    "void main() {\n"
+    "    vec3 d = pixel_ray();\n"
+    "    float t0 = dot(q2.xyz, d) / dot(d, d);\n"
+    "    vec3 e = q1.xyz;\n"
+    "    float L = q1.w, k = q2.w;\n"
+    "    vec3 o = t0 * d - q0.xyz;\n"
+    "    float oe = dot(o, e), de = dot(d, e);\n"
+    "    vec3 op = o - oe * e, dp = d - de * e;\n"
+    "    float rr = q0.w + k * oe;\n"
+    "    float lo, hi;\n"
+    "    if (!roots(dot(dp, dp) - k * k * de * de, dot(op, dp) - k * de * rr,\n"
+    "               dot(op, op) - rr * rr, lo, hi)) discard;\n"
+    "    float s = oe + lo * de;\n"
+    "    float t = t0 + lo;\n"
+    "    if (!(t > 0.0 && s >= 0.0 && s <= L)) {\n"
+    "        s = oe + hi * de;\n"
+    "        t = t0 + hi;\n"
+    "        if (!(t > 0.0 && s >= 0.0 && s <= L)) discard;\n"
+    "    }\n"
+    "    emit(t);\n"
+    "}\n";
+
+/* Ellipsoid patch: q0 = (translation c of the map, ylo), q1..q3 = rows of
+ * the inverse of the map's linear part (q1.w = yhi). A camera point q is
+ * s = Minv (q - c); the patch is |s| = 1 with ylo <= s.y <= yhi. */
+static const char *const fs_patch_src =
+    RD_FS_HEAD
+    "void main() {\n"
+    "    vec3 d = pixel_ray();\n"
+    "    float t0 = dot(q0.xyz, d) / dot(d, d);\n"
+    "    vec3 w = t0 * d - q0.xyz;\n"
+    "    vec3 os = vec3(dot(q1.xyz, w), dot(q2.xyz, w), dot(q3.xyz, w));\n"
+    "    vec3 ds = vec3(dot(q1.xyz, d), dot(q2.xyz, d), dot(q3.xyz, d));\n"
+    "    float lo, hi;\n"
+    "    if (!roots(dot(ds, ds), dot(os, ds), dot(os, os) - 1.0, lo, hi)) discard;\n"
+    "    float sy = os.y + lo * ds.y;\n"
+    "    float t = t0 + lo;\n"
+    "    if (!(t > 0.0 && sy >= q0.w && sy <= q1.w)) {\n"
+    "        sy = os.y + hi * ds.y;\n"
+    "        t = t0 + hi;\n"
+    "        if (!(t > 0.0 && sy >= q0.w && sy <= q1.w)) discard;\n"
+    "    }\n"
+    "    emit(t);\n"
+    "}\n";
+
+static const char *const kind_name[RD_KINDS] = {"sphere", "cone", "patch"};
+
+/* ---------------------------------------------------------------------- */
+/* GL helpers                                                             */
+/* ---------------------------------------------------------------------- */
+
+static ht_status compile_shader(const rd_gl *gl, GLenum type, const char *src,
+                                const char *what, GLuint *out, char *err,
+                                size_t err_len)
+{
+    GLuint sh = gl->CreateShader(type);
+    GLint ok = 0;
+    if (!sh)
+        return ht_fail(err, err_len, HT_ERR_RENDER, "glCreateShader failed for %s",
+                       what);
+    gl->ShaderSource(sh, 1, &src, NULL);
+    gl->CompileShader(sh);
+    gl->GetShaderiv(sh, GL_COMPILE_STATUS, &ok);
+    if (!ok) {
+        char log[2048] = "";
+        gl->GetShaderInfoLog(sh, (GLsizei)sizeof log, NULL, log);
+        gl->DeleteShader(sh);
+        return ht_fail(err, err_len, HT_ERR_RENDER, "%s shader does not compile: %s",
+                       what, log);
+    }
+    *out = sh;
+    return HT_OK;
+}
+
+static ht_status link_program(const rd_gl *gl, const char *fs_src, const char *what,
+                              GLuint *out, char *err, size_t err_len)
+{
+    GLuint vs = 0, fs = 0, prog = 0;
+    GLint ok = 0;
+    ht_status s = compile_shader(gl, GL_VERTEX_SHADER, vs_src, "vertex", &vs, err,
+                                 err_len);
+    if (s != HT_OK)
+        goto fail;
+    s = compile_shader(gl, GL_FRAGMENT_SHADER, fs_src, what, &fs, err, err_len);
+    if (s != HT_OK)
+        goto fail;
+    prog = gl->CreateProgram();
+    if (!prog) {
+        s = ht_fail(err, err_len, HT_ERR_RENDER, "glCreateProgram failed");
+        goto fail;
+    }
+    gl->AttachShader(prog, vs);
+    gl->AttachShader(prog, fs);
+    gl->LinkProgram(prog);
+    gl->GetProgramiv(prog, GL_LINK_STATUS, &ok);
+    if (!ok) {
+        char log[2048] = "";
+        gl->GetProgramInfoLog(prog, (GLsizei)sizeof log, NULL, log);
+        s = ht_fail(err, err_len, HT_ERR_RENDER, "%s program does not link: %s", what,
+                    log);
+        goto fail;
+    }
+    gl->DeleteShader(vs);
+    gl->DeleteShader(fs);
+    *out = prog;
+    return HT_OK;
+fail:
+    if (prog)
+        gl->DeleteProgram(prog);
+    if (vs)
+        gl->DeleteShader(vs);
+    if (fs)
+        gl->DeleteShader(fs);
+    return s;
+}
+
+static ht_status gl_check(const rd_gl *gl, const char *where, char *err,
+                          size_t err_len)
+{
+    GLenum e = gl->GetError();
+    if (e != GL_NO_ERROR)
+        return ht_fail(err, err_len, HT_ERR_RENDER, "OpenGL error 0x%04x %s", (unsigned)e,
+                       where);
+    return HT_OK;
+}
+
+static int make_current(rd_osmesa *st)
+{
+    return OSMesaMakeCurrent(st->ctx, st->dummy, GL_UNSIGNED_BYTE, RD_DUMMY_SIDE,
+                             RD_DUMMY_SIDE) == GL_TRUE;
+}
+
+static void release_current(void)
+{
+    OSMesaMakeCurrent(NULL, NULL, GL_UNSIGNED_BYTE, 0, 0);
+}
+
+/* ---------------------------------------------------------------------- */
+/* Create / destroy                                                       */
+/* ---------------------------------------------------------------------- */
+
+/* Unit cube [-1,1]^3, vertex i = (i & 1, i & 2, i & 4 ? 1 : -1), triangles
+ * counter-clockwise seen from outside. In window coordinates (x and y grow
+ * with camera X/Z and Y/Z) the faces turned away from the camera come out
+ * counter-clockwise, so culling GL_BACK keeps the far faces: each pixel of
+ * the box's outline is shaded exactly once, even when the camera is close. */
+static const GLubyte cube_idx[36] = {0, 4, 6, 0, 6, 2, 1, 3, 7, 1, 7, 5,
+                                     0, 1, 5, 0, 5, 4, 2, 6, 7, 2, 7, 3,
+                                     0, 2, 3, 0, 3, 1, 4, 5, 7, 4, 7, 6};
+
+static void osmesa_destroy(void *state)
+{
+    rd_osmesa *st = state;
+    if (!st)
+        return;
+    if (st->ctx && make_current(st)) {
+        const rd_gl *gl = &st->gl;
+        if (gl->DeleteProgram) {
+            for (int k = 0; k < RD_KINDS; k++) {
+                if (st->prog[k])
+                    gl->DeleteProgram(st->prog[k]);
+                if (st->vao[k])
+                    gl->DeleteVertexArrays(1, &st->vao[k]);
+                if (st->inst_vbo[k])
+                    gl->DeleteBuffers(1, &st->inst_vbo[k]);
+            }
+            if (st->cube_vbo)
+                gl->DeleteBuffers(1, &st->cube_vbo);
+            if (st->cube_ibo)
+                gl->DeleteBuffers(1, &st->cube_ibo);
+            if (st->fbo)
+                gl->DeleteFramebuffers(1, &st->fbo);
+            if (st->rb_color)
+                gl->DeleteRenderbuffers(1, &st->rb_color);
+            if (st->rb_depth)
+                gl->DeleteRenderbuffers(1, &st->rb_depth);
+        }
+        release_current();
+    }
+    if (st->ctx)
+        OSMesaDestroyContext(st->ctx);
+    for (int k = 0; k < RD_KINDS; k++)
+        free(st->inst[k]);
+    free(st);
+}
+
+static ht_status load_gl(rd_gl *gl, char *err, size_t err_len)
+{
+#define RD_GL_LOAD_(ret, name, args)                                              \
+    gl->name = (ret(APIENTRY *) args)(void (*)(void))OSMesaGetProcAddress("gl" #name); \
+    if (!gl->name)                                                                \
+        return ht_fail(err, err_len, HT_ERR_RENDER,                               \
+                       "OSMesa has no entry point gl" #name);
+    RD_GL_FUNCS(RD_GL_LOAD_)
+#undef RD_GL_LOAD_
+    return HT_OK;
+}
+
+static ht_status setup_vao(rd_osmesa *st, int k)
+{
+    const rd_gl *gl = &st->gl;
+    const GLsizei stride = (GLsizei)sizeof(rd_inst);
+    gl->GenVertexArrays(1, &st->vao[k]);
+    gl->GenBuffers(1, &st->inst_vbo[k]);
+    gl->BindVertexArray(st->vao[k]);
+    gl->BindBuffer(GL_ARRAY_BUFFER, st->cube_vbo);
+    gl->EnableVertexAttribArray(0);
+    gl->VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 0, NULL);
+    gl->BindBuffer(GL_ELEMENT_ARRAY_BUFFER, st->cube_ibo);
+    gl->BindBuffer(GL_ARRAY_BUFFER, st->inst_vbo[k]);
+    for (GLuint a = 1; a <= 7; a++) {
+        size_t off = a <= 3 ? offsetof(rd_inst, box) + (a - 1) * 4 * sizeof(float)
+                            : offsetof(rd_inst, p) + (a - 4) * 4 * sizeof(float);
+        gl->EnableVertexAttribArray(a);
+        gl->VertexAttribPointer(a, 4, GL_FLOAT, GL_FALSE, stride, (const void *)off);
+        gl->VertexAttribDivisor(a, 1);
+    }
+    gl->EnableVertexAttribArray(8);
+    gl->VertexAttribIPointer(8, 1, GL_INT, stride,
+                             (const void *)offsetof(rd_inst, tile));
+    gl->VertexAttribDivisor(8, 1);
+    gl->BindVertexArray(0);
+    return HT_OK;
+}
+
+static ht_status osmesa_create(int fb_w, int fb_h, void **state, char *err,
+                               size_t err_len)
+{
+    static const char *const fs_src[RD_KINDS] = {fs_sphere_src, fs_cone_src,
+                                                 fs_patch_src};
+    const int attribs[] = {OSMESA_FORMAT,       OSMESA_RGBA,
+                           OSMESA_DEPTH_BITS,   0,
+                           OSMESA_STENCIL_BITS, 0,
+                           OSMESA_ACCUM_BITS,   0,
+                           OSMESA_PROFILE,      OSMESA_CORE_PROFILE,
+                           OSMESA_CONTEXT_MAJOR_VERSION, 3,
+                           OSMESA_CONTEXT_MINOR_VERSION, 3,
+                           0};
+    ht_status s = HT_OK;
+    int current = 0;
+    rd_osmesa *st = calloc(1, sizeof *st);
+    if (!st)
+        return ht_fail(err, err_len, HT_ERR_NO_MEMORY, "out of memory for the renderer");
+    st->fb_w = fb_w;
+    st->fb_h = fb_h;
+    st->ctx = OSMesaCreateContextAttribs(attribs, NULL);
+    if (!st->ctx) {
+        s = ht_fail(err, err_len, HT_ERR_RENDER,
+                    "OSMesaCreateContextAttribs failed (an OpenGL 3.3 core context "
+                    "is needed)");
+        goto fail;
+    }
+    if (!make_current(st)) {
+        s = ht_fail(err, err_len, HT_ERR_RENDER, "OSMesaMakeCurrent failed");
+        goto fail;
+    }
+    current = 1;
+    s = load_gl(&st->gl, err, err_len);
+    if (s != HT_OK)
+        goto fail;
+    const rd_gl *gl = &st->gl;
+
+    GLint max_rb = 0, max_vp[2] = {0, 0};
+    gl->GetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &max_rb);
+    gl->GetIntegerv(GL_MAX_VIEWPORT_DIMS, max_vp);
+    if (fb_w > max_rb || fb_h > max_rb || fb_w > max_vp[0] || fb_h > max_vp[1]) {
+        s = ht_fail(err, err_len, HT_ERR_SIZE,
+                    "framebuffer %dx%d is over the OpenGL limits (renderbuffer %d, "
+                    "viewport %dx%d)",
+                    fb_w, fb_h, (int)max_rb, (int)max_vp[0], (int)max_vp[1]);
+        goto fail;
+    }
+
+    /* framebuffer: R32F camera z in mm, and a float depth buffer */
+    gl->GenFramebuffers(1, &st->fbo);
+    gl->GenRenderbuffers(1, &st->rb_color);
+    gl->GenRenderbuffers(1, &st->rb_depth);
+    gl->BindRenderbuffer(GL_RENDERBUFFER, st->rb_color);
+    gl->RenderbufferStorage(GL_RENDERBUFFER, GL_R32F, fb_w, fb_h);
+    gl->BindRenderbuffer(GL_RENDERBUFFER, st->rb_depth);
+    gl->RenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT32F, fb_w, fb_h);
+    gl->BindFramebuffer(GL_FRAMEBUFFER, st->fbo);
+    gl->FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER,
+                                st->rb_color);
+    gl->FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER,
+                                st->rb_depth);
+    GLenum fbs = gl->CheckFramebufferStatus(GL_FRAMEBUFFER);
+    if (fbs != GL_FRAMEBUFFER_COMPLETE) {
+        s = ht_fail(err, err_len, HT_ERR_RENDER,
+                    "framebuffer %dx%d R32F + DEPTH32F is incomplete (status 0x%04x)",
+                    fb_w, fb_h, (unsigned)fbs);
+        goto fail;
+    }
+    const GLenum draw_buf = GL_COLOR_ATTACHMENT0;
+    gl->DrawBuffers(1, &draw_buf);
+    gl->ReadBuffer(GL_COLOR_ATTACHMENT0);
+
+    for (int k = 0; k < RD_KINDS; k++) {
+        s = link_program(gl, fs_src[k], kind_name[k], &st->prog[k], err, err_len);
+        if (s != HT_OK)
+            goto fail;
+        st->loc_cam[k] = gl->GetUniformLocation(st->prog[k], "cam");
+        st->loc_roi[k] = gl->GetUniformLocation(st->prog[k], "roi");
+        st->loc_grid[k] = gl->GetUniformLocation(st->prog[k], "grid");
+    }
+
+    float cube[8][3];
+    for (int i = 0; i < 8; i++) {
+        cube[i][0] = (i & 1) ? 1.0f : -1.0f;
+        cube[i][1] = (i & 2) ? 1.0f : -1.0f;
+        cube[i][2] = (i & 4) ? 1.0f : -1.0f;
+    }
+    gl->GenBuffers(1, &st->cube_vbo);
+    gl->GenBuffers(1, &st->cube_ibo);
+    gl->BindBuffer(GL_ARRAY_BUFFER, st->cube_vbo);
+    gl->BufferData(GL_ARRAY_BUFFER, sizeof cube, cube, GL_STATIC_DRAW);
+    gl->BindBuffer(GL_ARRAY_BUFFER, 0);
+    for (int k = 0; k < RD_KINDS; k++)
+        setup_vao(st, k);
+    /* the element buffer binding lives in the VAOs; upload once */
+    gl->BindVertexArray(st->vao[0]);
+    gl->BufferData(GL_ELEMENT_ARRAY_BUFFER, sizeof cube_idx, cube_idx, GL_STATIC_DRAW);
+    gl->BindVertexArray(0);
+
+    /* fixed state: it lives in this context, which nothing else draws with */
+    gl->Enable(GL_DEPTH_TEST);
+    gl->DepthFunc(GL_LESS);
+    gl->Enable(GL_CULL_FACE);
+    gl->FrontFace(GL_CCW);
+    gl->CullFace(GL_BACK);
+    for (int i = 0; i < 4; i++)
+        gl->Enable(GL_CLIP_DISTANCE0 + (GLenum)i);
+    gl->Enable(GL_SCISSOR_TEST);
+    gl->Viewport(0, 0, fb_w, fb_h);
+    gl->PixelStorei(GL_PACK_ALIGNMENT, 4);
+    gl->PixelStorei(GL_PACK_SKIP_PIXELS, 0);
+    gl->PixelStorei(GL_PACK_SKIP_ROWS, 0);
+
+    s = gl_check(gl, "while setting up the renderer", err, err_len);
+    if (s != HT_OK)
+        goto fail;
+    release_current();
+    *state = st;
+    return HT_OK;
+fail:
+    if (current)
+        release_current();
+    osmesa_destroy(st);
+    return s;
+}
+
+/* ---------------------------------------------------------------------- */
+/* Render                                                                 */
+/* ---------------------------------------------------------------------- */
+
+/* Relative padding of the proxy boxes, far above float rounding of their
+ * corners: the box must contain its primitive's outline. */
+#define RD_BOX_PAD 1e-3
+
+static void set_box(float box[12], double lin[3][3], const double t[3])
+{
+    double det = lin[0][0] * (lin[1][1] * lin[2][2] - lin[1][2] * lin[2][1]) -
+                 lin[0][1] * (lin[1][0] * lin[2][2] - lin[1][2] * lin[2][0]) +
+                 lin[0][2] * (lin[1][0] * lin[2][1] - lin[1][1] * lin[2][0]);
+    /* the cube is symmetric: flipping an axis keeps the box but fixes the
+     * winding, so culling keeps the far faces */
+    double flip = det < 0 ? -1.0 : 1.0;
+    for (int i = 0; i < 3; i++) {
+        box[4 * i + 0] = (float)(flip * lin[i][0] * (1 + RD_BOX_PAD));
+        box[4 * i + 1] = (float)(lin[i][1] * (1 + RD_BOX_PAD));
+        box[4 * i + 2] = (float)(lin[i][2] * (1 + RD_BOX_PAD));
+        box[4 * i + 3] = (float)t[i];
+    }
+}
+
+static int fill_sphere(rd_inst *in, const hm_sphere *sp, int tile)
+{
+    if (!(sp->r > 0))
+        return 0;
+    double lin[3][3] = {{sp->r, 0, 0}, {0, sp->r, 0}, {0, 0, sp->r}};
+    set_box(in->box, lin, sp->c);
+    for (int i = 0; i < 3; i++)
+        in->p[i] = (float)sp->c[i];
+    in->p[3] = (float)sp->r;
+    in->tile = tile;
+    return 1;
+}
+
+static int fill_cone(rd_inst *in, const hm_cone *cn, int tile)
+{
+    double e[3], mid[3], n1[3], n2[3];
+    double len = 0;
+    for (int i = 0; i < 3; i++) {
+        e[i] = cn->b[i] - cn->a[i];
+        mid[i] = 0.5 * (cn->a[i] + cn->b[i]);
+        len += e[i] * e[i];
+    }
+    len = sqrt(len);
+    double rmax = cn->ra > cn->rb ? cn->ra : cn->rb;
+    if (!(len > 0) || !(rmax > 0))
+        return 0; /* nothing to see: the caps are spheres of their own */
+    for (int i = 0; i < 3; i++)
+        e[i] /= len;
+    /* n1: e x (the axis e is least aligned with), n2 = e x n1 */
+    int m = fabs(e[0]) <= fabs(e[1]) ? (fabs(e[0]) <= fabs(e[2]) ? 0 : 2)
+                                     : (fabs(e[1]) <= fabs(e[2]) ? 1 : 2);
+    double ax[3] = {0, 0, 0};
+    ax[m] = 1;
+    n1[0] = e[1] * ax[2] - e[2] * ax[1];
+    n1[1] = e[2] * ax[0] - e[0] * ax[2];
+    n1[2] = e[0] * ax[1] - e[1] * ax[0];
+    double n1l = sqrt(n1[0] * n1[0] + n1[1] * n1[1] + n1[2] * n1[2]);
+    for (int i = 0; i < 3; i++)
+        n1[i] /= n1l;
+    n2[0] = e[1] * n1[2] - e[2] * n1[1];
+    n2[1] = e[2] * n1[0] - e[0] * n1[2];
+    n2[2] = e[0] * n1[1] - e[1] * n1[0];
+    double lin[3][3];
+    for (int i = 0; i < 3; i++) {
+        lin[i][0] = 0.5 * len * e[i];
+        lin[i][1] = rmax * n1[i];
+        lin[i][2] = rmax * n2[i];
+    }
+    set_box(in->box, lin, mid);
+    for (int i = 0; i < 3; i++) {
+        in->p[i] = (float)cn->a[i];
+        in->p[4 + i] = (float)e[i];
+        in->p[8 + i] = (float)mid[i];
+    }
+    in->p[3] = (float)cn->ra;
+    in->p[7] = (float)len;
+    in->p[11] = (float)((cn->rb - cn->ra) / len);
+    in->tile = tile;
+    return 1;
+}
+
+static int fill_patch(rd_inst *in, const hm_patch *pt, int tile)
+{
+    double ylo = pt->ylo < -1 ? -1 : pt->ylo, yhi = pt->yhi > 1 ? 1 : pt->yhi;
+    if (!(ylo <= yhi))
+        return 0;
+    const double(*m)[4] = pt->m;
+    double det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
+                 m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+                 m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+    double scale = 0;
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            scale = fmax(scale, fabs(m[i][j]));
+    if (!(fabs(det) > 1e-12 * scale * scale * scale))
+        return 0; /* flat: no area to see */
+    double inv[3][3];
+    inv[0][0] = (m[1][1] * m[2][2] - m[1][2] * m[2][1]) / det;
+    inv[0][1] = (m[0][2] * m[2][1] - m[0][1] * m[2][2]) / det;
+    inv[0][2] = (m[0][1] * m[1][2] - m[0][2] * m[1][1]) / det;
+    inv[1][0] = (m[1][2] * m[2][0] - m[1][0] * m[2][2]) / det;
+    inv[1][1] = (m[0][0] * m[2][2] - m[0][2] * m[2][0]) / det;
+    inv[1][2] = (m[0][2] * m[1][0] - m[0][0] * m[1][2]) / det;
+    inv[2][0] = (m[1][0] * m[2][1] - m[1][1] * m[2][0]) / det;
+    inv[2][1] = (m[0][1] * m[2][0] - m[0][0] * m[2][1]) / det;
+    inv[2][2] = (m[0][0] * m[1][1] - m[0][1] * m[1][0]) / det;
+    /* box: s in [-1,1] x [ylo,yhi] x [-1,1], padded in y as well */
+    double ymid = 0.5 * (ylo + yhi), yhalf = 0.5 * (yhi - ylo) + RD_BOX_PAD;
+    double lin[3][3], t[3];
+    for (int i = 0; i < 3; i++) {
+        lin[i][0] = m[i][0];
+        lin[i][1] = m[i][1] * yhalf;
+        lin[i][2] = m[i][2];
+        t[i] = m[i][3] + m[i][1] * ymid;
+    }
+    set_box(in->box, lin, t);
+    for (int i = 0; i < 3; i++) {
+        in->p[i] = (float)m[i][3];
+        for (int j = 0; j < 3; j++)
+            in->p[4 * (i + 1) + j] = (float)inv[i][j];
+    }
+    in->p[3] = (float)pt->ylo;
+    in->p[7] = (float)pt->yhi;
+    in->tile = tile;
+    return 1;
+}
+
+static ht_status reserve(rd_osmesa *st, int k, size_t n, char *err, size_t err_len)
+{
+    if (n <= st->inst_cap[k])
+        return HT_OK;
+    rd_inst *p = realloc(st->inst[k], n * sizeof *p);
+    if (!p)
+        return ht_fail(err, err_len, HT_ERR_NO_MEMORY,
+                       "out of memory for %zu %s instances", n, kind_name[k]);
+    st->inst[k] = p;
+    st->inst_cap[k] = n;
+    return HT_OK;
+}
+
+static ht_status osmesa_render(void *state, const ht_camera *cam, const rd_roi *roi,
+                               const rd_layout *layout, const hm_geometry *geoms,
+                               size_t n, float *out, char *err, size_t err_len)
+{
+    rd_osmesa *st = state;
+    const rd_gl *gl = &st->gl;
+    size_t count[RD_KINDS] = {0, 0, 0};
+    ht_status s = HT_OK;
+
+    s = reserve(st, RD_SPHERE, n * HM_MAX_SPHERES, err, err_len);
+    if (s == HT_OK)
+        s = reserve(st, RD_CONE, n * HM_MAX_CONES, err, err_len);
+    if (s == HT_OK)
+        s = reserve(st, RD_PATCH, n * HM_MAX_PATCHES, err, err_len);
+    if (s != HT_OK)
+        return s;
+    for (size_t g = 0; g < n; g++) {
+        const hm_geometry *geo = &geoms[g];
+        int tile = (int)g;
+        for (int i = 0; i < geo->n_spheres; i++)
+            count[RD_SPHERE] +=
+                (size_t)fill_sphere(&st->inst[RD_SPHERE][count[RD_SPHERE]],
+                                    &geo->spheres[i], tile);
+        for (int i = 0; i < geo->n_cones; i++)
+            count[RD_CONE] += (size_t)fill_cone(&st->inst[RD_CONE][count[RD_CONE]],
+                                                &geo->cones[i], tile);
+        for (int i = 0; i < geo->n_patches; i++)
+            count[RD_PATCH] +=
+                (size_t)fill_patch(&st->inst[RD_PATCH][count[RD_PATCH]],
+                                   &geo->patches[i], tile);
+    }
+
+    if (!make_current(st))
+        return ht_fail(err, err_len, HT_ERR_RENDER, "OSMesaMakeCurrent failed");
+    gl->GetError(); /* start clean */
+    const int grid_w = layout->pitch, grid_h = layout->rows * roi->h;
+    gl->BindFramebuffer(GL_FRAMEBUFFER, st->fbo);
+    /* clear only what is read back */
+    gl->Scissor(0, 0, grid_w, grid_h);
+    const GLfloat zero[4] = {0, 0, 0, 0}, one = 1.0f;
+    gl->ClearBufferfv(GL_COLOR, 0, zero);
+    gl->ClearBufferfv(GL_DEPTH, 0, &one);
+
+    for (int k = 0; k < RD_KINDS; k++) {
+        if (count[k] == 0)
+            continue;
+        gl->UseProgram(st->prog[k]);
+        gl->Uniform4f(st->loc_cam[k], (GLfloat)cam->fx, (GLfloat)cam->fy,
+                      (GLfloat)cam->cx, (GLfloat)cam->cy);
+        gl->Uniform4i(st->loc_roi[k], roi->u0, roi->v0, roi->w, roi->h);
+        gl->Uniform3i(st->loc_grid[k], layout->cols, st->fb_w, st->fb_h);
+        gl->BindVertexArray(st->vao[k]);
+        gl->BindBuffer(GL_ARRAY_BUFFER, st->inst_vbo[k]);
+        gl->BufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(count[k] * sizeof(rd_inst)),
+                       st->inst[k], GL_STREAM_DRAW);
+        gl->DrawElementsInstanced(GL_TRIANGLES, 36, GL_UNSIGNED_BYTE, NULL,
+                                  (GLsizei)count[k]);
+    }
+    gl->BindVertexArray(0);
+
+    gl->PixelStorei(GL_PACK_ROW_LENGTH, layout->pitch);
+    gl->ReadPixels(0, 0, grid_w, grid_h, GL_RED, GL_FLOAT, out);
+    s = gl_check(gl, "while rendering", err, err_len);
+    release_current();
+    return s;
+}
+
+const rd_backend rd_backend_osmesa = {
+    .name = "osmesa",
+    .create = osmesa_create,
+    .destroy = osmesa_destroy,
+    .render = osmesa_render,
+};

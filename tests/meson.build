@@ -6,6 +6,8 @@ endif
 # Unit tests: name -> [source, module dependency]. White-box tests link the
 # module they test; black-box tests link libhandtrack like a user.
 unit_tests = {
+  'test_render': ['test_render.c', [render_dep, thread_dep]],
+  'test_api': ['test_api.c', handtrack_dep],
   'test_hand_model': ['test_hand_model.c', model_dep],
 }
 
@@ -13,3 +15,21 @@ foreach name, t : unit_tests
   exe = executable(name, t[0], dependencies: [t[1], cmocka_dep], include_directories: inc)
   test(name, exe, suite: 'unit', timeout: 300)
 endforeach
+
+# The public header as C++ (lead).
+if add_languages('cpp', required: false, native: false)
+  test('test_header_cxx',
+    executable('test_header_cxx', 'test_header_cxx.cpp', dependencies: handtrack_dep,
+               override_options: ['cpp_std=c++17']),
+    suite: 'unit')
+endif
+
+# Only the API leaves the shared library (lead; tests/handtrack.sym).
+test('symbols_check', python3,
+  args: [files('symbols_check.py'), libhandtrack.get_shared_lib(), files('handtrack.sym')],
+  suite: 'unit')
+
+# A user's program, built against the installed header and pkg-config only.
+test('external_client', find_program('bash'),
+  args: [files('external_client.sh'), meson.project_build_root(), meson.current_source_dir()],
+  suite: 'unit', timeout: 120, is_parallel: false)

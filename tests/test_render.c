@@ -1,0 +1,904 @@
+/* Renderer tests: depth and silhouettes against ray intersections computed
+ * here in double precision (an independent oracle), batches against single
+ * renders, and misuse. */
+#include <math.h>
+#include <pthread.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "hand_model.h"
+#include "render.h"
+#include "util.h"
+
+/* Depth tolerance, relative to camera z: float ray casting is far better. */
+#define DEPTH_REL_TOL 1e-5
+/* A pixel may differ in coverage only where its ray passes within this
+ * relative distance of the surface's outline (radius, length, cut plane). */
+#define GRAZE_REL 1e-3
+
+#define FB_W 1024
+#define FB_H 1024
+
+/* ---------------------------------------------------------------------- */
+/* Oracle: ray (d = ((u - cx) / fx, (v - cy) / fy, 1), t = camera z)      */
+/* ---------------------------------------------------------------------- */
+
+static double dot3(const double a[3], const double b[3])
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+/* Smallest t > 0 among the roots of A t^2 + 2 B t + C for which ok(t). */
+typedef int (*root_ok)(double t, const void *ctx);
+
+static int first_root(double A, double B, double C, root_ok ok, const void *ctx,
+                      double *t)
+{
+    double r[2];
+    if (fabs(A) < 1e-14) {
+        if (B == 0)
+            return 0;
+        r[0] = r[1] = -C / (2 * B);
+    } else {
+        double disc = B * B - A * C;
+        if (disc < 0)
+            return 0;
+        double sq = sqrt(disc);
+        r[0] = (-B - sq) / A;
+        r[1] = (-B + sq) / A;
+        if (r[0] > r[1]) {
+            double x = r[0];
+            r[0] = r[1];
+            r[1] = x;
+        }
+    }
+    for (int i = 0; i < 2; i++)
+        if (r[i] > 0 && ok(r[i], ctx)) {
+            *t = r[i];
+            return 1;
+        }
+    return 0;
+}
+
+static int always(double t, const void *ctx)
+{
+    (void)t;
+    (void)ctx;
+    return 1;
+}
+
+static int sphere_ray(const double d[3], const double c[3], double r, double *t)
+{
+    return first_root(dot3(d, d), -dot3(d, c), dot3(c, c) - r * r, always, NULL, t);
+}
+
+typedef struct cone_ctx {
+    double oe, de, len;
+} cone_ctx;
+
+static int cone_s_ok(double t, const void *ctx)
+{
+    const cone_ctx *c = ctx;
+    double s = c->oe + t * c->de;
+    return s >= 0 && s <= c->len;
+}
+
+/* Cone side from a (ra) to b (rb), solved in camera coordinates. */
+static int cone_ray(const double d[3], const double a[3], const double b[3], double ra,
+                    double rb, double *t)
+{
+    double e[3], o[3];
+    for (int i = 0; i < 3; i++) {
+        e[i] = b[i] - a[i];
+        o[i] = -a[i];
+    }
+    double len = sqrt(dot3(e, e));
+    for (int i = 0; i < 3; i++)
+        e[i] /= len;
+    double k = (rb - ra) / len;
+    cone_ctx cc = {dot3(o, e), dot3(d, e), len};
+    double rr = ra + k * cc.oe;
+    double A = dot3(d, d) - cc.de * cc.de - k * k * cc.de * cc.de;
+    double B = dot3(o, d) - cc.oe * cc.de - k * cc.de * rr;
+    double C = dot3(o, o) - cc.oe * cc.oe - rr * rr;
+    return first_root(A, B, C, cone_s_ok, &cc, t);
+}
+
+typedef struct patch_ctx {
+    double osy, dsy, ylo, yhi;
+} patch_ctx;
+
+static int patch_y_ok(double t, const void *ctx)
+{
+    const patch_ctx *p = ctx;
+    double sy = p->osy + t * p->dsy;
+    return sy >= p->ylo && sy <= p->yhi;
+}
+
+static void inverse3(const double m[3][4], double inv[3][3])
+{
+    /* Gauss-Jordan with partial pivoting on [M | I] */
+    double a[3][6];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 6; j++)
+            a[i][j] = j < 3 ? m[i][j] : (j - 3 == i);
+    for (int c = 0; c < 3; c++) {
+        int p = c;
+        for (int i = c + 1; i < 3; i++)
+            if (fabs(a[i][c]) > fabs(a[p][c]))
+                p = i;
+        for (int j = 0; j < 6; j++) {
+            double x = a[c][j];
+            a[c][j] = a[p][j];
+            a[p][j] = x;
+        }
+        double piv = a[c][c];
+        for (int j = 0; j < 6; j++)
+            a[c][j] /= piv;
+        for (int i = 0; i < 3; i++)
+            if (i != c) {
+                double f = a[i][c];
+                for (int j = 0; j < 6; j++)
+                    a[i][j] -= f * a[c][j];
+            }
+    }
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            inv[i][j] = a[i][j + 3];
+}
+
+/* Ellipsoid patch m * (s, 1), |s| = radius, ylo <= s_y <= yhi. */
+static int patch_ray(const double d[3], const hm_patch *p, double radius, double ylo,
+                     double yhi, double *t)
+{
+    double inv[3][3], os[3] = {0, 0, 0}, ds[3] = {0, 0, 0};
+    inverse3(p->m, inv);
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            os[i] -= inv[i][j] * p->m[j][3];
+            ds[i] += inv[i][j] * d[j];
+        }
+    patch_ctx pc = {os[1], ds[1], ylo, yhi};
+    return first_root(dot3(ds, ds), dot3(os, ds), dot3(os, os) - radius * radius,
+                      patch_y_ok, &pc, t);
+}
+
+/* Nearest hit of the ray with the geometry; *ambiguous when some primitive's
+ * coverage changes between shrinking and growing it by GRAZE_REL. */
+static int geometry_ray(const hm_geometry *g, const double d[3], double *z,
+                        int *ambiguous)
+{
+    int hit = 0;
+    double best = INFINITY, t;
+    *ambiguous = 0;
+    for (int i = 0; i < g->n_spheres; i++) {
+        const hm_sphere *s = &g->spheres[i];
+        if (sphere_ray(d, s->c, s->r, &t) && t < best) {
+            best = t;
+            hit = 1;
+        }
+        double tt;
+        if (sphere_ray(d, s->c, s->r * (1 + GRAZE_REL), &tt) !=
+            sphere_ray(d, s->c, s->r * (1 - GRAZE_REL), &tt))
+            *ambiguous = 1;
+    }
+    for (int i = 0; i < g->n_cones; i++) {
+        const hm_cone *c = &g->cones[i];
+        if (cone_ray(d, c->a, c->b, c->ra, c->rb, &t) && t < best) {
+            best = t;
+            hit = 1;
+        }
+        double ag[3], bg[3], as[3], bs[3], tt;
+        for (int k = 0; k < 3; k++) {
+            double e = GRAZE_REL * (c->b[k] - c->a[k]);
+            ag[k] = c->a[k] - e;
+            bg[k] = c->b[k] + e;
+            as[k] = c->a[k] + e;
+            bs[k] = c->b[k] - e;
+        }
+        if (cone_ray(d, ag, bg, c->ra * (1 + GRAZE_REL), c->rb * (1 + GRAZE_REL), &tt) !=
+            cone_ray(d, as, bs, c->ra * (1 - GRAZE_REL), c->rb * (1 - GRAZE_REL), &tt))
+            *ambiguous = 1;
+    }
+    for (int i = 0; i < g->n_patches; i++) {
+        const hm_patch *p = &g->patches[i];
+        if (patch_ray(d, p, 1.0, p->ylo, p->yhi, &t) && t < best) {
+            best = t;
+            hit = 1;
+        }
+        double tt;
+        if (patch_ray(d, p, 1 + GRAZE_REL, p->ylo - GRAZE_REL, p->yhi + GRAZE_REL, &tt) !=
+            patch_ray(d, p, 1 - GRAZE_REL, p->ylo + GRAZE_REL, p->yhi - GRAZE_REL, &tt))
+            *ambiguous = 1;
+    }
+    *z = hit ? best : 0;
+    return hit;
+}
+
+/* ---------------------------------------------------------------------- */
+/* Fixtures and helpers                                                   */
+/* ---------------------------------------------------------------------- */
+
+static int setup(void **state)
+{
+    rd_renderer *r = NULL;
+    char err[512] = "";
+    ht_status s = rd_create(NULL, FB_W, FB_H, &r, err, sizeof err);
+    if (s != HT_OK) {
+        print_error("rd_create: %s\n", err);
+        return -1;
+    }
+    *state = r;
+    return 0;
+}
+
+static int teardown(void **state)
+{
+    rd_destroy(*state);
+    return 0;
+}
+
+static ht_camera off_centre_camera(void)
+{
+    ht_camera cam = {320, 240, 301.5, 296.25, 171.3, 109.8};
+    return cam;
+}
+
+static ht_camera default_camera(void)
+{
+    ht_camera cam;
+    ht_camera_default(&cam);
+    return cam;
+}
+
+/* Renders n geometries; returns the 128-byte aligned output. */
+static float *render(rd_renderer *r, const ht_camera *cam, const rd_roi *roi,
+                     const hm_geometry *g, size_t n, rd_layout *layout)
+{
+    char err[1024] = "";
+    assert_int_equal(HT_OK, rd_layout_for(r, roi, n, layout, err, sizeof err));
+    float *out = ht_aligned_alloc(128, layout->floats * sizeof(float));
+    assert_non_null(out);
+    /* garbage, so that anything not written shows */
+    for (size_t i = 0; i < layout->floats; i++)
+        out[i] = -12345.0f;
+    ht_status s = rd_render(r, cam, roi, g, n, out, err, sizeof err);
+    if (s != HT_OK)
+        print_error("rd_render: %s\n", err);
+    assert_int_equal(HT_OK, s);
+    return out;
+}
+
+static float tile_px(const float *out, const rd_layout *l, const rd_roi *roi, size_t k,
+                     int x, int y)
+{
+    size_t col = k % (size_t)l->cols, row = k / (size_t)l->cols;
+    return out[(row * (size_t)roi->h + (size_t)y) * (size_t)l->pitch +
+               col * (size_t)roi->w + (size_t)x];
+}
+
+typedef struct cmp_stats {
+    int covered, ambiguous, coverage_mismatch;
+    double max_rel_err;
+} cmp_stats;
+
+/* Compares tile k against the oracle over the ROI. */
+static cmp_stats compare_tile(const float *out, const rd_layout *l, const ht_camera *cam,
+                              const rd_roi *roi, size_t k, const hm_geometry *g)
+{
+    cmp_stats st = {0, 0, 0, 0};
+    for (int y = 0; y < roi->h; y++)
+        for (int x = 0; x < roi->w; x++) {
+            double u = roi->u0 + x, v = roi->v0 + y;
+            double d[3] = {(u - cam->cx) / cam->fx, (v - cam->cy) / cam->fy, 1.0};
+            double z;
+            int amb;
+            int hit = geometry_ray(g, d, &z, &amb);
+            float got = tile_px(out, l, roi, k, x, y);
+            st.covered += hit;
+            if (amb) {
+                st.ambiguous++;
+                continue;
+            }
+            if (hit != (got != 0.0f)) {
+                if (st.coverage_mismatch < 5)
+                    print_message("pixel (%g, %g): oracle %s z=%g, rendered %g\n", u, v,
+                                  hit ? "hit" : "miss", z, (double)got);
+                st.coverage_mismatch++;
+                continue;
+            }
+            if (hit) {
+                double rel = fabs((double)got - z) / z;
+                if (rel > st.max_rel_err)
+                    st.max_rel_err = rel;
+            }
+        }
+    return st;
+}
+
+static void expect_exact(rd_renderer *r, const ht_camera *cam, const rd_roi *roi,
+                         const hm_geometry *g, int min_covered)
+{
+    rd_layout l;
+    float *out = render(r, cam, roi, g, 1, &l);
+    cmp_stats st = compare_tile(out, &l, cam, roi, 0, g);
+    print_message("covered %d, ambiguous %d, mismatches %d, max rel depth err %.3g\n",
+                  st.covered, st.ambiguous, st.coverage_mismatch, st.max_rel_err);
+    assert_true(st.covered >= min_covered);
+    /* ambiguity is a thin band along the outline, never the bulk */
+    assert_true(st.ambiguous * 20 < st.covered);
+    assert_int_equal(0, st.coverage_mismatch);
+    assert_true(st.max_rel_err <= DEPTH_REL_TOL);
+    ht_aligned_free(out);
+}
+
+static void add_sphere(hm_geometry *g, double x, double y, double z, double r)
+{
+    hm_sphere *s = &g->spheres[g->n_spheres++];
+    s->c[0] = x;
+    s->c[1] = y;
+    s->c[2] = z;
+    s->r = r;
+}
+
+static void add_cone(hm_geometry *g, const double a[3], double ra, const double b[3],
+                     double rb)
+{
+    hm_cone *c = &g->cones[g->n_cones++];
+    memcpy(c->a, a, sizeof c->a);
+    memcpy(c->b, b, sizeof c->b);
+    c->ra = ra;
+    c->rb = rb;
+}
+
+/* A palm after the hand model's description: a truncated ellipsoid with
+ * semi-axes (ax, ay, az), |s_y| <= tcut, closed by two half-ellipsoid caps
+ * of height cap_h, all rotated by rot about the centre. */
+static void add_palm(hm_geometry *g, const double centre[3], double rot[3][3],
+                     double ax, double ay, double az, double tcut, double cap_h)
+{
+    double ring = sqrt(1 - tcut * tcut);
+    double semi[3][3] = {{ax, ay, az}, {ax * ring, cap_h, az * ring},
+                         {ax * ring, cap_h, az * ring}};
+    double off[3] = {0, ay * tcut, -ay * tcut};
+    double ylo[3] = {-tcut, 0, -1}, yhi[3] = {tcut, 1, 0};
+    for (int p = 0; p < 3; p++) {
+        hm_patch *pt = &g->patches[g->n_patches++];
+        for (int i = 0; i < 3; i++) {
+            for (int j = 0; j < 3; j++)
+                pt->m[i][j] = rot[i][j] * semi[p][j];
+            pt->m[i][3] = centre[i] + rot[i][1] * off[p];
+        }
+        pt->ylo = ylo[p];
+        pt->yhi = yhi[p];
+    }
+}
+
+static void rotation(double ax, double ay, double az, double r[3][3])
+{
+    double cx = cos(ax), sx = sin(ax), cy = cos(ay), sy = sin(ay), cz = cos(az),
+           sz = sin(az);
+    /* Rz * Ry * Rx */
+    double m[3][3] = {{cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx},
+                      {sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx},
+                      {-sy, cy * sx, cy * cx}};
+    memcpy(r, m, sizeof m);
+}
+
+static const rd_roi full_roi = {0, 0, 320, 240};
+
+/* ---------------------------------------------------------------------- */
+/* Exact depth and silhouettes                                            */
+/* ---------------------------------------------------------------------- */
+
+static void test_sphere_depth_is_exact_ray_intersection(void **state)
+{
+    hm_geometry g = {0};
+    add_sphere(&g, 12.5, -8.25, 450, 35);
+    ht_camera cam = default_camera();
+    expect_exact(*state, &cam, &full_roi, &g, 1400);
+}
+
+static void test_sphere_silhouette_lands_where_pinhole_says_with_offset_roi(void **state)
+{
+    hm_geometry g = {0};
+    /* near the ROI's corner, partly cut by it */
+    add_sphere(&g, -90, -64, 380, 22);
+    ht_camera cam = off_centre_camera();
+    rd_roi roi = {97, 41, 130, 110};
+    expect_exact(*state, &cam, &roi, &g, 500);
+    /* the covered box must be where the projection puts it: the centre's
+     * column +- the projected radius, by direct pixel search */
+    rd_layout l;
+    float *out = render(*state, &cam, &roi, &g, 1, &l);
+    int umin = 1 << 30, umax = -1, vmin = 1 << 30, vmax = -1;
+    for (int y = 0; y < roi.h; y++)
+        for (int x = 0; x < roi.w; x++)
+            if (tile_px(out, &l, &roi, 0, x, y) != 0.0f) {
+                int u = roi.u0 + x, v = roi.v0 + y;
+                umin = u < umin ? u : umin;
+                umax = u > umax ? u : umax;
+                vmin = v < vmin ? v : vmin;
+                vmax = v > vmax ? v : vmax;
+            }
+    /* The leftmost and topmost outline tangents of a sphere seen by a
+     * pinhole: u = cx + fx * tan(atan2(X, Z) -/+ asin(r / sqrt(X^2 + Z^2))). */
+    const hm_sphere *s = &g.spheres[0];
+    double hx = sqrt(s->c[0] * s->c[0] + s->c[2] * s->c[2]);
+    double hy = sqrt(s->c[1] * s->c[1] + s->c[2] * s->c[2]);
+    double ul = cam.cx + cam.fx * tan(atan2(s->c[0], s->c[2]) - asin(s->r / hx));
+    double ur = cam.cx + cam.fx * tan(atan2(s->c[0], s->c[2]) + asin(s->r / hx));
+    double vt = cam.cy + cam.fy * tan(atan2(s->c[1], s->c[2]) - asin(s->r / hy));
+    double vb = cam.cy + cam.fy * tan(atan2(s->c[1], s->c[2]) + asin(s->r / hy));
+    print_message("u %d..%d (pinhole %.3f..%.3f), v %d..%d (pinhole %.3f..%.3f)\n", umin,
+                  umax, ul, ur, vmin, vmax, vt, vb);
+    int eu = (int)ceil(ul), eu2 = (int)floor(ur), ev = (int)ceil(vt), ev2 = (int)floor(vb);
+    assert_int_equal(eu < roi.u0 ? roi.u0 : eu, umin);
+    assert_int_equal(eu2, umax);
+    assert_int_equal(ev < roi.v0 ? roi.v0 : ev, vmin);
+    assert_int_equal(ev2, vmax);
+    ht_aligned_free(out);
+}
+
+static void test_cone_depth_is_exact_ray_intersection(void **state)
+{
+    hm_geometry g = {0};
+    const double a[3] = {-30, 20, 480}, b[3] = {25, -15, 520};
+    add_cone(&g, a, 12, b, 7);
+    ht_camera cam = off_centre_camera();
+    expect_exact(*state, &cam, &full_roi, &g, 450);
+}
+
+static void test_cone_seen_along_its_axis_shows_its_inside(void **state)
+{
+    /* open at both ends: through the wide end the ray sees the inner side */
+    hm_geometry g = {0};
+    const double a[3] = {5, 3, 400}, b[3] = {12, 8, 470};
+    add_cone(&g, a, 18, b, 6);
+    ht_camera cam = default_camera();
+    expect_exact(*state, &cam, &full_roi, &g, 420);
+}
+
+static void test_palm_patches_depth_is_exact_ray_intersection(void **state)
+{
+    hm_geometry g = {0};
+    double rot[3][3], centre[3] = {-10, 15, 430};
+    rotation(0.5, -0.3, 0.4, rot);
+    add_palm(&g, centre, rot, 42, 48, 14, 0.55, 22);
+    ht_camera cam = off_centre_camera();
+    expect_exact(*state, &cam, &full_roi, &g, 2400);
+}
+
+static void test_truncated_ellipsoid_alone_is_exact(void **state)
+{
+    /* only the middle patch: the cut ends are open */
+    hm_geometry g = {0};
+    double rot[3][3], centre[3] = {20, -5, 400};
+    rotation(1.1, 0.2, -0.6, rot);
+    add_palm(&g, centre, rot, 40, 50, 15, 0.6, 20);
+    g.n_patches = 1;
+    ht_camera cam = default_camera();
+    expect_exact(*state, &cam, &full_roi, &g, 1400);
+}
+
+static void test_nearest_surface_wins_where_primitives_overlap(void **state)
+{
+    hm_geometry g = {0};
+    add_sphere(&g, 0, 0, 500, 40);
+    add_sphere(&g, 20, 10, 460, 25);  /* in front of the first */
+    add_sphere(&g, -30, -10, 560, 30); /* behind, partly */
+    const double a[3] = {-60, 30, 470}, b[3] = {60, 20, 520};
+    add_cone(&g, a, 10, b, 14);        /* through the spheres */
+    double rot[3][3], centre[3] = {10, -35, 490};
+    rotation(0.2, 0.1, 0.0, rot);
+    add_palm(&g, centre, rot, 30, 25, 12, 0.5, 12);
+    ht_camera cam = default_camera();
+    expect_exact(*state, &cam, &full_roi, &g, 2600);
+}
+
+/* ---------------------------------------------------------------------- */
+/* Batches and crops                                                      */
+/* ---------------------------------------------------------------------- */
+
+static void make_batch(hm_geometry *g, size_t n)
+{
+    memset(g, 0, n * sizeof *g);
+    for (size_t i = 0; i < n; i++) {
+        double f = (double)i;
+        /* wander over and across the ROI's edges, so tiles must cut */
+        add_sphere(&g[i], -40 + 13 * f, -30 + 7 * f, 420 + 9 * f, 18 + f);
+        const double a[3] = {-50 + 4 * f, 10 - 3 * f, 450}, b[3] = {30, -20 + 5 * f, 480};
+        add_cone(&g[i], a, 9, b, 6 + 0.5 * f);
+        if (i % 2 == 0) {
+            double rot[3][3], centre[3] = {10 - 6 * f, 20, 440 + 4 * f};
+            rotation(0.3 * f, 0.2, -0.1 * f, rot);
+            add_palm(&g[i], centre, rot, 35, 40, 12, 0.5, 15);
+        }
+    }
+}
+
+static void test_batch_tiles_equal_single_renders_bit_for_bit(void **state)
+{
+    enum { N = 11 };
+    hm_geometry g[N];
+    make_batch(g, N);
+    ht_camera cam = off_centre_camera();
+    rd_roi roi = {70, 35, 150, 130};
+    rd_layout lb;
+    float *batch = render(*state, &cam, &roi, g, N, &lb);
+    assert_true(lb.rows > 1); /* the grid wraps: rows and columns both tested */
+    int covered = 0;
+    for (size_t k = 0; k < N; k++) {
+        rd_layout l1;
+        float *one = render(*state, &cam, &roi, &g[k], 1, &l1);
+        for (int y = 0; y < roi.h; y++)
+            for (int x = 0; x < roi.w; x++) {
+                float a = tile_px(batch, &lb, &roi, k, x, y);
+                float b = tile_px(one, &l1, &roi, 0, x, y);
+                if (memcmp(&a, &b, sizeof a) != 0)
+                    fail_msg("tile %zu pixel (%d, %d): batch %.9g, alone %.9g", k, x, y,
+                             (double)a, (double)b);
+                covered += b != 0.0f;
+            }
+        ht_aligned_free(one);
+    }
+    assert_true(covered > N * 500);
+    /* tiles past n in the last row are cleared */
+    for (size_t k = N; k < (size_t)(lb.cols * lb.rows); k++)
+        for (int y = 0; y < roi.h; y++)
+            for (int x = 0; x < roi.w; x++)
+                assert_true(tile_px(batch, &lb, &roi, k, x, y) == 0.0f);
+    ht_aligned_free(batch);
+}
+
+static void test_roi_crop_of_full_frame_equals_cropped_render(void **state)
+{
+    enum { N = 3 };
+    hm_geometry g[N];
+    make_batch(g, N);
+    ht_camera cam = off_centre_camera();
+    rd_roi roi = {101, 57, 121, 139};
+    for (size_t k = 0; k < N; k++) {
+        rd_layout lf, lc;
+        float *full = render(*state, &cam, &full_roi, &g[k], 1, &lf);
+        float *crop = render(*state, &cam, &roi, &g[k], 1, &lc);
+        for (int y = 0; y < roi.h; y++)
+            for (int x = 0; x < roi.w; x++) {
+                float a = tile_px(full, &lf, &full_roi, 0, roi.u0 + x, roi.v0 + y);
+                float b = tile_px(crop, &lc, &roi, 0, x, y);
+                if (memcmp(&a, &b, sizeof a) != 0)
+                    fail_msg("pose %zu pixel (%d, %d): full frame %.9g, crop %.9g", k,
+                             roi.u0 + x, roi.v0 + y, (double)a, (double)b);
+            }
+        ht_aligned_free(full);
+        ht_aligned_free(crop);
+    }
+}
+
+static void test_every_tile_of_a_batch_matches_the_oracle(void **state)
+{
+    enum { N = 6 };
+    hm_geometry g[N];
+    make_batch(g, N);
+    ht_camera cam = default_camera();
+    rd_roi roi = {60, 30, 170, 150};
+    rd_layout l;
+    float *out = render(*state, &cam, &roi, g, N, &l);
+    for (size_t k = 0; k < N; k++) {
+        cmp_stats st = compare_tile(out, &l, &cam, &roi, k, &g[k]);
+        assert_true(st.covered > 500);
+        assert_int_equal(0, st.coverage_mismatch);
+        assert_true(st.max_rel_err <= DEPTH_REL_TOL);
+    }
+    ht_aligned_free(out);
+}
+
+/* ---------------------------------------------------------------------- */
+/* Real hand geometry                                                     */
+/* ---------------------------------------------------------------------- */
+
+static void check_hand(rd_renderer *r, const ht_pose *pose)
+{
+    ht_hand_shape shape;
+    hm_geometry g;
+    ht_hand_shape_default(&shape);
+    assert_int_equal(HT_OK, hm_geometry_of(&shape, pose, &g));
+    ht_camera cam = default_camera();
+    rd_layout l;
+    float *out = render(r, &cam, &full_roi, &g, 1, &l);
+
+    /* every pixel against the oracle: the silhouette is the pinhole's */
+    cmp_stats st = compare_tile(out, &l, &cam, &full_roi, 0, &g);
+    print_message("hand: covered %d, ambiguous %d, mismatches %d, max rel err %.3g\n",
+                  st.covered, st.ambiguous, st.coverage_mismatch, st.max_rel_err);
+    assert_true(st.covered > 2000);
+    assert_int_equal(0, st.coverage_mismatch);
+    assert_true(st.max_rel_err <= DEPTH_REL_TOL);
+
+    /* the covered pixels and depths lie inside the projection of the
+     * geometry's bounding box */
+    double lo[3], hi[3];
+    hm_geometry_bounds(&g, lo, hi);
+    assert_true(lo[2] > 0);
+    double ulo = INFINITY, uhi = -INFINITY, vlo = INFINITY, vhi = -INFINITY;
+    for (int c = 0; c < 8; c++) {
+        double X = (c & 1) ? hi[0] : lo[0], Y = (c & 2) ? hi[1] : lo[1],
+               Z = (c & 4) ? hi[2] : lo[2];
+        double u = cam.cx + cam.fx * X / Z, v = cam.cy + cam.fy * Y / Z;
+        ulo = fmin(ulo, u);
+        uhi = fmax(uhi, u);
+        vlo = fmin(vlo, v);
+        vhi = fmax(vhi, v);
+    }
+    for (int v = 0; v < cam.height; v++)
+        for (int u = 0; u < cam.width; u++) {
+            float z = tile_px(out, &l, &full_roi, 0, u, v);
+            if (z == 0.0f)
+                continue;
+            assert_true(u >= ulo && u <= uhi && v >= vlo && v <= vhi);
+            assert_true(z >= lo[2] && z <= hi[2]);
+        }
+    ht_aligned_free(out);
+}
+
+static void test_hand_pose_renders_pinhole_silhouette_inside_bounds(void **state)
+{
+    ht_pose pose;
+    ht_pose_default(&pose);
+    check_hand(*state, &pose);
+    /* turned and curled: fingers in front of the palm, nearest must win */
+    pose.p[HT_PALM_TX] = -25;
+    pose.p[HT_PALM_TY] = 10;
+    pose.p[HT_PALM_TZ] = 520;
+    pose.p[HT_PALM_RX] = 0.4;
+    pose.p[HT_PALM_RY] = -0.6;
+    pose.p[HT_PALM_RZ] = 0.3;
+    for (int f = 1; f < HT_NUM_FINGERS; f++) {
+        pose.p[HT_INDEX_MCP_FLEX + 4 * (f - 1)] = 0.3 * f;
+        pose.p[HT_INDEX_PIP_FLEX + 4 * (f - 1)] = 0.9;
+        pose.p[HT_INDEX_DIP_FLEX + 4 * (f - 1)] = 0.5;
+    }
+    pose.p[HT_THUMB_MCP_FLEX] = 0.4;
+    check_hand(*state, &pose);
+}
+
+/* ---------------------------------------------------------------------- */
+/* Threads                                                                */
+/* ---------------------------------------------------------------------- */
+
+typedef struct thread_job {
+    rd_renderer *r;
+    const hm_geometry *g;
+    size_t n;
+    const float *expect;
+    size_t floats;
+    int failures;
+} thread_job;
+
+static void *thread_main(void *arg)
+{
+    thread_job *job = arg;
+    ht_camera cam = default_camera();
+    rd_roi roi = {80, 40, 140, 150};
+    float *out = ht_aligned_alloc(128, job->floats * sizeof(float));
+    if (!out) {
+        job->failures = -1;
+        return NULL;
+    }
+    for (int it = 0; it < 20; it++) {
+        if (rd_render(job->r, &cam, &roi, job->g, job->n, out, NULL, 0) != HT_OK ||
+            memcmp(out, job->expect, job->floats * sizeof(float)) != 0)
+            job->failures++;
+    }
+    ht_aligned_free(out);
+    return NULL;
+}
+
+static void test_two_renderers_render_in_parallel_threads(void **state)
+{
+    (void)state;
+    enum { N = 8 };
+    hm_geometry g[2][N];
+    make_batch(g[0], N);
+    make_batch(g[1], N);
+    for (size_t i = 0; i < N; i++)
+        g[1][i].n_patches = 0; /* a different batch */
+    ht_camera cam = default_camera();
+    rd_roi roi = {80, 40, 140, 150};
+    thread_job job[2];
+    float *expect[2];
+    rd_renderer *r[2];
+    pthread_t th[2];
+    for (int t = 0; t < 2; t++) {
+        rd_layout l;
+        assert_int_equal(HT_OK, rd_create("osmesa", 1200, 600, &r[t], NULL, 0));
+        expect[t] = render(r[t], &cam, &roi, g[t], N, &l);
+        job[t] = (thread_job){r[t], g[t], N, expect[t], l.floats, 0};
+    }
+    for (int t = 0; t < 2; t++)
+        assert_int_equal(0, pthread_create(&th[t], NULL, thread_main, &job[t]));
+    for (int t = 0; t < 2; t++) {
+        pthread_join(th[t], NULL);
+        assert_int_equal(0, job[t].failures);
+        rd_destroy(r[t]);
+        ht_aligned_free(expect[t]);
+    }
+}
+
+/* ---------------------------------------------------------------------- */
+/* Layout and misuse                                                      */
+/* ---------------------------------------------------------------------- */
+
+static void test_layout_uses_fewest_rows_and_fits_the_framebuffer(void **state)
+{
+    rd_layout l;
+    rd_roi roi = {0, 0, 120, 140};
+    char err[256] = "";
+    /* FB 1024x1024: at most 8 columns and 7 rows of 120x140 */
+    assert_int_equal(HT_OK, rd_layout_for(*state, &roi, 56, &l, err, sizeof err));
+    assert_int_equal(8, l.cols);
+    assert_int_equal(7, l.rows);
+    assert_int_equal(960, l.pitch);
+    assert_int_equal((size_t)960 * 7 * 140, l.floats);
+    assert_int_equal(HT_OK, rd_layout_for(*state, &roi, 10, &l, err, sizeof err));
+    assert_int_equal(5, l.cols); /* 2 rows of 5, not 8 + 2 */
+    assert_int_equal(2, l.rows);
+    assert_int_equal(HT_OK, rd_layout_for(*state, &roi, 1, &l, err, sizeof err));
+    assert_int_equal(1, l.cols);
+    assert_int_equal(1, l.rows);
+    assert_int_equal((size_t)120 * 140, l.floats);
+    assert_int_equal(HT_ERR_SIZE, rd_layout_for(*state, &roi, 57, &l, err, sizeof err));
+    assert_non_null(strstr(err, "57 tiles of 120x140 do not fit the 1024x1024"));
+    rd_roi wide = {0, 0, 1025, 10};
+    assert_int_equal(HT_ERR_SIZE, rd_layout_for(*state, &wide, 1, &l, err, sizeof err));
+    rd_roi empty = {0, 0, 0, 10};
+    assert_int_equal(HT_ERR_INVALID_ARG,
+                     rd_layout_for(*state, &empty, 1, &l, err, sizeof err));
+    assert_int_equal(HT_ERR_INVALID_ARG, rd_layout_for(*state, &roi, 0, &l, err, sizeof err));
+    assert_int_equal(HT_ERR_INVALID_ARG, rd_layout_for(NULL, &roi, 1, &l, err, sizeof err));
+    assert_int_equal(HT_ERR_INVALID_ARG, rd_layout_for(*state, NULL, 1, &l, err, sizeof err));
+    assert_int_equal(HT_ERR_INVALID_ARG,
+                     rd_layout_for(*state, &roi, 1, NULL, err, sizeof err));
+    assert_non_null(strstr(err, "layout is NULL"));
+}
+
+static void test_render_rejects_misuse_with_exact_statuses(void **state)
+{
+    rd_renderer *r = *state;
+    hm_geometry g[2] = {{0}};
+    add_sphere(&g[0], 0, 0, 400, 20);
+    g[1] = g[0];
+    ht_camera cam = default_camera();
+    rd_roi roi = {10, 20, 100, 100};
+    float *out = ht_aligned_alloc(128, (size_t)FB_W * FB_H * sizeof(float));
+    char err[256] = "";
+    assert_non_null(out);
+
+    assert_int_equal(HT_ERR_INVALID_ARG, rd_render(NULL, &cam, &roi, g, 1, out, err, sizeof err));
+    assert_non_null(strstr(err, "renderer is NULL"));
+    assert_int_equal(HT_ERR_INVALID_ARG, rd_render(r, NULL, &roi, g, 1, out, err, sizeof err));
+    assert_non_null(strstr(err, "camera is NULL"));
+    assert_int_equal(HT_ERR_INVALID_ARG, rd_render(r, &cam, NULL, g, 1, out, err, sizeof err));
+    assert_non_null(strstr(err, "roi is NULL"));
+    assert_int_equal(HT_ERR_INVALID_ARG, rd_render(r, &cam, &roi, NULL, 1, out, err, sizeof err));
+    assert_non_null(strstr(err, "geometry is NULL"));
+    assert_int_equal(HT_ERR_INVALID_ARG, rd_render(r, &cam, &roi, g, 1, NULL, err, sizeof err));
+    assert_non_null(strstr(err, "output is NULL"));
+    assert_int_equal(HT_ERR_INVALID_ARG, rd_render(r, &cam, &roi, g, 0, out, err, sizeof err));
+    assert_non_null(strstr(err, "batch of 0 poses"));
+    /* works without an error buffer too */
+    assert_int_equal(HT_ERR_INVALID_ARG, rd_render(r, &cam, &roi, g, 0, out, NULL, 0));
+
+    ht_camera bad = cam;
+    bad.fx = NAN;
+    assert_int_equal(HT_ERR_INVALID_ARG, rd_render(r, &bad, &roi, g, 1, out, err, sizeof err));
+    assert_non_null(strstr(err, "focal"));
+
+    const rd_roi outside[] = {{-1, 0, 10, 10}, {0, -1, 10, 10}, {311, 0, 10, 10},
+                              {0, 231, 10, 10}, {0, 0, 321, 10}, {0, 0, 10, 0}};
+    for (size_t i = 0; i < sizeof outside / sizeof outside[0]; i++) {
+        assert_int_equal(HT_ERR_INVALID_ARG,
+                         rd_render(r, &cam, &outside[i], g, 1, out, err, sizeof err));
+        assert_non_null(strstr(err, "is not inside the 320x240 camera image"));
+    }
+    rd_roi edge = {310, 230, 10, 10}; /* touching the far corner is fine */
+    assert_int_equal(HT_OK, rd_render(r, &cam, &edge, g, 1, out, err, sizeof err));
+
+    /* 11 x 11 tiles of 100x100 do not fit 1024x1024 (10 x 10 do) */
+    hm_geometry *many = calloc(101, sizeof *many);
+    assert_non_null(many);
+    assert_int_equal(HT_OK, rd_render(r, &cam, &roi, many, 100, out, err, sizeof err));
+    assert_int_equal(HT_ERR_SIZE, rd_render(r, &cam, &roi, many, 101, out, err, sizeof err));
+    assert_non_null(strstr(err, "do not fit"));
+    free(many);
+
+    g[1].n_spheres = HM_MAX_SPHERES + 1;
+    assert_int_equal(HT_ERR_INVALID_ARG, rd_render(r, &cam, &roi, g, 2, out, err, sizeof err));
+    assert_non_null(strstr(err, "geometry 1 has 25 spheres"));
+    g[1] = g[0];
+    g[1].n_cones = -1;
+    assert_int_equal(HT_ERR_INVALID_ARG, rd_render(r, &cam, &roi, g, 2, out, err, sizeof err));
+    g[1] = g[0];
+    g[1].n_patches = HM_MAX_PATCHES + 1;
+    assert_int_equal(HT_ERR_INVALID_ARG, rd_render(r, &cam, &roi, g, 2, out, err, sizeof err));
+    g[1] = g[0];
+    g[1].spheres[0].r = INFINITY;
+    assert_int_equal(HT_ERR_INVALID_ARG, rd_render(r, &cam, &roi, g, 2, out, err, sizeof err));
+    assert_non_null(strstr(err, "geometry 1 sphere 0"));
+    ht_aligned_free(out);
+}
+
+static void test_degenerate_primitives_draw_nothing(void **state)
+{
+    hm_geometry g = {0};
+    add_sphere(&g, 0, 0, 400, 0);
+    const double a[3] = {0, 0, 400};
+    add_cone(&g, a, 10, a, 10);  /* zero length */
+    const double b[3] = {20, 0, 400};
+    add_cone(&g, a, 0, b, 0);    /* zero radii */
+    hm_patch *p = &g.patches[g.n_patches++];
+    memset(p, 0, sizeof *p);     /* flat map */
+    p->m[2][3] = 400;
+    p->ylo = -1;
+    p->yhi = 1;
+    ht_camera cam = default_camera();
+    rd_layout l;
+    float *out = render(*state, &cam, &full_roi, &g, 1, &l);
+    for (size_t i = 0; i < l.floats; i++)
+        assert_true(out[i] == 0.0f);
+    ht_aligned_free(out);
+}
+
+static void test_create_rejects_bad_arguments(void **state)
+{
+    (void)state;
+    rd_renderer *r = (rd_renderer *)&r;
+    char err[256] = "";
+    assert_int_equal(HT_ERR_INVALID_ARG, rd_create("vulkan", 64, 64, &r, err, sizeof err));
+    assert_null(r);
+    assert_non_null(strstr(err, "unknown renderer backend 'vulkan'"));
+    assert_int_equal(HT_ERR_INVALID_ARG, rd_create(NULL, 0, 64, &r, err, sizeof err));
+    assert_int_equal(HT_ERR_INVALID_ARG, rd_create(NULL, 64, -3, &r, err, sizeof err));
+    assert_int_equal(HT_ERR_INVALID_ARG, rd_create(NULL, 64, 64, NULL, err, sizeof err));
+    assert_int_equal(HT_ERR_SIZE, rd_create("osmesa", 1 << 20, 64, &r, err, sizeof err));
+    assert_non_null(strstr(err, "over the OpenGL limits"));
+    assert_null(r);
+    assert_int_equal(HT_OK, rd_create("osmesa", 64, 32, &r, err, sizeof err));
+    assert_string_equal("osmesa", rd_backend_name(r));
+    int w = 0, h = 0;
+    rd_framebuffer_size(r, &w, &h);
+    assert_int_equal(64, w);
+    assert_int_equal(32, h);
+    rd_destroy(r);
+    rd_destroy(NULL);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_sphere_depth_is_exact_ray_intersection),
+        cmocka_unit_test(test_sphere_silhouette_lands_where_pinhole_says_with_offset_roi),
+        cmocka_unit_test(test_cone_depth_is_exact_ray_intersection),
+        cmocka_unit_test(test_cone_seen_along_its_axis_shows_its_inside),
+        cmocka_unit_test(test_palm_patches_depth_is_exact_ray_intersection),
+        cmocka_unit_test(test_truncated_ellipsoid_alone_is_exact),
+        cmocka_unit_test(test_nearest_surface_wins_where_primitives_overlap),
+        cmocka_unit_test(test_batch_tiles_equal_single_renders_bit_for_bit),
+        cmocka_unit_test(test_roi_crop_of_full_frame_equals_cropped_render),
+        cmocka_unit_test(test_every_tile_of_a_batch_matches_the_oracle),
+        cmocka_unit_test(test_hand_pose_renders_pinhole_silhouette_inside_bounds),
+        cmocka_unit_test(test_two_renderers_render_in_parallel_threads),
+        cmocka_unit_test(test_layout_uses_fewest_rows_and_fits_the_framebuffer),
+        cmocka_unit_test(test_render_rejects_misuse_with_exact_statuses),
+        cmocka_unit_test(test_degenerate_primitives_draw_nothing),
+        cmocka_unit_test(test_create_rejects_bad_arguments),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}
