@@ -67,8 +67,8 @@
 /* One joint of a chain: its H-Anim name, the pose parameters that drive it
  * (-1: none) and their limits in radians. The tip is an H-Anim site.
  *
- * Limits: rounded from the active ranges of motion of the finger joints in
- * anatomy and hand-surgery texts (Kapandji, "The Physiology of the Joints",
+ * Limits: approximate figures in line with the active ranges of motion of
+ * the finger joints given in anatomy and hand-surgery texts (Kapandji, "The Physiology of the Joints",
  * vol. 1; Hume et al. 1990, J. Hand Surg. 15A, "Functional range of motion
  * of the joints of the hand") and from the constraint tables common in
  * model-based hand tracking (Lee & Kunii 1995; Lin, Wu & Huang 2000). Fingers:

@@ -65,20 +65,26 @@ void ht_hand_shape_default(ht_hand_shape *shape)
         *shape = def;
 }
 
-static ht_status check_len(double v, double scale, const char *what, char *err,
-                           size_t err_len)
+/* A length or radius: positive, finite, at most HM_MAX_MM after scaling. */
+static int len_ok(double v, double scale)
+{
+    return isfinite(v) && v > 0.0 && v * scale <= HM_MAX_MM;
+}
+
+static ht_status len_fail(double v, double scale, const char *what, char *err,
+                          size_t err_len)
 {
     if (!isfinite(v) || v <= 0.0)
         return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
                        "hand shape: %s is %g, must be a positive finite number", what,
                        v);
-    if (v * scale > HM_MAX_MM)
-        return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
-                       "hand shape: %s is %g mm after scale, over %g mm", what,
-                       v * scale, HM_MAX_MM);
-    return HT_OK;
+    return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
+                   "hand shape: %s is %g mm after scale, over %g mm", what, v * scale,
+                   HM_MAX_MM);
 }
 
+/* Called per pose by the kinematics, so the messages are only formatted on
+ * failure. */
 ht_status ht_hand_shape_check(const ht_hand_shape *shape, char *err, size_t err_len)
 {
     if (!shape)
@@ -87,11 +93,13 @@ ht_status ht_hand_shape_check(const ht_hand_shape *shape, char *err, size_t err_
     if (!isfinite(s) || s <= 0.0)
         return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
                        "hand shape: scale is %g, must be a positive finite number", s);
-    ht_status st;
-    if ((st = check_len(shape->palm_width_mm, s, "palm.width_mm", err, err_len)) ||
-        (st = check_len(shape->palm_length_mm, s, "palm.length_mm", err, err_len)) ||
-        (st = check_len(shape->palm_thickness_mm, s, "palm.thickness_mm", err, err_len)))
-        return st;
+    const double palm[3] = {shape->palm_width_mm, shape->palm_length_mm,
+                            shape->palm_thickness_mm};
+    static const char *const palm_names[3] = {"palm.width_mm", "palm.length_mm",
+                                              "palm.thickness_mm"};
+    for (int i = 0; i < 3; i++)
+        if (!len_ok(palm[i], s))
+            return len_fail(palm[i], s, palm_names[i], err, err_len);
     char what[64];
     for (int f = 0; f < HT_NUM_FINGERS; f++) {
         for (int i = 0; i < 3; i++) {
@@ -103,14 +111,18 @@ ht_status ht_hand_shape_check(const ht_hand_shape *shape, char *err, size_t err_
                                finger_keys[f], i, v, HM_MAX_MM);
         }
         for (int i = 0; i < 3; i++) {
-            snprintf(what, sizeof what, "fingers.%s.lengths_mm[%d]", finger_keys[f], i);
-            if ((st = check_len(shape->finger_length_mm[f][i], s, what, err, err_len)))
-                return st;
+            double v = shape->finger_length_mm[f][i];
+            if (!len_ok(v, s)) {
+                snprintf(what, sizeof what, "fingers.%s.lengths_mm[%d]", finger_keys[f], i);
+                return len_fail(v, s, what, err, err_len);
+            }
         }
         for (int i = 0; i < 4; i++) {
-            snprintf(what, sizeof what, "fingers.%s.radii_mm[%d]", finger_keys[f], i);
-            if ((st = check_len(shape->finger_radius_mm[f][i], s, what, err, err_len)))
-                return st;
+            double v = shape->finger_radius_mm[f][i];
+            if (!len_ok(v, s)) {
+                snprintf(what, sizeof what, "fingers.%s.radii_mm[%d]", finger_keys[f], i);
+                return len_fail(v, s, what, err, err_len);
+            }
         }
     }
     return HT_OK;

@@ -826,6 +826,10 @@ static void test_json_bad_files_give_exact_status(void **state)
     assert_contains(err, "no_such_file.json");
     assert_contains(err, strerror(ENOENT));
 
+    /* a folder opens but does not read */
+    assert_int_equal(HT_ERR_IO, ht_hand_shape_read_json(tmpdir, &s, err, sizeof err));
+    assert_contains(err, strerror(EISDIR));
+
     assert_int_equal(HT_ERR_FORMAT, read_text("", err, sizeof err));
     assert_int_equal(HT_ERR_FORMAT, read_text("{\"scale\": 1.0,", err, sizeof err));
     assert_contains(err, "not valid JSON");
