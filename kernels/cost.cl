@@ -1,2 +1,121 @@
-/* WIP */
-__kernel void wip2(void) {}
+/* The paper's F(A, B) = (1/|B|) sum_b CV[b] (eq. 3) for a batch of poses in
+ * one launch: work-group k reads tile k of the rendered depth (render.h's
+ * tile grid), back-projects every pixel with Z > 0, looks it up in the
+ * distance volume and reduces to (sum, count) for pose k.
+ *
+ * The lookups repeat src/cost_ref.c operation for operation, in float and
+ * without contraction, so the C reference gets the same value per point;
+ * only the order of the sum differs. Keep the two in step. */
+#pragma OPENCL FP_CONTRACT OFF
+
+typedef struct {
+    float lox, loy, loz, hix, hiy, hiz, inv_voxel;
+    int nx, ny, nz, pitch;
+} vparams;
+
+/* Clamp x to the box; returns |x - q| and leaves q in voxel units from the
+ * box corner (the same numbers cost_ref.c gets). */
+static inline float to_box(const vparams *p, float x, float y, float z,
+                           float *gx, float *gy, float *gz)
+{
+    float qx = fmin(fmax(x, p->lox), p->hix);
+    float qy = fmin(fmax(y, p->loy), p->hiy);
+    float qz = fmin(fmax(z, p->loz), p->hiz);
+    float dx = x - qx, dy = y - qy, dz = z - qz;
+    *gx = (qx - p->lox) * p->inv_voxel;
+    *gy = (qy - p->loy) * p->inv_voxel;
+    *gz = (qz - p->loz) * p->inv_voxel;
+    return sqrt(dx * dx + dy * dy + dz * dz);
+}
+
+static inline float lookup_nearest(const vparams *p, __global const float *vol,
+                                   float x, float y, float z)
+{
+    float gx, gy, gz;
+    float out = to_box(p, x, y, z, &gx, &gy, &gz);
+    int ix = clamp((int)floor(gx), 0, p->nx - 1);
+    int iy = clamp((int)floor(gy), 0, p->ny - 1);
+    int iz = clamp((int)floor(gz), 0, p->nz - 1);
+    return out + vol[((size_t)iz * (size_t)p->ny + (size_t)iy) * (size_t)p->pitch + (size_t)ix];
+}
+
+static inline float lerp_axis(float g, int n, int *i0, int *i1)
+{
+    float c = fmin(fmax(g - 0.5f, 0.0f), (float)(n - 1));
+    *i0 = clamp((int)floor(c), 0, n - 1);
+    *i1 = *i0 + 1 < n ? *i0 + 1 : *i0;
+    return c - (float)*i0;
+}
+
+static inline float lookup_trilinear(const vparams *p, __global const float *vol,
+                                     float x, float y, float z)
+{
+    float gx, gy, gz;
+    float out = to_box(p, x, y, z, &gx, &gy, &gz);
+    int x0, x1, y0, y1, z0, z1;
+    float tx = lerp_axis(gx, p->nx, &x0, &x1);
+    float ty = lerp_axis(gy, p->ny, &y0, &y1);
+    float tz = lerp_axis(gz, p->nz, &z0, &z1);
+    const size_t row = (size_t)p->pitch, slab = (size_t)p->pitch * (size_t)p->ny;
+    __global const float *s0 = vol + (size_t)z0 * slab, *s1 = vol + (size_t)z1 * slab;
+    const size_t r0 = (size_t)y0 * row, r1 = (size_t)y1 * row;
+    float c00 = s0[r0 + x0] + tx * (s0[r0 + x1] - s0[r0 + x0]);
+    float c10 = s0[r1 + x0] + tx * (s0[r1 + x1] - s0[r1 + x0]);
+    float c01 = s1[r0 + x0] + tx * (s1[r0 + x1] - s1[r0 + x0]);
+    float c11 = s1[r1 + x0] + tx * (s1[r1 + x1] - s1[r1 + x0]);
+    float c0 = c00 + ty * (c10 - c00);
+    float c1 = c01 + ty * (c11 - c01);
+    return out + (c0 + tz * (c1 - c0));
+}
+
+/* One work-group per pose; the local size is a power of two. Arguments:
+ * tiles    the batch's depth in mm, 0 = no hand, tile grid `cols` wide,
+ *          `pitch` floats a row, tiles of w x h at ROI corner (u0, v0);
+ * cam      (cx, cy, 1/fx, 1/fy);
+ * vol      the distance volume, padded layout, and its box (vparams);
+ * sums, counts  per pose; lsum, lcount  local scratch of local-size. */
+#define COST_F_KERNEL(NAME, LOOKUP)                                            \
+    __kernel void NAME(__global const float *tiles, int cols, int pitch,       \
+                       int w, int h, int u0, int v0, float4 cam,               \
+                       __global const float *vol, float4 lo_inv, float4 hi,    \
+                       int4 dims, __global float *sums, __global int *counts,  \
+                       __local float *lsum, __local int *lcount)               \
+    {                                                                          \
+        const int k = (int)get_group_id(0);                                    \
+        const int li = (int)get_local_id(0), wg = (int)get_local_size(0);      \
+        const vparams p = {lo_inv.x, lo_inv.y, lo_inv.z, hi.x, hi.y, hi.z,     \
+                           lo_inv.w, dims.x, dims.y, dims.z, dims.w};          \
+        __global const float *tile =                                           \
+            tiles + (size_t)(k / cols) * (size_t)h * (size_t)pitch +           \
+            (size_t)(k % cols) * (size_t)w;                                    \
+        float s = 0.0f;                                                        \
+        int c = 0;                                                             \
+        const int npx = w * h;                                                 \
+        for (int i = li; i < npx; i += wg) {                                   \
+            const int y = i / w, x = i - y * w;                                \
+            const float z = tile[(size_t)y * (size_t)pitch + (size_t)x];       \
+            if (z > 0.0f && z < INFINITY) {                                    \
+                const float bx = ((float)(u0 + x) - cam.x) * z * cam.z;        \
+                const float by = ((float)(v0 + y) - cam.y) * z * cam.w;        \
+                s += LOOKUP(&p, vol, bx, by, z);                               \
+                c++;                                                           \
+            }                                                                  \
+        }                                                                      \
+        lsum[li] = s;                                                          \
+        lcount[li] = c;                                                        \
+        barrier(CLK_LOCAL_MEM_FENCE);                                          \
+        for (int off = wg / 2; off > 0; off >>= 1) {                           \
+            if (li < off) {                                                    \
+                lsum[li] += lsum[li + off];                                    \
+                lcount[li] += lcount[li + off];                                \
+            }                                                                  \
+            barrier(CLK_LOCAL_MEM_FENCE);                                      \
+        }                                                                      \
+        if (li == 0) {                                                         \
+            sums[k] = lsum[0];                                                 \
+            counts[k] = lcount[0];                                             \
+        }                                                                      \
+    }
+
+COST_F_KERNEL(cost_f_nearest, lookup_nearest)
+COST_F_KERNEL(cost_f_trilinear, lookup_trilinear)

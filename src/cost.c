@@ -1,2 +1,439 @@
-/* WIP: being written */
+/* The cost stage: the tile buffer, the batched F kernel and the dispatch to
+ * the plain-C costs (cost_ref.c). See cost.h. */
+#include "cost.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cost_cl.h"
 #include "util.h"
+
+struct cost_ctx {
+    clx_ctx *cl; /* borrowed; NULL for the C backend */
+    size_t max_batch, tile_floats;
+    float *tiles; /* COST_TILE_ALIGN-aligned, tile_floats */
+    /* OpenCL */
+    cl_program prog;
+    cl_kernel k_nearest, k_trilinear;
+    cl_mem tiles_mem; /* CL_MEM_USE_HOST_PTR over tiles */
+    cl_mem sums_mem, counts_mem;
+    size_t wg; /* work-group size, a power of two */
+    int mapped;
+    /* results and scratch */
+    float *sums_f;
+    int *counts_i;
+    double *sums;
+    long *counts;
+    int have_last;
+    float *scratch; /* back-projected model cloud, 3 * scratch_pts */
+    size_t scratch_pts;
+};
+
+static ht_status cl_fail(char *err, size_t err_len, const char *what, cl_int rc)
+{
+    return ht_fail(err, err_len, HT_ERR_OPENCL, "cost: %s failed: %s (%d)", what,
+                   clx_error_name(rc), (int)rc);
+}
+
+void cost_destroy(cost_ctx *c)
+{
+    if (!c)
+        return;
+    if (c->mapped && c->cl) {
+        if (clEnqueueUnmapMemObject(c->cl->queue, c->tiles_mem, c->tiles, 0, NULL, NULL) ==
+            CL_SUCCESS)
+            clFinish(c->cl->queue);
+    }
+    if (c->tiles_mem)
+        clReleaseMemObject(c->tiles_mem);
+    if (c->sums_mem)
+        clReleaseMemObject(c->sums_mem);
+    if (c->counts_mem)
+        clReleaseMemObject(c->counts_mem);
+    if (c->k_nearest)
+        clReleaseKernel(c->k_nearest);
+    if (c->k_trilinear)
+        clReleaseKernel(c->k_trilinear);
+    if (c->prog)
+        clReleaseProgram(c->prog);
+    ht_aligned_free(c->tiles);
+    free(c->sums_f);
+    free(c->counts_i);
+    free(c->sums);
+    free(c->counts);
+    free(c->scratch);
+    free(c);
+}
+
+/* Largest power of two <= v (v >= 1). */
+static size_t pow2_floor(size_t v)
+{
+    size_t p = 1;
+    while (p * 2 <= v)
+        p *= 2;
+    return p;
+}
+
+/* Work-group size: 64 work-items per pose reduce a tile; fewer if the
+ * device or the kernel allows fewer, or if local memory is short. */
+#define COST_WG_MAX 64
+
+static ht_status setup_cl(cost_ctx *c, char *err, size_t err_len)
+{
+    clx_ctx *cl = c->cl;
+    cl_int rc;
+    ht_status s = clx_build(cl, ht_kernel_cost, "-cl-std=CL1.2", &c->prog, err, err_len);
+    if (s != HT_OK)
+        return s;
+    c->k_nearest = clCreateKernel(c->prog, "cost_f_nearest", &rc);
+    if (rc != CL_SUCCESS)
+        return cl_fail(err, err_len, "clCreateKernel(cost_f_nearest)", rc);
+    c->k_trilinear = clCreateKernel(c->prog, "cost_f_trilinear", &rc);
+    if (rc != CL_SUCCESS)
+        return cl_fail(err, err_len, "clCreateKernel(cost_f_trilinear)", rc);
+    size_t wg = COST_WG_MAX;
+    if (cl->max_work_group && cl->max_work_group < wg)
+        wg = cl->max_work_group;
+    cl_kernel ks[2] = {c->k_nearest, c->k_trilinear};
+    for (int i = 0; i < 2; i++) {
+        size_t kwg = 0;
+        rc = clGetKernelWorkGroupInfo(ks[i], cl->device, CL_KERNEL_WORK_GROUP_SIZE,
+                                      sizeof kwg, &kwg, NULL);
+        if (rc != CL_SUCCESS)
+            return cl_fail(err, err_len, "clGetKernelWorkGroupInfo", rc);
+        if (kwg && kwg < wg)
+            wg = kwg;
+    }
+    if (cl->local_mem_bytes && wg * 8 > cl->local_mem_bytes / 2)
+        wg = (size_t)(cl->local_mem_bytes / 16);
+    c->wg = pow2_floor(wg ? wg : 1);
+    c->tiles_mem = clCreateBuffer(cl->context, CL_MEM_READ_ONLY | CL_MEM_USE_HOST_PTR,
+                                  c->tile_floats * sizeof(float), c->tiles, &rc);
+    if (rc != CL_SUCCESS)
+        return cl_fail(err, err_len, "clCreateBuffer(tiles, CL_MEM_USE_HOST_PTR)", rc);
+    c->sums_mem = clCreateBuffer(cl->context, CL_MEM_WRITE_ONLY,
+                                 c->max_batch * sizeof(cl_float), NULL, &rc);
+    if (rc != CL_SUCCESS)
+        return cl_fail(err, err_len, "clCreateBuffer(sums)", rc);
+    c->counts_mem = clCreateBuffer(cl->context, CL_MEM_WRITE_ONLY,
+                                   c->max_batch * sizeof(cl_int), NULL, &rc);
+    if (rc != CL_SUCCESS)
+        return cl_fail(err, err_len, "clCreateBuffer(counts)", rc);
+    return HT_OK;
+}
+
+ht_status cost_create(clx_ctx *cl, size_t max_batch, size_t tile_floats, cost_ctx **out,
+                      char *err, size_t err_len)
+{
+    if (!out)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "cost_create: out is NULL");
+    *out = NULL;
+    if (max_batch == 0)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "cost_create: max_batch is 0");
+    if (tile_floats == 0)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "cost_create: tile_floats is 0");
+    if (max_batch > (size_t)INT32_MAX || tile_floats > SIZE_MAX / (3 * sizeof(float)))
+        return ht_fail(err, err_len, HT_ERR_SIZE,
+                       "cost_create: max_batch %zu or tile_floats %zu over the limit",
+                       max_batch, tile_floats);
+    cost_ctx *c = calloc(1, sizeof *c);
+    if (!c)
+        return ht_fail(err, err_len, HT_ERR_NO_MEMORY, "cost_create: out of memory");
+    c->cl = cl;
+    c->max_batch = max_batch;
+    c->tile_floats = tile_floats;
+    size_t align = COST_TILE_ALIGN;
+    if (cl && cl->mem_base_align_bits / 8 > align)
+        align = cl->mem_base_align_bits / 8;
+    c->tiles = ht_aligned_alloc(align, tile_floats * sizeof(float));
+    c->sums_f = malloc(max_batch * sizeof *c->sums_f);
+    c->counts_i = malloc(max_batch * sizeof *c->counts_i);
+    c->sums = malloc(max_batch * sizeof *c->sums);
+    c->counts = malloc(max_batch * sizeof *c->counts);
+    if (!c->tiles || !c->sums_f || !c->counts_i || !c->sums || !c->counts) {
+        cost_destroy(c);
+        return ht_fail(err, err_len, HT_ERR_NO_MEMORY,
+                       "cost_create: out of memory for %zu tile floats", tile_floats);
+    }
+    memset(c->tiles, 0, tile_floats * sizeof(float));
+    if (cl) {
+        ht_status s = setup_cl(c, err, err_len);
+        if (s != HT_OK) {
+            cost_destroy(c);
+            return s;
+        }
+    }
+    *out = c;
+    return HT_OK;
+}
+
+ht_status cost_tiles_acquire(cost_ctx *c, float **tiles, char *err, size_t err_len)
+{
+    if (!c || !tiles)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "cost_tiles_acquire: NULL argument");
+    *tiles = NULL;
+    if (c->cl && !c->mapped) {
+        cl_int rc;
+        void *p = clEnqueueMapBuffer(c->cl->queue, c->tiles_mem, CL_TRUE,
+                                     CL_MAP_WRITE_INVALIDATE_REGION, 0,
+                                     c->tile_floats * sizeof(float), 0, NULL, NULL, &rc);
+        if (rc != CL_SUCCESS)
+            return cl_fail(err, err_len, "clEnqueueMapBuffer(tiles)", rc);
+        if (p != (void *)c->tiles) {
+            /* OpenCL 1.2 promises host_ptr for CL_MEM_USE_HOST_PTR */
+            clEnqueueUnmapMemObject(c->cl->queue, c->tiles_mem, p, 0, NULL, NULL);
+            clFinish(c->cl->queue);
+            return ht_fail(err, err_len, HT_ERR_OPENCL,
+                           "cost_tiles_acquire: the device mapped the tile buffer at a "
+                           "different address than its host pointer");
+        }
+        c->mapped = 1;
+    }
+    *tiles = c->tiles;
+    return HT_OK;
+}
+
+size_t cost_tiles_capacity(const cost_ctx *c)
+{
+    return c ? c->tile_floats : 0;
+}
+
+size_t cost_max_batch(const cost_ctx *c)
+{
+    return c ? c->max_batch : 0;
+}
+
+const double *cost_last_sums(const cost_ctx *c)
+{
+    return c && c->have_last ? c->sums : NULL;
+}
+
+const long *cost_last_counts(const cost_ctx *c)
+{
+    return c && c->have_last ? c->counts : NULL;
+}
+
+static ht_status check_batch(const cost_ctx *c, const cost_batch *b, char *err,
+                             size_t err_len)
+{
+    if (!b->cam || !b->tiles)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "cost_eval: batch.%s is NULL",
+                       b->cam ? "tiles" : "cam");
+    if (!(b->cam->fx > 0) || !(b->cam->fy > 0) || !isfinite(b->cam->fx) ||
+        !isfinite(b->cam->fy) || !isfinite(b->cam->cx) || !isfinite(b->cam->cy) ||
+        b->cam->width <= 0 || b->cam->height <= 0)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "cost_eval: bad camera intrinsics");
+    if (b->n == 0)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "cost_eval: batch size is 0");
+    if (b->n > c->max_batch)
+        return ht_fail(err, err_len, HT_ERR_SIZE,
+                       "cost_eval: batch of %zu poses, the context takes at most %zu", b->n,
+                       c->max_batch);
+    const rd_roi *r = &b->roi;
+    if (r->w <= 0 || r->h <= 0 || r->w > HT_MAX_IMAGE_SIDE || r->h > HT_MAX_IMAGE_SIDE ||
+        r->u0 < -HT_MAX_IMAGE_SIDE || r->u0 > HT_MAX_IMAGE_SIDE ||
+        r->v0 < -HT_MAX_IMAGE_SIDE || r->v0 > HT_MAX_IMAGE_SIDE)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
+                       "cost_eval: bad ROI %dx%d at (%d, %d)", r->w, r->h, r->u0, r->v0);
+    const rd_layout *l = &b->layout;
+    if (l->cols <= 0 || l->rows <= 0 || (size_t)l->cols * (size_t)l->rows < b->n)
+        return ht_fail(err, err_len, HT_ERR_SIZE,
+                       "cost_eval: tile grid %dx%d holds fewer than %zu tiles", l->cols,
+                       l->rows, b->n);
+    if ((long long)l->pitch != (long long)l->cols * r->w)
+        return ht_fail(err, err_len, HT_ERR_SIZE,
+                       "cost_eval: layout pitch %d is not cols * roi.w = %d * %d", l->pitch,
+                       l->cols, r->w);
+    size_t need = (size_t)l->pitch * (size_t)l->rows * (size_t)r->h;
+    if (l->floats != need)
+        return ht_fail(err, err_len, HT_ERR_SIZE,
+                       "cost_eval: layout says %zu floats, pitch * rows * roi.h is %zu",
+                       l->floats, need);
+    if (b->tiles == c->tiles && l->floats > c->tile_floats)
+        return ht_fail(err, err_len, HT_ERR_SIZE,
+                       "cost_eval: the batch needs %zu tile floats, the buffer holds %zu",
+                       l->floats, c->tile_floats);
+    if (need > (size_t)INT32_MAX)
+        return ht_fail(err, err_len, HT_ERR_SIZE, "cost_eval: %zu tile floats over the limit",
+                       need);
+    return HT_OK;
+}
+
+static ht_status eval_f_cl(cost_ctx *c, const cost_volume *vol, cost_lookup lk,
+                           const cost_batch *b, char *err, size_t err_len)
+{
+    clx_ctx *cl = c->cl;
+    cl_int rc;
+    cl_mem tiles = NULL;
+    ht_status s = HT_OK;
+    const size_t bytes = b->layout.floats * sizeof(float);
+    if (b->tiles == c->tiles) {
+        if (c->mapped) {
+            rc = clEnqueueUnmapMemObject(cl->queue, c->tiles_mem, c->tiles, 0, NULL, NULL);
+            if (rc != CL_SUCCESS)
+                return cl_fail(err, err_len, "clEnqueueUnmapMemObject(tiles)", rc);
+            c->mapped = 0;
+        }
+        tiles = c->tiles_mem;
+        clRetainMemObject(tiles);
+    } else {
+        /* the caller's own array: in place when aligned, else one copy */
+        cl_mem_flags fl = CL_MEM_READ_ONLY |
+                          ((uintptr_t)b->tiles % COST_TILE_ALIGN == 0 ? CL_MEM_USE_HOST_PTR
+                                                                      : CL_MEM_COPY_HOST_PTR);
+        tiles = clCreateBuffer(cl->context, fl, bytes, (void *)b->tiles, &rc);
+        if (rc != CL_SUCCESS)
+            return cl_fail(err, err_len, "clCreateBuffer(caller's tiles)", rc);
+    }
+    cost_vparams p;
+    cost_vparams_of(&vol->grid, &p);
+    const cl_int cols = b->layout.cols, pitch = b->layout.pitch, w = b->roi.w, h = b->roi.h,
+                 u0 = b->roi.u0, v0 = b->roi.v0;
+    const cl_float4 cam = {{(float)b->cam->cx, (float)b->cam->cy, (float)(1.0 / b->cam->fx),
+                            (float)(1.0 / b->cam->fy)}};
+    const cl_float4 lo_inv = {{p.lo[0], p.lo[1], p.lo[2], p.inv_voxel}};
+    const cl_float4 hi = {{p.hi[0], p.hi[1], p.hi[2], 0.0f}};
+    const cl_int4 dims = {{p.n[0], p.n[1], p.n[2], p.pitch}};
+    cl_kernel k = lk == COST_LOOKUP_NEAREST ? c->k_nearest : c->k_trilinear;
+    int a = 0;
+    rc = clSetKernelArg(k, a++, sizeof tiles, &tiles);
+    rc |= clSetKernelArg(k, a++, sizeof cols, &cols);
+    rc |= clSetKernelArg(k, a++, sizeof pitch, &pitch);
+    rc |= clSetKernelArg(k, a++, sizeof w, &w);
+    rc |= clSetKernelArg(k, a++, sizeof h, &h);
+    rc |= clSetKernelArg(k, a++, sizeof u0, &u0);
+    rc |= clSetKernelArg(k, a++, sizeof v0, &v0);
+    rc |= clSetKernelArg(k, a++, sizeof cam, &cam);
+    rc |= clSetKernelArg(k, a++, sizeof vol->device, &vol->device);
+    rc |= clSetKernelArg(k, a++, sizeof lo_inv, &lo_inv);
+    rc |= clSetKernelArg(k, a++, sizeof hi, &hi);
+    rc |= clSetKernelArg(k, a++, sizeof dims, &dims);
+    rc |= clSetKernelArg(k, a++, sizeof c->sums_mem, &c->sums_mem);
+    rc |= clSetKernelArg(k, a++, sizeof c->counts_mem, &c->counts_mem);
+    rc |= clSetKernelArg(k, a++, c->wg * sizeof(cl_float), NULL);
+    rc |= clSetKernelArg(k, a++, c->wg * sizeof(cl_int), NULL);
+    if (rc != CL_SUCCESS) {
+        s = ht_fail(err, err_len, HT_ERR_OPENCL, "cost: clSetKernelArg failed");
+        goto done;
+    }
+    const size_t global = c->wg * b->n, local = c->wg;
+    rc = clEnqueueNDRangeKernel(cl->queue, k, 1, NULL, &global, &local, 0, NULL, NULL);
+    if (rc != CL_SUCCESS) {
+        s = cl_fail(err, err_len, "clEnqueueNDRangeKernel(cost_f)", rc);
+        goto done;
+    }
+    rc = clEnqueueReadBuffer(cl->queue, c->sums_mem, CL_FALSE, 0, b->n * sizeof(cl_float),
+                             c->sums_f, 0, NULL, NULL);
+    if (rc == CL_SUCCESS)
+        rc = clEnqueueReadBuffer(cl->queue, c->counts_mem, CL_TRUE, 0,
+                                 b->n * sizeof(cl_int), c->counts_i, 0, NULL, NULL);
+    if (rc != CL_SUCCESS) {
+        s = cl_fail(err, err_len, "clEnqueueReadBuffer(sums, counts)", rc);
+        goto done;
+    }
+    for (size_t i = 0; i < b->n; i++) {
+        c->sums[i] = c->sums_f[i];
+        c->counts[i] = c->counts_i[i];
+    }
+done:
+    clReleaseMemObject(tiles);
+    return s;
+}
+
+static int ensure_scratch(cost_ctx *c, size_t pts)
+{
+    if (pts <= c->scratch_pts)
+        return 1;
+    float *p = realloc(c->scratch, 3 * pts * sizeof *p);
+    if (!p)
+        return 0;
+    c->scratch = p;
+    c->scratch_pts = pts;
+    return 1;
+}
+
+static const char *kind_name(ht_cost kind)
+{
+    switch (kind) {
+    case HT_COST_F_TRILINEAR: return "F_TRILINEAR";
+    case HT_COST_F_NEAREST: return "F_NEAREST";
+    case HT_COST_D1: return "D1";
+    case HT_COST_D2: return "D2";
+    case HT_COST_SILHOUETTE: return "SILHOUETTE";
+    }
+    return "?";
+}
+
+ht_status cost_eval(cost_ctx *c, ht_cost kind, const cost_observation *obs,
+                    const cost_batch *b, double *costs, char *err, size_t err_len)
+{
+    if (!c || !obs || !b || !costs)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "cost_eval: NULL argument");
+    if ((int)kind < HT_COST_F_TRILINEAR || (int)kind > HT_COST_SILHOUETTE)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "cost_eval: unknown cost kind %d",
+                       (int)kind);
+    ht_status s = check_batch(c, b, err, err_len);
+    if (s != HT_OK)
+        return s;
+    const size_t n = b->n;
+    switch (kind) {
+    case HT_COST_F_TRILINEAR:
+    case HT_COST_F_NEAREST: {
+        const cost_volume *v = obs->volume;
+        cost_lookup lk = kind == HT_COST_F_NEAREST ? COST_LOOKUP_NEAREST : COST_LOOKUP_TRILINEAR;
+        if (!v || (!v->device && !v->host))
+            return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
+                           "cost_eval(%s): the observation has no distance volume",
+                           kind_name(kind));
+        const vol_grid *g = &v->grid;
+        if (g->nx <= 0 || g->ny <= 0 || g->nz <= 0 || g->pitch < g->nx ||
+            !(g->voxel_mm > 0) || !isfinite(g->voxel_mm))
+            return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
+                           "cost_eval(%s): bad volume grid %dx%dx%d pitch %d voxel %g mm",
+                           kind_name(kind), g->nx, g->ny, g->nz, g->pitch, g->voxel_mm);
+        if (c->cl && v->device) {
+            s = eval_f_cl(c, v, lk, b, err, err_len);
+            if (s != HT_OK)
+                return s;
+        } else if (v->host) {
+            for (size_t k = 0; k < n; k++)
+                cost_f_tile_ref(b, k, g, v->host, lk, &c->sums[k], &c->counts[k]);
+        } else {
+            return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
+                           "cost_eval(%s): the volume is on an OpenCL device and this "
+                           "cost context has none (C backend): pass its host data",
+                           kind_name(kind));
+        }
+        c->have_last = 1;
+        for (size_t k = 0; k < n; k++)
+            costs[k] = c->counts[k] > 0 ? c->sums[k] / (double)c->counts[k] : INFINITY;
+        return HT_OK;
+    }
+    case HT_COST_D1:
+    case HT_COST_D2: {
+        if (!obs->cloud)
+            return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
+                           "cost_eval(%s): the observation has no cloud", kind_name(kind));
+        if (!ensure_scratch(c, (size_t)b->roi.w * (size_t)b->roi.h))
+            return ht_fail(err, err_len, HT_ERR_NO_MEMORY, "cost_eval: out of memory");
+        for (size_t k = 0; k < n; k++) {
+            size_t nb = cost_tile_points(b, k, c->scratch);
+            costs[k] = kind == HT_COST_D1 ? cost_d1_ref(obs->cloud, c->scratch, nb)
+                                          : cost_d2_ref(obs->cloud, c->scratch, nb);
+        }
+        return HT_OK;
+    }
+    case HT_COST_SILHOUETTE: {
+        if (!obs->mask_depth_mm)
+            return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
+                           "cost_eval(SILHOUETTE): the observation has no segmented depth");
+        size_t total = cost_mask_count(b->cam, obs->mask_depth_mm);
+        for (size_t k = 0; k < n; k++)
+            costs[k] = cost_silhouette_tile_ref(b, k, obs->mask_depth_mm, total);
+        return HT_OK;
+    }
+    }
+    return HT_ERR_INVALID_ARG;
+}

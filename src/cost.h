@@ -1,0 +1,209 @@
+/* Costs of a batch of rendered poses against one observed frame.
+ *
+ * The paper's dissimilarity (Ben-Henia & Bouakaz, eq. 3)
+ *     F(A, B) = (1/|B|) sum_{b in B} CV[b]
+ * where A is the observed cloud, CV its distance volume (volume.h) and B the
+ * model cloud of one pose: every rendered tile pixel with depth Z > 0,
+ * back-projected with the camera's intrinsics, u = roi.u0 + x, v = roi.v0 + y,
+ *     b = ((u - cx) Z / fx, (v - cy) Z / fy, Z).
+ * For a whole batch this is one OpenCL kernel launch (kernels/cost.cl): one
+ * work-group per pose reduces its tile to (sum, count); F = sum / count.
+ * A plain-C version of every step is the fallback without OpenCL and the
+ * tests' oracle.
+ *
+ * The baselines read the same tiles and return the same per-pose costs:
+ *   HT_COST_D1          exact mean distance, model to observation:
+ *                       (1/|B|) sum_{b in B} min_{a in A} |a - b|
+ *                       (the direction of F; the paper's eq. 1 is written
+ *                       with the roles of A and B the other way round)
+ *   HT_COST_D2          exact directed Hausdorff distance, model to
+ *                       observation: max_{b in B} min_{a in A} |a - b|
+ *                       (Taha & Hanbury 2015 early break, fixed seed)
+ *   HT_COST_SILHOUETTE  after Henia et al. 2010: |M xor O| / |M or O|, M the
+ *                       model's silhouette (tile pixels > 0) and O the
+ *                       observation's (segmented depth > 0) over the whole
+ *                       image: observed pixels outside the ROI count as
+ *                       disagreement, since no tile can cover them.
+ *
+ * Lookups (x = a point in camera mm, s = voxel_mm):
+ *   nearest    the value of the voxel that contains x (the paper's
+ *              CV[bx][by][bz]);
+ *   trilinear  interpolation between the 8 voxel centres around x, the grid
+ *              coordinate clamped to the outermost centres (default).
+ * A point outside the volume's box costs |x - q| + lookup(q), q the point of
+ * the box nearest to x.
+ *
+ * What these values bound. Let D(x) = min_a |x - a| be the exact distance to
+ * A, and assume (as vol_build guarantees) that A lies inside the box.
+ *   - Inside the box, |lookup(x) - D(x)| <= sqrt(3) s = one voxel diagonal,
+ *     for both lookups: half a diagonal because CV holds centre-to-feature-
+ *     centre distances (each point of A is within half a diagonal of its
+ *     voxel's centre), and half a diagonal for reading CV at a centre near x
+ *     (D is 1-Lipschitz; for trilinear, sum_i w_i |c_i - x| <= sqrt(3)/2 s).
+ *     So |F - d1| <= sqrt(3) s for a model cloud inside the box.
+ *   - Outside the box the cost is NOT a lower bound of D(x). It satisfies
+ *         dist(x, box) <= cost(x)                       (a lower bound of D),
+ *         D(x) - sqrt(3) s <= cost(x)                   (triangle inequality),
+ *         cost(x) <= D(x) + 2 dist(x, box) + sqrt(3) s,
+ *     and equals D(x) up to the lookup error when x, q and x's nearest point
+ *     of A are collinear. It is continuous across the box surface and grows
+ *     at least as fast as the distance to the box, which is what a direct
+ *     search needs from a pose drifting out of the volume.
+ *   - Nearest lookups of A's own points read feature voxels: F(A, A) = 0
+ *     exactly. Trilinear lookups of A's own points read up to sqrt(3/2) s
+ *     (the corners of the cell around b are at most a cell diagonal from
+ *     b's feature centre; Jensen over the trilinear weights), so
+ *     0 <= F_trilinear(A, A) <= sqrt(3/2) s.
+ *
+ * A pose that renders no pixel costs +INFINITY under every kind, so no pose
+ * that renders one can beat it (never 0/0, never NaN).
+ *
+ * Thread safety: one cost_ctx must not be used by two threads at once. The
+ * reference functions and a cost_cloud (after creation) are read-only and
+ * may be shared between threads. */
+#ifndef HT_COST_H
+#define HT_COST_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "clctx.h"
+#include "handtrack.h"
+#include "render.h"
+#include "volume.h"
+
+/* Alignment of cost_tiles_acquire()'s buffer and the alignment a caller's own
+ * tile array needs to be read without a copy (CL_MEM_USE_HOST_PTR: PoCL
+ * wants CL_DEVICE_MEM_BASE_ADDR_ALIGN, 1024 bits). A caller's array that is
+ * not aligned still works, through one copy per evaluation. */
+#define COST_TILE_ALIGN 128
+
+typedef enum cost_lookup { COST_LOOKUP_NEAREST = 0, COST_LOOKUP_TRILINEAR } cost_lookup;
+
+/* The distance volume of A as the cost stage reads it: its geometry and the
+ * data in vol_grid's padded layout, on the device, on the host, or both.
+ * From a vol_ctx: cost_volume_from(); in tests: filled by hand. */
+typedef struct cost_volume {
+    vol_grid grid;
+    cl_mem device;     /* read by the OpenCL backend; NULL if none  */
+    const float *host; /* read by the C backend; NULL if none       */
+} cost_volume;
+
+/* The last volume of v (device buffer or host data, whichever it has);
+ * a zero grid when v has none. Inline, so that the cost module itself does
+ * not depend on a vol_ctx (its tests give volumes directly). */
+static inline void cost_volume_from(const vol_ctx *v, cost_volume *out)
+{
+    const vol_grid *g = vol_last_grid(v);
+    const vol_grid zero = {0, 0, 0, 0, {0, 0, 0}, 0};
+    out->grid = g ? *g : zero;
+    out->device = vol_device_buffer(v);
+    out->host = vol_host_data(v);
+}
+
+/* The observed cloud A prepared for the exact baselines d1 and d2: a uniform
+ * grid over A for exact nearest-neighbour queries, and A in a fixed random
+ * order for the Hausdorff early break. Built once per frame. */
+typedef struct cost_cloud cost_cloud;
+
+/* Points that are not finite are skipped; HT_ERR_EMPTY when none is left. */
+ht_status cost_cloud_create(const float *points_xyz, size_t n, cost_cloud **out,
+                            char *err, size_t err_len);
+void cost_cloud_destroy(cost_cloud *c);
+size_t cost_cloud_size(const cost_cloud *c);
+
+/* Everything a frame offers the costs. Each kind needs one member:
+ * F_* the volume, D1/D2 the cloud, SILHOUETTE the segmented depth image
+ * (cam->width * cam->height values, > 0 = hand). */
+typedef struct cost_observation {
+    const cost_volume *volume;
+    const cost_cloud *cloud;
+    const uint16_t *mask_depth_mm;
+} cost_observation;
+
+/* A rendered batch, as rd_render() wrote it (render.h's tile layout). */
+typedef struct cost_batch {
+    const ht_camera *cam;
+    rd_roi roi;
+    rd_layout layout;
+    const float *tiles; /* layout.floats floats */
+    size_t n;           /* poses in the batch, 1..max_batch */
+} cost_batch;
+
+typedef struct cost_ctx cost_ctx;
+
+/* cl: NULL for the plain-C backend, else the OpenCL context (borrowed: it
+ * must outlive the cost_ctx); the kernels are built here. max_batch: most
+ * poses one cost_eval() takes (>= 1). tile_floats: the capacity of the tile
+ * buffer (>= 1), e.g. the renderer's fb_w * fb_h. */
+ht_status cost_create(clx_ctx *cl, size_t max_batch, size_t tile_floats,
+                      cost_ctx **out, char *err, size_t err_len);
+void cost_destroy(cost_ctx *c);
+
+/* The context's tile buffer (COST_TILE_ALIGN-aligned, tile_floats floats),
+ * ready for the host to write: render into it, then call cost_eval() with
+ * batch.tiles set to it, which the OpenCL backend then reads in place
+ * (CL_MEM_USE_HOST_PTR, mapped for writing here and unmapped by
+ * cost_eval()). Call it again before each new render. The same pointer is
+ * returned every time. */
+ht_status cost_tiles_acquire(cost_ctx *c, float **tiles, char *err, size_t err_len);
+size_t cost_tiles_capacity(const cost_ctx *c);
+size_t cost_max_batch(const cost_ctx *c);
+
+/* Costs of the batch's poses under `kind` into costs[0..n-1]. F runs on the
+ * OpenCL device when the context has one and the volume has a device
+ * buffer, else in C on volume->host; the baselines run in C.
+ * HT_ERR_INVALID_ARG: NULL pointers, n == 0, an unknown kind, a missing
+ * observation member, a bad ROI. HT_ERR_SIZE: n > max_batch, a layout whose
+ * grid holds fewer than n tiles or whose pitch is not cols * roi.w, or
+ * layout.floats over the tile capacity (for the context's own buffer) or
+ * not equal to pitch * rows * roi.h. */
+ht_status cost_eval(cost_ctx *c, ht_cost kind, const cost_observation *obs,
+                    const cost_batch *batch, double *costs, char *err, size_t err_len);
+
+/* Per-pose sums and model-pixel counts of the last F evaluation (n values
+ * each), for throughput figures. NULL before the first F evaluation. */
+const double *cost_last_sums(const cost_ctx *c);
+const long *cost_last_counts(const cost_ctx *c);
+
+/* ---- plain-C reference (cost_ref.c): the fallback and the tests' oracle */
+
+/* The volume and camera as the kernel and the C lookup both see them:
+ * float values derived once from the double geometry, so that both compute
+ * the same float operations on the same inputs. */
+typedef struct cost_vparams {
+    float lo[3], hi[3]; /* the box: origin and origin + voxel_mm * n */
+    float inv_voxel;    /* 1 / voxel_mm */
+    int n[3], pitch;
+} cost_vparams;
+void cost_vparams_of(const vol_grid *g, cost_vparams *p);
+
+/* One lookup at x (camera mm) with the outside rule above. data: the padded
+ * layout of g. Computed in float with the same operations as the kernel. */
+float cost_lookup_ref(const vol_grid *g, const float *data, cost_lookup lk,
+                      const float x[3]);
+
+/* Back-projects tile k of the batch into xyz (capacity roi.w * roi.h points)
+ * and returns the number of model pixels. */
+size_t cost_tile_points(const cost_batch *b, size_t k, float *xyz);
+
+/* F's sum and count for tile k, one pose, in C (double accumulation). */
+void cost_f_tile_ref(const cost_batch *b, size_t k, const vol_grid *g,
+                     const float *data, cost_lookup lk, double *sum, long *count);
+
+/* The exact baselines for one model cloud B (xyz, nb points): mean and max
+ * over B of the distance to the nearest point of A. +INFINITY when nb == 0.
+ * Squared distances are computed in double from the float coordinates, so
+ * the results equal a brute-force loop written the same way, bit for bit. */
+double cost_d1_ref(const cost_cloud *a, const float *b_xyz, size_t nb);
+double cost_d2_ref(const cost_cloud *a, const float *b_xyz, size_t nb);
+/* Squared distance (double) from x to the nearest point of A, exact. */
+double cost_cloud_nearest_sq(const cost_cloud *a, const float x[3]);
+
+/* Silhouette cost of tile k against the observed mask (the whole image). */
+double cost_silhouette_tile_ref(const cost_batch *b, size_t k,
+                                const uint16_t *mask_depth_mm, size_t observed_total);
+/* Pixels > 0 in the whole segmented image. */
+size_t cost_mask_count(const ht_camera *cam, const uint16_t *mask_depth_mm);
+
+#endif
