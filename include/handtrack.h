@@ -110,8 +110,10 @@ HT_API ht_status ht_camera_check(const ht_camera *cam, char *err, size_t err_len
  * abduction, middle flexion, distal flexion. For the thumb these are CMC
  * flexion, CMC abduction, MCP flexion and IP flexion; for the other fingers
  * MCP flexion, MCP abduction, PIP flexion and DIP flexion. Positive flexion
- * curls the finger towards the palm side; positive abduction spreads the
- * finger away from the middle finger's axis towards the thumb side (+x). */
+ * curls the finger towards the palm side (-z at rest); positive abduction
+ * turns the finger about the palm normal towards the thumb side (+x at rest),
+ * for every finger (so for the ring and little fingers it closes the spread).
+ * Joint axes and the thumb's rest frame are documented in src/hand_model.c. */
 enum {
     HT_PALM_TX = 0,
     HT_PALM_TY,

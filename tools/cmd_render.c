@@ -149,7 +149,7 @@ int cmd_render(int argc, char **argv)
             goto done;
         }
         ht_depth_to_points(&cam, depth, 1, 0, pts, n, &n);
-        if ((s = io_write_ply(ply, pts, n, err, sizeof err)) != HT_OK) {
+        if ((s = io_write_ply(ply, pts, n, IO_PLY_BINARY_LE, err, sizeof err)) != HT_OK) {
             cli_error(cmd, "%s", err);
             goto done;
         }
