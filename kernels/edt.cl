@@ -1,2 +1,186 @@
-/* WIP */
-__kernel void wip(void) {}
+/* Exact 3D Euclidean distance transform of Meijster, Roerdink and Hesselink,
+ * "A general algorithm for computing distance transforms in linear time"
+ * (2000), one pass per axis, on a grid of squared integer distances.
+ *
+ * Layout: voxel (x, y, z) at g[(z * ny + y) * pitch + x]. The work grid holds
+ * int squared distances in voxel units, EDT_INF for "no feature seen yet";
+ * the last pass can turn them into float millimetres in place (the bits of a
+ * float stored in the same 32-bit word), so one buffer is the whole volume.
+ *
+ * Build options from the host (src/volume.c):
+ *   EDT_LINE_MAX  longest line whose parabola stack fits in private memory;
+ *                 longer lines use the *_scratch kernels and global memory.
+ *
+ * Every squared distance fits in an int: the host keeps each side <= 16384,
+ * so u^2 + h(u) <= 3 * 16384^2 < 2^31 (see VOL_MAX_SIDE). */
+
+#define EDT_INF 0x7fffffff
+
+#ifndef EDT_LINE_MAX
+#error "EDT_LINE_MAX must be defined by the host"
+#endif
+
+/* Voxelization: the host has filled g with EDT_INF and computed the linear
+ * (padded) index of every point's voxel, so that both backends pick exactly
+ * the same feature voxels. Many points may share a voxel: a plain store of
+ * the same value needs no atomics. */
+__kernel void edt_mark(__global int *g, __global const uint *index, uint n)
+{
+    size_t i = get_global_id(0);
+    if (i < n)
+        g[index[i]] = 0;
+}
+
+/* Column pass (the paper's phase 1, along x): one work-item per (y, z) line.
+ * In: 0 at feature voxels, EDT_INF elsewhere. Out: the squared 1D distance
+ * to the nearest feature voxel on the line, EDT_INF when the line has none
+ * (most lines of a hand volume: they are only read). The row padding
+ * x = nx .. pitch-1 gets +infinity as float bits. */
+__kernel void edt_pass_x(__global int *g, int nx, int ny, int nz, int pitch)
+{
+    const int y = (int)get_global_id(0), z = (int)get_global_id(1);
+    if (y >= ny || z >= nz)
+        return;
+    __global int *line = g + ((size_t)z * (size_t)ny + (size_t)y) * (size_t)pitch;
+    /* The padding of the row holds +infinity (no later pass touches it). */
+    for (int x = nx; x < pitch; x++)
+        line[x] = as_int(INFINITY);
+    int first = -1;
+    for (int x = 0; x < nx; x++)
+        if (line[x] == 0) {
+            first = x;
+            break;
+        }
+    if (first < 0)
+        return;
+    /* Forward scan: distance to the nearest feature on the left. */
+    int d = 0;
+    for (int x = first + 1; x < nx; x++) {
+        if (line[x] == 0)
+            d = 0;
+        else
+            line[x] = ++d;
+    }
+    /* Backward scan: the nearest on the right, then square. Left of the first
+     * feature there is none on the left (the value there is EDT_INF). */
+    d = -1;
+    for (int x = nx - 1; x >= 0; x--) {
+        if (line[x] == 0) {
+            d = 0;
+            continue;
+        }
+        if (d >= 0)
+            d++;
+        int v = (x < first) ? d : ((d >= 0 && d < line[x]) ? d : line[x]);
+        line[x] = v * v;
+    }
+}
+
+/* Row and depth passes (phase 2, along y, then along z on its result): the
+ * lower envelope of the parabolas f(u, i) = (u - i)^2 + h(i) of the finite
+ * sites i of a line of n values h, h(i) = EDT_INF meaning "no site".
+ *   s[q]: site of the q-th parabola of the envelope, sh[q] = h(s[q]);
+ *   t[q]: first u where that parabola is the lowest.
+ * Sep(i, u) = (u^2 - i^2 + h(u) - h(i)) div (2 (u - i)) is the last u where
+ * site i is at least as low as site u; the numerator is >= 0 whenever it is
+ * evaluated (the envelope test before it ensures f(t[q], s[q]) <= f(t[q], u)).
+ * Lines are addressed as base + k * stride for k = 0 .. n-1. */
+#define EDT_ENVELOPE(AS)                                                               \
+    static int edt_envelope_##AS(__global const int *line, int n, size_t stride,       \
+                                 AS int *s, AS int *sh, AS int *t)                     \
+    {                                                                                  \
+        int q = -1;                                                                    \
+        for (int u = 0; u < n; u++) {                                                  \
+            const int hu = line[(size_t)u * stride];                                   \
+            if (hu == EDT_INF)                                                         \
+                continue;                                                              \
+            while (q >= 0) {                                                           \
+                const int a = t[q] - s[q], b = t[q] - u;                               \
+                if (a * a + sh[q] > b * b + hu)                                        \
+                    q--;                                                               \
+                else                                                                   \
+                    break;                                                             \
+            }                                                                          \
+            if (q < 0) {                                                               \
+                q = 0;                                                                 \
+                s[0] = u;                                                              \
+                sh[0] = hu;                                                            \
+                t[0] = 0;                                                              \
+            } else {                                                                   \
+                const int i = s[q];                                                    \
+                const int w = 1 + (u * u - i * i + hu - sh[q]) / (2 * (u - i));        \
+                if (w < n) {                                                           \
+                    q++;                                                               \
+                    s[q] = u;                                                          \
+                    sh[q] = hu;                                                        \
+                    t[q] = w;                                                          \
+                }                                                                      \
+            }                                                                          \
+        }                                                                              \
+        return q;                                                                      \
+    }
+
+EDT_ENVELOPE(__private)
+EDT_ENVELOPE(__global)
+
+/* Backward scan over the envelope: squared distances, in place (int), or
+ * millimetres (the float's bits, in place). A line without sites stays
+ * EDT_INF (int mode; it cannot happen in the last pass of a non-empty grid). */
+#define EDT_OUTPUT(AS)                                                                 \
+    static void edt_output_##AS(__global int *line, int n, size_t stride, int q,       \
+                                const AS int *s, const AS int *sh, const AS int *t,    \
+                                float voxel_mm)                                        \
+    {                                                                                  \
+        if (q < 0) {                                                                   \
+            if (voxel_mm > 0.0f)                                                       \
+                for (int u = 0; u < n; u++)                                            \
+                    line[(size_t)u * stride] = as_int(INFINITY);                       \
+            return;                                                                    \
+        }                                                                              \
+        for (int u = n - 1; u >= 0; u--) {                                             \
+            const int a = u - s[q];                                                    \
+            const int d2 = a * a + sh[q];                                              \
+            line[(size_t)u * stride] =                                                 \
+                voxel_mm > 0.0f ? as_int(sqrt((float)d2) * voxel_mm) : d2;             \
+            if (u == t[q])                                                             \
+                q--;                                                                   \
+        }                                                                              \
+    }
+
+EDT_OUTPUT(__private)
+EDT_OUTPUT(__global)
+
+/* One work-item per line; the 2D id (a, b) picks the line starting at
+ * a + b * b_stride. Row pass: a = x, b = z, b_stride = ny * pitch,
+ * stride = pitch, n = ny. Depth pass: a = x, b = y, b_stride = pitch,
+ * stride = ny * pitch, n = nz. voxel_mm > 0 writes millimetres, else squared
+ * voxel distances. */
+__kernel void edt_pass_lines(__global int *g, int na, int nb, int b_stride, int n,
+                             int stride, float voxel_mm)
+{
+    const int a = (int)get_global_id(0), b = (int)get_global_id(1);
+    if (a >= na || b >= nb)
+        return;
+    __global int *line = g + (size_t)a + (size_t)b * (size_t)b_stride;
+    int s[EDT_LINE_MAX], sh[EDT_LINE_MAX], t[EDT_LINE_MAX];
+    const int q = edt_envelope___private(line, n, (size_t)stride, s, sh, t);
+    edt_output___private(line, n, (size_t)stride, q, s, sh, t, voxel_mm);
+}
+
+/* The same for lines longer than EDT_LINE_MAX: the stacks live in global
+ * scratch, 3 * n ints per line. The host runs it in chunks of lines b0 ..
+ * b0 + get_global_size(1) - 1 so that the scratch stays small; line (a, b)
+ * uses the stacks at ((b - b0) * na + a) * 3 * n. */
+__kernel void edt_pass_lines_scratch(__global int *g, int na, int nb, int b_stride, int n,
+                                     int stride, float voxel_mm, __global int *scratch,
+                                     int b0)
+{
+    const int a = (int)get_global_id(0), bl = (int)get_global_id(1), b = b0 + bl;
+    if (a >= na || b >= nb)
+        return;
+    __global int *line = g + (size_t)a + (size_t)b * (size_t)b_stride;
+    __global int *s = scratch + ((size_t)bl * (size_t)na + (size_t)a) * 3 * (size_t)n;
+    __global int *sh = s + n, *t = s + 2 * (size_t)n;
+    const int q = edt_envelope___global(line, n, (size_t)stride, s, sh, t);
+    edt_output___global(line, n, (size_t)stride, q, s, sh, t, voxel_mm);
+}

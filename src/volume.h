@@ -7,6 +7,7 @@
 #define HT_VOLUME_H
 
 #include <stddef.h>
+#include <stdint.h>
 
 #include "clctx.h"
 #include "handtrack.h"
@@ -22,7 +23,8 @@ void vol_params_default(vol_params *p);
 /* Geometry of a computed volume. Voxel (x, y, z) has its centre at
  * origin_mm + voxel_mm * (x + 0.5, y + 0.5, z + 0.5), and its distance at
  * data[(z * ny + y) * pitch + x], pitch >= nx (rows padded so that
- * power-of-two sizes do not thrash the cache). Distances in mm, float32. */
+ * power-of-two sizes do not thrash the cache; see vol_pitch_for()).
+ * Distances in mm, float32. */
 typedef struct vol_grid {
     int nx, ny, nz;
     int pitch;
@@ -37,27 +39,82 @@ typedef struct vol_ctx vol_ctx;
 ht_status vol_create(clx_ctx *cl, vol_ctx **out, char *err, size_t err_len);
 void vol_destroy(vol_ctx *v);
 
-/* Voxelizes the n points (xyz interleaved, mm) and runs the EDT. Points that
- * are not finite are skipped; HT_ERR_EMPTY when none is left. HT_ERR_SIZE,
- * before any allocation, when the box exceeds p->max_voxels. */
+/* Voxelizes the n points (xyz interleaved, mm) and runs the EDT. p NULL:
+ * vol_params_default(). The box is the bounding box of the finite points
+ * grown by margin_mm on every side: origin = min - margin, and
+ * n = floor((max - min + 2 margin) / voxel) + 1 voxels per axis; a point
+ * marks the voxel floor((p - origin) / voxel). Points with a coordinate that
+ * is not finite are skipped; HT_ERR_EMPTY when none is left (or n is 0).
+ * HT_ERR_INVALID_ARG for voxel_mm <= 0, margin_mm < 0, non-finite
+ * parameters or max_voxels 0. HT_ERR_SIZE, before any allocation, when the
+ * box exceeds p->max_voxels or a side exceeds VOL_MAX_SIDE.
+ * On the OpenCL backend the work is enqueued on cl->queue and not waited
+ * for: kernels enqueued after it on that (in-order) queue see the volume. */
 ht_status vol_build(vol_ctx *v, const float *points_xyz, size_t n, const vol_params *p,
                     vol_grid *grid, char *err, size_t err_len);
 
-/* Copies the last volume to dst as nx * ny * nz floats, [z][y][x], unpadded. */
+/* Copies the last volume to dst as nx * ny * nz floats, [z][y][x], unpadded
+ * (blocking). HT_ERR_STATE when there is no last volume. */
 ht_status vol_read(vol_ctx *v, float *dst, char *err, size_t err_len);
 
 /* The last volume in place: the device buffer (OpenCL backend, else NULL)
- * and the host array (C backend, else NULL), both in the padded layout. */
+ * and the host array (C backend, else NULL), both in the padded layout.
+ * NULL (and vol_last_grid NULL) when there is no last volume. The buffer may
+ * be larger than the grid and is replaced when a later volume outgrows it. */
 cl_mem vol_device_buffer(const vol_ctx *v);
 const float *vol_host_data(const vol_ctx *v);
 const vol_grid *vol_last_grid(const vol_ctx *v);
 
-/* Plain-C Meijster EDT in place on squared distances: `g` holds nx*ny*nz
- * values in the padded layout, 0 at feature voxels and a value >= the largest
- * possible squared distance elsewhere (vol_edt_infinity()). On return each
- * voxel holds its squared distance, in voxel units, to the nearest feature
- * voxel. The test oracle and the fallback. */
-void vol_edt_reference(float *g, int nx, int ny, int nz, int pitch);
-float vol_edt_infinity(int nx, int ny, int nz);
+/* Largest accepted side of a volume, in voxels: keeps every squared voxel
+ * distance (at most nx^2 + ny^2 + nz^2) and every intermediate of the EDT in
+ * an int32. */
+#define VOL_MAX_SIDE 16384
+/* "No feature voxel seen yet" in a grid of squared distances. */
+#define VOL_EDT_INF INT32_MAX
+
+/* The row pitch (in voxels) used for a volume nx voxels wide: nx rounded up
+ * to 16 (64-byte rows), plus 16 when that is a multiple of 128 voxels (512
+ * bytes), so that walking a column does not map every row onto the same few
+ * cache sets. Voxels x >= nx of a row (the padding) hold +infinity. */
+int vol_pitch_for(int nx);
+
+/* Plain-C Meijster EDT in place on squared distances: `g` holds
+ * nz * ny * pitch values in the padded layout, 0 at feature voxels and
+ * VOL_EDT_INF elsewhere. On return each voxel (x < nx) holds its squared
+ * distance, in voxel units, to the nearest feature voxel (VOL_EDT_INF when
+ * there is no feature voxel at all). Sides must be 1 .. VOL_MAX_SIDE. The
+ * test oracle for the kernels, and the fallback backend. HT_ERR_NO_MEMORY
+ * when its line buffers cannot be allocated. */
+ht_status vol_edt_reference(int32_t *g, int nx, int ny, int nz, int pitch);
+
+/* Internal entry point for tests and benchmarks: the EDT of a given occupancy
+ * grid on v's backend (OpenCL kernels or vol_edt_reference). occ: nx*ny*nz
+ * bytes [z][y][x], non-zero = feature voxel. d2: nx*ny*nz squared distances
+ * in voxel units [z][y][x] (VOL_EDT_INF everywhere when occ has no feature).
+ * Reuses v's buffers: afterwards v has no last volume (vol_read says so). */
+ht_status vol_edt_squared(vol_ctx *v, const uint8_t *occ, int nx, int ny, int nz,
+                          int32_t *d2, char *err, size_t err_len);
+
+/* The geometry vol_build would use for these points (same checks and
+ * statuses, nothing allocated); *n_finite receives the number of points
+ * used (may be NULL). */
+ht_status vol_layout(const float *points_xyz, size_t n, const vol_params *p,
+                     vol_grid *grid, size_t *n_finite, char *err, size_t err_len);
+/* Marks the feature voxels of the points in occ (grid->nx * ny * nz bytes,
+ * [z][y][x], unpadded, zeroed by the caller) with 1, as vol_build does. */
+void vol_occupancy(const float *points_xyz, size_t n, const vol_grid *grid, uint8_t *occ);
+
+/* "OpenCL" or "C". */
+const char *vol_backend_name(const vol_ctx *v);
+
+/* Tuning and test knobs of the OpenCL backend (no effect on the C one).
+ * Lines longer than line_max voxels keep their parabola stacks in global
+ * scratch instead of private memory (line_max is clamped to the compiled
+ * VOL_LINE_MAX; 0 forces the scratch kernel everywhere). device_voxelize: 1
+ * (default) fills the grid and marks the feature voxels with kernels, 0
+ * does it on the host and uploads the grid. */
+#define VOL_LINE_MAX 1024
+void vol_set_line_max(vol_ctx *v, int line_max);
+void vol_set_device_voxelize(vol_ctx *v, int on);
 
 #endif
