@@ -9,12 +9,22 @@ unit_tests = {
   'test_render': ['test_render.c', [render_dep, thread_dep]],
   'test_api': ['test_api.c', handtrack_dep],
   'test_hand_model': ['test_hand_model.c', model_dep],
+  'test_volume': ['test_volume.c', volume_dep],
+  'test_clctx': ['test_clctx.c', clctx_dep],
 }
 
 foreach name, t : unit_tests
   exe = executable(name, t[0], dependencies: [t[1], cmocka_dep], include_directories: inc)
   test(name, exe, suite: 'unit', timeout: 300)
 endforeach
+
+# clctx: the no-platform path, with the ICD loader pointed at a folder that
+# holds no ICD (ocl-icd then reports CL_PLATFORM_NOT_FOUND_KHR).
+test('test_clctx_no_platform', executable('test_clctx_np', 'test_clctx.c',
+    dependencies: [clctx_dep, cmocka_dep], include_directories: inc),
+  env: {'OCL_ICD_VENDORS': meson.current_build_dir() / 'no-opencl-vendors',
+        'HT_TEST_EXPECT_NO_PLATFORM': '1'},
+  suite: 'unit')
 
 # The public header as C++ (lead).
 if add_languages('cpp', required: false, native: false)
