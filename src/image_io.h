@@ -1,0 +1,45 @@
+/* File basics shared by every writer of the io module (atomic replacement,
+ * thread-safe errno text), and the depth PNG codec behind the public
+ * ht_depth_png_*() calls. */
+#ifndef HT_IMAGE_IO_H
+#define HT_IMAGE_IO_H
+
+#include <stddef.h>
+#include <stdio.h>
+
+#include "handtrack.h"
+
+/* Text of an errno value into buf (strerror_r, so it is thread-safe);
+ * returns buf. */
+const char *io_strerror(int errnum, char *buf, size_t len);
+
+/* A file being written under a temporary name in the folder of its final
+ * path ("<dir>/.<name>.tmp-XXXXXXXX"), renamed over the final path by
+ * io_atomic_commit(). A crash or an error leaves the old file, if any,
+ * untouched, and never a half-written file under the final name.
+ *
+ *     io_atomic f;
+ *     if ((s = io_atomic_open(&f, path, err, len)) != HT_OK) return s;
+ *     fprintf(f.fp, ...);
+ *     return io_atomic_commit(&f, err, len);   // or io_atomic_abort(&f)
+ */
+typedef struct io_atomic {
+    FILE *fp;         /* write here; NULL once committed or aborted */
+    char *path;       /* final path (owned copy) */
+    char *tmp_path;   /* temporary path (owned) */
+} io_atomic;
+
+/* Creates the temporary file (mode 0666 less the umask). HT_ERR_IO naming
+ * the path and the reason when the folder is not writable. On failure *f is
+ * left so that io_atomic_abort() is a no-op. */
+ht_status io_atomic_open(io_atomic *f, const char *path, char *err, size_t err_len);
+/* Flushes, syncs and closes the file, then renames it over the final path.
+ * On any failure (including an earlier write error on f->fp, seen through
+ * ferror) the temporary file is removed and HT_ERR_IO returned. Frees f's
+ * memory either way. */
+ht_status io_atomic_commit(io_atomic *f, char *err, size_t err_len);
+/* Closes and removes the temporary file and frees f's memory; the final path
+ * is untouched. Safe after a failed open, after commit, and twice. */
+void io_atomic_abort(io_atomic *f);
+
+#endif

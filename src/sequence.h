@@ -1,0 +1,42 @@
+/* Sequences on disk. A sequence is a folder:
+ *
+ *     camera.json         {"width":320,"height":240,"fx":285,"fy":285,"cx":160,"cy":120}
+ *     depth/000000.png    16-bit grayscale PNG, mm, 0 = no data, one per frame,
+ *     depth/000001.png    numbered from 0 without gaps (%06zu)
+ *     ...
+ *     poses.csv           optional ground truth: "frame,palm_tx,...", 26 values a row
+ *     keypoints.csv       optional ground truth: "frame,wrist_x,wrist_y,wrist_z,...",
+ *                         63 values a row, camera mm
+ *
+ * The public ht_camera_*_json() and ht_*_csv_*() calls read and write the
+ * files; this header adds the path helpers that the CLI and the tracker use. */
+#ifndef HT_SEQUENCE_H
+#define HT_SEQUENCE_H
+
+#include <stddef.h>
+
+#include "handtrack.h"
+
+#define IO_SEQ_CAMERA "camera.json"
+#define IO_SEQ_DEPTH_DIR "depth"
+#define IO_SEQ_POSES "poses.csv"
+#define IO_SEQ_KEYPOINTS "keypoints.csv"
+
+/* Longest line accepted in poses.csv / keypoints.csv, '\n' included. */
+#define IO_CSV_MAX_LINE 8192
+
+/* "<dir>/<name>" into buf; HT_ERR_SIZE when it does not fit in len bytes. */
+ht_status io_path_join(char *buf, size_t len, const char *dir, const char *name,
+                       char *err, size_t err_len);
+/* "<dir>/depth/000042.png" for frame 42. */
+ht_status io_sequence_frame_path(char *buf, size_t len, const char *dir, size_t frame,
+                                 char *err, size_t err_len);
+/* Creates dir and dir/depth where missing (the parent of dir must exist).
+ * HT_ERR_IO when one of them cannot be made or is not a folder. */
+ht_status io_sequence_create(const char *dir, char *err, size_t err_len);
+/* Number of frames: depth/000000.png, 000001.png, ... up to the first that
+ * does not exist. HT_ERR_IO when dir/depth is not a readable folder. */
+ht_status io_sequence_count_frames(const char *dir, size_t *count, char *err,
+                                   size_t err_len);
+
+#endif
