@@ -432,7 +432,7 @@ typedef enum ht_mds_bounds {
 } ht_mds_bounds;
 
 /* Which stopping test ended the search; tested in this order at the start of
- * every iteration. */
+ * every iteration (size and f_spread after the last restart). */
 typedef enum ht_mds_stop {
     HT_MDS_STOP_NONE = 0,         /* not stopped (an error ended the call) */
     HT_MDS_STOP_TARGET,           /* best f <= f_target                    */
@@ -463,6 +463,17 @@ typedef struct ht_mds_options {
      * always evaluated); the search stops before a batch that would take the
      * count past it, so res->evaluations <= max_evaluations. */
     size_t max_evaluations;
+    /* When the size or f-spread test fires and the last (re)start improved
+     * the best f, restart from the best point with the start simplex's
+     * edges (flipped where they leave the box), at most this many times;
+     * default 0, Torczon's algorithm as published. Restarts matter on
+     * bounds: there the edges of the simplex, rotated by the changes of
+     * best vertex, can all point out of the box or uphill, and the search
+     * stalls short of the bound (e.g. at f = 2.25 instead of 2 on a
+     * quadratic in [0,1]^3, see tests/test_mds.c); bound-constrained pattern
+     * search needs the coordinate directions (Lewis and Torczon, SIAM J.
+     * Optim. 9:1082-1099, 1999), which a restart brings back. */
+    size_t max_restarts;
     double mu;              /* expansion factor, > 1; default 2            */
     double theta;           /* contraction factor, in (0, 1); default 1/2  */
 } ht_mds_options;
@@ -486,7 +497,10 @@ typedef struct ht_mds_result {
     size_t batches;         /* callback calls                              */
     size_t expansions;      /* iterations that kept the expanded simplex   */
     size_t contractions;    /* iterations that contracted                  */
-    double size_rel;        /* mu^expansions * theta^contractions          */
+    size_t restarts;        /* restarts done (see max_restarts)            */
+    /* mu^e * theta^c with e, c the expansions and contractions since the
+     * last (re)start: the size of the final simplex relative to the start */
+    double size_rel;
     ht_mds_stop stop;
 } ht_mds_result;
 

@@ -11,6 +11,8 @@ unit_tests = {
   'test_hand_model': ['test_hand_model.c', model_dep],
   'test_volume': ['test_volume.c', volume_dep],
   'test_clctx': ['test_clctx.c', clctx_dep],
+  'test_cost': ['test_cost.c', cost_dep],
+  'test_mds': ['test_mds.c', mds_dep],
   'test_io': ['test_io.c', [io_dep, png_dep]],
   'test_pointcloud': ['test_pointcloud.c', io_dep],
 }
