@@ -385,6 +385,85 @@ static void test_png_truncated_or_corrupted_is_format_error(void **state)
     free(back);
 }
 
+static uint32_t crc32_png(const unsigned char *p, size_t n)
+{
+    /* CRC-32 as in the PNG spec, bit by bit: an independent oracle */
+    uint32_t c = 0xffffffffu;
+    for (size_t i = 0; i < n; i++) {
+        c ^= p[i];
+        for (int k = 0; k < 8; k++)
+            c = (c >> 1) ^ (0xedb88320u & (0u - (c & 1u)));
+    }
+    return c ^ 0xffffffffu;
+}
+
+static uint32_t get_be32(const unsigned char *p)
+{
+    return (uint32_t)p[0] << 24 | (uint32_t)p[1] << 16 | (uint32_t)p[2] << 8 | p[3];
+}
+
+/* Bytes changed inside chunks whose CRC is then fixed, so that the damage
+ * gets past the CRC check into IHDR validation and zlib: every outcome must
+ * be a clean status. */
+static void test_png_damage_behind_valid_crcs_never_crashes(void **state)
+{
+    fixture *f = *state;
+    char err[512];
+    const int w = 37, h = 23;
+    uint16_t *d = random_depth(w, h, 11);
+    uint16_t *back = malloc((size_t)w * h * sizeof *back);
+    assert_non_null(back);
+    const char *good = in_dir(f, "good.png");
+    assert_int_equal(ht_depth_png_write(good, d, w, h, err, sizeof err), HT_OK);
+    size_t len;
+    unsigned char *bytes = read_all(good, &len);
+    size_t chunk_at[16], n_chunks = 0;
+    for (size_t at = 8; at + 12 <= len && n_chunks < 16; n_chunks++) {
+        chunk_at[n_chunks] = at;
+        at += 12 + get_be32(bytes + at);
+    }
+    assert_true(n_chunks >= 3); /* IHDR, IDAT..., IEND */
+    unsigned char *bad = malloc(len);
+    assert_non_null(bad);
+    const char *path = in_dir(f, "bad.png");
+    uint64_t s = 2024;
+    int outcomes[3] = {0, 0, 0};
+    for (int trial = 0; trial < 400; trial++) {
+        memcpy(bad, bytes, len);
+        size_t c = chunk_at[rng_next(&s) % (n_chunks - 1)]; /* not IEND */
+        uint32_t clen = get_be32(bad + c);
+        int hits = 1 + (int)(rng_next(&s) % 3);
+        for (int k = 0; k < hits; k++)
+            bad[c + 8 + rng_next(&s) % clen] = (unsigned char)(rng_next(&s) >> 56);
+        uint32_t crc = crc32_png(bad + c + 4, 4 + clen);
+        bad[c + 8 + clen] = (unsigned char)(crc >> 24);
+        bad[c + 9 + clen] = (unsigned char)(crc >> 16);
+        bad[c + 10 + clen] = (unsigned char)(crc >> 8);
+        bad[c + 11 + clen] = (unsigned char)crc;
+        write_all(path, bad, len);
+        ht_status st = ht_depth_png_read(path, back, w, h, err, sizeof err);
+        int rw, rh;
+        ht_status sz = ht_depth_png_size(path, &rw, &rh, err, sizeof err);
+        if (st == HT_OK)
+            outcomes[0]++;
+        else if (st == HT_ERR_FORMAT)
+            outcomes[1]++;
+        else if (st == HT_ERR_SIZE)
+            outcomes[2]++;
+        else
+            fail_msg("trial %d: %s (%s)", trial, ht_status_name(st), err);
+        assert_true(sz == HT_OK || sz == HT_ERR_FORMAT || sz == HT_ERR_SIZE);
+    }
+    print_message("damaged PNGs: %d read, %d HT_ERR_FORMAT, %d HT_ERR_SIZE\n", outcomes[0],
+                  outcomes[1], outcomes[2]);
+    /* the damage reached the decoder: some files were refused */
+    assert_true(outcomes[1] > 0);
+    free(bad);
+    free(bytes);
+    free(d);
+    free(back);
+}
+
 static void test_png_other_color_types_are_format_errors(void **state)
 {
     fixture *f = *state;
@@ -524,9 +603,7 @@ static void test_atomic_abort_leaves_nothing_and_keeps_old_file(void **state)
      * temporary is gone */
     const char *sub = in_dir(f, "sub");
     assert_int_equal(mkdir(sub, 0777), 0);
-    char inner[600];
-    snprintf(inner, sizeof inner, "%s/x", sub);
-    write_text(inner, "x");
+    write_text(in_dir(f, "sub/x"), "x");
     assert_int_equal(io_atomic_open(&a, sub, err, sizeof err), HT_OK);
     fputs("data", a.fp);
     assert_int_equal(io_atomic_commit(&a, err, sizeof err), HT_ERR_IO);
@@ -1120,6 +1197,7 @@ int main(void)
         T(test_png_missing_file_is_io_error_with_reason),
         T(test_png_empty_and_garbage_are_format_errors),
         T(test_png_truncated_or_corrupted_is_format_error),
+        T(test_png_damage_behind_valid_crcs_never_crashes),
         T(test_png_other_color_types_are_format_errors),
         T(test_png_wrong_size_is_size_error),
         T(test_png_over_the_side_limit_is_size_error),
