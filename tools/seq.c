@@ -8,11 +8,6 @@
 #include <string.h>
 #include <sys/stat.h>
 
-static int cmp_names(const void *a, const void *b)
-{
-    return strcmp(*(char *const *)a, *(char *const *)b);
-}
-
 static int is_png_name(const char *n)
 {
     size_t l = strlen(n);
@@ -81,38 +76,43 @@ int seq_open(seq_dir *s, const char *root, char *err, size_t err_len)
         snprintf(err, err_len, "cannot open %s: %s", path, strerror(errno));
         return -1;
     }
-    size_t cap = 0;
+    /* Frames are numbered by their file names, 000000.png on: the count is
+     * the largest number + 1, so a missing file in the middle is a missing
+     * frame (reported when it is read), not a shift of the ones after it. */
+    long last = -1;
     struct dirent *de;
     while ((de = readdir(d))) {
+        char *end;
         if (!is_png_name(de->d_name))
             continue;
-        if (s->frames == cap) {
-            cap = cap ? 2 * cap : 128;
-            char **nn = realloc(s->names, cap * sizeof *nn);
-            if (!nn) {
-                closedir(d);
-                seq_close(s);
-                snprintf(err, err_len, "out of memory");
-                return -1;
-            }
-            s->names = nn;
-        }
-        s->names[s->frames] = strdup(de->d_name);
-        if (!s->names[s->frames]) {
-            closedir(d);
+        long k = strtol(de->d_name, &end, 10);
+        if (end == de->d_name || strcmp(end, ".png") != 0 || k < 0 || k > 9999999)
+            continue;
+        if (k > last)
+            last = k;
+    }
+    closedir(d);
+    if (last < 0) {
+        snprintf(err, err_len, "%s has no numbered .png depth frames (000000.png, ...)", path);
+        seq_close(s);
+        return -1;
+    }
+    s->frames = (size_t)last + 1;
+    s->names = calloc(s->frames, sizeof *s->names);
+    if (!s->names) {
+        snprintf(err, err_len, "out of memory");
+        s->frames = 0;
+        return -1;
+    }
+    for (size_t i = 0; i < s->frames; i++) {
+        char name[32];
+        snprintf(name, sizeof name, "%06zu.png", i);
+        if (!(s->names[i] = strdup(name))) {
             seq_close(s);
             snprintf(err, err_len, "out of memory");
             return -1;
         }
-        s->frames++;
     }
-    closedir(d);
-    if (s->frames == 0) {
-        snprintf(err, err_len, "%s has no .png depth frames", path);
-        seq_close(s);
-        return -1;
-    }
-    qsort(s->names, s->frames, sizeof *s->names, cmp_names);
 
     snprintf(path, sizeof path, "%s/poses.csv", root);
     if (stat(path, &st) == 0 &&

@@ -10,8 +10,8 @@
 typedef struct seq_dir {
     char root[2048];
     ht_camera cam;
-    size_t frames;      /* depth/000000.png .. the last one present */
-    char **names;       /* depth file names, sorted ("000000.png") */
+    size_t frames;      /* largest frame number + 1 */
+    char **names;       /* depth file names, "000000.png" ... (some may be missing) */
     ht_pose *gt_poses;  /* NULL when poses.csv is absent */
     size_t gt_count;
     double *gt_kp;      /* 63 per frame; NULL when keypoints.csv is absent */
