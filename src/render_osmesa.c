@@ -1,19 +1,23 @@
 /* OSMesa (llvmpipe) backend of the depth renderer.
  *
- * Every primitive is ray-cast in the fragment shader: each instance draws a
- * box that contains its primitive (a cube around a sphere, an oriented box
- * around a cone, the s-space box [-1,1] x [ylo,yhi] x [-1,1] mapped through
- * an ellipsoid patch's map), and the fragment shader intersects the ray
- * through the pixel centre with the exact quadric. Depth is therefore exact
- * to float precision and silhouettes follow the pinhole model, with no
- * tessellation. Only the far faces of a box are drawn, so each covered pixel
- * runs the shader once per primitive.
+ * Every primitive is ray-cast in the fragment shader: each instance draws
+ * one screen-space quad that contains its primitive's outline, and the
+ * fragment shader intersects the ray through the pixel centre with the exact
+ * quadric (sphere, truncated cone side, ellipsoid patch). Depth is therefore
+ * exact to float precision and silhouettes follow the pinhole model, with no
+ * tessellation. The quad is the rectangle around the projected corners of a
+ * 3D box that holds the primitive, oriented along the projected axis for
+ * cones and patches so that slanted fingers stay cheap; it is computed here
+ * on the CPU in double precision, and primitives outside the ROI are not
+ * drawn at all. (A box mesh per instance was measured too: its 12 triangles
+ * per primitive cost llvmpipe more than the two of a quad.)
  *
  * One instanced draw per primitive kind draws the whole batch: the vertex
- * shader places each instance in its tile and cuts it to the tile rectangle
- * with gl_ClipDistance. The colour attachment is R32F camera z in mm; the
- * depth attachment holds z * 2^-20 from gl_FragDepth (an exact scaling, so
- * the depth test compares camera z exactly and the nearest surface wins). */
+ * shader moves each quad into its tile and the fragment shader discards what
+ * falls outside the tile rectangle. The colour attachment is R32F camera z
+ * in mm; the depth attachment holds z * 2^-20 from gl_FragDepth (an exact
+ * scaling, so the depth test compares camera z exactly and the nearest
+ * surface wins). */
 #include <GL/osmesa.h>
 #include <math.h>
 #include <stdint.h>
@@ -38,8 +42,6 @@
     X(void, Enable, (GLenum))                                                     \
     X(void, Disable, (GLenum))                                                    \
     X(void, DepthFunc, (GLenum))                                                  \
-    X(void, CullFace, (GLenum))                                                   \
-    X(void, FrontFace, (GLenum))                                                  \
     X(void, PixelStorei, (GLenum, GLint))                                         \
     X(void, ReadBuffer, (GLenum))                                                 \
     X(void, ReadPixels, (GLint, GLint, GLsizei, GLsizei, GLenum, GLenum, void *)) \
@@ -83,7 +85,7 @@
       (GLuint, GLint, GLenum, GLboolean, GLsizei, const void *))                  \
     X(void, VertexAttribIPointer, (GLuint, GLint, GLenum, GLsizei, const void *)) \
     X(void, VertexAttribDivisor, (GLuint, GLuint))                                \
-    X(void, DrawElementsInstanced, (GLenum, GLsizei, GLenum, const void *, GLsizei))
+    X(void, DrawArraysInstanced, (GLenum, GLint, GLsizei, GLsizei))
 
 typedef struct rd_gl {
 #define RD_GL_MEMBER_(ret, name, args) ret(APIENTRY *name) args;
@@ -93,11 +95,12 @@ typedef struct rd_gl {
 
 enum { RD_SPHERE = 0, RD_CONE, RD_PATCH, RD_KINDS };
 
-/* One instance: the box map (3x4, row-major: camera point = box * (v, 1) for
- * v in [-1,1]^3), four parameter vectors whose meaning depends on the kind
- * (see the fragment shaders) and the tile index. */
+/* One instance: the quad's corners in ROI window coordinates (ROI pixel
+ * (x, y) has its centre at (x + .5, y + .5)), in triangle-strip order; four
+ * parameter vectors whose meaning depends on the kind (see the fragment
+ * shaders); the tile index. */
 typedef struct rd_inst {
-    float box[12];
+    float quad[8];
     float p[16];
     int32_t tile;
 } rd_inst;
@@ -114,7 +117,6 @@ typedef struct rd_osmesa {
     GLuint prog[RD_KINDS];
     GLint loc_cam[RD_KINDS], loc_roi[RD_KINDS], loc_grid[RD_KINDS];
     GLuint vao[RD_KINDS], inst_vbo[RD_KINDS];
-    GLuint cube_vbo, cube_ibo;
     rd_inst *inst[RD_KINDS];
     size_t inst_cap[RD_KINDS];
 } rd_osmesa;
@@ -123,45 +125,34 @@ typedef struct rd_osmesa {
 /* Shaders                                                                */
 /* ---------------------------------------------------------------------- */
 
-/* Window coordinates: tile (col, row) starts at framebuffer pixel
- * (col * w, row * h); ROI pixel (x, y) is image coordinate (u0 + x, v0 + y)
- * and has its centre at window (col * w + x + .5, row * h + y + .5). Rows
- * grow with v, so glReadPixels (bottom row first) returns the top ROI row
- * first. Clip w is camera z and clip z is 0: everything in front of the
- * camera passes, and the depth comes from gl_FragDepth. */
+/* Tile (col, row) starts at framebuffer pixel (col * w, row * h). Rows grow
+ * with v, so glReadPixels (bottom row first) returns the top ROI row first.
+ * Depth comes from gl_FragDepth, so clip z is 0. */
 static const char *const vs_src =
     "#version 330 core\n"
-    "layout(location = 0) in vec3 corner;\n"
-    "layout(location = 1) in vec4 box0;\n"
-    "layout(location = 2) in vec4 box1;\n"
-    "layout(location = 3) in vec4 box2;\n"
+    "layout(location = 1) in vec4 quad01;\n"
+    "layout(location = 2) in vec4 quad23;\n"
     "layout(location = 4) in vec4 p0;\n"
     "layout(location = 5) in vec4 p1;\n"
     "layout(location = 6) in vec4 p2;\n"
     "layout(location = 7) in vec4 p3;\n"
     "layout(location = 8) in int tile;\n"
-    "uniform vec4 cam;   /* fx, fy, cx, cy */\n"
     "uniform ivec4 roi;  /* u0, v0, w, h */\n"
     "uniform ivec3 grid; /* cols, fb_w, fb_h */\n"
     "flat out vec4 q0, q1, q2, q3;\n"
     "flat out vec2 pix_off;\n"
-    "out float gl_ClipDistance[4];\n"
+    "flat out vec4 tile_rect;\n"
     "void main() {\n"
-    "    vec4 c = vec4(corner, 1.0);\n"
-    "    vec3 P = vec3(dot(box0, c), dot(box1, c), dot(box2, c));\n"
     "    int col = tile % grid.x, row = tile / grid.x;\n"
-    "    float x0 = float(col * roi.z), y0 = float(row * roi.w);\n"
-    "    /* window coordinates times camera z */\n"
-    "    float wxz = cam.x * P.x + (cam.z - float(roi.x) + 0.5 + x0) * P.z;\n"
-    "    float wyz = cam.y * P.y + (cam.w - float(roi.y) + 0.5 + y0) * P.z;\n"
-    "    gl_Position = vec4(2.0 * wxz / float(grid.y) - P.z,\n"
-    "                       2.0 * wyz / float(grid.z) - P.z, 0.0, P.z);\n"
-    "    gl_ClipDistance[0] = wxz - x0 * P.z;\n"
-    "    gl_ClipDistance[1] = (x0 + float(roi.z)) * P.z - wxz;\n"
-    "    gl_ClipDistance[2] = wyz - y0 * P.z;\n"
-    "    gl_ClipDistance[3] = (y0 + float(roi.w)) * P.z - wyz;\n"
+    "    vec2 org = vec2(float(col * roi.z), float(row * roi.w));\n"
+    "    vec2 c = gl_VertexID == 0 ? quad01.xy : gl_VertexID == 1 ? quad01.zw\n"
+    "           : gl_VertexID == 2 ? quad23.xy : quad23.zw;\n"
+    "    vec2 win = org + c;\n"
+    "    gl_Position = vec4(2.0 * win.x / float(grid.y) - 1.0,\n"
+    "                       2.0 * win.y / float(grid.z) - 1.0, 0.0, 1.0);\n"
+    "    tile_rect = vec4(org, org + vec2(roi.zw));\n"
+    "    pix_off = vec2(roi.xy) - org;\n"
     "    q0 = p0; q1 = p1; q2 = p2; q3 = p3;\n"
-    "    pix_off = vec2(float(roi.x) - x0, float(roi.y) - y0);\n"
     "}\n";
 
 /* Shared head of the fragment shaders: the ray through the pixel centre,
@@ -174,8 +165,11 @@ static const char *const vs_src =
     "uniform vec4 cam;\n"                                                    \
     "flat in vec4 q0, q1, q2, q3;\n"                                         \
     "flat in vec2 pix_off;\n"                                                \
+    "flat in vec4 tile_rect;\n"                                              \
     "layout(location = 0) out float depth_mm;\n"                             \
     "vec3 pixel_ray() {\n"                                                   \
+    "    if (any(lessThan(gl_FragCoord.xy, tile_rect.xy)) ||\n"              \
+    "        any(greaterThan(gl_FragCoord.xy, tile_rect.zw))) discard;\n"    \
     "    vec2 uv = floor(gl_FragCoord.xy) + pix_off;\n"                      \
     "    return vec3((uv.x - cam.z) / cam.x, (uv.y - cam.w) / cam.y, 1.0);\n" \
     "}\n"                                                                    \
@@ -356,15 +350,6 @@ static void release_current(void)
 /* Create / destroy                                                       */
 /* ---------------------------------------------------------------------- */
 
-/* Unit cube [-1,1]^3, vertex i = (i & 1, i & 2, i & 4 ? 1 : -1), triangles
- * counter-clockwise seen from outside. In window coordinates (x and y grow
- * with camera X/Z and Y/Z) the faces turned away from the camera come out
- * counter-clockwise, so culling GL_BACK keeps the far faces: each pixel of
- * the box's outline is shaded exactly once, even when the camera is close. */
-static const GLubyte cube_idx[36] = {0, 4, 6, 0, 6, 2, 1, 3, 7, 1, 7, 5,
-                                     0, 1, 5, 0, 5, 4, 2, 6, 7, 2, 7, 3,
-                                     0, 2, 3, 0, 3, 1, 4, 5, 7, 4, 7, 6};
-
 static void osmesa_destroy(void *state)
 {
     rd_osmesa *st = state;
@@ -381,10 +366,6 @@ static void osmesa_destroy(void *state)
                 if (st->inst_vbo[k])
                     gl->DeleteBuffers(1, &st->inst_vbo[k]);
             }
-            if (st->cube_vbo)
-                gl->DeleteBuffers(1, &st->cube_vbo);
-            if (st->cube_ibo)
-                gl->DeleteBuffers(1, &st->cube_ibo);
             if (st->fbo)
                 gl->DeleteFramebuffers(1, &st->fbo);
             if (st->rb_color)
@@ -413,20 +394,19 @@ static ht_status load_gl(rd_gl *gl, char *err, size_t err_len)
     return HT_OK;
 }
 
-static ht_status setup_vao(rd_osmesa *st, int k)
+static void setup_vao(rd_osmesa *st, int k)
 {
     const rd_gl *gl = &st->gl;
     const GLsizei stride = (GLsizei)sizeof(rd_inst);
     gl->GenVertexArrays(1, &st->vao[k]);
     gl->GenBuffers(1, &st->inst_vbo[k]);
     gl->BindVertexArray(st->vao[k]);
-    gl->BindBuffer(GL_ARRAY_BUFFER, st->cube_vbo);
-    gl->EnableVertexAttribArray(0);
-    gl->VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 0, NULL);
-    gl->BindBuffer(GL_ELEMENT_ARRAY_BUFFER, st->cube_ibo);
     gl->BindBuffer(GL_ARRAY_BUFFER, st->inst_vbo[k]);
+    /* 1, 2: the quad's corners; 4..7: parameters; 8: tile */
     for (GLuint a = 1; a <= 7; a++) {
-        size_t off = a <= 3 ? offsetof(rd_inst, box) + (a - 1) * 4 * sizeof(float)
+        if (a == 3)
+            continue;
+        size_t off = a <= 2 ? offsetof(rd_inst, quad) + (a - 1) * 4 * sizeof(float)
                             : offsetof(rd_inst, p) + (a - 4) * 4 * sizeof(float);
         gl->EnableVertexAttribArray(a);
         gl->VertexAttribPointer(a, 4, GL_FLOAT, GL_FALSE, stride, (const void *)off);
@@ -437,7 +417,6 @@ static ht_status setup_vao(rd_osmesa *st, int k)
                              (const void *)offsetof(rd_inst, tile));
     gl->VertexAttribDivisor(8, 1);
     gl->BindVertexArray(0);
-    return HT_OK;
 }
 
 static ht_status osmesa_create(int fb_w, int fb_h, void **state, char *err,
@@ -517,36 +496,18 @@ static ht_status osmesa_create(int fb_w, int fb_h, void **state, char *err,
         if (s != HT_OK)
             goto fail;
         st->loc_cam[k] = gl->GetUniformLocation(st->prog[k], "cam");
+        /* roi and grid live in the vertex shader, cam in the fragment one */
         st->loc_roi[k] = gl->GetUniformLocation(st->prog[k], "roi");
         st->loc_grid[k] = gl->GetUniformLocation(st->prog[k], "grid");
     }
 
-    float cube[8][3];
-    for (int i = 0; i < 8; i++) {
-        cube[i][0] = (i & 1) ? 1.0f : -1.0f;
-        cube[i][1] = (i & 2) ? 1.0f : -1.0f;
-        cube[i][2] = (i & 4) ? 1.0f : -1.0f;
-    }
-    gl->GenBuffers(1, &st->cube_vbo);
-    gl->GenBuffers(1, &st->cube_ibo);
-    gl->BindBuffer(GL_ARRAY_BUFFER, st->cube_vbo);
-    gl->BufferData(GL_ARRAY_BUFFER, sizeof cube, cube, GL_STATIC_DRAW);
-    gl->BindBuffer(GL_ARRAY_BUFFER, 0);
     for (int k = 0; k < RD_KINDS; k++)
         setup_vao(st, k);
-    /* the element buffer binding lives in the VAOs; upload once */
-    gl->BindVertexArray(st->vao[0]);
-    gl->BufferData(GL_ELEMENT_ARRAY_BUFFER, sizeof cube_idx, cube_idx, GL_STATIC_DRAW);
-    gl->BindVertexArray(0);
 
     /* fixed state: it lives in this context, which nothing else draws with */
     gl->Enable(GL_DEPTH_TEST);
     gl->DepthFunc(GL_LESS);
-    gl->Enable(GL_CULL_FACE);
-    gl->FrontFace(GL_CCW);
-    gl->CullFace(GL_BACK);
-    for (int i = 0; i < 4; i++)
-        gl->Enable(GL_CLIP_DISTANCE0 + (GLenum)i);
+    gl->Disable(GL_CULL_FACE);
     gl->Enable(GL_SCISSOR_TEST);
     gl->Viewport(0, 0, fb_w, fb_h);
     gl->PixelStorei(GL_PACK_ALIGNMENT, 4);
@@ -570,32 +531,102 @@ fail:
 /* Render                                                                 */
 /* ---------------------------------------------------------------------- */
 
-/* Relative padding of the proxy boxes, far above float rounding of their
- * corners: the box must contain its primitive's outline. */
+/* Relative padding of the 3D boxes, and padding of the quads in pixels: far
+ * above float rounding, so the quad surely holds the primitive's outline. */
 #define RD_BOX_PAD 1e-3
+#define RD_QUAD_PAD_PX 0.01
+/* Box corners nearer than this (mm) cannot be projected: the quad falls back
+ * to the whole tile, which is slow but still exact. */
+#define RD_MIN_Z_MM 1e-3
 
-static void set_box(float box[12], double lin[3][3], const double t[3])
+/* Where a primitive goes: camera, ROI and the tile size. */
+typedef struct rd_view {
+    double fx, fy, cx, cy; /* cx, cy already in ROI window coordinates */
+    double w, h;
+} rd_view;
+
+/* Sets in->quad to a rectangle around the projection of the box
+ * t + lin * [-1,1]^3. The rectangle is aligned with the projection of the
+ * box's column `axis` (or with the image axes when axis < 0), since the
+ * box's outline is the hull of its projected corners. Returns 0 when the
+ * rectangle misses the tile. */
+static int set_quad(rd_inst *in, const double lin[3][3], const double t[3], int axis,
+                    const rd_view *vw)
 {
-    double det = lin[0][0] * (lin[1][1] * lin[2][2] - lin[1][2] * lin[2][1]) -
-                 lin[0][1] * (lin[1][0] * lin[2][2] - lin[1][2] * lin[2][0]) +
-                 lin[0][2] * (lin[1][0] * lin[2][1] - lin[1][1] * lin[2][0]);
-    /* the cube is symmetric: flipping an axis keeps the box but fixes the
-     * winding, so culling keeps the far faces */
-    double flip = det < 0 ? -1.0 : 1.0;
-    for (int i = 0; i < 3; i++) {
-        box[4 * i + 0] = (float)(flip * lin[i][0] * (1 + RD_BOX_PAD));
-        box[4 * i + 1] = (float)(lin[i][1] * (1 + RD_BOX_PAD));
-        box[4 * i + 2] = (float)(lin[i][2] * (1 + RD_BOX_PAD));
-        box[4 * i + 3] = (float)t[i];
+    double px[8], py[8];
+    for (int c = 0; c < 8; c++) {
+        double v[3] = {(c & 1) ? 1.0 : -1.0, (c & 2) ? 1.0 : -1.0, (c & 4) ? 1.0 : -1.0};
+        double P[3];
+        for (int i = 0; i < 3; i++)
+            P[i] = t[i] + (1 + RD_BOX_PAD) *
+                              (lin[i][0] * v[0] + lin[i][1] * v[1] + lin[i][2] * v[2]);
+        if (!(P[2] > RD_MIN_Z_MM)) {
+            const float full[8] = {0, 0, (float)vw->w, 0, 0, (float)vw->h, (float)vw->w,
+                                   (float)vw->h};
+            memcpy(in->quad, full, sizeof full);
+            return 1;
+        }
+        px[c] = vw->fx * P[0] / P[2] + vw->cx;
+        py[c] = vw->fy * P[1] / P[2] + vw->cy;
     }
+    double dx = 1, dy = 0;
+    if (axis >= 0) {
+        double P[3], Q[3];
+        for (int i = 0; i < 3; i++) {
+            P[i] = t[i] + lin[i][axis];
+            Q[i] = t[i] - lin[i][axis];
+        }
+        double ex = (vw->fx * P[0] / P[2]) - (vw->fx * Q[0] / Q[2]);
+        double ey = (vw->fy * P[1] / P[2]) - (vw->fy * Q[1] / Q[2]);
+        double el = sqrt(ex * ex + ey * ey);
+        if (el > 1e-6) {
+            dx = ex / el;
+            dy = ey / el;
+        }
+    }
+    double smin = HUGE_VAL, smax = -HUGE_VAL, nmin = HUGE_VAL, nmax = -HUGE_VAL;
+    for (int c = 0; c < 8; c++) {
+        double sv = px[c] * dx + py[c] * dy, nv = -px[c] * dy + py[c] * dx;
+        smin = fmin(smin, sv);
+        smax = fmax(smax, sv);
+        nmin = fmin(nmin, nv);
+        nmax = fmax(nmax, nv);
+    }
+    smin -= RD_QUAD_PAD_PX;
+    nmin -= RD_QUAD_PAD_PX;
+    smax += RD_QUAD_PAD_PX;
+    nmax += RD_QUAD_PAD_PX;
+    if (axis < 0 || dy == 0) {
+        /* image-aligned: clamp to the tile */
+        smin = fmax(smin, 0);
+        nmin = fmax(nmin, 0);
+        smax = fmin(smax, vw->w);
+        nmax = fmin(nmax, vw->h);
+        if (!(smin < smax && nmin < nmax))
+            return 0;
+    }
+    /* corners in strip order: (smin,nmin) (smax,nmin) (smin,nmax) (smax,nmax) */
+    const double cs[4] = {smin, smax, smin, smax}, cn[4] = {nmin, nmin, nmax, nmax};
+    double xlo = HUGE_VAL, xhi = -HUGE_VAL, ylo = HUGE_VAL, yhi = -HUGE_VAL;
+    for (int c = 0; c < 4; c++) {
+        double x = cs[c] * dx - cn[c] * dy, y = cs[c] * dy + cn[c] * dx;
+        in->quad[2 * c] = (float)x;
+        in->quad[2 * c + 1] = (float)y;
+        xlo = fmin(xlo, x);
+        xhi = fmax(xhi, x);
+        ylo = fmin(ylo, y);
+        yhi = fmax(yhi, y);
+    }
+    return xhi > 0 && xlo < vw->w && yhi > 0 && ylo < vw->h;
 }
 
-static int fill_sphere(rd_inst *in, const hm_sphere *sp, int tile)
+static int fill_sphere(rd_inst *in, const hm_sphere *sp, int tile, const rd_view *vw)
 {
     if (!(sp->r > 0))
         return 0;
-    double lin[3][3] = {{sp->r, 0, 0}, {0, sp->r, 0}, {0, 0, sp->r}};
-    set_box(in->box, lin, sp->c);
+    const double lin[3][3] = {{sp->r, 0, 0}, {0, sp->r, 0}, {0, 0, sp->r}};
+    if (!set_quad(in, lin, sp->c, -1, vw))
+        return 0;
     for (int i = 0; i < 3; i++)
         in->p[i] = (float)sp->c[i];
     in->p[3] = (float)sp->r;
@@ -603,7 +634,7 @@ static int fill_sphere(rd_inst *in, const hm_sphere *sp, int tile)
     return 1;
 }
 
-static int fill_cone(rd_inst *in, const hm_cone *cn, int tile)
+static int fill_cone(rd_inst *in, const hm_cone *cn, int tile, const rd_view *vw)
 {
     double e[3], mid[3], n1[3], n2[3];
     double len = 0;
@@ -618,7 +649,7 @@ static int fill_cone(rd_inst *in, const hm_cone *cn, int tile)
         return 0; /* nothing to see: the caps are spheres of their own */
     for (int i = 0; i < 3; i++)
         e[i] /= len;
-    /* n1: e x (the axis e is least aligned with), n2 = e x n1 */
+    /* n1 = e x (the axis e is least aligned with), n2 = e x n1 */
     int m = fabs(e[0]) <= fabs(e[1]) ? (fabs(e[0]) <= fabs(e[2]) ? 0 : 2)
                                      : (fabs(e[1]) <= fabs(e[2]) ? 1 : 2);
     double ax[3] = {0, 0, 0};
@@ -638,7 +669,8 @@ static int fill_cone(rd_inst *in, const hm_cone *cn, int tile)
         lin[i][1] = rmax * n1[i];
         lin[i][2] = rmax * n2[i];
     }
-    set_box(in->box, lin, mid);
+    if (!set_quad(in, (const double(*)[3])lin, mid, 0, vw))
+        return 0;
     for (int i = 0; i < 3; i++) {
         in->p[i] = (float)cn->a[i];
         in->p[4 + i] = (float)e[i];
@@ -651,7 +683,7 @@ static int fill_cone(rd_inst *in, const hm_cone *cn, int tile)
     return 1;
 }
 
-static int fill_patch(rd_inst *in, const hm_patch *pt, int tile)
+static int fill_patch(rd_inst *in, const hm_patch *pt, int tile, const rd_view *vw)
 {
     double ylo = pt->ylo < -1 ? -1 : pt->ylo, yhi = pt->yhi > 1 ? 1 : pt->yhi;
     if (!(ylo <= yhi))
@@ -685,7 +717,8 @@ static int fill_patch(rd_inst *in, const hm_patch *pt, int tile)
         lin[i][2] = m[i][2];
         t[i] = m[i][3] + m[i][1] * ymid;
     }
-    set_box(in->box, lin, t);
+    if (!set_quad(in, (const double(*)[3])lin, t, 1, vw))
+        return 0;
     for (int i = 0; i < 3; i++) {
         in->p[i] = (float)m[i][3];
         for (int j = 0; j < 3; j++)
@@ -726,20 +759,24 @@ static ht_status osmesa_render(void *state, const ht_camera *cam, const rd_roi *
         s = reserve(st, RD_PATCH, n * HM_MAX_PATCHES, err, err_len);
     if (s != HT_OK)
         return s;
+    /* ROI pixel (x, y) = image (u0 + x, v0 + y) has its centre at window
+     * (x + .5, y + .5) of its tile */
+    const rd_view vw = {cam->fx, cam->fy, cam->cx - roi->u0 + 0.5, cam->cy - roi->v0 + 0.5,
+                        roi->w, roi->h};
     for (size_t g = 0; g < n; g++) {
         const hm_geometry *geo = &geoms[g];
         int tile = (int)g;
         for (int i = 0; i < geo->n_spheres; i++)
             count[RD_SPHERE] +=
                 (size_t)fill_sphere(&st->inst[RD_SPHERE][count[RD_SPHERE]],
-                                    &geo->spheres[i], tile);
+                                    &geo->spheres[i], tile, &vw);
         for (int i = 0; i < geo->n_cones; i++)
             count[RD_CONE] += (size_t)fill_cone(&st->inst[RD_CONE][count[RD_CONE]],
-                                                &geo->cones[i], tile);
+                                                &geo->cones[i], tile, &vw);
         for (int i = 0; i < geo->n_patches; i++)
             count[RD_PATCH] +=
                 (size_t)fill_patch(&st->inst[RD_PATCH][count[RD_PATCH]],
-                                   &geo->patches[i], tile);
+                                   &geo->patches[i], tile, &vw);
     }
 
     if (!make_current(st))
@@ -765,8 +802,7 @@ static ht_status osmesa_render(void *state, const ht_camera *cam, const rd_roi *
         gl->BindBuffer(GL_ARRAY_BUFFER, st->inst_vbo[k]);
         gl->BufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(count[k] * sizeof(rd_inst)),
                        st->inst[k], GL_STREAM_DRAW);
-        gl->DrawElementsInstanced(GL_TRIANGLES, 36, GL_UNSIGNED_BYTE, NULL,
-                                  (GLsizei)count[k]);
+        gl->DrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, (GLsizei)count[k]);
     }
     gl->BindVertexArray(0);
 
