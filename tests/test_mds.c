@@ -25,9 +25,10 @@
 /* ------------------------------------------------------------------------ */
 /* Allocation counter: the test binary interposes malloc and friends (glibc
  * only), so a test can check that a run with a caller workspace allocates
- * nothing at all, and one without allocates exactly once.                   */
+ * nothing at all, and one without allocates exactly once. (Not under ASan,
+ * which owns malloc.)                                                      */
 /* ------------------------------------------------------------------------ */
-#if defined(__GLIBC__)
+#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__)
 #define MDS_COUNT_ALLOCS 1
 extern void *__libc_malloc(size_t size);
 extern void *__libc_calloc(size_t n, size_t size);
