@@ -19,7 +19,8 @@ struct cost_ctx {
     cl_kernel k_nearest, k_trilinear;
     cl_mem tiles_mem; /* CL_MEM_USE_HOST_PTR over tiles */
     cl_mem sums_mem, counts_mem;
-    size_t wg; /* work-group size, a power of two */
+    size_t wg;     /* work-group size, a power of two */
+    size_t wg_max; /* the most the device and kernels allow */
     int mapped;
     /* results and scratch */
     float *sums_f;
@@ -76,9 +77,11 @@ static size_t pow2_floor(size_t v)
     return p;
 }
 
-/* Work-group size: 64 work-items per pose reduce a tile; fewer if the
- * device or the kernel allows fewer, or if local memory is short. */
-#define COST_WG_MAX 64
+/* Work-group size: COST_WG_DEFAULT work-items per pose reduce a tile;
+ * fewer if the device or the kernel allows fewer, or if local memory is
+ * short. cost_set_work_group() may pick up to COST_WG_MAX. */
+#define COST_WG_MAX 256
+#define COST_WG_DEFAULT 64
 
 static ht_status setup_cl(cost_ctx *c, char *err, size_t err_len)
 {
@@ -108,7 +111,8 @@ static ht_status setup_cl(cost_ctx *c, char *err, size_t err_len)
     }
     if (cl->local_mem_bytes && wg * 8 > cl->local_mem_bytes / 2)
         wg = (size_t)(cl->local_mem_bytes / 16);
-    c->wg = pow2_floor(wg ? wg : 1);
+    c->wg_max = pow2_floor(wg ? wg : 1);
+    c->wg = c->wg_max < COST_WG_DEFAULT ? c->wg_max : COST_WG_DEFAULT;
     c->tiles_mem = clCreateBuffer(cl->context, CL_MEM_READ_ONLY | CL_MEM_USE_HOST_PTR,
                                   c->tile_floats * sizeof(float), c->tiles, &rc);
     if (rc != CL_SUCCESS)
@@ -193,6 +197,15 @@ ht_status cost_tiles_acquire(cost_ctx *c, float **tiles, char *err, size_t err_l
     }
     *tiles = c->tiles;
     return HT_OK;
+}
+
+size_t cost_set_work_group(cost_ctx *c, size_t wg)
+{
+    if (!c || !c->cl)
+        return 0;
+    if (wg >= 1 && wg <= c->wg_max)
+        c->wg = pow2_floor(wg);
+    return c->wg;
 }
 
 size_t cost_tiles_capacity(const cost_ctx *c)

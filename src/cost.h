@@ -161,6 +161,11 @@ size_t cost_max_batch(const cost_ctx *c);
 ht_status cost_eval(cost_ctx *c, ht_cost kind, const cost_observation *obs,
                     const cost_batch *batch, double *costs, char *err, size_t err_len);
 
+/* Tuning knob of the OpenCL backend: work-items per pose (rounded down to
+ * a power of two, at most what the device allows). Returns the size now in
+ * use; 0 for the C backend. */
+size_t cost_set_work_group(cost_ctx *c, size_t wg);
+
 /* Per-pose sums and model-pixel counts of the last F evaluation (n values
  * each), for throughput figures. NULL before the first F evaluation. */
 const double *cost_last_sums(const cost_ctx *c);

@@ -28,44 +28,50 @@ static int clampi(int v, int lo, int hi)
     return v < lo ? lo : v > hi ? hi : v;
 }
 
+static inline float clampf(float v, float lo, float hi)
+{
+    return v < lo ? lo : v > hi ? hi : v;
+}
+
 /* Keep every operation here in step with kernels/cost.cl: same order, float,
  * no fused multiply-add (ISO C mode compiles with -ffp-contract=off; the
- * kernel says FP_CONTRACT OFF), no division. */
-static float lookup_p(const cost_vparams *p, const float *data, cost_lookup lk,
-                      const float x[3])
+ * kernel says FP_CONTRACT OFF), no division. Grid coordinates are >= 0 after
+ * the clamp, so truncation to int is their floor. */
+static inline float lookup_p(const cost_vparams *p, const float *data, cost_lookup lk,
+                             const float x[3])
 {
-    float q[3], d[3];
-    for (int k = 0; k < 3; k++) {
-        q[k] = fminf(fmaxf(x[k], p->lo[k]), p->hi[k]);
-        d[k] = x[k] - q[k];
-    }
-    float out = sqrtf(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    const float qx = clampf(x[0], p->lo[0], p->hi[0]);
+    const float qy = clampf(x[1], p->lo[1], p->hi[1]);
+    const float qz = clampf(x[2], p->lo[2], p->hi[2]);
+    const float dx = x[0] - qx, dy = x[1] - qy, dz = x[2] - qz;
+    const float out = sqrtf(dx * dx + dy * dy + dz * dz);
+    const float gx = (qx - p->lo[0]) * p->inv_voxel;
+    const float gy = (qy - p->lo[1]) * p->inv_voxel;
+    const float gz = (qz - p->lo[2]) * p->inv_voxel;
     const size_t row = (size_t)p->pitch, slab = (size_t)p->pitch * (size_t)p->n[1];
     if (lk == COST_LOOKUP_NEAREST) {
-        int i[3];
-        for (int k = 0; k < 3; k++)
-            i[k] = clampi((int)floorf((q[k] - p->lo[k]) * p->inv_voxel), 0, p->n[k] - 1);
-        return out + data[(size_t)i[2] * slab + (size_t)i[1] * row + (size_t)i[0]];
+        const int ix = clampi((int)gx, 0, p->n[0] - 1);
+        const int iy = clampi((int)gy, 0, p->n[1] - 1);
+        const int iz = clampi((int)gz, 0, p->n[2] - 1);
+        return out + data[(size_t)iz * slab + (size_t)iy * row + (size_t)ix];
     }
-    int i0[3], i1[3];
-    float t[3];
-    for (int k = 0; k < 3; k++) {
-        float c = (q[k] - p->lo[k]) * p->inv_voxel - 0.5f;
-        c = fminf(fmaxf(c, 0.0f), (float)(p->n[k] - 1));
-        i0[k] = clampi((int)floorf(c), 0, p->n[k] - 1);
-        i1[k] = i0[k] + 1 < p->n[k] ? i0[k] + 1 : i0[k];
-        t[k] = c - (float)i0[k];
-    }
-    const float *z0 = data + (size_t)i0[2] * slab, *z1 = data + (size_t)i1[2] * slab;
-    const size_t y0 = (size_t)i0[1] * row, y1 = (size_t)i1[1] * row;
-    const size_t x0 = (size_t)i0[0], x1 = (size_t)i1[0];
-    float c00 = z0[y0 + x0] + t[0] * (z0[y0 + x1] - z0[y0 + x0]);
-    float c10 = z0[y1 + x0] + t[0] * (z0[y1 + x1] - z0[y1 + x0]);
-    float c01 = z1[y0 + x0] + t[0] * (z1[y0 + x1] - z1[y0 + x0]);
-    float c11 = z1[y1 + x0] + t[0] * (z1[y1 + x1] - z1[y1 + x0]);
-    float c0 = c00 + t[1] * (c10 - c00);
-    float c1 = c01 + t[1] * (c11 - c01);
-    return out + (c0 + t[2] * (c1 - c0));
+    const float cx = clampf(gx - 0.5f, 0.0f, (float)(p->n[0] - 1));
+    const float cy = clampf(gy - 0.5f, 0.0f, (float)(p->n[1] - 1));
+    const float cz = clampf(gz - 0.5f, 0.0f, (float)(p->n[2] - 1));
+    const int x0 = (int)cx, y0 = (int)cy, z0 = (int)cz;
+    const int x1 = x0 + 1 < p->n[0] ? x0 + 1 : x0;
+    const int y1 = y0 + 1 < p->n[1] ? y0 + 1 : y0;
+    const int z1 = z0 + 1 < p->n[2] ? z0 + 1 : z0;
+    const float tx = cx - (float)x0, ty = cy - (float)y0, tz = cz - (float)z0;
+    const float *s0 = data + (size_t)z0 * slab, *s1 = data + (size_t)z1 * slab;
+    const size_t r0 = (size_t)y0 * row, r1 = (size_t)y1 * row;
+    const float c00 = s0[r0 + x0] + tx * (s0[r0 + x1] - s0[r0 + x0]);
+    const float c10 = s0[r1 + x0] + tx * (s0[r1 + x1] - s0[r1 + x0]);
+    const float c01 = s1[r0 + x0] + tx * (s1[r0 + x1] - s1[r0 + x0]);
+    const float c11 = s1[r1 + x0] + tx * (s1[r1 + x1] - s1[r1 + x0]);
+    const float c0 = c00 + ty * (c10 - c00);
+    const float c1 = c01 + ty * (c11 - c01);
+    return out + (c0 + tz * (c1 - c0));
 }
 
 float cost_lookup_ref(const vol_grid *g, const float *data, cost_lookup lk,
@@ -199,9 +205,11 @@ static size_t cell_index(const cost_cloud *c, const int i[3])
     return ((size_t)i[2] * (size_t)c->g[1] + (size_t)i[1]) * (size_t)c->g[0] + (size_t)i[0];
 }
 
-/* Cells per axis: about DENSITY points per cell of the bounding box, each
+/* Cells per axis: about CLOUD_POINTS_PER_CELL points per cell of the
+ * bounding box (0.5 to 2 timed alike on the paper frame: the clouds are
+ * surfaces, so occupied cells hold more), each
  * axis capped so that the grid stays small for thin or degenerate clouds. */
-#define CLOUD_POINTS_PER_CELL 2.0
+#define CLOUD_POINTS_PER_CELL 0.5
 #define CLOUD_MAX_CELLS_AXIS 256
 
 ht_status cost_cloud_create(const float *xyz, size_t n, cost_cloud **out, char *err,

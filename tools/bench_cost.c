@@ -1,7 +1,566 @@
-/* WIP: being written */
+/* httrack bench cost: per-evaluation time of the paper's F (nearest and
+ * trilinear lookups, OpenCL batched and plain C) against the exact baselines
+ * d1 and d2 and the silhouette cost, on one frame of the paper's sequence;
+ * the kernel's throughput; the share of an evaluation spent rendering
+ * against reducing. */
+#define _GNU_SOURCE
+#include <getopt.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
 #include "cli.h"
+#include "clctx.h"
+#include "cost.h"
+#include "hand_model.h"
+#include "render.h"
+#include "seq.h"
+#include "util.h"
+#include "volume.h"
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+        "usage: httrack bench cost [OPTIONS]\n"
+        "\n"
+        "Times one batch of candidate poses, rendered once, under every cost:\n"
+        "F with nearest and trilinear lookups (OpenCL, one kernel launch for the\n"
+        "batch, and plain C), the exact mean distance d1 (uniform grid over the\n"
+        "observed cloud), the directed Hausdorff distance d2 (early break of\n"
+        "Taha and Hanbury), both also by brute force for one pose,\n"
+        "and the silhouette cost.\n"
+        "The observation is frame I of a sequence folder (httrack synth -o DIR),\n"
+        "or, without --seq, a hand rendered in the pose of the paper's sequence\n"
+        "halfway through its closing. Candidates: the frame's pose with every\n"
+        "finger angle moved by up to --spread-rad and the palm by up to\n"
+        "--spread-mm, at random (fixed seed).\n"
+        "\n"
+        "Options:\n"
+        "      --seq DIR        sequence folder (camera.json, depth/, poses.csv)\n"
+        "      --frame I        frame of the sequence (default 50)\n"
+        "      --batch N        poses per batch (default 60: 3 x 20 finger parameters)\n"
+        "      --reps R         repetitions of each timing, the fastest reported\n"
+        "                       (default 15; d1 and d2 at most 3)\n"
+        "      --voxel MM       voxel side of the distance volume (default 2)\n"
+        "      --spread-rad A   finger angle perturbation (default 0.15)\n"
+        "      --spread-mm D    palm perturbation (default 5)\n"
+        "      --wg N           OpenCL work-items per pose (default: the library's)\n"
+        "      --device SEL     OpenCL device (see httrack info); default: HT_OPENCL_DEVICE\n"
+        "                       or the first\n"
+        "      --json           one JSON object on stdout instead of the table\n"
+        "  -h, --help           this text\n");
+}
+
+typedef struct opts {
+    const char *seq, *device;
+    int frame, batch, reps, wg, json;
+    double voxel_mm, spread_rad, spread_mm;
+} opts;
+
+/* The paper's sequence at its halfway point, as httrack synth draws it:
+ * palm 520 mm away tilted by 0.15 rad, index slightly bent, the middle, ring
+ * and little fingers half closed. */
+static void synth_like_pose(ht_pose *p)
+{
+    ht_pose_default(p);
+    p->p[HT_PALM_TZ] = 520;
+    p->p[HT_PALM_RX] = 0.15;
+    p->p[HT_INDEX_MCP_ABD] = 0.08;
+    p->p[HT_INDEX_MCP_FLEX] = 0.1;
+    p->p[HT_INDEX_PIP_FLEX] = 0.15;
+    const int fingers[3] = {HT_MIDDLE, HT_RING, HT_LITTLE};
+    for (int k = 0; k < 3; k++) {
+        int b = HT_FINGER_PARAM(fingers[k]);
+        p->p[b + 0] = 1.25 * 0.5;
+        p->p[b + 2] = 1.45 * 0.5;
+        p->p[b + 3] = 0.95 * 0.5;
+    }
+}
+
+static uint64_t rng_next(uint64_t *s)
+{
+    uint64_t z = (*s += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+}
+
+static double rng_sym(uint64_t *s)
+{
+    return 2.0 * ((double)(rng_next(s) >> 11) * (1.0 / 9007199254740992.0)) - 1.0;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+static double median(double *v, int n)
+{
+    qsort(v, (size_t)n, sizeof *v, cmp_double);
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+/* Everything one run needs. */
+typedef struct bench {
+    opts o;
+    ht_camera cam;
+    ht_hand_shape shape;
+    ht_pose pose;
+    uint16_t *obs;  /* observed depth, whole image */
+    float *a;       /* observed cloud */
+    size_t na;
+    clx_ctx *cl;
+    vol_ctx *vol_cl, *vol_c;
+    cost_volume cv_cl, cv_c;
+    cost_cloud *cloud;
+    rd_renderer *rd;
+    rd_roi roi;
+    rd_layout lay;
+    hm_geometry *geoms;
+    cost_ctx *cost_cl, *cost_c;
+    float *tiles; /* cost_cl's (or cost_c's) buffer */
+    char err[4096];
+} bench;
+
+enum { FB_SIDE = 2048 };
+
+static int observe(bench *b, const char *cmd)
+{
+    const size_t px = (size_t)b->cam.width * (size_t)b->cam.height;
+    b->obs = calloc(px, sizeof *b->obs);
+    if (!b->obs)
+        return cli_error(cmd, "out of memory");
+    if (b->o.seq) {
+        seq_dir s;
+        char path[4096];
+        if (seq_open(&s, b->o.seq, b->err, sizeof b->err) != 0)
+            return cli_error(cmd, "%s", b->err);
+        if (b->o.frame < 0 || (size_t)b->o.frame >= s.frames) {
+            seq_close(&s);
+            return cli_error(cmd, "--frame %d: the sequence has %zu frames", b->o.frame,
+                             s.frames);
+        }
+        b->cam = s.cam;
+        free(b->obs);
+        b->obs = calloc((size_t)b->cam.width * (size_t)b->cam.height, sizeof *b->obs);
+        if (!b->obs ||
+            ht_depth_png_read(seq_depth_path(&s, (size_t)b->o.frame, path, sizeof path), b->obs,
+                              b->cam.width, b->cam.height, b->err, sizeof b->err) != HT_OK) {
+            seq_close(&s);
+            return cli_error(cmd, "%s", b->obs ? b->err : "out of memory");
+        }
+        if (s.gt_poses && (size_t)b->o.frame < s.gt_count)
+            b->pose = s.gt_poses[b->o.frame];
+        else
+            synth_like_pose(&b->pose);
+        seq_close(&s);
+        return CLI_OK;
+    }
+    /* render the pose over the whole image and round to whole mm */
+    hm_geometry g;
+    rd_roi full = {0, 0, b->cam.width, b->cam.height};
+    rd_layout lay;
+    float *img = ht_aligned_alloc(COST_TILE_ALIGN, px * sizeof(float));
+    if (!img)
+        return cli_error(cmd, "out of memory");
+    if (hm_geometry_of(&b->shape, &b->pose, &g) != HT_OK ||
+        rd_layout_for(b->rd, &full, 1, &lay, b->err, sizeof b->err) != HT_OK ||
+        rd_render(b->rd, &b->cam, &full, &g, 1, img, b->err, sizeof b->err) != HT_OK) {
+        ht_aligned_free(img);
+        return cli_error(cmd, "rendering the observation: %s", b->err);
+    }
+    for (size_t i = 0; i < px; i++)
+        b->obs[i] = img[i] > 0 ? (uint16_t)lrintf(img[i]) : 0;
+    ht_aligned_free(img);
+    return CLI_OK;
+}
+
+/* ROI: the observed hand's pixel box grown by 12 pixels on each side. */
+static void observed_roi(bench *b)
+{
+    int u0 = b->cam.width, v0 = b->cam.height, u1 = -1, v1 = -1;
+    for (int v = 0; v < b->cam.height; v++)
+        for (int u = 0; u < b->cam.width; u++)
+            if (b->obs[(size_t)v * b->cam.width + u]) {
+                u0 = u < u0 ? u : u0;
+                u1 = u > u1 ? u : u1;
+                v0 = v < v0 ? v : v0;
+                v1 = v > v1 ? v : v1;
+            }
+    const int m = 12;
+    u0 = u0 - m < 0 ? 0 : u0 - m;
+    v0 = v0 - m < 0 ? 0 : v0 - m;
+    u1 = u1 + m >= b->cam.width ? b->cam.width - 1 : u1 + m;
+    v1 = v1 + m >= b->cam.height ? b->cam.height - 1 : v1 + m;
+    b->roi = (rd_roi){u0, v0, u1 - u0 + 1, v1 - v0 + 1};
+}
+
+static void candidates(bench *b, ht_pose *poses)
+{
+    uint64_t s = 42;
+    ht_pose lo, hi;
+    ht_pose_limits(&lo, &hi);
+    for (int k = 0; k < b->o.batch; k++) {
+        poses[k] = b->pose;
+        if (k == 0)
+            continue; /* the frame's own pose */
+        for (int i = 0; i < 3; i++)
+            poses[k].p[HT_PALM_TX + i] += b->o.spread_mm * rng_sym(&s);
+        for (int i = HT_FINGER_PARAM(0); i < HT_POSE_DOF; i++) {
+            double v = poses[k].p[i] + b->o.spread_rad * rng_sym(&s);
+            poses[k].p[i] = fmin(fmax(v, lo.p[i]), hi.p[i]);
+        }
+    }
+}
+
+typedef struct timing {
+    double batch_s; /* the fastest of the reps (the machine may be shared) */
+    double median_s;
+    double cost0;   /* the cost of pose 0, the frame's own */
+} timing;
+
+static int time_cost(bench *b, cost_ctx *ctx, const cost_volume *cv, ht_cost kind, int reps,
+                     const char *cmd, timing *t)
+{
+    cost_observation obs = {cv, b->cloud, b->obs};
+    cost_batch batch = {&b->cam, b->roi, b->lay, b->tiles, (size_t)b->o.batch};
+    double *costs = malloc((size_t)b->o.batch * sizeof *costs);
+    double *ts = malloc((size_t)reps * sizeof *ts);
+    if (!costs || !ts) {
+        free(costs);
+        free(ts);
+        return cli_error(cmd, "out of memory");
+    }
+    for (int r = -1; r < reps; r++) { /* r = -1: warm-up */
+        double t0 = ht_now_s();
+        if (cost_eval(ctx, kind, &obs, &batch, costs, b->err, sizeof b->err) != HT_OK) {
+            free(costs);
+            free(ts);
+            return cli_error(cmd, "cost_eval: %s", b->err);
+        }
+        if (r >= 0)
+            ts[r] = ht_now_s() - t0;
+    }
+    t->median_s = median(ts, reps); /* sorts ts */
+    t->batch_s = ts[0];
+    t->cost0 = costs[0];
+    free(costs);
+    free(ts);
+    return CLI_OK;
+}
+
+/* d1 and d2 by brute force over one model cloud: O(|A| |B|), both from the
+ * same loop (d2 into *max). */
+static double d1_brute(const float *a, size_t na, const float *pb, size_t nb, double *max)
+{
+    double s = 0, m = 0;
+    for (size_t i = 0; i < nb; i++) {
+        double best = INFINITY;
+        for (size_t j = 0; j < na; j++) {
+            double dx = (double)a[3 * j] - pb[3 * i], dy = (double)a[3 * j + 1] - pb[3 * i + 1],
+                   dz = (double)a[3 * j + 2] - pb[3 * i + 2];
+            double d = dx * dx + dy * dy + dz * dz;
+            best = d < best ? d : best;
+        }
+        s += sqrt(best);
+        m = best > m ? best : m;
+    }
+    *max = sqrt(m);
+    return nb ? s / (double)nb : INFINITY;
+}
+
+static void destroy(bench *b)
+{
+    cost_destroy(b->cost_cl);
+    cost_destroy(b->cost_c);
+    cost_cloud_destroy(b->cloud);
+    vol_destroy(b->vol_cl);
+    vol_destroy(b->vol_c);
+    clx_destroy(b->cl);
+    rd_destroy(b->rd);
+    free(b->geoms);
+    free(b->obs);
+    free(b->a);
+}
+
 int bench_cost(int argc, char **argv)
 {
-    (void)argc;
-    return cli_error(argv[0], "not built yet");
+    const char *cmd = "bench cost";
+    static const struct option lopts[] = {
+        {"seq", required_argument, NULL, 's'},     {"frame", required_argument, NULL, 'f'},
+        {"batch", required_argument, NULL, 'b'},   {"reps", required_argument, NULL, 'r'},
+        {"voxel", required_argument, NULL, 'v'},   {"spread-rad", required_argument, NULL, 'a'},
+        {"spread-mm", required_argument, NULL, 'm'}, {"device", required_argument, NULL, 'd'},
+        {"wg", required_argument, NULL, 'w'},     {"json", no_argument, NULL, 'j'},          {"help", no_argument, NULL, 'h'},
+        {NULL, 0, NULL, 0}};
+    bench *b = calloc(1, sizeof *b);
+    if (!b)
+        return cli_error(cmd, "out of memory");
+    b->o = (opts){NULL, NULL, 50, 60, 15, 0, 0, 2.0, 0.15, 5.0};
+    optind = 1;
+    int c, rc = CLI_OK;
+    while ((c = getopt_long(argc, argv, "h", lopts, NULL)) != -1) {
+        switch (c) {
+        case 's': b->o.seq = optarg; break;
+        case 'd': b->o.device = optarg; break;
+        case 'j': b->o.json = 1; break;
+        case 'f':
+        case 'b':
+        case 'r':
+        case 'w': {
+            int v;
+            const char *name = c == 'f' ? "frame" : c == 'b' ? "batch" : c == 'r' ? "reps" : "wg";
+            if (cli_parse_int(optarg, &v) != 0 || v < (c == 'f' ? 0 : 1)) {
+                free(b);
+                return cli_usage_error(cmd, "--%s wants a%s integer, not '%s'", name,
+                                       c == 'f' ? " non-negative" : " positive", optarg);
+            }
+            *(c == 'f' ? &b->o.frame : c == 'b' ? &b->o.batch : c == 'r' ? &b->o.reps : &b->o.wg) = v;
+            break;
+        }
+        case 'v':
+        case 'a':
+        case 'm': {
+            double v;
+            if (cli_parse_double(optarg, &v) != 0 || v < 0 || (c == 'v' && v <= 0)) {
+                free(b);
+                return cli_usage_error(cmd, "--%s wants a %s number, not '%s'",
+                                       c == 'v' ? "voxel" : c == 'a' ? "spread-rad" : "spread-mm",
+                                       c == 'v' ? "positive" : "non-negative", optarg);
+            }
+            *(c == 'v' ? &b->o.voxel_mm : c == 'a' ? &b->o.spread_rad : &b->o.spread_mm) = v;
+            break;
+        }
+        case 'h': usage(stdout); free(b); return CLI_OK;
+        default: free(b); return CLI_USAGE;
+        }
+    }
+    if (optind < argc) {
+        free(b);
+        return cli_usage_error(cmd, "unexpected argument '%s'", argv[optind]);
+    }
+    ht_camera_default(&b->cam);
+    ht_hand_shape_default(&b->shape);
+    synth_like_pose(&b->pose);
+    const int reps = b->o.reps;
+
+    if (rd_create(NULL, FB_SIDE, FB_SIDE, &b->rd, b->err, sizeof b->err) != HT_OK) {
+        rc = cli_error(cmd, "renderer: %s", b->err);
+        goto out;
+    }
+    if ((rc = observe(b, cmd)) != CLI_OK)
+        goto out;
+    /* the observed cloud A */
+    const size_t px = (size_t)b->cam.width * (size_t)b->cam.height;
+    b->a = malloc(3 * px * sizeof *b->a);
+    if (!b->a || ht_depth_to_points(&b->cam, b->obs, 1, 0, b->a, px, &b->na) != HT_OK ||
+        b->na == 0) {
+        rc = cli_error(cmd, "the observed frame has no hand pixel");
+        goto out;
+    }
+    observed_roi(b);
+
+    /* observation: volumes (OpenCL, C) and the exact-distance grid */
+    vol_params vp;
+    vol_params_default(&vp);
+    vp.voxel_mm = b->o.voxel_mm;
+    vol_grid grid;
+    double t0 = ht_now_s();
+    if (vol_create(NULL, &b->vol_c, b->err, sizeof b->err) != HT_OK ||
+        vol_build(b->vol_c, b->a, b->na, &vp, &grid, b->err, sizeof b->err) != HT_OK) {
+        rc = cli_error(cmd, "C volume: %s", b->err);
+        goto out;
+    }
+    const double t_vol_c = ht_now_s() - t0;
+    cost_volume_from(b->vol_c, &b->cv_c);
+    double t_vol_cl = NAN;
+    ht_status s = clx_create(b->o.device, &b->cl, b->err, sizeof b->err);
+    if (s == HT_OK) {
+        t0 = ht_now_s();
+        if (vol_create(b->cl, &b->vol_cl, b->err, sizeof b->err) != HT_OK ||
+            vol_build(b->vol_cl, b->a, b->na, &vp, &grid, b->err, sizeof b->err) != HT_OK) {
+            rc = cli_error(cmd, "OpenCL volume: %s", b->err);
+            goto out;
+        }
+        clFinish(b->cl->queue);
+        t_vol_cl = ht_now_s() - t0;
+        cost_volume_from(b->vol_cl, &b->cv_cl);
+    } else if (!b->o.json) {
+        fprintf(stderr, "httrack %s: no OpenCL (%s); timing the C backend only\n", cmd, b->err);
+    }
+    t0 = ht_now_s();
+    if (cost_cloud_create(b->a, b->na, &b->cloud, b->err, sizeof b->err) != HT_OK) {
+        rc = cli_error(cmd, "%s", b->err);
+        goto out;
+    }
+    const double t_cloud = ht_now_s() - t0;
+
+    /* the batch: layout, cost contexts, geometry, render */
+    const size_t n = (size_t)b->o.batch;
+    if (rd_layout_for(b->rd, &b->roi, n, &b->lay, b->err, sizeof b->err) != HT_OK) {
+        rc = cli_error(cmd, "--batch %zu: %s", n, b->err);
+        goto out;
+    }
+    if (cost_create(NULL, n, b->lay.floats, &b->cost_c, b->err, sizeof b->err) != HT_OK ||
+        (b->cl && cost_create(b->cl, n, b->lay.floats, &b->cost_cl, b->err, sizeof b->err) !=
+                      HT_OK)) {
+        rc = cli_error(cmd, "cost context: %s", b->err);
+        goto out;
+    }
+    size_t wg = b->cost_cl ? cost_set_work_group(b->cost_cl, (size_t)b->o.wg) : 0;
+    ht_pose *poses = malloc(n * sizeof *poses);
+    b->geoms = malloc(n * sizeof *b->geoms);
+    double *ts = malloc((size_t)reps * sizeof *ts);
+    if (!poses || !b->geoms || !ts) {
+        free(poses);
+        free(ts);
+        rc = cli_error(cmd, "out of memory");
+        goto out;
+    }
+    candidates(b, poses);
+    for (size_t k = 0; k < n; k++)
+        if (hm_geometry_of(&b->shape, &poses[k], &b->geoms[k]) != HT_OK) {
+            free(poses);
+            free(ts);
+            rc = cli_error(cmd, "geometry of candidate %zu", k);
+            goto out;
+        }
+    free(poses);
+    cost_ctx *own = b->cost_cl ? b->cost_cl : b->cost_c;
+    for (int r = -1; r < reps; r++) {
+        double tr = ht_now_s();
+        if (cost_tiles_acquire(own, &b->tiles, b->err, sizeof b->err) != HT_OK ||
+            rd_render(b->rd, &b->cam, &b->roi, b->geoms, n, b->tiles, b->err, sizeof b->err) !=
+                HT_OK) {
+            free(ts);
+            rc = cli_error(cmd, "render: %s", b->err);
+            goto out;
+        }
+        if (r >= 0)
+            ts[r] = ht_now_s() - tr;
+    }
+    median(ts, reps);
+    const double t_render = ts[0];
+    free(ts);
+
+    /* model points in the batch, and brute-force d1 of pose 0 for the ratio
+     * to the grid */
+    size_t model_pts = 0;
+    double t_d1_brute;
+    {
+        cost_batch batch = {&b->cam, b->roi, b->lay, b->tiles, n};
+        float *tmp = malloc(3 * (size_t)b->roi.w * b->roi.h * sizeof *tmp);
+        if (!tmp) {
+            rc = cli_error(cmd, "out of memory");
+            goto out;
+        }
+        for (size_t k = 0; k < n; k++)
+            model_pts += cost_tile_points(&batch, k, tmp);
+        size_t nb0 = cost_tile_points(&batch, 0, tmp);
+        t0 = ht_now_s();
+        double d2b;
+        volatile double d1b = d1_brute(b->a, b->na, tmp, nb0, &d2b);
+        (void)d1b;
+        t_d1_brute = ht_now_s() - t0;
+        free(tmp);
+    }
+
+    /* the C costs first, while the tile buffer is still mapped for the host;
+     * the OpenCL ones last (cost_eval unmaps it) */
+    timing fn_cl = {NAN, NAN, NAN}, ft_cl = {NAN, NAN, NAN}, fn_c = {NAN, NAN, NAN},
+           ft_c = {NAN, NAN, NAN}, d1 = {NAN, NAN, NAN}, d2 = {NAN, NAN, NAN},
+           sil = {NAN, NAN, NAN};
+    const int slow_reps = reps < 3 ? reps : 3;
+    if ((rc = time_cost(b, b->cost_c, &b->cv_c, HT_COST_F_NEAREST, reps, cmd, &fn_c)) ||
+        (rc = time_cost(b, b->cost_c, &b->cv_c, HT_COST_F_TRILINEAR, reps, cmd, &ft_c)) ||
+        (rc = time_cost(b, b->cost_c, &b->cv_c, HT_COST_D1, slow_reps, cmd, &d1)) ||
+        (rc = time_cost(b, b->cost_c, &b->cv_c, HT_COST_D2, slow_reps, cmd, &d2)) ||
+        (rc = time_cost(b, b->cost_c, &b->cv_c, HT_COST_SILHOUETTE, reps, cmd, &sil)))
+        goto out;
+    if (b->cost_cl) {
+        if ((rc = time_cost(b, b->cost_cl, &b->cv_cl, HT_COST_F_NEAREST, reps, cmd, &fn_cl)) ||
+            (rc = time_cost(b, b->cost_cl, &b->cv_cl, HT_COST_F_TRILINEAR, reps, cmd, &ft_cl)))
+            goto out;
+    }
+
+    const double nd = (double)n;
+    const double per_fn = (b->cost_cl ? fn_cl.batch_s : fn_c.batch_s) / nd;
+    const double per_ft = (b->cost_cl ? ft_cl.batch_s : ft_c.batch_s) / nd;
+    const char *dev = b->cl ? b->cl->device_name : "none";
+    if (b->o.json) {
+        printf("{\"device\": \"%s\", \"frame_source\": \"%s\", \"frame\": %d, "
+               "\"observed_points\": %zu, \"roi\": [%d, %d, %d, %d], \"batch\": %zu, "
+               "\"model_points_per_pose\": %.1f, \"voxel_mm\": %g, "
+               "\"volume\": [%d, %d, %d], \"work_group\": %zu, \"reps\": %d, "
+               "\"statistic\": \"fastest of reps\",\n",
+               dev, b->o.seq ? b->o.seq : "rendered", b->o.seq ? b->o.frame : -1, b->na,
+               b->roi.u0, b->roi.v0, b->roi.w, b->roi.h, n, (double)model_pts / nd,
+               b->o.voxel_mm, grid.nx, grid.ny, grid.nz, wg, reps);
+        printf(" \"per_eval_s\": {\"f_nearest_cl\": %.4g, \"f_trilinear_cl\": %.4g, "
+               "\"f_nearest_c\": %.4g, \"f_trilinear_c\": %.4g, \"d1\": %.4g, "
+               "\"d1_d2_bruteforce\": %.4g, \"d2\": %.4g, \"silhouette\": %.4g, "
+               "\"render\": %.4g},\n",
+               fn_cl.batch_s / nd, ft_cl.batch_s / nd, fn_c.batch_s / nd, ft_c.batch_s / nd,
+               d1.batch_s / nd, t_d1_brute, d2.batch_s / nd, sil.batch_s / nd, t_render / nd);
+        printf(" \"ratio_to_f_trilinear\": {\"d1\": %.4g, \"d2\": %.4g, \"f_nearest\": %.4g},\n",
+               d1.batch_s / nd / per_ft, d2.batch_s / nd / per_ft, per_fn / per_ft);
+        printf(" \"kernel_points_per_s\": {\"nearest\": %.4g, \"trilinear\": %.4g},\n",
+               (double)model_pts / fn_cl.batch_s, (double)model_pts / ft_cl.batch_s);
+        printf(" \"c_points_per_s\": {\"nearest\": %.4g, \"trilinear\": %.4g},\n",
+               (double)model_pts / fn_c.batch_s, (double)model_pts / ft_c.batch_s);
+        printf(" \"batch_s\": {\"render\": %.4g, \"f_trilinear\": %.4g, "
+               "\"reduce_share_of_render\": %.4g},\n",
+               t_render, per_ft * nd, per_ft * nd / t_render);
+        printf(" \"setup_s\": {\"volume_cl\": %.4g, \"volume_c\": %.4g, \"d1_d2_grid\": %.4g},\n",
+               t_vol_cl, t_vol_c, t_cloud);
+        printf(" \"cost_of_own_pose\": {\"f_trilinear\": %.4g, \"f_nearest\": %.4g, "
+               "\"d1\": %.4g, \"d2\": %.4g, \"silhouette\": %.4g}}\n",
+               ft_c.cost0, fn_c.cost0, d1.cost0, d2.cost0, sil.cost0);
+    } else {
+        printf("cost benchmark: %s frame%s, %zu observed points, ROI %dx%d at (%d, %d)\n",
+               b->o.seq ? b->o.seq : "rendered", b->o.seq ? "" : " (paper pose, mid-closing)",
+               b->na, b->roi.w, b->roi.h, b->roi.u0, b->roi.v0);
+        printf("batch of %zu poses, %.0f model points a pose; volume %dx%dx%d of %g mm; "
+               "OpenCL device: %s, %zu work-items a pose; best of %d\n\n",
+               n, (double)model_pts / nd, grid.nx, grid.ny, grid.nz, b->o.voxel_mm, dev, wg, reps);
+        printf("%-28s %12s %12s\n", "per evaluation", "time", "x F_tri");
+        const struct {
+            const char *name;
+            double t;
+        } rows[] = {
+            {"F nearest, OpenCL batched", fn_cl.batch_s / nd},
+            {"F trilinear, OpenCL batched", ft_cl.batch_s / nd},
+            {"F nearest, C", fn_c.batch_s / nd},
+            {"F trilinear, C", ft_c.batch_s / nd},
+            {"d1 exact (grid)", d1.batch_s / nd},
+            {"d1 and d2 brute force", t_d1_brute},
+            {"d2 exact (early break)", d2.batch_s / nd},
+            {"silhouette", sil.batch_s / nd},
+            {"render (for comparison)", t_render / nd},
+        };
+        for (size_t i = 0; i < sizeof rows / sizeof rows[0]; i++) {
+            if (isnan(rows[i].t))
+                continue;
+            printf("%-28s %9.2f us %12.1f\n", rows[i].name, 1e6 * rows[i].t, rows[i].t / per_ft);
+        }
+        printf("\nkernel throughput: %.3g model points/s (nearest), %.3g (trilinear); "
+               "C: %.3g, %.3g\n",
+               (double)model_pts / fn_cl.batch_s, (double)model_pts / ft_cl.batch_s,
+               (double)model_pts / fn_c.batch_s, (double)model_pts / ft_c.batch_s);
+        printf("one batch: render %.2f ms, F trilinear %.3f ms = %.1f%% of the render\n",
+               1e3 * t_render, 1e3 * per_ft * nd, 100 * per_ft * nd / t_render);
+        printf("per frame: volume %.2f ms (OpenCL), %.2f ms (C); d1/d2 grid %.2f ms\n",
+               1e3 * t_vol_cl, 1e3 * t_vol_c, 1e3 * t_cloud);
+        printf("cost of the frame's own pose: F_tri %.3f, F_near %.3f, d1 %.3f, d2 %.3f mm, "
+               "silhouette %.4f\n",
+               ft_c.cost0, fn_c.cost0, d1.cost0, d2.cost0, sil.cost0);
+    }
+out:
+    destroy(b);
+    free(b);
+    return rc;
 }
