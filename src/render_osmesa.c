@@ -189,7 +189,8 @@ static const char *const vs_src =
     "    return true;\n"                                                     \
     "}\n"
 
-/* Sphere: q0 = (centre, radius). */
+/* Sphere: q0 = (centre, radius). The near root only: a sphere around the
+ * camera shows nothing. */
 static const char *const fs_sphere_src =
     RD_FS_HEAD
     "void main() {\n"

@@ -466,6 +466,18 @@ static void test_cone_seen_along_its_axis_shows_its_inside(void **state)
     expect_exact(*state, &cam, &full_roi, &g, 420);
 }
 
+static void test_cone_reaching_behind_the_camera_renders_its_visible_part(void **state)
+{
+    /* part of the cone is behind the image plane (z < 0): its outline cannot
+     * be projected, so the renderer falls back to the whole tile */
+    hm_geometry g = {0};
+    const double a[3] = {-40, 30, -60}, b[3] = {30, 30, 150};
+    add_cone(&g, a, 8, b, 10);
+    add_sphere(&g, 30, 30, 150, 10);
+    ht_camera cam = default_camera();
+    expect_exact(*state, &cam, &full_roi, &g, 2000);
+}
+
 static void test_palm_patches_depth_is_exact_ray_intersection(void **state)
 {
     hm_geometry g = {0};
@@ -887,6 +899,7 @@ int main(void)
         cmocka_unit_test(test_sphere_silhouette_lands_where_pinhole_says_with_offset_roi),
         cmocka_unit_test(test_cone_depth_is_exact_ray_intersection),
         cmocka_unit_test(test_cone_seen_along_its_axis_shows_its_inside),
+        cmocka_unit_test(test_cone_reaching_behind_the_camera_renders_its_visible_part),
         cmocka_unit_test(test_palm_patches_depth_is_exact_ray_intersection),
         cmocka_unit_test(test_truncated_ellipsoid_alone_is_exact),
         cmocka_unit_test(test_nearest_surface_wins_where_primitives_overlap),
