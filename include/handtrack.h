@@ -432,7 +432,8 @@ typedef enum ht_mds_bounds {
 } ht_mds_bounds;
 
 /* Which stopping test ended the search; tested in this order at the start of
- * every iteration (size and f_spread after the last restart). */
+ * every iteration. Size and f_spread end the search only when no restart
+ * follows (see max_restarts). */
 typedef enum ht_mds_stop {
     HT_MDS_STOP_NONE = 0,         /* not stopped (an error ended the call) */
     HT_MDS_STOP_TARGET,           /* best f <= f_target                    */
