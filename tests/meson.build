@@ -7,7 +7,7 @@ endif
 # module they test; black-box tests link libhandtrack like a user.
 unit_tests = {
   'test_render': ['test_render.c', [render_dep, thread_dep]],
-  'test_api': ['test_api.c', handtrack_dep],
+  'test_api': ['test_api.c', [handtrack_dep, m_dep]],
   'test_hand_model': ['test_hand_model.c', model_dep],
   'test_volume': ['test_volume.c', volume_dep],
   'test_clctx': ['test_clctx.c', clctx_dep],

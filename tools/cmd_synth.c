@@ -27,7 +27,7 @@ static void usage(FILE *f)
         "Options:\n"
         "  -o, --output DIR     output folder (created; existing files are replaced)\n"
         "  -n, --frames N       number of frames (default 100)\n"
-        "      --distance MM    palm centre distance from the camera (default 520)\n"
+        "      --distance MM    palm centre distance from the camera (default 600)\n"
         "      --noise MM       Gaussian depth noise, standard deviation (default 0)\n"
         "      --quantize MM    round depth to multiples of MM (default 1: whole mm)\n"
         "      --missing FRAC   drop this fraction of hand pixels at random, and as\n"
@@ -175,7 +175,7 @@ int cmd_synth(int argc, char **argv)
         {"quiet", no_argument, 0, 'q'},          {"help", no_argument, 0, 'h'},
         {0, 0, 0, 0}};
     const char *cmd = "synth", *out = NULL, *shape_path = NULL;
-    synth_opts o = {100, 520.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1};
+    synth_opts o = {100, 600.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1};
     int quiet = 0, c, seed = 1;
     optind = 1;
     while ((c = getopt_long(argc, argv, "o:n:qh", longopts, NULL)) != -1) {
