@@ -84,10 +84,11 @@ __kernel void edt_pass_x(__global int *g, int nx, int ny, int nz, int pitch)
  * Sep(i, u) = (u^2 - i^2 + h(u) - h(i)) div (2 (u - i)) is the last u where
  * site i is at least as low as site u; the numerator is >= 0 whenever it is
  * evaluated (the envelope test before it ensures f(t[q], s[q]) <= f(t[q], u)).
- * Lines are addressed as base + k * stride for k = 0 .. n-1. */
-#define EDT_ENVELOPE(AS)                                                               \
-    static int edt_envelope_##AS(__global const int *line, int n, size_t stride,       \
-                                 AS int *s, AS int *sh, AS int *t)                     \
+ * Lines are addressed as line[k * stride] for k = 0 .. n-1.
+ * NAME_LAS_SAS: LAS is the address space of the line, SAS of the stacks. */
+#define EDT_ENVELOPE(LAS, SAS)                                                         \
+    static int edt_envelope_##LAS##_##SAS(const LAS int *line, int n, size_t stride,   \
+                                          SAS int *s, SAS int *sh, SAS int *t)         \
     {                                                                                  \
         int q = -1;                                                                    \
         for (int u = 0; u < n; u++) {                                                  \
@@ -108,28 +109,46 @@ __kernel void edt_pass_x(__global int *g, int nx, int ny, int nz, int pitch)
                 t[0] = 0;                                                              \
             } else {                                                                   \
                 const int i = s[q];                                                    \
-                const int w = 1 + (u * u - i * i + hu - sh[q]) / (2 * (u - i));        \
-                if (w < n) {                                                           \
+                const int num = u * u - i * i + hu - sh[q], den = 2 * (u - i);         \
+                /* w = 1 + Sep < n  <=>  num < (n - 1) den: no division for the       \
+                 * parabolas that start past the end of the line */                   \
+                if (num < (n - 1) * den) {                                             \
                     q++;                                                               \
                     s[q] = u;                                                          \
                     sh[q] = hu;                                                        \
-                    t[q] = w;                                                          \
+                    t[q] = 1 + edt_floor_div(num, den);                                \
                 }                                                                      \
             }                                                                          \
         }                                                                              \
         return q;                                                                      \
     }
 
-EDT_ENVELOPE(__private)
-EDT_ENVELOPE(__global)
+/* num div den for 0 <= num < 2^31, 0 < den: a float estimate, then exact
+ * integer correction (the estimate is off by at most a few units for the
+ * sizes the host allows, and the loops make it exact in any case). */
+static int edt_floor_div(int num, int den)
+{
+    int w = (int)((float)num / (float)den);
+    while (w > 0 && w * den > num)
+        w--;
+    while ((w + 1) * den <= num)
+        w++;
+    return w;
+}
 
-/* Backward scan over the envelope: squared distances, in place (int), or
- * millimetres (the float's bits, in place). A line without sites stays
- * EDT_INF (int mode; it cannot happen in the last pass of a non-empty grid). */
-#define EDT_OUTPUT(AS)                                                                 \
-    static void edt_output_##AS(__global int *line, int n, size_t stride, int q,       \
-                                const AS int *s, const AS int *sh, const AS int *t,    \
-                                float voxel_mm)                                        \
+EDT_ENVELOPE(__global, __private)
+EDT_ENVELOPE(__global, __global)
+EDT_ENVELOPE(__local, __private)
+
+/* Output over the envelope: parabola q is the lowest on u = t[q] ..
+ * t[q+1]-1 (t[0] = 0), written one segment at a time so that the inner loop
+ * carries no dependency. Squared distances, in place (int), or millimetres
+ * (the float's bits, in place). A line without sites stays EDT_INF (int
+ * mode; it cannot happen in the last pass of a non-empty grid). */
+#define EDT_OUTPUT(LAS, SAS)                                                           \
+    static void edt_output_##LAS##_##SAS(LAS int *line, int n, size_t stride, int q,   \
+                                         const SAS int *s, const SAS int *sh,          \
+                                         const SAS int *t, float voxel_mm)             \
     {                                                                                  \
         if (q < 0) {                                                                   \
             if (voxel_mm > 0.0f)                                                       \
@@ -137,24 +156,34 @@ EDT_ENVELOPE(__global)
                     line[(size_t)u * stride] = as_int(INFINITY);                       \
             return;                                                                    \
         }                                                                              \
-        for (int u = n - 1; u >= 0; u--) {                                             \
-            const int a = u - s[q];                                                    \
-            const int d2 = a * a + sh[q];                                              \
-            line[(size_t)u * stride] =                                                 \
-                voxel_mm > 0.0f ? as_int(sqrt((float)d2) * voxel_mm) : d2;             \
-            if (u == t[q])                                                             \
-                q--;                                                                   \
+        int end = n;                                                                   \
+        for (; q >= 0; q--) {                                                          \
+            const int sq = s[q], hq = sh[q], start = t[q];                             \
+            if (voxel_mm > 0.0f) {                                                     \
+                for (int u = start; u < end; u++) {                                    \
+                    const int a = u - sq;                                              \
+                    line[(size_t)u * stride] =                                         \
+                        as_int(sqrt((float)(a * a + hq)) * voxel_mm);                  \
+                }                                                                      \
+            } else {                                                                   \
+                for (int u = start; u < end; u++) {                                    \
+                    const int a = u - sq;                                              \
+                    line[(size_t)u * stride] = a * a + hq;                             \
+                }                                                                      \
+            }                                                                          \
+            end = start;                                                               \
         }                                                                              \
     }
 
-EDT_OUTPUT(__private)
-EDT_OUTPUT(__global)
+EDT_OUTPUT(__global, __private)
+EDT_OUTPUT(__global, __global)
+EDT_OUTPUT(__local, __private)
 
 /* One work-item per line; the 2D id (a, b) picks the line starting at
  * a + b * b_stride. Row pass: a = x, b = z, b_stride = ny * pitch,
  * stride = pitch, n = ny. Depth pass: a = x, b = y, b_stride = pitch,
  * stride = ny * pitch, n = nz. voxel_mm > 0 writes millimetres, else squared
- * voxel distances. */
+ * voxel distances. The stacks are private (n <= EDT_LINE_MAX). */
 __kernel void edt_pass_lines(__global int *g, int na, int nb, int b_stride, int n,
                              int stride, float voxel_mm)
 {
@@ -163,12 +192,55 @@ __kernel void edt_pass_lines(__global int *g, int na, int nb, int b_stride, int 
         return;
     __global int *line = g + (size_t)a + (size_t)b * (size_t)b_stride;
     int s[EDT_LINE_MAX], sh[EDT_LINE_MAX], t[EDT_LINE_MAX];
-    const int q = edt_envelope___private(line, n, (size_t)stride, s, sh, t);
-    edt_output___private(line, n, (size_t)stride, q, s, sh, t, voxel_mm);
+    const int q = edt_envelope___global___private(line, n, (size_t)stride, s, sh, t);
+    edt_output___global___private(line, n, (size_t)stride, q, s, sh, t, voxel_mm);
 }
 
-/* The same for lines longer than EDT_LINE_MAX: the stacks live in global
- * scratch, 3 * n ints per line. The host runs it in chunks of lines b0 ..
+/* The same, with the work-group's lines staged in local memory: the group
+ * (L work-items along a, one b) copies its L neighbouring lines into a tile
+ * of n x L values, row by row (each row is L contiguous values in global
+ * memory), runs the envelopes on the tile and copies it back. Every global
+ * cache line is then read and written once, whatever the stride. tile holds
+ * n * L ints. */
+__kernel void edt_pass_lines_tile(__global int *g, int na, int nb, int b_stride, int n,
+                                  int stride, float voxel_mm, __local int *tile)
+{
+    const int lid = (int)get_local_id(0), L = (int)get_local_size(0);
+    const int a0 = (int)get_group_id(0) * L, b = (int)get_global_id(1);
+    const int w = min(L, na - a0); /* lines of this group inside the grid */
+    __global int *base = g + (size_t)a0 + (size_t)b * (size_t)b_stride;
+    if (b < nb)
+        for (int k = lid; k < n; k += L)
+            for (int c = 0; c < w; c++)
+                tile[k * L + c] = base[(size_t)k * (size_t)stride + (size_t)c];
+    barrier(CLK_LOCAL_MEM_FENCE);
+    if (b < nb && lid < w) {
+        int s[EDT_LINE_MAX], sh[EDT_LINE_MAX], t[EDT_LINE_MAX];
+        __local int *line = tile + lid;
+        const int q = edt_envelope___local___private(line, n, (size_t)L, s, sh, t);
+        /* squared distances here; the millimetres in the copy back, where
+         * the square roots run on contiguous rows (SIMD on a CPU) */
+        edt_output___local___private(line, n, (size_t)L, q, s, sh, t, 0.0f);
+    }
+    barrier(CLK_LOCAL_MEM_FENCE);
+    if (b < nb) {
+        if (voxel_mm > 0.0f) {
+            for (int k = lid; k < n; k += L)
+                for (int c = 0; c < w; c++) {
+                    const int d2 = tile[k * L + c];
+                    base[(size_t)k * (size_t)stride + (size_t)c] =
+                        d2 == EDT_INF ? as_int(INFINITY) : as_int(sqrt((float)d2) * voxel_mm);
+                }
+        } else {
+            for (int k = lid; k < n; k += L)
+                for (int c = 0; c < w; c++)
+                    base[(size_t)k * (size_t)stride + (size_t)c] = tile[k * L + c];
+        }
+    }
+}
+
+/* For lines longer than EDT_LINE_MAX: the stacks live in global scratch,
+ * 3 * n ints per line. The host runs it in chunks of lines b0 ..
  * b0 + get_global_size(1) - 1 so that the scratch stays small; line (a, b)
  * uses the stacks at ((b - b0) * na + a) * 3 * n. */
 __kernel void edt_pass_lines_scratch(__global int *g, int na, int nb, int b_stride, int n,
@@ -181,6 +253,6 @@ __kernel void edt_pass_lines_scratch(__global int *g, int na, int nb, int b_stri
     __global int *line = g + (size_t)a + (size_t)b * (size_t)b_stride;
     __global int *s = scratch + ((size_t)bl * (size_t)na + (size_t)a) * 3 * (size_t)n;
     __global int *sh = s + n, *t = s + 2 * (size_t)n;
-    const int q = edt_envelope___global(line, n, (size_t)stride, s, sh, t);
-    edt_output___global(line, n, (size_t)stride, q, s, sh, t, voxel_mm);
+    const int q = edt_envelope___global___global(line, n, (size_t)stride, s, sh, t);
+    edt_output___global___global(line, n, (size_t)stride, q, s, sh, t, voxel_mm);
 }

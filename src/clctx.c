@@ -310,6 +310,8 @@ ht_status clx_create(const char *selector, clx_ctx **out, char *err, size_t err_
     }
     c->platform = l.platforms[pi];
     c->device = l.devices[pi][di];
+    c->platform_index = (int)pi;
+    c->device_index = (int)di;
     list_free(&l);
 
     platform_str(c->platform, CL_PLATFORM_NAME, c->platform_name, sizeof c->platform_name);

@@ -19,6 +19,7 @@ typedef struct clx_ctx {
     cl_ulong local_mem_bytes;
     size_t max_work_group;
     cl_uint mem_base_align_bits; /* CL_DEVICE_MEM_BASE_ADDR_ALIGN */
+    int platform_index, device_index; /* the chosen "P:D" */
 } clx_ctx;
 
 /* selector: NULL or "" -> the HT_OPENCL_DEVICE environment variable, then the
@@ -38,7 +39,10 @@ ht_status clx_build(clx_ctx *c, const char *source, const char *options,
 /* "CL_OUT_OF_RESOURCES" for -5, ... */
 const char *clx_error_name(cl_int code);
 
-/* Lists every platform and device into buf as text (for httrack info). */
+/* Lists every platform and device into buf as text (for httrack info), one
+ * "platform P: name (version)" line per platform and a "  device P:D: name"
+ * line (plus details) per device. HT_ERR_NO_PLATFORM, with the message of
+ * clx_create in buf, when there is no platform. */
 ht_status clx_describe_all(char *buf, size_t len);
 
 #endif

@@ -74,11 +74,14 @@ static void pass_envelope(const int32_t *h, int32_t *line, size_t stride, int n,
     }
     if (q < 0)
         return; /* no site: the line stays VOL_EDT_INF */
-    for (int u = n - 1; u >= 0; u--) {
-        const int32_t a = u - s[q];
-        line[(size_t)u * stride] = a * a + sh[q];
-        if (u == t[q])
-            q--;
+    /* parabola q is the lowest on u = t[q] .. t[q+1]-1, and t[0] = 0 */
+    for (int end = n; q >= 0; q--) {
+        const int32_t sq = s[q], hq = sh[q];
+        for (int u = t[q]; u < end; u++) {
+            const int32_t a = u - sq;
+            line[(size_t)u * stride] = a * a + hq;
+        }
+        end = t[q];
     }
 }
 

@@ -13,14 +13,14 @@
 struct vol_ctx {
     clx_ctx *cl; /* NULL: C backend */
     cl_program prog;
-    cl_kernel k_mark, k_pass_x, k_lines, k_lines_scratch;
+    cl_kernel k_mark, k_pass_x, k_lines, k_lines_tile, k_lines_scratch;
     cl_mem buf; /* the volume: nz * ny * pitch 32-bit words */
     size_t buf_bytes;
     cl_mem index; /* feature voxel indices of the points */
     size_t index_bytes;
-    cl_mem scratch; /* parabola stacks of lines longer than line_max */
+    cl_mem scratch; /* parabola stacks of lines longer than VOL_LINE_MAX */
     size_t scratch_bytes;
-    int line_max;
+    vol_line_kernel line_kernel;
     int device_voxelize;
 
     int32_t *work; /* host grid of squared distances (C backend, host upload) */
@@ -61,10 +61,10 @@ const char *vol_backend_name(const vol_ctx *v)
     return v && v->cl ? "OpenCL" : "C";
 }
 
-void vol_set_line_max(vol_ctx *v, int line_max)
+void vol_set_line_kernel(vol_ctx *v, vol_line_kernel k)
 {
-    if (v)
-        v->line_max = line_max < 0 ? 0 : line_max > VOL_LINE_MAX ? VOL_LINE_MAX : line_max;
+    if (v && k >= VOL_LINES_AUTO && k <= VOL_LINES_SCRATCH)
+        v->line_kernel = k;
 }
 
 void vol_set_device_voxelize(vol_ctx *v, int on)
@@ -99,7 +99,7 @@ ht_status vol_create(clx_ctx *cl, vol_ctx **out, char *err, size_t err_len)
     if (!v)
         return ht_fail(err, err_len, HT_ERR_NO_MEMORY, "cannot allocate the volume context");
     v->cl = cl;
-    v->line_max = VOL_LINE_MAX;
+    v->line_kernel = VOL_LINES_AUTO;
     v->device_voxelize = 1;
     if (cl) {
         snprintf(opts, sizeof opts, "-DEDT_LINE_MAX=%d", VOL_LINE_MAX);
@@ -107,6 +107,8 @@ ht_status vol_create(clx_ctx *cl, vol_ctx **out, char *err, size_t err_len)
             (s = make_kernel(v, "edt_mark", &v->k_mark, err, err_len)) != HT_OK ||
             (s = make_kernel(v, "edt_pass_x", &v->k_pass_x, err, err_len)) != HT_OK ||
             (s = make_kernel(v, "edt_pass_lines", &v->k_lines, err, err_len)) != HT_OK ||
+            (s = make_kernel(v, "edt_pass_lines_tile", &v->k_lines_tile, err, err_len)) !=
+                HT_OK ||
             (s = make_kernel(v, "edt_pass_lines_scratch", &v->k_lines_scratch, err,
                              err_len)) != HT_OK)
             goto fail;
@@ -124,7 +126,8 @@ void vol_destroy(vol_ctx *v)
         return;
     if (v->cl && v->cl->queue)
         clFinish(v->cl->queue);
-    cl_kernel ks[] = {v->k_mark, v->k_pass_x, v->k_lines, v->k_lines_scratch};
+    cl_kernel ks[] = {v->k_mark, v->k_pass_x, v->k_lines, v->k_lines_tile,
+                      v->k_lines_scratch};
     for (size_t i = 0; i < sizeof ks / sizeof ks[0]; i++)
         if (ks[i])
             clReleaseKernel(ks[i]);
@@ -374,20 +377,43 @@ static ht_status run2(vol_ctx *v, cl_kernel k, size_t g0, size_t g1, size_t l0,
     return HT_OK;
 }
 
+static ht_status set_line_args(cl_kernel k, cl_mem buf, int na, int nb, int b_stride, int n,
+                               int stride, float voxel_mm, char *err, size_t len)
+{
+    CL_TRY(clSetKernelArg(k, 0, sizeof(cl_mem), &buf), "clSetKernelArg");
+    CL_TRY(clSetKernelArg(k, 1, sizeof(int), &na), "clSetKernelArg");
+    CL_TRY(clSetKernelArg(k, 2, sizeof(int), &nb), "clSetKernelArg");
+    CL_TRY(clSetKernelArg(k, 3, sizeof(int), &b_stride), "clSetKernelArg");
+    CL_TRY(clSetKernelArg(k, 4, sizeof(int), &n), "clSetKernelArg");
+    CL_TRY(clSetKernelArg(k, 5, sizeof(int), &stride), "clSetKernelArg");
+    CL_TRY(clSetKernelArg(k, 6, sizeof(float), &voxel_mm), "clSetKernelArg");
+    return HT_OK;
+}
+
 /* One line pass (rows or depth) over lines a + b * b_stride. */
 static ht_status run_lines(vol_ctx *v, int na, int nb, int b_stride, int n, int stride,
                            float voxel_mm, char *err, size_t len)
 {
     ht_status s;
-    if (n <= v->line_max) {
+    const size_t tile_bytes = (size_t)LOCAL_LINES * (size_t)n * sizeof(cl_int);
+    const int fits_private = n <= VOL_LINE_MAX;
+    const int fits_tile = fits_private && tile_bytes <= v->cl->local_mem_bytes &&
+                          LOCAL_LINES <= v->cl->max_work_group;
+    const vol_line_kernel want = v->line_kernel;
+    if (fits_tile && (want == VOL_LINES_AUTO || want == VOL_LINES_TILE)) {
+        cl_kernel k = v->k_lines_tile;
+        if ((s = set_line_args(k, v->buf, na, nb, b_stride, n, stride, voxel_mm, err, len)) !=
+            HT_OK)
+            return s;
+        CL_TRY(clSetKernelArg(k, 7, tile_bytes, NULL), "clSetKernelArg(tile)");
+        return run2(v, k, (size_t)na, (size_t)nb, LOCAL_LINES, "edt_pass_lines_tile", err,
+                    len);
+    }
+    if (fits_private && want != VOL_LINES_SCRATCH) {
         cl_kernel k = v->k_lines;
-        CL_TRY(clSetKernelArg(k, 0, sizeof(cl_mem), &v->buf), "clSetKernelArg");
-        CL_TRY(clSetKernelArg(k, 1, sizeof(int), &na), "clSetKernelArg");
-        CL_TRY(clSetKernelArg(k, 2, sizeof(int), &nb), "clSetKernelArg");
-        CL_TRY(clSetKernelArg(k, 3, sizeof(int), &b_stride), "clSetKernelArg");
-        CL_TRY(clSetKernelArg(k, 4, sizeof(int), &n), "clSetKernelArg");
-        CL_TRY(clSetKernelArg(k, 5, sizeof(int), &stride), "clSetKernelArg");
-        CL_TRY(clSetKernelArg(k, 6, sizeof(float), &voxel_mm), "clSetKernelArg");
+        if ((s = set_line_args(k, v->buf, na, nb, b_stride, n, stride, voxel_mm, err, len)) !=
+            HT_OK)
+            return s;
         return run2(v, k, (size_t)na, (size_t)nb, LOCAL_LINES, "edt_pass_lines", err, len);
     }
     /* Over-long lines: stacks in global scratch, a chunk of b at a time. */
@@ -401,13 +427,8 @@ static ht_status run_lines(vol_ctx *v, int na, int nb, int b_stride, int n, int 
                          "EDT scratch")) != HT_OK)
         return s;
     cl_kernel k = v->k_lines_scratch;
-    CL_TRY(clSetKernelArg(k, 0, sizeof(cl_mem), &v->buf), "clSetKernelArg");
-    CL_TRY(clSetKernelArg(k, 1, sizeof(int), &na), "clSetKernelArg");
-    CL_TRY(clSetKernelArg(k, 2, sizeof(int), &nb), "clSetKernelArg");
-    CL_TRY(clSetKernelArg(k, 3, sizeof(int), &b_stride), "clSetKernelArg");
-    CL_TRY(clSetKernelArg(k, 4, sizeof(int), &n), "clSetKernelArg");
-    CL_TRY(clSetKernelArg(k, 5, sizeof(int), &stride), "clSetKernelArg");
-    CL_TRY(clSetKernelArg(k, 6, sizeof(float), &voxel_mm), "clSetKernelArg");
+    if ((s = set_line_args(k, v->buf, na, nb, b_stride, n, stride, voxel_mm, err, len)) != HT_OK)
+        return s;
     CL_TRY(clSetKernelArg(k, 7, sizeof(cl_mem), &v->scratch), "clSetKernelArg");
     for (size_t b0 = 0; b0 < (size_t)nb; b0 += chunk) {
         const int b0i = (int)b0;

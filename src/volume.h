@@ -108,13 +108,22 @@ void vol_occupancy(const float *points_xyz, size_t n, const vol_grid *grid, uint
 const char *vol_backend_name(const vol_ctx *v);
 
 /* Tuning and test knobs of the OpenCL backend (no effect on the C one).
- * Lines longer than line_max voxels keep their parabola stacks in global
- * scratch instead of private memory (line_max is clamped to the compiled
- * VOL_LINE_MAX; 0 forces the scratch kernel everywhere). device_voxelize: 1
- * (default) fills the grid and marks the feature voxels with kernels, 0
- * does it on the host and uploads the grid. */
+ * The row and depth passes have three kernels: TILE stages each work-group's
+ * lines in local memory (the default where the tile fits the device's local
+ * memory and the line fits VOL_LINE_MAX), PRIVATE reads the lines in place
+ * with the parabola stacks in private memory (line <= VOL_LINE_MAX), SCRATCH
+ * keeps the stacks in global memory (any length). AUTO picks the first that
+ * fits; a forced kernel that does not fit a line falls back to SCRATCH.
+ * device_voxelize: 1 (default) fills the grid and marks the feature voxels
+ * with kernels, 0 does it on the host and uploads the grid. */
 #define VOL_LINE_MAX 1024
-void vol_set_line_max(vol_ctx *v, int line_max);
+typedef enum vol_line_kernel {
+    VOL_LINES_AUTO = 0,
+    VOL_LINES_TILE,
+    VOL_LINES_PRIVATE,
+    VOL_LINES_SCRATCH
+} vol_line_kernel;
+void vol_set_line_kernel(vol_ctx *v, vol_line_kernel k);
 void vol_set_device_voxelize(vol_ctx *v, int on);
 
 #endif

@@ -16,6 +16,9 @@
 #include <string.h>
 
 #include "clctx.h"
+#include "hand_model.h"
+#include "render.h"
+#include "util.h"
 #include "volume.h"
 
 #ifndef M_PI
@@ -139,19 +142,21 @@ static void check_edt(vol_ctx *v, const uint8_t *occ, int nx, int ny, int nz,
     free(want);
 }
 
-/* Every backend configuration under test: C, OpenCL with private line
- * stacks, OpenCL with every line's stacks in global scratch. */
+/* Every backend configuration under test: C, and OpenCL with each of the
+ * three line kernels (local tile, private stacks, global scratch). */
 static void check_all(fixture *f, const uint8_t *occ, int nx, int ny, int nz,
                       const char *what)
 {
     check_edt(f->vc, occ, nx, ny, nz, what);
     if (!f->vcl)
         return;
-    vol_set_line_max(f->vcl, VOL_LINE_MAX);
-    check_edt(f->vcl, occ, nx, ny, nz, what);
-    vol_set_line_max(f->vcl, 0);
-    check_edt(f->vcl, occ, nx, ny, nz, what);
-    vol_set_line_max(f->vcl, VOL_LINE_MAX);
+    const vol_line_kernel ks[] = {VOL_LINES_AUTO, VOL_LINES_TILE, VOL_LINES_PRIVATE,
+                                  VOL_LINES_SCRATCH};
+    for (size_t i = 0; i < sizeof ks / sizeof ks[0]; i++) {
+        vol_set_line_kernel(f->vcl, ks[i]);
+        check_edt(f->vcl, occ, nx, ny, nz, what);
+    }
+    vol_set_line_kernel(f->vcl, VOL_LINES_AUTO);
 }
 
 static uint8_t *new_occ(int nx, int ny, int nz)
@@ -298,7 +303,7 @@ static void test_edt_lines_longer_than_private_stack_match_brute_force(void **st
 {
     fixture *f = *state;
     /* y and z lines over VOL_LINE_MAX take the global-scratch kernel even
-     * with the default line_max. */
+     * in AUTO mode. */
     const int dims[][3] = {{3, VOL_LINE_MAX + 77, 2}, {2, 3, VOL_LINE_MAX + 5}};
     for (size_t b = 0; b < 2; b++) {
         const int nx = dims[b][0], ny = dims[b][1], nz = dims[b][2];
@@ -526,6 +531,104 @@ static void test_opencl_equals_c_on_hand_cloud(void **state)
     free(pts);
 }
 
+/* A real synthetic hand frame: the default pose rendered with the default
+ * camera, rounded to whole mm like ht_render_depth(), back-projected with
+ * ht_depth_to_points(). */
+static float *rendered_hand_frame(size_t *n)
+{
+    char err[1024];
+    ht_camera cam;
+    ht_hand_shape shape;
+    ht_pose pose;
+    hm_geometry geom;
+    rd_renderer *r = NULL;
+    rd_layout lay;
+    ht_camera_default(&cam);
+    ht_hand_shape_default(&shape);
+    ht_pose_default(&pose);
+    const rd_roi roi = {0, 0, cam.width, cam.height};
+    assert_int_equal(HT_OK, hm_geometry_of(&shape, &pose, &geom));
+    if (rd_create(NULL, cam.width, cam.height, &r, err, sizeof err) != HT_OK)
+        fail_msg("rd_create: %s", err);
+    assert_int_equal(HT_OK, rd_layout_for(r, &roi, 1, &lay, err, sizeof err));
+    float *z = ht_aligned_alloc(128, lay.floats * sizeof *z);
+    assert_non_null(z);
+    if (rd_render(r, &cam, &roi, &geom, 1, z, err, sizeof err) != HT_OK)
+        fail_msg("rd_render: %s", err);
+    const size_t npix = (size_t)cam.width * cam.height;
+    uint16_t *depth = malloc(npix * sizeof *depth);
+    float *pts = malloc(npix * 3 * sizeof *pts);
+    assert_true(depth && pts);
+    for (size_t i = 0; i < npix; i++)
+        depth[i] = z[i] > 0 ? (uint16_t)lrintf(z[i]) : 0;
+    assert_int_equal(HT_OK, ht_depth_to_points(&cam, depth, 100, 2000, pts, npix, n));
+    assert_true(*n > 1000); /* the hand covers a good part of the image */
+    ht_aligned_free(z);
+    free(depth);
+    rd_destroy(r);
+    return pts;
+}
+
+/* OpenCL (both voxelizations, every line kernel) equals the C reference
+ * exactly on the squared distances of a rendered hand frame, and to float
+ * rounding in mm, at 2 mm and at 1 mm. */
+static void test_opencl_equals_c_on_rendered_hand_frame(void **state)
+{
+    fixture *f = *state;
+    char err[4096];
+    if (!f->vcl)
+        skip();
+    size_t n;
+    float *pts = rendered_hand_frame(&n);
+    const double voxels[] = {2.0, 1.0};
+    for (int vi = 0; vi < 2; vi++) {
+        vol_params p;
+        vol_params_default(&p);
+        p.voxel_mm = voxels[vi];
+        vol_grid g;
+        assert_int_equal(HT_OK, vol_build(f->vc, pts, n, &p, &g, err, sizeof err));
+        const size_t count = (size_t)g.nx * g.ny * g.nz;
+        float *a = malloc(count * sizeof *a), *b = malloc(count * sizeof *b);
+        uint8_t *occ = calloc(count, 1);
+        int32_t *d2c = malloc(count * sizeof *d2c), *d2cl = malloc(count * sizeof *d2cl);
+        assert_true(a && b && occ && d2c && d2cl);
+        assert_int_equal(HT_OK, vol_read(f->vc, a, err, sizeof err));
+        for (int dv = 0; dv < 2; dv++) {
+            vol_grid gcl;
+            vol_set_device_voxelize(f->vcl, dv);
+            if (vol_build(f->vcl, pts, n, &p, &gcl, err, sizeof err) != HT_OK)
+                fail_msg("vol_build(OpenCL): %s", err);
+            assert_memory_equal(&g, &gcl, sizeof g);
+            assert_int_equal(HT_OK, vol_read(f->vcl, b, err, sizeof err));
+            for (size_t i = 0; i < count; i++)
+                if (fabsf(a[i] - b[i]) > 1e-6f * a[i])
+                    fail_msg("%g mm, voxel %zu: C %.9g, OpenCL %.9g", p.voxel_mm, i, a[i],
+                             b[i]);
+        }
+        vol_set_device_voxelize(f->vcl, 1);
+        vol_occupancy(pts, n, &g, occ);
+        assert_int_equal(HT_OK, vol_edt_squared(f->vc, occ, g.nx, g.ny, g.nz, d2c, err,
+                                                sizeof err));
+        const vol_line_kernel ks[] = {VOL_LINES_TILE, VOL_LINES_PRIVATE, VOL_LINES_SCRATCH};
+        for (size_t k = 0; k < 3; k++) {
+            vol_set_line_kernel(f->vcl, ks[k]);
+            assert_int_equal(HT_OK, vol_edt_squared(f->vcl, occ, g.nx, g.ny, g.nz, d2cl, err,
+                                                    sizeof err));
+            assert_memory_equal(d2c, d2cl, count * sizeof *d2c);
+        }
+        vol_set_line_kernel(f->vcl, VOL_LINES_AUTO);
+        /* and the C volume is the square root of its own squared distances */
+        for (size_t i = 0; i < count; i++)
+            assert_true(a[i] == sqrtf((float)d2c[i]) * (float)p.voxel_mm);
+        free(a);
+        free(b);
+        free(occ);
+        free(d2c);
+        free(d2cl);
+    }
+    free(pts);
+}
+
 /* A second, smaller build after a larger one reuses the buffers and is
  * still right (no stale data from the larger grid). */
 static void test_rebuild_smaller_volume_is_correct(void **state)
@@ -700,6 +803,7 @@ int main(void)
         cmocka_unit_test(test_build_distances_are_brute_force_in_mm),
         cmocka_unit_test(test_build_skips_non_finite_points),
         cmocka_unit_test(test_opencl_equals_c_on_hand_cloud),
+        cmocka_unit_test(test_opencl_equals_c_on_rendered_hand_frame),
         cmocka_unit_test(test_rebuild_smaller_volume_is_correct),
         cmocka_unit_test(test_build_rejects_empty_and_nan_clouds),
         cmocka_unit_test(test_build_rejects_bad_parameters),
