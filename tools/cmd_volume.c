@@ -229,6 +229,14 @@ int cmd_volume(int argc, char **argv)
         cli_error(cmd, "%s: back-projection failed: %s", png, ht_status_string(s));
         goto done;
     }
+    if (n == 0) {
+        char hi[64] = "no limit";
+        if (dmax > 0)
+            snprintf(hi, sizeof hi, "%g", dmax);
+        cli_error(cmd, "%s: no pixel has a depth within [%g, %s] mm (--depth-min, --depth-max)",
+                  png, dmin, hi);
+        goto done;
+    }
 
     if (strcmp(backend, "c")) {
         s = clx_create(device, &cl, err, sizeof err);
