@@ -6,6 +6,14 @@
  * int squared distances in voxel units, EDT_INF for "no feature seen yet";
  * the last pass can turn them into float millimetres in place (the bits of a
  * float stored in the same 32-bit word), so one buffer is the whole volume.
+ * EDT_INF is the bit pattern of +infinity: larger than any squared distance
+ * as an int, +infinity as a float, so the row padding and untouched lines
+ * read as +infinity without extra writes.
+ *
+ * The host passes the box of the feature voxels (y0..y1, z0..z1): lines
+ * outside it hold no feature, so the column pass skips the rows outside
+ * [y0, y1] x [z0, z1] and the row pass the slices outside [z0, z1]; they stay
+ * EDT_INF and only the depth pass, which covers everything, reads them.
  *
  * Build options from the host (src/volume.c):
  *   EDT_LINE_MAX  longest line whose parabola stack fits in private memory;
@@ -14,7 +22,7 @@
  * Every squared distance fits in an int: the host keeps each side <= 16384,
  * so u^2 + h(u) <= 3 * 16384^2 < 2^31 (see VOL_MAX_SIDE). */
 
-#define EDT_INF 0x7fffffff
+#define EDT_INF 0x7f800000 /* as_int(INFINITY) */
 
 #ifndef EDT_LINE_MAX
 #error "EDT_LINE_MAX must be defined by the host"
@@ -34,17 +42,14 @@ __kernel void edt_mark(__global int *g, __global const uint *index, uint n)
 /* Column pass (the paper's phase 1, along x): one work-item per (y, z) line.
  * In: 0 at feature voxels, EDT_INF elsewhere. Out: the squared 1D distance
  * to the nearest feature voxel on the line, EDT_INF when the line has none
- * (most lines of a hand volume: they are only read). The row padding
- * x = nx .. pitch-1 gets +infinity as float bits. */
-__kernel void edt_pass_x(__global int *g, int nx, int ny, int nz, int pitch)
+ * (most lines of a hand volume: they are only read). */
+__kernel void edt_pass_x(__global int *g, int nx, int ny, int y0, int y1, int z0, int z1,
+                         int pitch)
 {
-    const int y = (int)get_global_id(0), z = (int)get_global_id(1);
-    if (y >= ny || z >= nz)
+    const int y = y0 + (int)get_global_id(0), z = z0 + (int)get_global_id(1);
+    if (y > y1 || z > z1)
         return;
     __global int *line = g + ((size_t)z * (size_t)ny + (size_t)y) * (size_t)pitch;
-    /* The padding of the row holds +infinity (no later pass touches it). */
-    for (int x = nx; x < pitch; x++)
-        line[x] = as_int(INFINITY);
     int first = -1;
     for (int x = 0; x < nx; x++)
         if (line[x] == 0) {
@@ -153,7 +158,7 @@ EDT_ENVELOPE(__local, __private)
         if (q < 0) {                                                                   \
             if (voxel_mm > 0.0f)                                                       \
                 for (int u = 0; u < n; u++)                                            \
-                    line[(size_t)u * stride] = as_int(INFINITY);                       \
+                    line[(size_t)u * stride] = EDT_INF;                                \
             return;                                                                    \
         }                                                                              \
         int end = n;                                                                   \
@@ -183,11 +188,12 @@ EDT_OUTPUT(__local, __private)
  * a + b * b_stride. Row pass: a = x, b = z, b_stride = ny * pitch,
  * stride = pitch, n = ny. Depth pass: a = x, b = y, b_stride = pitch,
  * stride = ny * pitch, n = nz. voxel_mm > 0 writes millimetres, else squared
- * voxel distances. The stacks are private (n <= EDT_LINE_MAX). */
+ * voxel distances. Lines b < b0 are left alone (the host's range). The
+ * stacks are private (n <= EDT_LINE_MAX). */
 __kernel void edt_pass_lines(__global int *g, int na, int nb, int b_stride, int n,
-                             int stride, float voxel_mm)
+                             int stride, float voxel_mm, int b0)
 {
-    const int a = (int)get_global_id(0), b = (int)get_global_id(1);
+    const int a = (int)get_global_id(0), b = b0 + (int)get_global_id(1);
     if (a >= na || b >= nb)
         return;
     __global int *line = g + (size_t)a + (size_t)b * (size_t)b_stride;
@@ -203,10 +209,10 @@ __kernel void edt_pass_lines(__global int *g, int na, int nb, int b_stride, int 
  * cache line is then read and written once, whatever the stride. tile holds
  * n * L ints. */
 __kernel void edt_pass_lines_tile(__global int *g, int na, int nb, int b_stride, int n,
-                                  int stride, float voxel_mm, __local int *tile)
+                                  int stride, float voxel_mm, int b0, __local int *tile)
 {
     const int lid = (int)get_local_id(0), L = (int)get_local_size(0);
-    const int a0 = (int)get_group_id(0) * L, b = (int)get_global_id(1);
+    const int a0 = (int)get_group_id(0) * L, b = b0 + (int)get_global_id(1);
     const int w = min(L, na - a0); /* lines of this group inside the grid */
     __global int *base = g + (size_t)a0 + (size_t)b * (size_t)b_stride;
     if (b < nb)
@@ -229,7 +235,7 @@ __kernel void edt_pass_lines_tile(__global int *g, int na, int nb, int b_stride,
                 for (int c = 0; c < w; c++) {
                     const int d2 = tile[k * L + c];
                     base[(size_t)k * (size_t)stride + (size_t)c] =
-                        d2 == EDT_INF ? as_int(INFINITY) : as_int(sqrt((float)d2) * voxel_mm);
+                        d2 == EDT_INF ? EDT_INF : as_int(sqrt((float)d2) * voxel_mm);
                 }
         } else {
             for (int k = lid; k < n; k += L)

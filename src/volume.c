@@ -251,10 +251,19 @@ static int cell(float c, double origin, double voxel, int n)
     return f < 0 ? 0 : f >= n ? n - 1 : (int)f;
 }
 
-/* Padded linear indices of the feature voxels; returns how many. */
-static size_t point_indices(const float *pts, size_t n, const vol_grid *g, uint32_t *idx)
+/* Rows y0..y1 of slices z0..z1: the box of the feature voxels in y and z
+ * (empty when y0 > y1). */
+typedef struct feature_box {
+    int y0, y1, z0, z1;
+} feature_box;
+
+/* Padded linear indices of the feature voxels and their box; returns how
+ * many. */
+static size_t point_indices(const float *pts, size_t n, const vol_grid *g, uint32_t *idx,
+                            feature_box *box)
 {
     size_t m = 0;
+    feature_box b = {g->ny, -1, g->nz, -1};
     for (size_t i = 0; i < n; i++) {
         const float *q = pts + 3 * i;
         if (!point_finite(q))
@@ -263,7 +272,12 @@ static size_t point_indices(const float *pts, size_t n, const vol_grid *g, uint3
         const int y = cell(q[1], g->origin_mm[1], g->voxel_mm, g->ny);
         const int z = cell(q[2], g->origin_mm[2], g->voxel_mm, g->nz);
         idx[m++] = (uint32_t)(((size_t)z * g->ny + y) * g->pitch + x);
+        b.y0 = y < b.y0 ? y : b.y0;
+        b.y1 = y > b.y1 ? y : b.y1;
+        b.z0 = z < b.z0 ? z : b.z0;
+        b.z1 = z > b.z1 ? z : b.z1;
     }
+    *box = b;
     return m;
 }
 
@@ -390,9 +404,10 @@ static ht_status set_line_args(cl_kernel k, cl_mem buf, int na, int nb, int b_st
     return HT_OK;
 }
 
-/* One line pass (rows or depth) over lines a + b * b_stride. */
-static ht_status run_lines(vol_ctx *v, int na, int nb, int b_stride, int n, int stride,
-                           float voxel_mm, char *err, size_t len)
+/* One line pass (rows or depth) over lines a + b * b_stride, for b = b_lo ..
+ * nb - 1. */
+static ht_status run_lines(vol_ctx *v, int na, int nb, int b_lo, int b_stride, int n,
+                           int stride, float voxel_mm, char *err, size_t len)
 {
     ht_status s;
     const size_t tile_bytes = (size_t)LOCAL_LINES * (size_t)n * sizeof(cl_int);
@@ -405,24 +420,27 @@ static ht_status run_lines(vol_ctx *v, int na, int nb, int b_stride, int n, int 
         if ((s = set_line_args(k, v->buf, na, nb, b_stride, n, stride, voxel_mm, err, len)) !=
             HT_OK)
             return s;
-        CL_TRY(clSetKernelArg(k, 7, tile_bytes, NULL), "clSetKernelArg(tile)");
-        return run2(v, k, (size_t)na, (size_t)nb, LOCAL_LINES, "edt_pass_lines_tile", err,
-                    len);
+        CL_TRY(clSetKernelArg(k, 7, sizeof(int), &b_lo), "clSetKernelArg");
+        CL_TRY(clSetKernelArg(k, 8, tile_bytes, NULL), "clSetKernelArg(tile)");
+        return run2(v, k, (size_t)na, (size_t)(nb - b_lo), LOCAL_LINES, "edt_pass_lines_tile",
+                    err, len);
     }
     if (fits_private && want != VOL_LINES_SCRATCH) {
         cl_kernel k = v->k_lines;
         if ((s = set_line_args(k, v->buf, na, nb, b_stride, n, stride, voxel_mm, err, len)) !=
             HT_OK)
             return s;
-        return run2(v, k, (size_t)na, (size_t)nb, LOCAL_LINES, "edt_pass_lines", err, len);
+        CL_TRY(clSetKernelArg(k, 7, sizeof(int), &b_lo), "clSetKernelArg");
+        return run2(v, k, (size_t)na, (size_t)(nb - b_lo), LOCAL_LINES, "edt_pass_lines", err,
+                    len);
     }
     /* Over-long lines: stacks in global scratch, a chunk of b at a time. */
     const size_t per_b = (size_t)na * 3 * (size_t)n * sizeof(int32_t);
     size_t chunk = SCRATCH_LIMIT / per_b;
     if (chunk < 1)
         chunk = 1;
-    if (chunk > (size_t)nb)
-        chunk = (size_t)nb;
+    if (chunk > (size_t)(nb - b_lo))
+        chunk = (size_t)(nb - b_lo);
     if ((s = reserve_dev(v, &v->scratch, &v->scratch_bytes, chunk * per_b, err, len,
                          "EDT scratch")) != HT_OK)
         return s;
@@ -430,7 +448,7 @@ static ht_status run_lines(vol_ctx *v, int na, int nb, int b_stride, int n, int 
     if ((s = set_line_args(k, v->buf, na, nb, b_stride, n, stride, voxel_mm, err, len)) != HT_OK)
         return s;
     CL_TRY(clSetKernelArg(k, 7, sizeof(cl_mem), &v->scratch), "clSetKernelArg");
-    for (size_t b0 = 0; b0 < (size_t)nb; b0 += chunk) {
+    for (size_t b0 = (size_t)b_lo; b0 < (size_t)nb; b0 += chunk) {
         const int b0i = (int)b0;
         const size_t nbc = (size_t)nb - b0 < chunk ? (size_t)nb - b0 : chunk;
         CL_TRY(clSetKernelArg(k, 8, sizeof(int), &b0i), "clSetKernelArg");
@@ -442,28 +460,37 @@ static ht_status run_lines(vol_ctx *v, int na, int nb, int b_stride, int n, int 
 }
 
 /* The three passes on v->buf, which holds 0 / VOL_EDT_INF. voxel_mm > 0:
- * the result in mm (float bits), else squared voxel distances. */
+ * the result in mm (float bits), else squared voxel distances. Rows and
+ * slices outside the feature box hold no feature: the column and row passes
+ * leave them alone (they stay VOL_EDT_INF until the depth pass). */
 static ht_status run_passes(vol_ctx *v, int nx, int ny, int nz, int pitch, float voxel_mm,
-                            char *err, size_t len)
+                            const feature_box *box, char *err, size_t len)
 {
     ht_status s;
-    cl_kernel k = v->k_pass_x;
-    CL_TRY(clSetKernelArg(k, 0, sizeof(cl_mem), &v->buf), "clSetKernelArg");
-    CL_TRY(clSetKernelArg(k, 1, sizeof(int), &nx), "clSetKernelArg");
-    CL_TRY(clSetKernelArg(k, 2, sizeof(int), &ny), "clSetKernelArg");
-    CL_TRY(clSetKernelArg(k, 3, sizeof(int), &nz), "clSetKernelArg");
-    CL_TRY(clSetKernelArg(k, 4, sizeof(int), &pitch), "clSetKernelArg");
-    if ((s = run2(v, k, (size_t)ny, (size_t)nz, LOCAL_X, "edt_pass_x", err, len)) != HT_OK)
-        return s;
-    /* rows: line (x, z) = x + z * ny * pitch, step pitch */
-    if ((s = run_lines(v, nx, nz, ny * pitch, ny, pitch, 0.0f, err, len)) != HT_OK)
-        return s;
-    /* depth: line (x, y) = x + y * pitch, step ny * pitch */
-    return run_lines(v, nx, ny, pitch, nz, ny * pitch, voxel_mm, err, len);
+    if (box->y0 <= box->y1) {
+        cl_kernel k = v->k_pass_x;
+        CL_TRY(clSetKernelArg(k, 0, sizeof(cl_mem), &v->buf), "clSetKernelArg");
+        CL_TRY(clSetKernelArg(k, 1, sizeof(int), &nx), "clSetKernelArg");
+        CL_TRY(clSetKernelArg(k, 2, sizeof(int), &ny), "clSetKernelArg");
+        CL_TRY(clSetKernelArg(k, 3, sizeof(int), &box->y0), "clSetKernelArg");
+        CL_TRY(clSetKernelArg(k, 4, sizeof(int), &box->y1), "clSetKernelArg");
+        CL_TRY(clSetKernelArg(k, 5, sizeof(int), &box->z0), "clSetKernelArg");
+        CL_TRY(clSetKernelArg(k, 6, sizeof(int), &box->z1), "clSetKernelArg");
+        CL_TRY(clSetKernelArg(k, 7, sizeof(int), &pitch), "clSetKernelArg");
+        if ((s = run2(v, k, (size_t)(box->y1 - box->y0 + 1), (size_t)(box->z1 - box->z0 + 1),
+                      LOCAL_X, "edt_pass_x", err, len)) != HT_OK)
+            return s;
+        /* rows: line (x, z) = x + z * ny * pitch, step pitch, z = z0 .. z1 */
+        if ((s = run_lines(v, nx, box->z1 + 1, box->z0, ny * pitch, ny, pitch, 0.0f, err,
+                           len)) != HT_OK)
+            return s;
+    }
+    /* depth: line (x, y) = x + y * pitch, step ny * pitch, every y */
+    return run_lines(v, nx, ny, 0, pitch, nz, ny * pitch, voxel_mm, err, len);
 }
 
-static ht_status build_opencl(vol_ctx *v, const vol_grid *g, size_t m, char *err,
-                              size_t len)
+static ht_status build_opencl(vol_ctx *v, const vol_grid *g, size_t m,
+                              const feature_box *box, char *err, size_t len)
 {
     ht_status s;
     const size_t words = (size_t)g->nz * g->ny * g->pitch;
@@ -501,7 +528,7 @@ static ht_status build_opencl(vol_ctx *v, const vol_grid *g, size_t m, char *err
                                     NULL, NULL),
                "clEnqueueWriteBuffer(volume)");
     }
-    return run_passes(v, g->nx, g->ny, g->nz, g->pitch, (float)g->voxel_mm, err, len);
+    return run_passes(v, g->nx, g->ny, g->nz, g->pitch, (float)g->voxel_mm, box, err, len);
 }
 
 /* ------------------------------------------------------------------------ */
@@ -521,10 +548,11 @@ ht_status vol_build(vol_ctx *v, const float *pts, size_t n, const vol_params *p,
         return s;
     if ((s = reserve_idx(v, used, err, len)) != HT_OK)
         return s;
-    const size_t m = point_indices(pts, n, &g, v->idx);
+    feature_box box;
+    const size_t m = point_indices(pts, n, &g, v->idx, &box);
     const size_t words = (size_t)g.nz * g.ny * g.pitch;
     if (v->cl) {
-        if ((s = build_opencl(v, &g, m, err, len)) != HT_OK)
+        if ((s = build_opencl(v, &g, m, &box, err, len)) != HT_OK)
             return s;
     } else {
         if ((s = reserve_host((void **)&v->work, &v->work_cap, words, sizeof(int32_t), err,
@@ -604,10 +632,17 @@ ht_status vol_edt_squared(vol_ctx *v, const uint8_t *occ, int nx, int ny, int nz
                           "EDT grid")) != HT_OK)
         return s;
     fill_inf(v->work, words);
+    feature_box box = {ny, -1, nz, -1};
     for (size_t r = 0; r < (size_t)ny * nz; r++)
         for (int x = 0; x < nx; x++)
-            if (occ[r * nx + x])
+            if (occ[r * nx + x]) {
                 v->work[r * pitch + x] = 0;
+                const int y = (int)(r % (size_t)ny), z = (int)(r / (size_t)ny);
+                box.y0 = y < box.y0 ? y : box.y0;
+                box.y1 = y > box.y1 ? y : box.y1;
+                box.z0 = z < box.z0 ? z : box.z0;
+                box.z1 = z > box.z1 ? z : box.z1;
+            }
     if (!v->cl) {
         if ((s = vol_edt_reference(v->work, nx, ny, nz, pitch)) != HT_OK)
             return ht_fail(err, len, s, "vol_edt_reference: %s", ht_status_string(s));
@@ -620,7 +655,7 @@ ht_status vol_edt_squared(vol_ctx *v, const uint8_t *occ, int nx, int ny, int nz
     CL_TRY(clEnqueueWriteBuffer(v->cl->queue, v->buf, CL_TRUE, 0, words * 4, v->work, 0,
                                 NULL, NULL),
            "clEnqueueWriteBuffer(volume)");
-    if ((s = run_passes(v, nx, ny, nz, pitch, 0.0f, err, len)) != HT_OK)
+    if ((s = run_passes(v, nx, ny, nz, pitch, 0.0f, &box, err, len)) != HT_OK)
         return s;
     const size_t origin[3] = {0, 0, 0};
     const size_t region[3] = {(size_t)nx * 4, (size_t)ny, (size_t)nz};

@@ -69,8 +69,9 @@ const vol_grid *vol_last_grid(const vol_ctx *v);
  * distance (at most nx^2 + ny^2 + nz^2) and every intermediate of the EDT in
  * an int32. */
 #define VOL_MAX_SIDE 16384
-/* "No feature voxel seen yet" in a grid of squared distances. */
-#define VOL_EDT_INF INT32_MAX
+/* "No feature voxel seen yet" in a grid of squared distances: the bits of
+ * a float +infinity, larger than any squared distance (<= 3 * 16384^2). */
+#define VOL_EDT_INF 0x7f800000
 
 /* The row pitch (in voxels) used for a volume nx voxels wide: nx rounded up
  * to 16 (64-byte rows), plus 16 when that is a multiple of 128 voxels (512
