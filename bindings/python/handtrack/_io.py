@@ -1,0 +1,179 @@
+"""The sequence format on disk.
+
+A sequence folder holds camera.json, depth/000000.png ... (16-bit PNG, mm,
+0 = no data) and, optionally, the ground truth poses.csv (a header
+"frame,palm_tx,...", one row of 26 values per frame) and keypoints.csv
+("frame,wrist_x,...", 63 values per frame). A tracking result folder holds
+poses.csv and keypoints.csv in the same format.
+"""
+
+import ctypes
+import os
+import re
+
+import numpy as np
+
+from . import _ffi
+from ._errors import check
+from ._types import Camera, Pose, check_depth_any, fspath, poses_as_array, as_float_array
+
+
+def depth_png_size(path):
+    """(width, height) from the PNG header."""
+    w, h = ctypes.c_int(0), ctypes.c_int(0)
+    err = _ffi.err_buffer()
+    check(_ffi.lib.ht_depth_png_size(fspath(path), ctypes.byref(w), ctypes.byref(h), err,
+                                     len(err)), err, "ht_depth_png_size")
+    return w.value, h.value
+
+
+def read_depth_png(path, camera=None):
+    """A 16-bit depth PNG as a (height, width) uint16 array in mm. With a
+    camera, the file's size must match it."""
+    w, h = depth_png_size(path)
+    if camera is not None:
+        w, h = camera.width, camera.height
+    out = np.empty((h, w), dtype=np.uint16)
+    err = _ffi.err_buffer()
+    check(_ffi.lib.ht_depth_png_read(fspath(path), out, w, h, err, len(err)), err,
+          "ht_depth_png_read")
+    return out
+
+
+def write_depth_png(path, depth_mm):
+    depth = check_depth_any(depth_mm, "depth_mm")
+    h, w = depth.shape
+    err = _ffi.err_buffer()
+    check(_ffi.lib.ht_depth_png_write(fspath(path), depth, w, h, err, len(err)), err,
+          "ht_depth_png_write")
+
+
+def read_camera_json(path):
+    return Camera.read_json(path)
+
+
+def write_camera_json(path, camera):
+    camera.write_json(path)
+
+
+def _read_rows(fn, name, path, width):
+    count = ctypes.c_size_t(0)
+    err = _ffi.err_buffer()
+    check(fn(fspath(path), None, 0, ctypes.byref(count), err, len(err)), err, name)
+    out = np.empty((count.value, width), dtype=np.float64)
+    if count.value:
+        check(fn(fspath(path), out, count.value, ctypes.byref(count), err, len(err)), err, name)
+    return out
+
+
+def read_poses_csv(path):
+    """poses.csv as an (n, 26) float64 array (row i = frame i)."""
+    return _read_rows(_ffi.lib.ht_poses_csv_read, "ht_poses_csv_read", path, _ffi.POSE_DOF)
+
+
+def write_poses_csv(path, poses):
+    """poses: Poses or an (n, 26) array. Values round-trip exactly (%.17g)."""
+    arr = poses_as_array(poses)
+    err = _ffi.err_buffer()
+    check(_ffi.lib.ht_poses_csv_write(fspath(path), arr, arr.shape[0], err, len(err)), err,
+          "ht_poses_csv_write")
+
+
+def read_keypoints_csv(path):
+    """keypoints.csv as an (n, 21, 3) float64 array in mm."""
+    rows = _read_rows(_ffi.lib.ht_keypoints_csv_read, "ht_keypoints_csv_read", path,
+                      _ffi.NUM_KEYPOINTS * 3)
+    return rows.reshape(-1, _ffi.NUM_KEYPOINTS, 3)
+
+
+def write_keypoints_csv(path, keypoints_mm):
+    """keypoints_mm: (n, 21, 3) or (n, 63)."""
+    arr = np.asarray(keypoints_mm)
+    if arr.ndim == 3:
+        arr = arr.reshape(arr.shape[0], -1)
+    arr = as_float_array(arr, "keypoints_mm", shape=(None, _ffi.NUM_KEYPOINTS * 3))
+    err = _ffi.err_buffer()
+    check(_ffi.lib.ht_keypoints_csv_write(fspath(path), arr, arr.shape[0], err, len(err)), err,
+          "ht_keypoints_csv_write")
+
+
+_FRAME_NAME = re.compile(r"^([0-9]+)\.png$")
+
+
+class Sequence:
+    """A sequence folder: ``len(seq)`` frames, ``seq[i]`` the depth image of
+    frame i (uint16, (height, width)), ``seq.camera``, and the ground truth
+    ``seq.poses`` ((n, 26) or None) and ``seq.keypoints`` ((n, 21, 3) or
+    None). Frame i is depth/{i:06d}.png, read on access; the frame count is
+    the largest number present + 1, as for `httrack track`."""
+
+    def __init__(self, folder):
+        self.folder = os.fspath(folder)
+        self.camera = Camera.read_json(os.path.join(self.folder, "camera.json"))
+        ddir = os.path.join(self.folder, "depth")
+        if not os.path.isdir(ddir):
+            raise FileNotFoundError("%s has no depth/ folder" % self.folder)
+        # As `httrack track` numbers them: by file name, 000000.png on; the
+        # count is the largest number + 1, so a file missing in the middle
+        # is a missing frame (an error when read), not a shift of the rest.
+        numbers = [int(m.group(1)) for m in map(_FRAME_NAME.match, os.listdir(ddir))
+                   if m and int(m.group(1)) <= 9999999]
+        if not numbers:
+            raise FileNotFoundError("%s has no numbered .png depth frames (000000.png, ...)"
+                                    % ddir)
+        self.frame_names = ["%06d.png" % i for i in range(max(numbers) + 1)]
+        p = os.path.join(self.folder, "poses.csv")
+        k = os.path.join(self.folder, "keypoints.csv")
+        self.poses = read_poses_csv(p) if os.path.exists(p) else None
+        self.keypoints = read_keypoints_csv(k) if os.path.exists(k) else None
+
+    def __len__(self):
+        return len(self.frame_names)
+
+    def depth_path(self, i):
+        return os.path.join(self.folder, "depth", self.frame_names[i])
+
+    def __getitem__(self, i):
+        if not -len(self) <= i < len(self):
+            raise IndexError("frame %d of a %d-frame sequence" % (i, len(self)))
+        return read_depth_png(self.depth_path(i % len(self)), self.camera)
+
+    def __iter__(self):
+        for i in range(len(self)):
+            yield self[i]
+
+    def pose(self, i):
+        """Ground-truth Pose of frame i (poses.csv required)."""
+        if self.poses is None:
+            raise LookupError("%s has no poses.csv" % self.folder)
+        return Pose(self.poses[i])
+
+    @staticmethod
+    def write(folder, camera, depths, poses=None, keypoints=None):
+        """Writes a sequence folder (created if needed): camera.json,
+        depth/NNNNNN.png for each image of `depths`, and the optional
+        poses.csv and keypoints.csv. Returns the Sequence."""
+        folder = os.fspath(folder)
+        os.makedirs(os.path.join(folder, "depth"), exist_ok=True)
+        camera.write_json(os.path.join(folder, "camera.json"))
+        for i, d in enumerate(depths):
+            write_depth_png(os.path.join(folder, "depth", "%06d.png" % i), d)
+        if poses is not None:
+            write_poses_csv(os.path.join(folder, "poses.csv"), poses)
+        if keypoints is not None:
+            write_keypoints_csv(os.path.join(folder, "keypoints.csv"), keypoints)
+        return Sequence(folder)
+
+    def __repr__(self):
+        return "Sequence(%r: %d frames, %dx%d%s)" % (
+            self.folder, len(self), self.camera.width, self.camera.height,
+            ", ground truth" if self.poses is not None else "")
+
+
+def write_results(folder, poses, keypoints_mm):
+    """A tracking result folder as `httrack track` writes it (poses.csv and
+    keypoints.csv)."""
+    folder = os.fspath(folder)
+    os.makedirs(folder, exist_ok=True)
+    write_poses_csv(os.path.join(folder, "poses.csv"), poses)
+    write_keypoints_csv(os.path.join(folder, "keypoints.csv"), keypoints_mm)
