@@ -1,0 +1,122 @@
+"""The cost functions over a batch (ht_evaluate_costs) against scipy.
+
+The model cloud B of a pose is what the renderer draws: its depth pixels
+back-projected. The library scores the renderer's float depth; the binding
+sees ht_render_depth()'s depth rounded to whole mm, so each oracle point
+lies within 0.5 mm * |(u - cx) / fx, (v - cy) / fy, 1| of the library's.
+d1 (a mean of 1-Lipschitz distances) and d2 (their max) therefore move by at
+most that much: that bound, plus float rounding, is the tolerance.
+"""
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+from scipy.spatial.distance import directed_hausdorff
+
+import handtrack as ht
+
+pytestmark = pytest.mark.skipif(not ht._ffi.has("ht_evaluate_costs"),
+                                reason="library has no ht_evaluate_costs")
+
+DEPTH_MIN, DEPTH_MAX = 100.0, 2000.0
+
+
+def rounding_bound(camera):
+    u = np.array([0, camera.width - 1])
+    v = np.array([0, camera.height - 1])
+    ray = np.sqrt(1 +
+                  np.max(((u - camera.cx) / camera.fx) ** 2) +
+                  np.max(((v - camera.cy) / camera.fy) ** 2))
+    return 0.5 * ray + 1e-3
+
+
+@pytest.fixture(scope="module")
+def scene(camera):
+    """An observed frame (one pose, plus a far wall beyond the depth range)
+    and candidate poses around it."""
+    with ht.Tracker(camera, backend="c") as t:
+        truth = ht.Pose(palm_tx=-10.0, palm_rz=0.2, index_mcp_flex=0.5, middle_pip_flex=1.0,
+                        ring_mcp_abd=-0.1)
+        obs = t.render_depth(truth)[0]
+        obs[obs == 0] = 2500  # background, outside [100, 2000] mm: segmented away
+        cands = [truth.copy()]
+        for kw in ({"palm_tx": 0.0}, {"palm_tz": 470.0}, {"middle_pip_flex": 0.0},
+                   {"palm_rx": 0.4, "little_mcp_flex": 1.0}, {"thumb_cmc_abd": 0.6}):
+            p = truth.copy()
+            for k, v in kw.items():
+                setattr(p, k, v)
+            cands.append(p)
+        model = t.render_depth(cands)
+    return obs, cands, model
+
+
+def observed_points(camera, obs):
+    return camera.depth_to_points(obs, DEPTH_MIN, DEPTH_MAX).astype(np.float64)
+
+
+def costs_of(camera, kind, obs, poses, backend="c"):
+    with ht.Tracker(camera, cost=kind, backend=backend, depth_min_mm=DEPTH_MIN,
+                    depth_max_mm=DEPTH_MAX) as t:
+        return t.costs(obs, poses)
+
+
+def test_d1_matches_a_kdtree_query(camera, scene):
+    obs, cands, model = scene
+    a = observed_points(camera, obs)
+    tree = cKDTree(a)
+    got = costs_of(camera, "d1", obs, cands)
+    want = np.array([tree.query(camera.depth_to_points(m).astype(np.float64))[0].mean()
+                     for m in model])
+    tol = rounding_bound(camera)
+    np.testing.assert_allclose(got, want, rtol=0, atol=tol)
+    # The test tells the directions apart: observed -> model is another number.
+    reverse = np.array([cKDTree(camera.depth_to_points(m)).query(a)[0].mean() for m in model])
+    assert np.max(np.abs(reverse - got)) > 4 * tol
+    print("d1 library", np.round(got, 3), "kd-tree", np.round(want, 3))
+
+
+def test_d2_matches_scipy_directed_hausdorff(camera, scene):
+    obs, cands, model = scene
+    a = observed_points(camera, obs)
+    got = costs_of(camera, "d2", obs, cands)
+    want = np.array([directed_hausdorff(camera.depth_to_points(m).astype(np.float64), a)[0]
+                     for m in model])
+    tol = rounding_bound(camera)
+    np.testing.assert_allclose(got, want, rtol=0, atol=tol)
+    reverse = np.array([directed_hausdorff(a, camera.depth_to_points(m))[0] for m in model])
+    assert np.max(np.abs(reverse - got)) > 4 * tol
+    print("d2 library", np.round(got, 3), "scipy", np.round(want, 3))
+
+
+def test_silhouette_is_xor_over_union(camera, scene):
+    obs, cands, model = scene
+    got = costs_of(camera, "silhouette", obs, cands)
+    o = (obs > 0) & (obs >= DEPTH_MIN) & (obs <= DEPTH_MAX)
+    want = [np.count_nonzero((m > 0) ^ o) / np.count_nonzero((m > 0) | o) for m in model]
+    np.testing.assert_allclose(got, want, rtol=1e-12, atol=0)
+    assert got[0] == 0.0
+
+
+@pytest.mark.parametrize("kind", ["f", "f-nearest"])
+def test_f_is_within_a_voxel_diagonal_of_d1(camera, scene, backend, kind):
+    """cost.h: |F - d1| <= sqrt(3) * voxel_mm for a model cloud inside the box."""
+    obs, cands, model = scene
+    f = costs_of(camera, kind, obs, cands, backend)
+    d1 = costs_of(camera, "d1", obs, cands)
+    assert np.all(np.abs(f - d1) <= np.sqrt(3) * 2.0 + 1e-6)
+    assert np.argmin(f) == 0
+
+
+def test_a_pose_that_renders_nothing_costs_inf(camera, scene):
+    obs, cands, _ = scene
+    behind = ht.Pose(palm_tz=-500.0)
+    for kind in ("f", "d1", "d2", "silhouette"):
+        c = costs_of(camera, kind, obs, [cands[0], behind])
+        assert np.isfinite(c[0]) and c[1] == np.inf
+
+
+def test_an_empty_observation_is_no_hand(camera, scene):
+    _, cands, _ = scene
+    with pytest.raises(ht.NoHandError) as ei:
+        costs_of(camera, "f", np.zeros(camera.shape, np.uint16), cands)
+    assert ei.value.name == "HT_ERR_NO_HAND" and "100" in ei.value.message

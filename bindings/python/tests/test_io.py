@@ -1,0 +1,67 @@
+"""The sequence format: depth PNG, camera.json, poses.csv, keypoints.csv."""
+
+import numpy as np
+import pytest
+
+import handtrack as ht
+
+
+def test_depth_png_round_trip(tmp_path, rng):
+    d = rng.integers(0, 65536, size=(37, 53), dtype=np.uint16)
+    d[0, 0], d[-1, -1] = 0, 65535
+    ht.write_depth_png(tmp_path / "d.png", d)
+    assert ht.depth_png_size(tmp_path / "d.png") == (53, 37)
+    np.testing.assert_array_equal(ht.read_depth_png(tmp_path / "d.png"), d)
+
+
+def test_depth_png_size_mismatch_and_missing_file(tmp_path, camera):
+    ht.write_depth_png(tmp_path / "d.png", np.zeros((10, 12), np.uint16))
+    with pytest.raises(ht.HandtrackError) as ei:
+        ht.read_depth_png(tmp_path / "d.png", camera)
+    assert ei.value.name == "HT_ERR_SIZE"
+    with pytest.raises(ht.HandtrackError) as ei:
+        ht.read_depth_png(tmp_path / "nope.png")
+    assert ei.value.name == "HT_ERR_IO" and "nope.png" in ei.value.message
+
+
+def test_poses_and_keypoints_csv_round_trip_exactly(tmp_path, rng):
+    poses = rng.normal(size=(7, 26))
+    ht.write_poses_csv(tmp_path / "poses.csv", poses)
+    np.testing.assert_array_equal(ht.read_poses_csv(tmp_path / "poses.csv"), poses)
+    header = (tmp_path / "poses.csv").read_text().splitlines()[0]
+    assert header == "frame," + ",".join(ht.Pose.names)
+    kp = rng.normal(size=(7, 21, 3)) * 100
+    ht.write_keypoints_csv(tmp_path / "keypoints.csv", kp)
+    np.testing.assert_array_equal(ht.read_keypoints_csv(tmp_path / "keypoints.csv"), kp)
+    ht.write_poses_csv(tmp_path / "one.csv", ht.Pose(palm_tx=1.5))
+    assert ht.read_poses_csv(tmp_path / "one.csv")[0, 0] == 1.5
+
+
+def test_sequence_write_and_open(tmp_path, camera, rng):
+    depths = [rng.integers(0, 2000, size=camera.shape, dtype=np.uint16) for _ in range(3)]
+    poses = np.stack([ht.Pose(palm_tx=i).as_array() for i in range(3)])
+    kp = np.stack([ht.keypoints(p) for p in poses])
+    seq = ht.Sequence.write(tmp_path / "seq", camera, depths, poses, kp)
+    assert len(seq) == 3 and seq.camera == camera
+    assert seq.frame_names == ["000000.png", "000001.png", "000002.png"]
+    for i, d in enumerate(seq):
+        np.testing.assert_array_equal(d, depths[i])
+    np.testing.assert_array_equal(seq[-1], depths[2])
+    np.testing.assert_array_equal(seq.poses, poses)
+    np.testing.assert_array_equal(seq.keypoints, kp)
+    assert seq.pose(2).palm_tx == 2
+    with pytest.raises(IndexError):
+        seq[3]
+
+
+def test_sequence_numbers_frames_by_file_name(tmp_path, camera):
+    depths = [np.full(camera.shape, 500 + i, np.uint16) for i in range(3)]
+    ht.Sequence.write(tmp_path / "seq", camera, depths)
+    (tmp_path / "seq" / "depth" / "000001.png").unlink()
+    (tmp_path / "seq" / "depth" / "notes.png").write_bytes(b"")
+    seq = ht.Sequence(tmp_path / "seq")
+    assert len(seq) == 3 and seq.poses is None
+    assert seq[2][0, 0] == 502
+    with pytest.raises(ht.HandtrackError) as ei:
+        seq[1]
+    assert ei.value.name == "HT_ERR_IO" and "000001.png" in ei.value.message

@@ -1,0 +1,82 @@
+"""Tracking from Python against the CLI and against the ground truth."""
+
+import subprocess
+
+import numpy as np
+import pytest
+
+import handtrack as ht
+
+from conftest import FAST
+
+
+def cli_flags(options):
+    names = {"alternations": "--alternations", "max_evals_palm": "--max-evals-palm",
+             "max_evals_fingers": "--max-evals-fingers", "backend": "--backend", "cost": "--cost"}
+    out = []
+    for k, v in options.items():
+        out += [names[k], str(v)]
+    return out
+
+
+@pytest.fixture(scope="module")
+def synth(cli, tmp_path_factory):
+    seq = tmp_path_factory.mktemp("synth") / "seq"
+    subprocess.run([cli, "synth", "-n", "4", "-o", str(seq), "-q"], check=True,
+                   capture_output=True)
+    return ht.Sequence(seq)
+
+
+# The baselines d1/d2 run in C on every backend, so d2 is run once.
+@pytest.mark.parametrize("backend,cost", [("c", "f"), ("auto", "f"), ("c", "d2")])
+def test_tracking_from_python_gives_the_clis_poses(cli, synth, tmp_path, backend, cost):
+    opts = dict(FAST, backend=backend, cost=cost)
+    out = tmp_path / "cli"
+    subprocess.run([cli, "track", synth.folder, "-o", str(out), "-q"] + cli_flags(opts),
+                   check=True, capture_output=True)
+    with ht.Tracker(synth.camera, **opts) as t:
+        poses, kps, stats = t.track_sequence(synth)
+    assert [s["status"] for s in stats] == ["HT_OK"] * len(synth)
+    np.testing.assert_array_equal(poses, ht.read_poses_csv(out / "poses.csv"))
+    np.testing.assert_array_equal(kps, ht.read_keypoints_csv(out / "keypoints.csv"))
+    # it tracked something: the start was the ground truth's first pose
+    np.testing.assert_array_equal(t.pose.as_array(), poses[-1])
+    assert not np.array_equal(poses[1], poses[0])
+
+
+def test_tracking_a_rendered_sequence_stays_near_the_ground_truth(camera, tmp_path):
+    """The palm moves by 3, -2, 2 mm a frame; the default tracker follows it
+    to within a few mm at every keypoint."""
+    truth = [ht.Pose(palm_tx=3.0 * i, palm_ty=-2.0 * i, palm_tz=450.0 + 2.0 * i,
+                     index_pip_flex=0.3) for i in range(5)]
+    with ht.Tracker(camera, backend="c") as t:
+        depths = t.render_depth(truth)
+        kp_truth = np.stack([t.keypoints(p) for p in truth])
+        seq = ht.Sequence.write(tmp_path / "seq", camera, depths, truth, kp_truth)
+        poses, kps, stats = t.track_sequence(seq)
+    err = np.linalg.norm(kps - kp_truth, axis=2)
+    print("keypoint error per frame (mm): max", np.round(err.max(axis=1), 2),
+          "mean", np.round(err.mean(axis=1), 2))
+    assert np.all(err.max(axis=1) < 2.5)
+    assert all(s["observed_points"] == np.count_nonzero(d) for s, d in zip(stats, depths))
+
+
+def test_track_updates_the_pose_and_reports_stats(camera):
+    with ht.Tracker(camera, backend="c", **FAST) as t:
+        start = ht.Pose()
+        depth = t.render_depth(ht.Pose(palm_tx=3.0))[0]
+        pose, stats = t.track(depth, start)
+        assert isinstance(pose, ht.Pose) and pose == t.pose
+        assert abs(pose.palm_tx - 3.0) < 1.0
+        assert stats["evaluations_palm"] >= 7 and stats["evaluations_fingers"] >= 21
+        assert stats["observed_points"] == np.count_nonzero(depth)
+        assert set(stats) >= {"cost", "batches", "time_total_s"}
+
+
+def test_a_frame_without_hand_raises_and_keeps_the_pose(camera):
+    with ht.Tracker(camera, backend="c", **FAST) as t:
+        t.pose = ht.Pose(palm_tx=7.0)
+        with pytest.raises(ht.NoHandError) as ei:
+            t.track(np.zeros(camera.shape, np.uint16))
+        assert ei.value.name == "HT_ERR_NO_HAND"
+        assert t.pose.palm_tx == 7.0
