@@ -109,6 +109,7 @@ class Options_c(Structure):
         ("max_evals_palm", c_int),
         ("max_evals_fingers", c_int),
         ("speculative", c_int),
+        ("restarts", c_int),
     ]
 
 

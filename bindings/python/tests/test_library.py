@@ -41,15 +41,41 @@ def test_every_header_function_is_declared():
     assert declared == set(_ffi.signatures())
 
 
+STRUCTS = {
+    "ht_camera": _ffi.Camera_c, "ht_pose": _ffi.Pose_c, "ht_hand_shape": _ffi.HandShape_c,
+    "ht_options": _ffi.Options_c, "ht_volume_info": _ffi.VolumeInfo_c,
+    "ht_frame_stats": _ffi.FrameStats_c, "ht_mds_options": _ffi.MdsOptions_c,
+    "ht_mds_problem": _ffi.MdsProblem_c, "ht_mds_result": _ffi.MdsResult_c,
+}
+
+
+def header_fields(text, name):
+    """Field names of `typedef struct name {...} name;`, in order."""
+    m = re.search(r"typedef struct %s \{(.*?)\} %s;" % (name, name), text, re.S)
+    assert m, name
+    body = re.sub(r"/\*.*?\*/", "", m.group(1), flags=re.S)
+    names = []
+    for decl in body.split(";"):
+        decl = re.sub(r"\[[^]]*\]", "", decl).strip()
+        if not decl:
+            continue
+        first, *rest = [d.strip() for d in decl.split(",")]
+        names.append(re.findall(r"\w+", first)[-1])
+        names += rest
+    return names
+
+
+@pytest.mark.skipif(not HEADER.exists(), reason="include/handtrack.h not in this tree")
+def test_every_struct_field_is_mirrored():
+    text = HEADER.read_text()
+    for cname, py in STRUCTS.items():
+        assert [f for f, _ in py._fields_] == header_fields(text, cname), cname
+
+
 def _c_layout_program():
     """A C program printing sizeof and offsetof of every struct field the
     binding mirrors, in the order of the ctypes _fields_."""
-    structs = {
-        "ht_camera": _ffi.Camera_c, "ht_pose": _ffi.Pose_c, "ht_hand_shape": _ffi.HandShape_c,
-        "ht_options": _ffi.Options_c, "ht_volume_info": _ffi.VolumeInfo_c,
-        "ht_frame_stats": _ffi.FrameStats_c, "ht_mds_options": _ffi.MdsOptions_c,
-        "ht_mds_problem": _ffi.MdsProblem_c, "ht_mds_result": _ffi.MdsResult_c,
-    }
+    structs = STRUCTS
     lines = ["#include <stdio.h>", "#include <stddef.h>", '#include "handtrack.h"',
              "int main(void) {"]
     expect = []
