@@ -322,6 +322,14 @@ typedef struct ht_options {
     int max_evals_palm;
     int max_evals_fingers;
     int speculative;         /* 1: Torczon's speculative 3n batches; default 0 */
+    /* Torczon restarts from the best point with the start steps when a step
+     * would stop on its size (ht_mds_options.max_restarts); default 0. */
+    int restarts;
+    /* 1 (default): when the pose passed in is the one the last frame
+     * returned, start from it plus the last frame-to-frame change (a
+     * constant-velocity prediction, clamped to the joint limits); 0: start
+     * from the pose passed in, as the paper does. */
+    int predict;
 } ht_options;
 
 HT_API void ht_options_default(ht_options *opt);

@@ -44,6 +44,10 @@ struct ht_tracker {
     ht_pose *batch_poses;
     void *mds_work;
     size_t mds_work_size;
+
+    /* the last two poses ht_track_frame() returned, for the prediction */
+    int history;        /* how many of them are valid: 0, 1 or 2 */
+    ht_pose last_out, prev_out;
 };
 
 void ht_options_default(ht_options *opt)
@@ -70,6 +74,8 @@ void ht_options_default(ht_options *opt)
     opt->max_evals_palm = 400;
     opt->max_evals_fingers = 1200;
     opt->speculative = 0;
+    opt->restarts = 0;
+    opt->predict = 1;
 }
 
 ht_status ht_options_check(const ht_options *o, char *err, size_t len)
@@ -118,6 +124,9 @@ ht_status ht_options_check(const ht_options *o, char *err, size_t len)
         return ht_fail(err, len, HT_ERR_INVALID_ARG,
                        "options.max_evals_palm %d / max_evals_fingers %d must be at least "
                        "7 / 21 (one start simplex)", o->max_evals_palm, o->max_evals_fingers);
+    if (o->restarts < 0 || o->restarts > 100)
+        return ht_fail(err, len, HT_ERR_INVALID_ARG,
+                       "options.restarts %d is not within 0..100", o->restarts);
     if (o->opencl_device && strlen(o->opencl_device) >= 256)
         return ht_fail(err, len, HT_ERR_INVALID_ARG,
                        "options.opencl_device is longer than 255 characters");
@@ -513,6 +522,7 @@ static ht_status minimize_step(ht_tracker *t, eval_ctx *e, ht_pose *pose, int fi
     mo.mode = t->opt.speculative ? HT_MDS_SPECULATIVE : HT_MDS_SEQUENTIAL;
     mo.size_tol = t->opt.size_tol;
     mo.max_evaluations = (size_t)max_evals;
+    mo.max_restarts = (size_t)t->opt.restarts;
     double x0[HT_POSE_DOF], xb[HT_POSE_DOF];
     for (int i = 0; i < n; i++) /* start inside the joint limits */
         x0[i] = fmin(fmax(pose->p[first + i], lo->p[first + i]), hi->p[first + i]);
@@ -640,6 +650,10 @@ ht_status ht_track_frame(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
 
     ht_pose lim_lo, lim_hi, cur = *pose;
     ht_pose_limits(&lim_lo, &lim_hi);
+    if (t->opt.predict && t->history == 2 && !memcmp(pose, &t->last_out, sizeof *pose))
+        for (int i = 0; i < HT_POSE_DOF; i++)
+            cur.p[i] = fmin(fmax(pose->p[i] + (t->last_out.p[i] - t->prev_out.p[i]),
+                                 lim_lo.p[i]), lim_hi.p[i]);
     double palm_steps[6], finger_steps[20], f = HUGE_VAL;
     for (int i = 0; i < 6; i++)
         palm_steps[i] = i < 3 ? t->opt.palm_step_mm : t->opt.palm_step_rad;
@@ -657,6 +671,13 @@ ht_status ht_track_frame(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
         }
     }
     cost_cloud_destroy(fo.cloud);
+    if (t->history > 0 && !memcmp(pose, &t->last_out, sizeof *pose)) {
+        t->prev_out = t->last_out;
+        t->history = 2;
+    } else {
+        t->history = 1;
+    }
+    t->last_out = cur;
     *pose = cur;
     st->cost = f;
     st->time_total_s = ht_now_s() - t_start;

@@ -38,6 +38,10 @@ static void usage(FILE *f)
         "      --size-tol X        stop a step when the simplex is X times its start\n"
         "                          size (default 0.015625 = 1/64)\n"
         "      --speculative       Torczon's speculative batches of 3n points\n"
+        "      --no-predict        start each frame from the previous pose, without the\n"
+        "                          constant-velocity prediction\n"
+        "      --restarts N        restart a converged step from its best point with\n"
+        "                          the start steps, up to N times (default 0)\n"
         "      --shape JSON        hand-shape file of the tracker's model\n"
         "      --backend NAME      auto (default), opencl or c\n"
         "      --device SEL        OpenCL device: \"P:D\" or a name substring\n"
@@ -105,6 +109,8 @@ int cmd_track(int argc, char **argv)
         {"max-evals-fingers", required_argument, 0, 'F'},
         {"size-tol", required_argument, 0, 'T'},
         {"speculative", no_argument, 0, 'S'},
+        {"restarts", required_argument, 0, 'R'},
+        {"no-predict", no_argument, 0, 'N'},
         {"shape", required_argument, 0, 'H'},
         {"backend", required_argument, 0, 'B'},
         {"device", required_argument, 0, 'D'},
@@ -140,6 +146,11 @@ int cmd_track(int argc, char **argv)
                 return cli_usage_error(cmd, "--size-tol wants a number in (0, 1), not '%s'", optarg);
             opt.size_tol = v;
             break;
+        case 'R':
+            if (cli_parse_int(optarg, &iv) || iv < 0)
+                return cli_usage_error(cmd, "--restarts wants an integer >= 0, not '%s'", optarg);
+            opt.restarts = iv;
+            break;
         case 'A': case 'P': case 'F':
             if (cli_parse_int(optarg, &iv) || iv < 1)
                 return cli_usage_error(cmd, "option wants an integer >= 1, not '%s'", optarg);
@@ -148,6 +159,7 @@ int cmd_track(int argc, char **argv)
             if (c == 'F') opt.max_evals_fingers = iv;
             break;
         case 'S': opt.speculative = 1; break;
+        case 'N': opt.predict = 0; break;
         case 'H': shape_path = optarg; break;
         case 'B':
             if (!strcmp(optarg, "auto")) opt.backend = HT_BACKEND_AUTO;
