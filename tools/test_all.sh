@@ -1,10 +1,14 @@
 #!/usr/bin/env bash
-# The README's second command: install, build and run every test
-# (the C suite through meson test, then the Python suite through pytest).
+# The README's second command: install, build and run every test: the C
+# suite (cmocka, through meson test), then the Python suite (pytest).
 set -euo pipefail
 source "$(dirname "$0")/setup_env.sh"
 ht_install_debs
 ht_build
+ht_venv
 cd "$HT_ROOT"
 echo "== C suite (cmocka, meson test)"
 meson test -C "$BUILD_DIR" --print-errorlogs
+echo "== Python suite (pytest)"
+HANDTRACK_LIBRARY="$BUILD_DIR/src/libhandtrack.so" HANDTRACK_CLI="$BUILD_DIR/tools/httrack" \
+    "$HT_VENV_PY" -m pytest -q bindings/python/tests
