@@ -1,7 +1,7 @@
 /* The paper's F(A, B) = (1/|B|) sum_b CV[b] (eq. 3) for a batch of poses in
- * one launch: work-group k reads tile k of the rendered depth (render.h's
- * tile grid), back-projects every pixel with Z > 0, looks it up in the
- * distance volume and reduces to (sum, count) for pose k.
+ * one launch: the work-items of pose k read tile k of the rendered depth
+ * (render.h's tile grid), back-project every pixel with Z > 0, look it up in
+ * the distance volume and reduce to partial (sum, count) pairs for pose k.
  *
  * The lookups repeat src/cost_ref.c operation for operation, in float and
  * without contraction, so the C reference gets the same value per point;
@@ -68,53 +68,50 @@ static inline float lookup_trilinear(const vparams *p, __global const float *vol
     return out + (c0 + tz * (c1 - c0));
 }
 
-/* One work-group per pose; the local size is a power of two. Arguments:
+/* Work-item (i, k) of a launch of global size (wg, n), local size (wg, 1),
+ * reduces rows [i * rb, (i + 1) * rb) of tile k, rb = ceil(h / wg), to a
+ * partial (sum, count) at k * wg + i; the host adds a pose's wg partials in
+ * double. Each work-item scans whole rows of contiguous pixels with private
+ * accumulators: no barriers and no local memory, which PoCL's CPU driver
+ * (work-groups compiled into loops over the work-items) runs as plain loops.
+ * Arguments:
  * tiles    the batch's depth in mm, 0 = no hand, tile grid `cols` wide,
  *          `pitch` floats a row, tiles of w x h at ROI corner (u0, v0);
  * cam      (cx, cy, 1/fx, 1/fy);
  * vol      the distance volume, padded layout, and its box (vparams);
- * sums, counts  per pose; lsum, lcount  local scratch of local-size. */
+ * sums, counts  wg partials per pose. */
 #define COST_F_KERNEL(NAME, LOOKUP)                                            \
     __kernel void NAME(__global const float *tiles, int cols, int pitch,       \
                        int w, int h, int u0, int v0, float4 cam,               \
                        __global const float *vol, float4 lo_inv, float4 hi,    \
-                       int4 dims, __global float *sums, __global int *counts,  \
-                       __local float *lsum, __local int *lcount)               \
+                       int4 dims, __global float *sums, __global int *counts)  \
     {                                                                          \
-        const int k = (int)get_group_id(0);                                    \
-        const int li = (int)get_local_id(0), wg = (int)get_local_size(0);      \
+        const int i = (int)get_global_id(0), wg = (int)get_global_size(0);     \
+        const int k = (int)get_global_id(1);                                   \
         const vparams p = {lo_inv.x, lo_inv.y, lo_inv.z, hi.x, hi.y, hi.z,     \
                            lo_inv.w, dims.x, dims.y, dims.z, dims.w};          \
         __global const float *tile =                                           \
             tiles + (size_t)(k / cols) * (size_t)h * (size_t)pitch +           \
             (size_t)(k % cols) * (size_t)w;                                    \
+        const int rb = (h + wg - 1) / wg;                                      \
+        const int y0 = i * rb, y1 = min(h, y0 + rb);                           \
         float s = 0.0f;                                                        \
         int c = 0;                                                             \
-        const int npx = w * h;                                                 \
-        for (int i = li; i < npx; i += wg) {                                   \
-            const int y = i / w, x = i - y * w;                                \
-            const float z = tile[(size_t)y * (size_t)pitch + (size_t)x];       \
-            if (z > 0.0f && z < INFINITY) {                                    \
-                const float bx = ((float)(u0 + x) - cam.x) * z * cam.z;        \
-                const float by = ((float)(v0 + y) - cam.y) * z * cam.w;        \
-                s += LOOKUP(&p, vol, bx, by, z);                               \
-                c++;                                                           \
+        for (int y = y0; y < y1; y++) {                                        \
+            __global const float *row = tile + (size_t)y * (size_t)pitch;      \
+            const float fy = ((float)(v0 + y) - cam.y);                        \
+            for (int x = 0; x < w; x++) {                                      \
+                const float z = row[x];                                        \
+                if (z > 0.0f && z < INFINITY) {                                \
+                    const float bx = ((float)(u0 + x) - cam.x) * z * cam.z;    \
+                    const float by = fy * z * cam.w;                           \
+                    s += LOOKUP(&p, vol, bx, by, z);                           \
+                    c++;                                                       \
+                }                                                              \
             }                                                                  \
         }                                                                      \
-        lsum[li] = s;                                                          \
-        lcount[li] = c;                                                        \
-        barrier(CLK_LOCAL_MEM_FENCE);                                          \
-        for (int off = wg / 2; off > 0; off >>= 1) {                           \
-            if (li < off) {                                                    \
-                lsum[li] += lsum[li + off];                                    \
-                lcount[li] += lcount[li + off];                                \
-            }                                                                  \
-            barrier(CLK_LOCAL_MEM_FENCE);                                      \
-        }                                                                      \
-        if (li == 0) {                                                         \
-            sums[k] = lsum[0];                                                 \
-            counts[k] = lcount[0];                                             \
-        }                                                                      \
+        sums[(size_t)k * (size_t)wg + (size_t)i] = s;                          \
+        counts[(size_t)k * (size_t)wg + (size_t)i] = c;                        \
     }
 
 COST_F_KERNEL(cost_f_nearest, lookup_nearest)

@@ -18,12 +18,12 @@ struct cost_ctx {
     cl_program prog;
     cl_kernel k_nearest, k_trilinear;
     cl_mem tiles_mem; /* CL_MEM_USE_HOST_PTR over tiles */
-    cl_mem sums_mem, counts_mem;
-    size_t wg;     /* work-group size, a power of two */
+    cl_mem sums_mem, counts_mem; /* max_batch * wg_max partials */
+    size_t wg;     /* work-items per pose, a power of two */
     size_t wg_max; /* the most the device and kernels allow */
     int mapped;
     /* results and scratch */
-    float *sums_f;
+    float *sums_f; /* the partials, max_batch * wg_max */
     int *counts_i;
     double *sums;
     long *counts;
@@ -77,11 +77,11 @@ static size_t pow2_floor(size_t v)
     return p;
 }
 
-/* Work-group size: COST_WG_DEFAULT work-items per pose reduce a tile;
- * fewer if the device or the kernel allows fewer, or if local memory is
- * short. cost_set_work_group() may pick up to COST_WG_MAX. */
+/* Work-items per pose (one work-group per pose): COST_WG_DEFAULT, each
+ * reducing a block of whole tile rows; fewer if the device or the kernel
+ * allows fewer. cost_set_work_group() may pick up to COST_WG_MAX. */
 #define COST_WG_MAX 256
-#define COST_WG_DEFAULT 64
+#define COST_WG_DEFAULT 16
 
 static ht_status setup_cl(cost_ctx *c, char *err, size_t err_len)
 {
@@ -109,20 +109,24 @@ static ht_status setup_cl(cost_ctx *c, char *err, size_t err_len)
         if (kwg && kwg < wg)
             wg = kwg;
     }
-    if (cl->local_mem_bytes && wg * 8 > cl->local_mem_bytes / 2)
-        wg = (size_t)(cl->local_mem_bytes / 16);
     c->wg_max = pow2_floor(wg ? wg : 1);
     c->wg = c->wg_max < COST_WG_DEFAULT ? c->wg_max : COST_WG_DEFAULT;
     c->tiles_mem = clCreateBuffer(cl->context, CL_MEM_READ_ONLY | CL_MEM_USE_HOST_PTR,
                                   c->tile_floats * sizeof(float), c->tiles, &rc);
     if (rc != CL_SUCCESS)
         return cl_fail(err, err_len, "clCreateBuffer(tiles, CL_MEM_USE_HOST_PTR)", rc);
-    c->sums_mem = clCreateBuffer(cl->context, CL_MEM_WRITE_ONLY,
-                                 c->max_batch * sizeof(cl_float), NULL, &rc);
+    const size_t parts = c->max_batch * c->wg_max;
+    c->sums_f = malloc(parts * sizeof *c->sums_f);
+    c->counts_i = malloc(parts * sizeof *c->counts_i);
+    if (!c->sums_f || !c->counts_i)
+        return ht_fail(err, err_len, HT_ERR_NO_MEMORY,
+                       "cost_create: out of memory for %zu partial sums", parts);
+    c->sums_mem = clCreateBuffer(cl->context, CL_MEM_WRITE_ONLY, parts * sizeof(cl_float),
+                                 NULL, &rc);
     if (rc != CL_SUCCESS)
         return cl_fail(err, err_len, "clCreateBuffer(sums)", rc);
-    c->counts_mem = clCreateBuffer(cl->context, CL_MEM_WRITE_ONLY,
-                                   c->max_batch * sizeof(cl_int), NULL, &rc);
+    c->counts_mem = clCreateBuffer(cl->context, CL_MEM_WRITE_ONLY, parts * sizeof(cl_int),
+                                   NULL, &rc);
     if (rc != CL_SUCCESS)
         return cl_fail(err, err_len, "clCreateBuffer(counts)", rc);
     return HT_OK;
@@ -152,11 +156,9 @@ ht_status cost_create(clx_ctx *cl, size_t max_batch, size_t tile_floats, cost_ct
     if (cl && cl->mem_base_align_bits / 8 > align)
         align = cl->mem_base_align_bits / 8;
     c->tiles = ht_aligned_alloc(align, tile_floats * sizeof(float));
-    c->sums_f = malloc(max_batch * sizeof *c->sums_f);
-    c->counts_i = malloc(max_batch * sizeof *c->counts_i);
     c->sums = malloc(max_batch * sizeof *c->sums);
     c->counts = malloc(max_batch * sizeof *c->counts);
-    if (!c->tiles || !c->sums_f || !c->counts_i || !c->sums || !c->counts) {
+    if (!c->tiles || !c->sums || !c->counts) {
         cost_destroy(c);
         return ht_fail(err, err_len, HT_ERR_NO_MEMORY,
                        "cost_create: out of memory for %zu tile floats", tile_floats);
@@ -325,30 +327,36 @@ static ht_status eval_f_cl(cost_ctx *c, const cost_volume *vol, cost_lookup lk,
     rc |= clSetKernelArg(k, a++, sizeof dims, &dims);
     rc |= clSetKernelArg(k, a++, sizeof c->sums_mem, &c->sums_mem);
     rc |= clSetKernelArg(k, a++, sizeof c->counts_mem, &c->counts_mem);
-    rc |= clSetKernelArg(k, a++, c->wg * sizeof(cl_float), NULL);
-    rc |= clSetKernelArg(k, a++, c->wg * sizeof(cl_int), NULL);
     if (rc != CL_SUCCESS) {
         s = ht_fail(err, err_len, HT_ERR_OPENCL, "cost: clSetKernelArg failed");
         goto done;
     }
-    const size_t global = c->wg * b->n, local = c->wg;
-    rc = clEnqueueNDRangeKernel(cl->queue, k, 1, NULL, &global, &local, 0, NULL, NULL);
+    const size_t global[2] = {c->wg, b->n}, local[2] = {c->wg, 1};
+    rc = clEnqueueNDRangeKernel(cl->queue, k, 2, NULL, global, local, 0, NULL, NULL);
     if (rc != CL_SUCCESS) {
         s = cl_fail(err, err_len, "clEnqueueNDRangeKernel(cost_f)", rc);
         goto done;
     }
-    rc = clEnqueueReadBuffer(cl->queue, c->sums_mem, CL_FALSE, 0, b->n * sizeof(cl_float),
+    const size_t parts = b->n * c->wg;
+    rc = clEnqueueReadBuffer(cl->queue, c->sums_mem, CL_FALSE, 0, parts * sizeof(cl_float),
                              c->sums_f, 0, NULL, NULL);
     if (rc == CL_SUCCESS)
-        rc = clEnqueueReadBuffer(cl->queue, c->counts_mem, CL_TRUE, 0,
-                                 b->n * sizeof(cl_int), c->counts_i, 0, NULL, NULL);
+        rc = clEnqueueReadBuffer(cl->queue, c->counts_mem, CL_TRUE, 0, parts * sizeof(cl_int),
+                                 c->counts_i, 0, NULL, NULL);
     if (rc != CL_SUCCESS) {
         s = cl_fail(err, err_len, "clEnqueueReadBuffer(sums, counts)", rc);
         goto done;
     }
+    /* a pose's partials in double: float only within a block of rows */
     for (size_t i = 0; i < b->n; i++) {
-        c->sums[i] = c->sums_f[i];
-        c->counts[i] = c->counts_i[i];
+        double sum = 0;
+        long count = 0;
+        for (size_t j = i * c->wg; j < (i + 1) * c->wg; j++) {
+            sum += c->sums_f[j];
+            count += c->counts_i[j];
+        }
+        c->sums[i] = sum;
+        c->counts[i] = count;
     }
 done:
     clReleaseMemObject(tiles);
