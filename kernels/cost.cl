@@ -68,19 +68,89 @@ static inline float lookup_trilinear(const vparams *p, __global const float *vol
     return out + (c0 + tz * (c1 - c0));
 }
 
+/* The same lookups on 8 points at once (one float8 lane each, the same
+ * float operations as the scalar ones above). Every lane's indices are
+ * clamped into the grid, so lanes that hold no model point still read
+ * inside the volume; their values are dropped by the caller. */
+#define GATHER8(v, i)                                                          \
+    ((float8)((v)[(i).s0], (v)[(i).s1], (v)[(i).s2], (v)[(i).s3],             \
+              (v)[(i).s4], (v)[(i).s5], (v)[(i).s6], (v)[(i).s7]))
+
+static inline float8 to_box8(const vparams *p, float8 x, float8 y, float8 z,
+                             float8 *gx, float8 *gy, float8 *gz)
+{
+    float8 qx = fmin(fmax(x, p->lox), p->hix);
+    float8 qy = fmin(fmax(y, p->loy), p->hiy);
+    float8 qz = fmin(fmax(z, p->loz), p->hiz);
+    float8 dx = x - qx, dy = y - qy, dz = z - qz;
+    *gx = (qx - p->lox) * p->inv_voxel;
+    *gy = (qy - p->loy) * p->inv_voxel;
+    *gz = (qz - p->loz) * p->inv_voxel;
+    return sqrt(dx * dx + dy * dy + dz * dz);
+}
+
+static inline float8 lookup_nearest8(const vparams *p, __global const float *vol,
+                                     float8 x, float8 y, float8 z)
+{
+    float8 gx, gy, gz;
+    float8 out = to_box8(p, x, y, z, &gx, &gy, &gz);
+    int8 ix = clamp(convert_int8(floor(gx)), 0, p->nx - 1);
+    int8 iy = clamp(convert_int8(floor(gy)), 0, p->ny - 1);
+    int8 iz = clamp(convert_int8(floor(gz)), 0, p->nz - 1);
+    int8 at = (iz * p->ny + iy) * p->pitch + ix;
+    return out + GATHER8(vol, at);
+}
+
+static inline float8 lerp_axis8(float8 g, int n, int8 *i0, int8 *i1)
+{
+    float8 c = fmin(fmax(g - 0.5f, 0.0f), (float)(n - 1));
+    *i0 = clamp(convert_int8(floor(c)), 0, n - 1);
+    *i1 = select(*i0, *i0 + 1, *i0 + 1 < n);
+    return c - convert_float8(*i0);
+}
+
+static inline float8 lookup_trilinear8(const vparams *p, __global const float *vol,
+                                       float8 x, float8 y, float8 z)
+{
+    float8 gx, gy, gz;
+    float8 out = to_box8(p, x, y, z, &gx, &gy, &gz);
+    int8 x0, x1, y0, y1, z0, z1;
+    float8 tx = lerp_axis8(gx, p->nx, &x0, &x1);
+    float8 ty = lerp_axis8(gy, p->ny, &y0, &y1);
+    float8 tz = lerp_axis8(gz, p->nz, &z0, &z1);
+    const int slab = p->pitch * p->ny;
+    int8 s0 = z0 * slab, s1 = z1 * slab;
+    int8 r0 = y0 * p->pitch, r1 = y1 * p->pitch;
+    float8 v000 = GATHER8(vol, s0 + r0 + x0), v100 = GATHER8(vol, s0 + r0 + x1);
+    float8 v010 = GATHER8(vol, s0 + r1 + x0), v110 = GATHER8(vol, s0 + r1 + x1);
+    float8 v001 = GATHER8(vol, s1 + r0 + x0), v101 = GATHER8(vol, s1 + r0 + x1);
+    float8 v011 = GATHER8(vol, s1 + r1 + x0), v111 = GATHER8(vol, s1 + r1 + x1);
+    float8 c00 = v000 + tx * (v100 - v000);
+    float8 c10 = v010 + tx * (v110 - v010);
+    float8 c01 = v001 + tx * (v101 - v001);
+    float8 c11 = v011 + tx * (v111 - v011);
+    float8 c0 = c00 + ty * (c10 - c00);
+    float8 c1 = c01 + ty * (c11 - c01);
+    return out + (c0 + tz * (c1 - c0));
+}
+
 /* Work-item (i, k) of a launch of global size (wg, n), local size (wg, 1),
  * reduces rows [i * rb, (i + 1) * rb) of tile k, rb = ceil(h / wg), to a
  * partial (sum, count) at k * wg + i; the host adds a pose's wg partials in
  * double. Each work-item scans whole rows of contiguous pixels with private
  * accumulators: no barriers and no local memory, which PoCL's CPU driver
  * (work-groups compiled into loops over the work-items) runs as plain loops.
+ * A row goes 8 pixels at a time: a group with no model pixel costs one load
+ * and a compare, the others one float8 lookup with the background lanes
+ * dropped; the row's last w % 8 pixels go one by one.
  * Arguments:
  * tiles    the batch's depth in mm, 0 = no hand, tile grid `cols` wide,
  *          `pitch` floats a row, tiles of w x h at ROI corner (u0, v0);
  * cam      (cx, cy, 1/fx, 1/fy);
- * vol      the distance volume, padded layout, and its box (vparams);
+ * vol      the distance volume, padded layout, and its box (vparams), at
+ *          most INT_MAX floats (int indices);
  * sums, counts  wg partials per pose. */
-#define COST_F_KERNEL(NAME, LOOKUP)                                            \
+#define COST_F_KERNEL(NAME, LOOKUP, LOOKUP8)                                   \
     __kernel void NAME(__global const float *tiles, int cols, int pitch,       \
                        int w, int h, int u0, int v0, float4 cam,               \
                        __global const float *vol, float4 lo_inv, float4 hi,    \
@@ -95,12 +165,29 @@ static inline float lookup_trilinear(const vparams *p, __global const float *vol
             (size_t)(k % cols) * (size_t)w;                                    \
         const int rb = (h + wg - 1) / wg;                                      \
         const int y0 = i * rb, y1 = min(h, y0 + rb);                           \
+        const int w8 = w & ~7;                                                 \
+        const float8 lane = (float8)(0.0f, 1.0f, 2.0f, 3.0f, 4.0f, 5.0f,       \
+                                     6.0f, 7.0f);                              \
+        float8 s8 = 0.0f;                                                      \
         float s = 0.0f;                                                        \
         int c = 0;                                                             \
         for (int y = y0; y < y1; y++) {                                        \
             __global const float *row = tile + (size_t)y * (size_t)pitch;      \
-            const float fy = ((float)(v0 + y) - cam.y);                        \
-            for (int x = 0; x < w; x++) {                                      \
+            const float fy = (float)(v0 + y) - cam.y;                          \
+            for (int x = 0; x < w8; x += 8) {                                  \
+                const float8 z = vload8(0, row + x);                           \
+                const int8 m = isgreater(z, 0.0f) & isless(z, INFINITY);       \
+                if (!any(m))                                                   \
+                    continue;                                                  \
+                /* (float)(u0 + x + j) is exact for |u| < 2^24 */              \
+                const float8 u = (float)(u0 + x) + lane;                       \
+                const float8 bx = (u - cam.x) * z * cam.z;                     \
+                const float8 by = fy * z * cam.w;                              \
+                const float8 v = LOOKUP8(&p, vol, bx, by, z);                  \
+                s8 += select((float8)0.0f, v, m);                              \
+                c -= (m.s0 + m.s1 + m.s2 + m.s3 + m.s4 + m.s5 + m.s6 + m.s7);  \
+            }                                                                  \
+            for (int x = w8; x < w; x++) {                                     \
                 const float z = row[x];                                        \
                 if (z > 0.0f && z < INFINITY) {                                \
                     const float bx = ((float)(u0 + x) - cam.x) * z * cam.z;    \
@@ -110,9 +197,11 @@ static inline float lookup_trilinear(const vparams *p, __global const float *vol
                 }                                                              \
             }                                                                  \
         }                                                                      \
+        s += ((s8.s0 + s8.s1) + (s8.s2 + s8.s3)) +                             \
+             ((s8.s4 + s8.s5) + (s8.s6 + s8.s7));                              \
         sums[(size_t)k * (size_t)wg + (size_t)i] = s;                          \
         counts[(size_t)k * (size_t)wg + (size_t)i] = c;                        \
     }
 
-COST_F_KERNEL(cost_f_nearest, lookup_nearest)
-COST_F_KERNEL(cost_f_trilinear, lookup_trilinear)
+COST_F_KERNEL(cost_f_nearest, lookup_nearest, lookup_nearest8)
+COST_F_KERNEL(cost_f_trilinear, lookup_trilinear, lookup_trilinear8)

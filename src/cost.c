@@ -302,8 +302,13 @@ static ht_status eval_f_cl(cost_ctx *c, const cost_volume *vol, cost_lookup lk,
         if (rc != CL_SUCCESS)
             return cl_fail(err, err_len, "clCreateBuffer(caller's tiles)", rc);
     }
+    const vol_grid *g = &vol->grid;
+    if ((size_t)g->pitch * (size_t)g->ny * (size_t)g->nz > (size_t)INT32_MAX)
+        return ht_fail(err, err_len, HT_ERR_SIZE,
+                       "cost_eval: volume %dx%dx%d (pitch %d) over the kernel's int indices",
+                       g->nx, g->ny, g->nz, g->pitch);
     cost_vparams p;
-    cost_vparams_of(&vol->grid, &p);
+    cost_vparams_of(g, &p);
     const cl_int cols = b->layout.cols, pitch = b->layout.pitch, w = b->roi.w, h = b->roi.h,
                  u0 = b->roi.u0, v0 = b->roi.v0;
     const cl_float4 cam = {{(float)b->cam->cx, (float)b->cam->cy, (float)(1.0 / b->cam->fx),

@@ -640,7 +640,7 @@ static int cl_teardown(void **state)
     return 0;
 }
 
-/* A batch of 11 poses in a 4 x 3 grid of 96 x 80 tiles: spheres moved around
+/* A batch of 11 poses in a 4 x 3 grid of 93 x 80 tiles: spheres moved around
  * the observation, some partly or wholly outside the volume's box, one
  * empty, and one tile with NaN and infinite pixels (not model points). Each
  * pose is compared with the C loop over a single-tile copy of its tile:
@@ -665,7 +665,8 @@ static void test_kernel_batch_equals_one_pose_at_a_time_c_loop(void **state)
     cost_volume cv = {*g, dev, NULL};
     cost_observation obs = {&cv, NULL, NULL};
 
-    enum { N = 11, COLS = 4, ROWS = 3, TW = 96, TH = 80 };
+    /* TW % 8 != 0: the kernel's 8-pixel groups and its one-by-one row ends */
+    enum { N = 11, COLS = 4, ROWS = 3, TW = 93, TH = 80 };
     const rd_roi roi = {112, 72, TW, TH};
     const rd_layout lay = {COLS, ROWS, COLS * TW, (size_t)COLS * TW * ROWS * TH};
     char err[2048] = "";
@@ -693,6 +694,8 @@ static void test_kernel_batch_equals_one_pose_at_a_time_c_loop(void **state)
         t[40 * lay.pitch + 40] = NAN;
         t[41 * lay.pitch + 40] = INFINITY;
         t[42 * lay.pitch + 40] = -5.0f;
+        t[43 * lay.pitch + TW - 2] = NAN; /* in the row's last TW % 8 */
+        t[44 * lay.pitch + TW - 1] = INFINITY;
     }
     /* the oracle first: the host may read the buffer while it is mapped */
     double want[2][N];
