@@ -7,7 +7,9 @@
  * back-projected with the camera's intrinsics, u = roi.u0 + x, v = roi.v0 + y,
  *     b = ((u - cx) Z / fx, (v - cy) Z / fy, Z).
  * For a whole batch this is one OpenCL kernel launch (kernels/cost.cl): one
- * work-group per pose reduces its tile to (sum, count); F = sum / count.
+ * work-group per pose, each work-item reducing a block of whole tile rows to
+ * a float (sum, count); the host adds a pose's partials in double and
+ * F = sum / count.
  * A plain-C version of every step is the fallback without OpenCL and the
  * tests' oracle.
  *
@@ -161,9 +163,10 @@ size_t cost_max_batch(const cost_ctx *c);
 ht_status cost_eval(cost_ctx *c, ht_cost kind, const cost_observation *obs,
                     const cost_batch *batch, double *costs, char *err, size_t err_len);
 
-/* Tuning knob of the OpenCL backend: work-items per pose (rounded down to
- * a power of two, at most what the device allows). Returns the size now in
- * use; 0 for the C backend. */
+/* Tuning knob of the OpenCL backend: work-items per pose, each taking
+ * ceil(roi.h / wg) rows (rounded down to a power of two, at most what the
+ * device allows; default 16). Returns the size now in use; 0 for the C
+ * backend. */
 size_t cost_set_work_group(cost_ctx *c, size_t wg);
 
 /* Per-pose sums and model-pixel counts of the last F evaluation (n values
