@@ -15,9 +15,29 @@
  *
  * Thread safety
  * - Free functions without a handle are reentrant and may be called from any
- *   thread at any time.
- * - One ht_tracker must not be used by two threads at once; separate trackers
- *   share nothing mutable and may run in parallel on separate threads.
+ *   thread at any time, with one exception: the JSON readers
+ *   (ht_camera_read_json(), ht_hand_shape_read_json()) parse with cJSON
+ *   1.7.15, whose cJSON_ParseWithLengthOpts() writes a process-wide
+ *   error-position global on every call (reset on entry, set on failure).
+ *   handtrack never reads it, so the results are right, but two such reads
+ *   at the same time are a data race on that global in the C11 sense (and
+ *   race with a host that calls cJSON itself). Serialise them, or read the
+ *   files on one thread, where that matters (e.g. under ThreadSanitizer).
+ * - One ht_tracker must not be used by two threads at once, including the
+ *   const ht_tracker_last_error() while another call runs on it. Separate
+ *   trackers share nothing mutable: each has its own renderer (OSMesa)
+ *   context and its own OpenCL context and queue, and they may run in
+ *   parallel on separate threads; tests/test_threads.c checks that two
+ *   trackers tracking on two threads give the same bits as one after the
+ *   other.
+ * - A tracker may be created on one thread and used on another, one thread
+ *   at a time. Calls that render make the tracker's OSMesa context current
+ *   on the calling thread and leave no context current when they return: a
+ *   host that keeps its own OSMesa context current on that thread must make
+ *   it current again.
+ * - Determinism: the same inputs and options give the same output bits on
+ *   every run (one process or several, any number of trackers); the plain-C
+ *   and OpenCL backends are not promised to agree in the last bits.
  */
 #ifndef HANDTRACK_H
 #define HANDTRACK_H

@@ -15,6 +15,7 @@ unit_tests = {
   'test_mds': ['test_mds.c', mds_dep],
   'test_io': ['test_io.c', [io_dep, png_dep]],
   'test_pointcloud': ['test_pointcloud.c', io_dep],
+  'test_threads': ['test_threads.c', [handtrack_dep, thread_dep, m_dep]],
 }
 
 foreach name, t : unit_tests
@@ -29,6 +30,39 @@ test('test_clctx_no_platform', executable('test_clctx_np', 'test_clctx.c',
   env: {'OCL_ICD_VENDORS': meson.current_build_dir() / 'no-opencl-vendors',
         'HT_TEST_EXPECT_NO_PLATFORM': '1'},
   suite: 'unit')
+
+# hardening: the tracker with no OpenCL platform (an empty OCL_ICD_VENDORS
+# folder, made at configure time): test_noplatform checks the report and
+# that the C fallback of HT_BACKEND_AUTO gives backend C's bits; test_api
+# runs again the same way.
+ht_no_vendors = meson.current_build_dir() / 'empty-opencl-vendors'
+run_command(python3, '-c', 'import os, sys; os.makedirs(sys.argv[1], exist_ok=True)',
+  ht_no_vendors, check: true)
+ht_no_platform_env = {'OCL_ICD_VENDORS': ht_no_vendors, 'HT_TEST_EXPECT_NO_PLATFORM': '1'}
+test('test_noplatform', executable('test_noplatform', 'test_noplatform.c',
+    dependencies: [handtrack_dep, m_dep, cmocka_dep], include_directories: inc),
+  env: ht_no_platform_env, suite: 'unit', timeout: 300)
+test('test_api_no_platform', executable('test_api_np', 'test_api.c',
+    dependencies: [handtrack_dep, m_dep, cmocka_dep], include_directories: inc),
+  env: ht_no_platform_env, suite: 'unit')
+
+# hardening: every fuzz target (tests/fuzz/fuzz_*.c, run by tools/fuzz.sh)
+# replayed on its seed corpus and on the inputs that once crashed it
+# (tests/fuzz/regressions/TARGET/), one cmocka test per file.
+foreach target : ['png', 'json', 'csv', 'track']
+  test('test_fuzz_' + target,
+    executable('test_fuzz_' + target, 'fuzz/replay.c', 'fuzz/fuzz_' + target + '.c',
+      dependencies: [handtrack_dep, m_dep, cmocka_dep], include_directories: inc),
+    args: [meson.current_source_dir() / 'fuzz' / 'corpus' / target,
+           meson.current_source_dir() / 'fuzz' / 'regressions' / target],
+    suite: 'unit', timeout: 300)
+endforeach
+
+# hardening: httrack track reports a deleted and a truncated frame by name,
+# tracks the others, writes a row for every frame and exits 1.
+test('test_cli_robust', find_program('bash'),
+  args: [files('test_cli_robust.sh'), httrack_exe],
+  suite: 'unit', timeout: 300)
 
 # The public header as C++ (lead).
 if add_languages('cpp', required: false, native: false)

@@ -58,3 +58,24 @@ ht_venv() {
     HT_VENV_PY="$BUILD_DIR/venv/bin/python"
     export HT_VENV_PY
 }
+
+# The C suite a second time, under AddressSanitizer and UndefinedBehavior-
+# Sanitizer, in its own build folder (ASAN_BUILD_DIR, default build-asan):
+# any report fails the run. LeakSanitizer ignores only the leaks of Mesa,
+# LLVM, PoCL and the loader listed in tests/sanitizers/lsan.supp.
+# verify_asan_link_order=0 is for external_client, a program built without
+# -fsanitize that loads the sanitized libhandtrack. (hardening helper)
+ht_sanitized_suite() {
+    local dir=${ASAN_BUILD_DIR:-build-asan}
+    case "$dir" in /*) ;; *) dir="$HT_ROOT/$dir" ;; esac
+    cd "$HT_ROOT"
+    if [ ! -f "$dir/build.ninja" ]; then
+        meson setup "$dir" -Dbuildtype=debugoptimized -Dwerror=true -Dtests=enabled \
+            -Db_sanitize=address,undefined -Db_lundef=false
+    fi
+    ninja -C "$dir"
+    ASAN_OPTIONS=halt_on_error=1:abort_on_error=1:detect_leaks=1:print_stacktrace=1:verify_asan_link_order=0 \
+    UBSAN_OPTIONS=halt_on_error=1:abort_on_error=1:print_stacktrace=1 \
+    LSAN_OPTIONS=suppressions=$HT_ROOT/tests/sanitizers/lsan.supp:print_suppressions=0 \
+        meson test -C "$dir" --print-errorlogs --timeout-multiplier 3
+}

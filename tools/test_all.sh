@@ -12,3 +12,6 @@ meson test -C "$BUILD_DIR" --print-errorlogs
 echo "== Python suite (pytest)"
 HANDTRACK_LIBRARY="$BUILD_DIR/src/libhandtrack.so" HANDTRACK_CLI="$BUILD_DIR/tools/httrack" \
     "$HT_VENV_PY" -m pytest -q bindings/python/tests
+# hardening: the C suite again under ASan + UBSan (build-asan)
+echo "== C suite under AddressSanitizer + UBSan (meson test, build-asan)"
+ht_sanitized_suite
