@@ -331,7 +331,18 @@ typedef struct ht_options {
     /* The rendered region of interest is the previous pose's box grown by
      * this margin, projected to the image. Default 30 mm. */
     double roi_margin_mm;
-    int alternations;        /* palm step + finger step rounds, default 2 */
+    /* At most this many rounds of palm step + finger step (default 6); a
+     * round after the first is the last when it lowered the cost by less
+     * than alternation_tol (relative, default 0.01). Each round starts its
+     * simplices with the previous round's steps times step_shrink (default
+     * 0.5), coarse to fine. */
+    int alternations;
+    double alternation_tol;
+    double step_shrink;
+    /* 1 (default): the first round also runs finger step then palm step from
+     * the same start, and keeps whichever order ends with the lower cost;
+     * 0: palm step first only, as the paper does. */
+    int both_orders;
     double palm_step_mm;     /* start simplex steps: palm translation, 8 */
     double palm_step_rad;    /* palm rotation, default 0.08 */
     double finger_step_rad;  /* finger angles, default 0.25 */

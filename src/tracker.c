@@ -66,7 +66,10 @@ void ht_options_default(ht_options *opt)
     opt->max_batch = 64;
     opt->segment_margin_mm = 40.0;
     opt->roi_margin_mm = 30.0;
-    opt->alternations = 2;
+    opt->alternations = 6;
+    opt->alternation_tol = 0.01;
+    opt->step_shrink = 0.5;
+    opt->both_orders = 1;
     opt->palm_step_mm = 8.0;
     opt->palm_step_rad = 0.08;
     opt->finger_step_rad = 0.25;
@@ -124,6 +127,12 @@ ht_status ht_options_check(const ht_options *o, char *err, size_t len)
         return ht_fail(err, len, HT_ERR_INVALID_ARG,
                        "options.max_evals_palm %d / max_evals_fingers %d must be at least "
                        "7 / 21 (one start simplex)", o->max_evals_palm, o->max_evals_fingers);
+    if (!isfinite(o->alternation_tol) || o->alternation_tol < 0 || o->alternation_tol >= 1)
+        return ht_fail(err, len, HT_ERR_INVALID_ARG,
+                       "options.alternation_tol %g is not within [0, 1)", o->alternation_tol);
+    if (!isfinite(o->step_shrink) || !(o->step_shrink > 0) || o->step_shrink > 1)
+        return ht_fail(err, len, HT_ERR_INVALID_ARG,
+                       "options.step_shrink %g is not within (0, 1]", o->step_shrink);
     if (o->restarts < 0 || o->restarts > 100)
         return ht_fail(err, len, HT_ERR_INVALID_ARG,
                        "options.restarts %d is not within 0..100", o->restarts);
@@ -659,18 +668,47 @@ ht_status ht_track_frame(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
         palm_steps[i] = i < 3 ? t->opt.palm_step_mm : t->opt.palm_step_rad;
     for (int i = 0; i < 20; i++)
         finger_steps[i] = t->opt.finger_step_rad;
+    const double tol = t->opt.alternation_tol, shrink = t->opt.step_shrink;
+    double f_round = HUGE_VAL;
     for (int a = 0; a < t->opt.alternations; a++) {
+        /* palm step, then finger step */
+        ht_pose alt = cur;
+        double f_alt = HUGE_VAL;
         if ((s = minimize_step(t, &e, &cur, HT_PALM_TX, 6, palm_steps, t->opt.max_evals_palm,
                                &lim_lo, &lim_hi, &f, &st->evaluations_palm,
                                &st->iterations_palm)) != HT_OK ||
             (s = minimize_step(t, &e, &cur, HT_THUMB_CMC_FLEX, 20, finger_steps,
                                t->opt.max_evals_fingers, &lim_lo, &lim_hi, &f,
-                               &st->evaluations_fingers, &st->iterations_fingers)) != HT_OK) {
-            cost_cloud_destroy(fo.cloud);
-            return s;
+                               &st->evaluations_fingers, &st->iterations_fingers)) != HT_OK)
+            goto fail;
+        /* The first round also tries the other order from the same start and
+         * keeps the better: with the fingers fixed at the previous frame's
+         * angles, the palm step drifts to explain moving fingers; with the
+         * palm fixed, the finger step bends to explain a moving palm. */
+        if (a == 0 && t->opt.both_orders) {
+            if ((s = minimize_step(t, &e, &alt, HT_THUMB_CMC_FLEX, 20, finger_steps,
+                                   t->opt.max_evals_fingers, &lim_lo, &lim_hi, &f_alt,
+                                   &st->evaluations_fingers, &st->iterations_fingers)) != HT_OK ||
+                (s = minimize_step(t, &e, &alt, HT_PALM_TX, 6, palm_steps,
+                                   t->opt.max_evals_palm, &lim_lo, &lim_hi, &f_alt,
+                                   &st->evaluations_palm, &st->iterations_palm)) != HT_OK)
+                goto fail;
+            if (f_alt < f) {
+                cur = alt;
+                f = f_alt;
+            }
         }
+        /* another round only while the last one still paid */
+        if (a > 0 && f > (1 - tol) * f_round)
+            break;
+        f_round = f;
+        for (int i = 0; i < 6; i++)
+            palm_steps[i] *= shrink;
+        for (int i = 0; i < 20; i++)
+            finger_steps[i] *= shrink;
     }
     cost_cloud_destroy(fo.cloud);
+    fo.cloud = NULL;
     if (t->history > 0 && !memcmp(pose, &t->last_out, sizeof *pose)) {
         t->prev_out = t->last_out;
         t->history = 2;
@@ -682,6 +720,9 @@ ht_status ht_track_frame(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
     st->cost = f;
     st->time_total_s = ht_now_s() - t_start;
     return HT_OK;
+fail:
+    cost_cloud_destroy(fo.cloud);
+    return s;
 }
 
 ht_status ht_evaluate_costs(ht_tracker *t, const uint16_t *observed_depth_mm,

@@ -32,12 +32,20 @@ static void usage(FILE *f)
         "                          nearest voxel), d1 (exact mean distance), d2 (exact\n"
         "                          directed Hausdorff), silhouette\n"
         "      --voxel MM          distance volume voxel side (default 2)\n"
-        "      --alternations N    palm step + finger step rounds per frame (default 2)\n"
+        "      --alternations N    at most N rounds of palm step + finger step per\n"
+        "                          frame (default 6); a round that lowers the cost by\n"
+        "                          less than --alternation-tol (default 0.01, relative)\n"
+        "                          is the last\n"
+        "      --alternation-tol X\n"
+        "      --step-shrink X     each round starts with the last one's simplex steps\n"
+        "                          times X (default 0.5)\n"
         "      --max-evals-palm N  evaluation budget of each palm step (default 400)\n"
         "      --max-evals-fingers N  same for each finger step (default 1200)\n"
         "      --size-tol X        stop a step when the simplex is X times its start\n"
         "                          size (default 0.015625 = 1/64)\n"
         "      --speculative       Torczon's speculative batches of 3n points\n"
+        "      --palm-first        only palm step then finger step in the first round\n"
+        "                          (default: also the other order, keep the better)\n"
         "      --no-predict        start each frame from the previous pose, without the\n"
         "                          constant-velocity prediction\n"
         "      --restarts N        restart a converged step from its best point with\n"
@@ -105,12 +113,15 @@ int cmd_track(int argc, char **argv)
         {"cost", required_argument, 0, 'C'},
         {"voxel", required_argument, 0, 'V'},
         {"alternations", required_argument, 0, 'A'},
+        {"alternation-tol", required_argument, 0, 'a'},
+        {"step-shrink", required_argument, 0, 'k'},
         {"max-evals-palm", required_argument, 0, 'P'},
         {"max-evals-fingers", required_argument, 0, 'F'},
         {"size-tol", required_argument, 0, 'T'},
         {"speculative", no_argument, 0, 'S'},
         {"restarts", required_argument, 0, 'R'},
         {"no-predict", no_argument, 0, 'N'},
+        {"palm-first", no_argument, 0, 'O'},
         {"shape", required_argument, 0, 'H'},
         {"backend", required_argument, 0, 'B'},
         {"device", required_argument, 0, 'D'},
@@ -141,6 +152,16 @@ int cmd_track(int argc, char **argv)
                 return cli_usage_error(cmd, "--voxel wants a number > 0, not '%s'", optarg);
             opt.voxel_mm = v;
             break;
+        case 'a':
+            if (cli_parse_double(optarg, &v) || v < 0 || v >= 1)
+                return cli_usage_error(cmd, "--alternation-tol wants a number in [0, 1), not '%s'", optarg);
+            opt.alternation_tol = v;
+            break;
+        case 'k':
+            if (cli_parse_double(optarg, &v) || !(v > 0) || v > 1)
+                return cli_usage_error(cmd, "--step-shrink wants a number in (0, 1], not '%s'", optarg);
+            opt.step_shrink = v;
+            break;
         case 'T':
             if (cli_parse_double(optarg, &v) || !(v > 0) || v >= 1)
                 return cli_usage_error(cmd, "--size-tol wants a number in (0, 1), not '%s'", optarg);
@@ -160,6 +181,7 @@ int cmd_track(int argc, char **argv)
             break;
         case 'S': opt.speculative = 1; break;
         case 'N': opt.predict = 0; break;
+        case 'O': opt.both_orders = 0; break;
         case 'H': shape_path = optarg; break;
         case 'B':
             if (!strcmp(optarg, "auto")) opt.backend = HT_BACKEND_AUTO;

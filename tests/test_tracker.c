@@ -1,0 +1,216 @@
+/* ht_track_frame() and ht_evaluate_costs() through the public API, on a
+ * short synthetic sequence rendered here: the middle, ring and little
+ * fingers close over 10 frames while the palm drifts. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "handtrack.h"
+
+enum { FRAMES = 10 };
+
+typedef struct fixture {
+    ht_camera cam;
+    ht_pose truth[FRAMES];
+    uint16_t *depth; /* FRAMES images */
+} fixture;
+
+static void truth_of_frame(int i, ht_pose *p)
+{
+    ht_pose_default(p);
+    const double s = 0.2 + 0.05 * i; /* flexion grows 0.05 rad a frame */
+    p->p[HT_PALM_TX] = 1.5 * i;
+    p->p[HT_PALM_TZ] = 560.0 - 1.0 * i;
+    p->p[HT_PALM_RX] = 0.15;
+    p->p[HT_PALM_RZ] = 0.01 * i;
+    for (int f = HT_MIDDLE; f <= HT_LITTLE; f++) {
+        const int b = HT_FINGER_PARAM(f);
+        p->p[b + 0] = 0.8 * s;
+        p->p[b + 2] = 1.0 * s;
+        p->p[b + 3] = 0.6 * s;
+    }
+    p->p[HT_INDEX_MCP_ABD] = 0.08;
+}
+
+static int setup(void **state)
+{
+    fixture *fx = calloc(1, sizeof *fx);
+    if (!fx)
+        return -1;
+    ht_camera_default(&fx->cam);
+    for (int i = 0; i < FRAMES; i++)
+        truth_of_frame(i, &fx->truth[i]);
+    const size_t npix = (size_t)fx->cam.width * fx->cam.height;
+    fx->depth = malloc(FRAMES * npix * sizeof *fx->depth);
+    ht_tracker *t = NULL;
+    if (!fx->depth || ht_tracker_create(&fx->cam, NULL, NULL, &t) != HT_OK ||
+        ht_render_depth(t, fx->truth, FRAMES, fx->depth) != HT_OK) {
+        ht_tracker_destroy(t);
+        return -1;
+    }
+    ht_tracker_destroy(t);
+    *state = fx;
+    return 0;
+}
+
+static int teardown(void **state)
+{
+    fixture *fx = *state;
+    free(fx->depth);
+    free(fx);
+    return 0;
+}
+
+static double max_keypoint_error_mm(const ht_pose *a, const ht_pose *b)
+{
+    double ka[HT_NUM_KEYPOINTS * 3], kb[HT_NUM_KEYPOINTS * 3], worst = 0;
+    ht_pose_keypoints(NULL, a, ka);
+    ht_pose_keypoints(NULL, b, kb);
+    for (int k = 0; k < HT_NUM_KEYPOINTS; k++) {
+        const double dx = ka[3 * k] - kb[3 * k], dy = ka[3 * k + 1] - kb[3 * k + 1],
+                     dz = ka[3 * k + 2] - kb[3 * k + 2];
+        worst = fmax(worst, sqrt(dx * dx + dy * dy + dz * dz));
+    }
+    return worst;
+}
+
+/* Tracking from the true first pose follows the truth. The bounds are what a
+ * working tracker keeps with room to spare (it measured under 3 mm and
+ * 0.05 rad here); a broken cost, renderer or optimizer exceeds them within
+ * a few frames, since the fingers move 0.03-0.05 rad a frame. */
+static void run_sequence(const fixture *fx, ht_backend backend)
+{
+    ht_options o;
+    ht_options_default(&o);
+    o.backend = backend;
+    ht_tracker *t = NULL;
+    assert_int_equal(ht_tracker_create(&fx->cam, NULL, &o, &t), HT_OK);
+    ht_pose pose = fx->truth[0];
+    const size_t npix = (size_t)fx->cam.width * fx->cam.height;
+    for (int i = 0; i < FRAMES; i++) {
+        ht_frame_stats st;
+        assert_int_equal(ht_track_frame(t, fx->depth + i * npix, &pose, &st), HT_OK);
+        assert_true(st.observed_points > 1000);
+        assert_true(st.evaluations_palm >= 7 && st.evaluations_fingers >= 21);
+        assert_true(st.batches > 0 && isfinite(st.cost) && st.cost >= 0);
+        const double kp = max_keypoint_error_mm(&pose, &fx->truth[i]);
+        assert_true(kp < 10.0);
+        for (int j = HT_THUMB_CMC_FLEX; j < HT_POSE_DOF; j++)
+            assert_true(fabs(pose.p[j] - fx->truth[i].p[j]) < 0.2);
+    }
+    ht_tracker_destroy(t);
+}
+
+static void test_tracking_follows_the_truth_opencl(void **state)
+{
+    run_sequence(*state, HT_BACKEND_AUTO);
+}
+
+static void test_tracking_follows_the_truth_c(void **state)
+{
+    run_sequence(*state, HT_BACKEND_C);
+}
+
+/* An empty frame returns HT_ERR_NO_HAND, leaves the pose untouched, and the
+ * next frame with a hand carries on from it. */
+static void test_frame_without_hand_keeps_the_pose(void **state)
+{
+    const fixture *fx = *state;
+    ht_tracker *t = NULL;
+    assert_int_equal(ht_tracker_create(&fx->cam, NULL, NULL, &t), HT_OK);
+    const size_t npix = (size_t)fx->cam.width * fx->cam.height;
+    uint16_t *empty = calloc(npix, sizeof *empty);
+    assert_non_null(empty);
+    ht_pose pose = fx->truth[0], before;
+    assert_int_equal(ht_track_frame(t, fx->depth, &pose, NULL), HT_OK);
+    before = pose;
+    ht_frame_stats st;
+    assert_int_equal(ht_track_frame(t, empty, &pose, &st), HT_ERR_NO_HAND);
+    assert_memory_equal(&pose, &before, sizeof pose);
+    assert_int_equal(st.observed_points, 0);
+    assert_non_null(strstr(ht_tracker_last_error(t), "no observed pixel"));
+    /* a hand far outside the depth range is no hand either */
+    for (size_t i = 0; i < npix; i++)
+        empty[i] = 5000;
+    assert_int_equal(ht_track_frame(t, empty, &pose, NULL), HT_ERR_NO_HAND);
+    assert_memory_equal(&pose, &before, sizeof pose);
+    assert_int_equal(ht_track_frame(t, fx->depth + npix, &pose, NULL), HT_OK);
+    assert_true(max_keypoint_error_mm(&pose, &fx->truth[1]) < 10.0);
+    free(empty);
+    ht_tracker_destroy(t);
+}
+
+static void test_track_frame_rejects_misuse(void **state)
+{
+    const fixture *fx = *state;
+    ht_tracker *t = NULL;
+    assert_int_equal(ht_tracker_create(&fx->cam, NULL, NULL, &t), HT_OK);
+    ht_pose pose = fx->truth[0];
+    assert_int_equal(ht_track_frame(NULL, fx->depth, &pose, NULL), HT_ERR_INVALID_ARG);
+    assert_int_equal(ht_track_frame(t, NULL, &pose, NULL), HT_ERR_INVALID_ARG);
+    assert_non_null(strstr(ht_tracker_last_error(t), "depth_mm"));
+    assert_int_equal(ht_track_frame(t, fx->depth, NULL, NULL), HT_ERR_INVALID_ARG);
+    assert_non_null(strstr(ht_tracker_last_error(t), "pose"));
+    pose.p[HT_RING_PIP_FLEX] = NAN;
+    assert_int_equal(ht_track_frame(t, fx->depth, &pose, NULL), HT_ERR_INVALID_ARG);
+    assert_non_null(strstr(ht_tracker_last_error(t), "ring_pip_flex"));
+    pose = fx->truth[0];
+    pose.p[HT_PALM_TZ] = INFINITY;
+    assert_int_equal(ht_track_frame(t, fx->depth, &pose, NULL), HT_ERR_INVALID_ARG);
+    ht_tracker_destroy(t);
+}
+
+/* The true pose scores best among perturbed ones under every cost; a pose
+ * behind the camera renders nothing and costs +inf. */
+static void test_costs_prefer_the_true_pose(void **state)
+{
+    const fixture *fx = *state;
+    for (int c = HT_COST_F_TRILINEAR; c <= HT_COST_SILHOUETTE; c++) {
+        ht_options o;
+        ht_options_default(&o);
+        o.cost = (ht_cost)c;
+        ht_tracker *t = NULL;
+        assert_int_equal(ht_tracker_create(&fx->cam, NULL, &o, &t), HT_OK);
+        ht_pose p[5];
+        for (int k = 0; k < 5; k++)
+            p[k] = fx->truth[5];
+        p[1].p[HT_PALM_TX] += 6.0;
+        p[2].p[HT_MIDDLE_PIP_FLEX] += 0.4;
+        p[3].p[HT_PALM_RZ] += 0.1;
+        p[4].p[HT_PALM_TZ] = -500.0; /* behind the camera */
+        double cost[5];
+        const size_t npix = (size_t)fx->cam.width * fx->cam.height;
+        ht_frame_stats st;
+        assert_int_equal(ht_evaluate_costs(t, fx->depth + 5 * npix, p, 5, cost, &st), HT_OK);
+        assert_true(st.observed_points > 1000);
+        for (int k = 1; k < 4; k++)
+            assert_true(cost[0] < cost[k]);
+        assert_true(isinf(cost[4]) && cost[4] > 0);
+        if (c == HT_COST_SILHOUETTE)
+            assert_true(cost[0] == 0.0); /* the same model renders the same mask */
+        else
+            assert_true(cost[0] >= 0 && cost[0] < 1.5);
+        assert_int_equal(ht_evaluate_costs(t, fx->depth, p, 0, cost, NULL), HT_ERR_INVALID_ARG);
+        assert_int_equal(ht_evaluate_costs(t, NULL, p, 1, cost, NULL), HT_ERR_INVALID_ARG);
+        assert_int_equal(ht_evaluate_costs(t, fx->depth, p, 1, NULL, NULL), HT_ERR_INVALID_ARG);
+        ht_tracker_destroy(t);
+    }
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_tracking_follows_the_truth_opencl),
+        cmocka_unit_test(test_tracking_follows_the_truth_c),
+        cmocka_unit_test(test_frame_without_hand_keeps_the_pose),
+        cmocka_unit_test(test_track_frame_rejects_misuse),
+        cmocka_unit_test(test_costs_prefer_the_true_pose),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}
