@@ -102,6 +102,9 @@ class Options_c(Structure):
         ("segment_margin_mm", c_double),
         ("roi_margin_mm", c_double),
         ("alternations", c_int),
+        ("alternation_tol", c_double),
+        ("step_shrink", c_double),
+        ("both_orders", c_int),
         ("palm_step_mm", c_double),
         ("palm_step_rad", c_double),
         ("finger_step_rad", c_double),
@@ -110,6 +113,7 @@ class Options_c(Structure):
         ("max_evals_fingers", c_int),
         ("speculative", c_int),
         ("restarts", c_int),
+        ("predict", c_int),
     ]
 
 
