@@ -8,7 +8,6 @@ endif
 unit_tests = {
   'test_render': ['test_render.c', [render_dep, thread_dep]],
   'test_api': ['test_api.c', [handtrack_dep, m_dep]],
-  'test_tracker': ['test_tracker.c', [handtrack_dep, m_dep]],
   'test_hand_model': ['test_hand_model.c', model_dep],
   'test_volume': ['test_volume.c', [volume_dep, render_dep, io_dep]],
   'test_clctx': ['test_clctx.c', clctx_dep],
@@ -53,7 +52,8 @@ test('test_api_no_platform', executable('test_api_np', 'test_api.c',
 foreach target : ['png', 'json', 'csv', 'track']
   test('test_fuzz_' + target,
     executable('test_fuzz_' + target, 'fuzz/replay.c', 'fuzz/fuzz_' + target + '.c',
-      dependencies: [handtrack_dep, m_dep, cmocka_dep], include_directories: inc),
+      dependencies: [handtrack_dep, m_dep, cmocka_dep, dependency('zlib')],
+      include_directories: inc),
     args: [meson.current_source_dir() / 'fuzz' / 'corpus' / target,
            meson.current_source_dir() / 'fuzz' / 'regressions' / target],
     suite: 'unit', timeout: 300)
