@@ -7,8 +7,8 @@
 # "paper-table" markers.
 #
 # usage: tools/paper_experiment.sh [BUILD_DIR] [--no-readme]
-#   D2_FRAMES   frames tracked with d2 (default 10: its time per frame makes
-#               the full run unreasonable; the table says so)
+#   D2_FRAMES   frames tracked with d2 (default 100, all; set it lower when its
+#               time per frame makes the full run too long: the table says so)
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 BUILD=${1:-$ROOT/build}
@@ -16,7 +16,7 @@ WRITE_README=1
 [ "${2:-}" = "--no-readme" ] && WRITE_README=0
 HT="$BUILD/tools/httrack"
 OUT="$BUILD/paper"
-D2_FRAMES=${D2_FRAMES:-10}
+D2_FRAMES=${D2_FRAMES:-100}
 PY=${HT_VENV_PY:-$BUILD/venv/bin/python}
 mkdir -p "$OUT"
 
@@ -53,7 +53,8 @@ out, d2_frames = sys.argv[1], sys.argv[2]
 rows = [
     ("f", "paper sequence", "F (trilinear)"),
     ("silhouette", "paper sequence", "silhouette"),
-    ("d2", f"paper sequence, first {d2_frames} frames", "d2 (directed Hausdorff)"),
+    ("d2", "paper sequence" if int(d2_frames) >= 100 else
+     f"paper sequence, first {d2_frames} frames", "d2 (directed Hausdorff)"),
     ("f-noisy", "noise 2.5 mm + 5% missing pixels", "F (trilinear)"),
     ("f-large", "hand 5% larger than the model", "F (trilinear)"),
     ("f-motion", "palm motion 10 mm + 5 deg / frame", "F (trilinear)"),
