@@ -277,10 +277,11 @@ static ht_status read_root(const reader *rd, const cJSON *root, ht_hand_shape *s
 /* Reads the whole file into a NUL-terminated buffer. */
 static ht_status slurp(const reader *rd, char **out, size_t *len)
 {
+    char eb[128];
     FILE *fp = fopen(rd->path, "rb");
     if (!fp)
         return ht_fail(rd->err, rd->err_len, HT_ERR_IO, "%s: cannot open: %s", rd->path,
-                       strerror(errno));
+                       ht_strerror(errno, eb, sizeof eb));
     char *buf = malloc(HM_MAX_JSON_BYTES + 1);
     if (!buf) {
         fclose(fp);
@@ -294,7 +295,7 @@ static ht_status slurp(const reader *rd, char **out, size_t *len)
     if (read_err) {
         free(buf);
         return ht_fail(rd->err, rd->err_len, HT_ERR_IO, "%s: read error: %s", rd->path,
-                       strerror(saved));
+                       ht_strerror(saved, eb, sizeof eb));
     }
     if (n > HM_MAX_JSON_BYTES) {
         free(buf);

@@ -25,15 +25,6 @@
 /* errno text and atomic writes                                             */
 /* ------------------------------------------------------------------------ */
 
-const char *io_strerror(int errnum, char *buf, size_t len)
-{
-    if (!buf || len == 0)
-        return "";
-    if (strerror_r(errnum, buf, len) != 0)
-        snprintf(buf, len, "error %d", errnum);
-    return buf;
-}
-
 static uint64_t mix64(uint64_t x)
 {
     /* splitmix64 finalizer: spreads pid, time and address over the name */
@@ -101,13 +92,13 @@ ht_status io_atomic_open(io_atomic *f, const char *path, char *err, size_t err_l
             unlink(f->tmp_path);
             atomic_free(f);
             return ht_fail(err, err_len, HT_ERR_IO, "cannot write %s: %s", path,
-                           io_strerror(e, eb, sizeof eb));
+                           ht_strerror(e, eb, sizeof eb));
         }
         if (errno != EEXIST) {
             int e = errno;
             atomic_free(f);
             return ht_fail(err, err_len, HT_ERR_IO, "cannot write %s: %s", path,
-                           io_strerror(e, eb, sizeof eb));
+                           ht_strerror(e, eb, sizeof eb));
         }
     }
     atomic_free(f);
@@ -138,7 +129,7 @@ ht_status io_atomic_commit(io_atomic *f, char *err, size_t err_len)
     if (e != 0) {
         unlink(f->tmp_path);
         ht_fail(err, err_len, HT_ERR_IO, "cannot write %s: %s", f->path,
-                io_strerror(e, eb, sizeof eb));
+                ht_strerror(e, eb, sizeof eb));
         atomic_free(f);
         return HT_ERR_IO;
     }
@@ -347,7 +338,7 @@ static ht_status read_failure(const png_ctx *c, const char *path, char *err,
         return ht_fail(err, err_len, HT_ERR_NO_MEMORY, "out of memory reading %s", path);
     if (c->io_errno)
         return ht_fail(err, err_len, HT_ERR_IO, "cannot read %s: %s", path,
-                       io_strerror(c->io_errno, eb, sizeof eb));
+                       ht_strerror(c->io_errno, eb, sizeof eb));
     return ht_fail(err, err_len, HT_ERR_FORMAT, "%s: broken PNG: %s", path, c->msg);
 }
 
@@ -362,12 +353,12 @@ static ht_status read_open(png_ctx *c, const char *path, char *err, size_t err_l
     c->fp = fopen(path, "rb");
     if (!c->fp)
         return ht_fail(err, err_len, HT_ERR_IO, "cannot open %s: %s", path,
-                       io_strerror(errno, eb, sizeof eb));
+                       ht_strerror(errno, eb, sizeof eb));
     errno = 0;
     size_t n = fread(sig, 1, sizeof sig, c->fp);
     if (n < sizeof sig && ferror(c->fp))
         return ht_fail(err, err_len, HT_ERR_IO, "cannot read %s: %s", path,
-                       io_strerror(errno ? errno : EIO, eb, sizeof eb));
+                       ht_strerror(errno ? errno : EIO, eb, sizeof eb));
     if (n == 0)
         return ht_fail(err, err_len, HT_ERR_FORMAT,
                        "%s: the file is empty, expected a 16-bit grayscale PNG", path);
@@ -488,7 +479,7 @@ ht_status ht_depth_png_write(const char *path, const uint16_t *depth_mm, int wid
                            path);
         if (c.io_errno)
             return ht_fail(err, err_len, HT_ERR_IO, "cannot write %s: %s", path,
-                           io_strerror(c.io_errno, eb, sizeof eb));
+                           ht_strerror(c.io_errno, eb, sizeof eb));
         return ht_fail(err, err_len, HT_ERR_IO, "cannot write %s: libpng: %s", path,
                        c.msg);
     }

@@ -1,5 +1,5 @@
-/* File basics shared by every writer of the io module (atomic replacement,
- * thread-safe errno text), and the depth PNG codec behind the public
+/* File basics shared by every writer of the io module (atomic replacement),
+ * and the depth PNG codec behind the public
  * ht_depth_png_*() calls. */
 #ifndef HT_IMAGE_IO_H
 #define HT_IMAGE_IO_H
@@ -9,9 +9,6 @@
 
 #include "handtrack.h"
 
-/* Text of an errno value into buf (strerror_r, so it is thread-safe);
- * returns buf. */
-const char *io_strerror(int errnum, char *buf, size_t len);
 
 /* A file being written under a temporary name in the folder of its final
  * path ("<dir>/.<name>.tmp-XXXXXXXX"), renamed over the final path by

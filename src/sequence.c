@@ -63,7 +63,7 @@ static ht_status make_dir(const char *path, char *err, size_t err_len)
                        path);
     }
     return ht_fail(err, err_len, HT_ERR_IO, "cannot make folder %s: %s", path,
-                   io_strerror(e, eb, sizeof eb));
+                   ht_strerror(e, eb, sizeof eb));
 }
 
 ht_status io_sequence_create(const char *dir, char *err, size_t err_len)
@@ -93,7 +93,7 @@ ht_status io_sequence_count_frames(const char *dir, size_t *count, char *err,
         return s;
     if (stat(path, &st) != 0)
         return ht_fail(err, err_len, HT_ERR_IO, "cannot open %s: %s", path,
-                       io_strerror(errno, eb, sizeof eb));
+                       ht_strerror(errno, eb, sizeof eb));
     if (!S_ISDIR(st.st_mode))
         return ht_fail(err, err_len, HT_ERR_IO, "%s is not a folder", path);
     size_t n = 0;
@@ -128,7 +128,7 @@ ht_status ht_camera_read_json(const char *path, ht_camera *cam, char *err, size_
     FILE *fp = fopen(path, "rb");
     if (!fp)
         return ht_fail(err, err_len, HT_ERR_IO, "cannot open %s: %s", path,
-                       io_strerror(errno, eb, sizeof eb));
+                       ht_strerror(errno, eb, sizeof eb));
     char *text = malloc(CAMERA_JSON_MAX_BYTES + 1);
     if (!text) {
         fclose(fp);
@@ -142,7 +142,7 @@ ht_status ht_camera_read_json(const char *path, ht_camera *cam, char *err, size_
     cJSON *root = NULL;
     if (read_errno) {
         s = ht_fail(err, err_len, HT_ERR_IO, "cannot read %s: %s", path,
-                    io_strerror(read_errno, eb, sizeof eb));
+                    ht_strerror(read_errno, eb, sizeof eb));
         goto done;
     }
     if (n > CAMERA_JSON_MAX_BYTES) {
@@ -466,7 +466,7 @@ static ht_status csv_read(const csv_table *t, const char *path, void *dst, csv_s
     FILE *fp = fopen(path, "rb");
     if (!fp)
         return ht_fail(err, err_len, HT_ERR_IO, "cannot open %s: %s", path,
-                       io_strerror(errno, eb, sizeof eb));
+                       ht_strerror(errno, eb, sizeof eb));
     char *line = malloc(IO_CSV_MAX_LINE);
     locale_t c_loc, old_loc;
     if (!line || c_locale_begin(&c_loc, &old_loc) != HT_OK) {
@@ -500,7 +500,7 @@ static ht_status csv_read(const csv_table *t, const char *path, void *dst, csv_s
         }
         if (r == -3) {
             s = ht_fail(err, err_len, HT_ERR_IO, "cannot read %s: %s", path,
-                        io_strerror(errno ? errno : EIO, eb, sizeof eb));
+                        ht_strerror(errno ? errno : EIO, eb, sizeof eb));
             break;
         }
         if (len == 0) {

@@ -3,6 +3,7 @@
 
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <time.h>
 
 ht_status ht_vfail(char *err, size_t err_len, ht_status s, const char *fmt, va_list ap)
@@ -42,4 +43,13 @@ double ht_now_s(void)
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+const char *ht_strerror(int errnum, char *buf, size_t len)
+{
+    if (!buf || len == 0)
+        return "";
+    if (strerror_r(errnum, buf, len) != 0)
+        snprintf(buf, len, "error %d", errnum);
+    return buf;
 }

@@ -25,6 +25,10 @@ ht_status ht_vfail(char *err, size_t err_len, ht_status s, const char *fmt,
 void *ht_aligned_alloc(size_t align, size_t size);
 void ht_aligned_free(void *p);
 
+/* Text of an errno value into buf (strerror_r, so it is thread-safe, unlike
+ * strerror); returns buf. */
+const char *ht_strerror(int errnum, char *buf, size_t len);
+
 /* Monotonic clock in seconds. */
 double ht_now_s(void);
 
