@@ -16,6 +16,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "mgh_problems.h"
 #include "util.h" /* ht_now_s() */
 
 #define BM_MAXN 20
@@ -24,75 +25,6 @@ static const double bm_taus[BM_NTAU] = {1e-3, 1e-6};
 
 /* ---- More, Garbow and Hillstrom (1981) problems 1, 5, 7, 13, 14, 21, 22,
  * 26 ---- */
-
-static double bm_rosenbrock(const double *x, size_t n)
-{
-    double s = 0.0; /* extended Rosenbrock; n = 2 is Rosenbrock */
-    for (size_t i = 0; i + 1 < n; i += 2) {
-        double a = 10.0 * (x[i + 1] - x[i] * x[i]), b = 1.0 - x[i];
-        s += a * a + b * b;
-    }
-    return s;
-}
-
-static double bm_beale(const double *x, size_t n)
-{
-    static const double y[3] = {1.5, 2.25, 2.625};
-    double s = 0.0, p = 1.0;
-    (void)n;
-    for (int i = 0; i < 3; i++) {
-        p *= x[1];
-        double r = y[i] - x[0] * (1.0 - p);
-        s += r * r;
-    }
-    return s;
-}
-
-static double bm_helical(const double *x, size_t n)
-{
-    const double pi = 3.14159265358979323846;
-    (void)n;
-    double th = atan(x[1] / x[0]) / (2.0 * pi);
-    if (x[0] < 0.0)
-        th += 0.5;
-    double f1 = 10.0 * (x[2] - 10.0 * th);
-    double f2 = 10.0 * (sqrt(x[0] * x[0] + x[1] * x[1]) - 1.0);
-    return f1 * f1 + f2 * f2 + x[2] * x[2];
-}
-
-static double bm_powell(const double *x, size_t n)
-{
-    double s = 0.0; /* extended Powell singular; n = 4 is Powell singular */
-    for (size_t i = 0; i + 3 < n; i += 4) {
-        double f1 = x[i] + 10.0 * x[i + 1];
-        double f2 = sqrt(5.0) * (x[i + 2] - x[i + 3]);
-        double f3 = (x[i + 1] - 2.0 * x[i + 2]) * (x[i + 1] - 2.0 * x[i + 2]);
-        double f4 = sqrt(10.0) * (x[i] - x[i + 3]) * (x[i] - x[i + 3]);
-        s += f1 * f1 + f2 * f2 + f3 * f3 + f4 * f4;
-    }
-    return s;
-}
-
-static double bm_wood(const double *x, size_t n)
-{
-    (void)n;
-    double a = x[0] * x[0] - x[1], b = x[2] * x[2] - x[3];
-    return 100.0 * a * a + (x[0] - 1) * (x[0] - 1) + (x[2] - 1) * (x[2] - 1) +
-           90.0 * b * b + 10.1 * ((x[1] - 1) * (x[1] - 1) + (x[3] - 1) * (x[3] - 1)) +
-           19.8 * (x[1] - 1) * (x[3] - 1);
-}
-
-static double bm_trigonometric(const double *x, size_t n)
-{
-    double sc = 0.0, s = 0.0;
-    for (size_t j = 0; j < n; j++)
-        sc += cos(x[j]);
-    for (size_t i = 0; i < n; i++) {
-        double r = (double)n - sc + (double)(i + 1) * (1.0 - cos(x[i])) - sin(x[i]);
-        s += r * r;
-    }
-    return s;
-}
 
 typedef enum { BM_START_ROSENBROCK, BM_START_POWELL, BM_START_LIST, BM_START_TRIG } bm_start;
 
@@ -109,16 +41,16 @@ typedef struct bm_problem {
  * (f = 0 among them); from the standard start both our MDS and scipy's
  * least_squares reach the one at 2.79505612188e-5, the value used here. */
 static const bm_problem bm_problems[] = {
-    {"rosenbrock", 2, bm_rosenbrock, 0.0, BM_START_ROSENBROCK, {0}},
-    {"beale", 2, bm_beale, 0.0, BM_START_LIST, {1.0, 1.0}},
-    {"helical_valley", 3, bm_helical, 0.0, BM_START_LIST, {-1.0, 0.0, 0.0}},
-    {"powell_singular", 4, bm_powell, 0.0, BM_START_POWELL, {0}},
-    {"wood", 4, bm_wood, 0.0, BM_START_LIST, {-3.0, -1.0, -3.0, -1.0}},
-    {"ext_rosenbrock", 8, bm_rosenbrock, 0.0, BM_START_ROSENBROCK, {0}},
-    {"ext_rosenbrock", 20, bm_rosenbrock, 0.0, BM_START_ROSENBROCK, {0}},
-    {"ext_powell", 8, bm_powell, 0.0, BM_START_POWELL, {0}},
-    {"ext_powell", 20, bm_powell, 0.0, BM_START_POWELL, {0}},
-    {"trigonometric", 10, bm_trigonometric, 2.7950561218799232e-05, BM_START_TRIG, {0}},
+    {"rosenbrock", 2, mgh_rosenbrock, 0.0, BM_START_ROSENBROCK, {0}},
+    {"beale", 2, mgh_beale, 0.0, BM_START_LIST, {1.0, 1.0}},
+    {"helical_valley", 3, mgh_helical, 0.0, BM_START_LIST, {-1.0, 0.0, 0.0}},
+    {"powell_singular", 4, mgh_powell, 0.0, BM_START_POWELL, {0}},
+    {"wood", 4, mgh_wood, 0.0, BM_START_LIST, {-3.0, -1.0, -3.0, -1.0}},
+    {"ext_rosenbrock", 8, mgh_rosenbrock, 0.0, BM_START_ROSENBROCK, {0}},
+    {"ext_rosenbrock", 20, mgh_rosenbrock, 0.0, BM_START_ROSENBROCK, {0}},
+    {"ext_powell", 8, mgh_powell, 0.0, BM_START_POWELL, {0}},
+    {"ext_powell", 20, mgh_powell, 0.0, BM_START_POWELL, {0}},
+    {"trigonometric", 10, mgh_trigonometric, 2.7950561218799232e-05, BM_START_TRIG, {0}},
 };
 #define BM_NPROB (sizeof bm_problems / sizeof bm_problems[0])
 
