@@ -178,7 +178,8 @@ int cmd_synth(int argc, char **argv)
     synth_opts o = {100, 600.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1};
     int quiet = 0, c, seed = 1;
     optind = 1;
-    while ((c = getopt_long(argc, argv, "o:n:qh", longopts, NULL)) != -1) {
+    int li = 0;
+    while ((c = getopt_long(argc, argv, "o:n:qh", longopts, &li)) != -1) {
         double v;
         switch (c) {
         case 'o': out = optarg; break;
@@ -188,7 +189,8 @@ int cmd_synth(int argc, char **argv)
             break;
         case 'D': case 'N': case 'Q': case 'M': case 'T': case 'R':
             if (cli_parse_double(optarg, &v) || v < 0)
-                return cli_usage_error(cmd, "option wants a number >= 0, not '%s'", optarg);
+                return cli_usage_error(cmd, "--%s wants a number >= 0, not '%s'",
+                                       longopts[li].name, optarg);
             if (c == 'D') o.distance_mm = v;
             if (c == 'N') o.noise_mm = v;
             if (c == 'Q') o.quantize_mm = v;

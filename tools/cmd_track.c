@@ -133,7 +133,8 @@ int cmd_track(int argc, char **argv)
     ht_options opt;
     ht_options_default(&opt);
     optind = 1;
-    while ((c = getopt_long(argc, argv, "o:qh", longopts, NULL)) != -1) {
+    int li = 0;
+    while ((c = getopt_long(argc, argv, "o:qh", longopts, &li)) != -1) {
         double v;
         int iv;
         switch (c) {
@@ -174,7 +175,8 @@ int cmd_track(int argc, char **argv)
             break;
         case 'A': case 'P': case 'F':
             if (cli_parse_int(optarg, &iv) || iv < 1)
-                return cli_usage_error(cmd, "option wants an integer >= 1, not '%s'", optarg);
+                return cli_usage_error(cmd, "--%s wants an integer >= 1, not '%s'",
+                                       longopts[li].name, optarg);
             if (c == 'A') opt.alternations = iv;
             if (c == 'P') opt.max_evals_palm = iv;
             if (c == 'F') opt.max_evals_fingers = iv;
