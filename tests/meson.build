@@ -8,6 +8,7 @@ endif
 unit_tests = {
   'test_render': ['test_render.c', [render_dep, thread_dep]],
   'test_api': ['test_api.c', [handtrack_dep, m_dep]],
+  'test_api_misuse': ['test_api_misuse.c', [handtrack_dep, m_dep]],
   'test_tracker': ['test_tracker.c', [handtrack_dep, m_dep]],
   'test_hand_model': ['test_hand_model.c', model_dep],
   'test_volume': ['test_volume.c', [volume_dep, render_dep, io_dep]],
