@@ -628,6 +628,10 @@ static void test_tracker_calls_reject_nonfinite_poses(void **state)
             EXPECT_TFAIL(t, HT_ERR_INVALID_ARG, ht_pose_param_name(idx[j]),
                          ht_track_frame(t, d, &p, NULL));
             assert_memory_equal(&before, &p, sizeof p);
+            EXPECT_TFAIL(t, HT_ERR_INVALID_ARG, "not finite", ht_render_depth(t, &p, 1, d));
+            double cost;
+            EXPECT_TFAIL(t, HT_ERR_INVALID_ARG, "not finite",
+                         ht_evaluate_costs(t, d, &p, 1, &cost, NULL));
         }
     }
     free(d);
