@@ -376,7 +376,7 @@ HT_API ht_status ht_tracker_create(const ht_camera *cam, const ht_hand_shape *sh
 /* Accepts NULL. */
 HT_API void ht_tracker_destroy(ht_tracker *t);
 /* Text of the last error on this tracker ("" when none); valid until the next
- * call on it. Accepts NULL. */
+ * call on it. With NULL it returns "tracker is NULL". */
 HT_API const char *ht_tracker_last_error(const ht_tracker *t);
 
 /* What computes the distance volume and the costs: "OpenCL: <platform> /
