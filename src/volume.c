@@ -35,7 +35,7 @@ struct vol_ctx {
 };
 
 /* Work-group shapes, measured on PoCL (see tools/bench_edt.c). */
-enum { LOCAL_X = 16, LOCAL_LINES = 16, MARK_LOCAL = 64 };
+enum { LOCAL_X = 16, LOCAL_LINES = 32, MARK_LOCAL = 64 };
 /* Most bytes of global scratch for over-long lines at a time. */
 #define SCRATCH_LIMIT ((size_t)64 << 20)
 
