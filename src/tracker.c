@@ -615,6 +615,30 @@ static size_t tiles_per_batch(ht_tracker *t, const rd_roi *roi)
     return n;
 }
 
+/* Everything a frame needs, made on first use: renderer, compute backend,
+ * scratch buffers. */
+static ht_status ensure_frame(ht_tracker *t)
+{
+    ht_status s;
+    if ((s = ensure_renderer(t)) != HT_OK || (s = ensure_compute(t)) != HT_OK)
+        return s;
+    return reserve_frame(t);
+}
+
+/* The callback's context for one frame's observation: the region of
+ * interest is the box lo..hi grown by margin, projected. */
+static void eval_init(eval_ctx *e, ht_tracker *t, const cost_observation *obs,
+                      ht_frame_stats *st, const double lo[3], const double hi[3],
+                      double margin)
+{
+    memset(e, 0, sizeof *e);
+    e->t = t;
+    e->obs = obs;
+    e->st = st;
+    e->roi = roi_of_box(&t->cam, lo, hi, margin);
+    e->per_batch = tiles_per_batch(t, &e->roi);
+}
+
 ht_status ht_track_frame(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
                          ht_frame_stats *stats)
 {
@@ -633,8 +657,7 @@ ht_status ht_track_frame(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
                              "ht_track_frame: pose parameter %s is not finite",
                              ht_pose_param_name(i));
     const double t_start = ht_now_s();
-    if ((s = ensure_renderer(t)) != HT_OK || (s = ensure_compute(t)) != HT_OK ||
-        (s = reserve_frame(t)) != HT_OK)
+    if ((s = ensure_frame(t)) != HT_OK)
         return s;
 
     /* 1. segmentation around the previous pose */
@@ -650,12 +673,7 @@ ht_status ht_track_frame(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
 
     /* 3.-4. palm step and finger step, alternated */
     eval_ctx e;
-    memset(&e, 0, sizeof e);
-    e.t = t;
-    e.obs = &fo.obs;
-    e.st = st;
-    e.roi = roi_of_box(&t->cam, lo, hi, t->opt.roi_margin_mm);
-    e.per_batch = tiles_per_batch(t, &e.roi);
+    eval_init(&e, t, &fo.obs, st, lo, hi, t->opt.roi_margin_mm);
 
     ht_pose lim_lo, lim_hi, cur = *pose;
     ht_pose_limits(&lim_lo, &lim_hi);
@@ -743,8 +761,7 @@ ht_status ht_evaluate_costs(ht_tracker *t, const uint16_t *observed_depth_mm,
     if (count == 0)
         return set_error(t, HT_ERR_INVALID_ARG, "ht_evaluate_costs: count is 0");
     const double t_start = ht_now_s();
-    if ((s = ensure_renderer(t)) != HT_OK || (s = ensure_compute(t)) != HT_OK ||
-        (s = reserve_frame(t)) != HT_OK)
+    if ((s = ensure_frame(t)) != HT_OK)
         return s;
     /* the region of interest covers every pose */
     double lo[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
@@ -763,13 +780,7 @@ ht_status ht_evaluate_costs(ht_tracker *t, const uint16_t *observed_depth_mm,
     if ((s = observe(t, observed_depth_mm, lo, hi, 0.0, &fo, st)) != HT_OK)
         return s;
     eval_ctx e;
-    memset(&e, 0, sizeof e);
-    e.t = t;
-    e.obs = &fo.obs;
-    e.st = st;
-    e.roi = roi_of_box(&t->cam, lo, hi, 0.0);
-    e.per_batch = tiles_per_batch(t, &e.roi);
-    e.first = 0;
+    eval_init(&e, t, &fo.obs, st, lo, hi, 0.0);
     /* an array of ht_pose is a row-major count x 26 matrix: all parameters
      * vary, in one batch */
     const int failed = eval_batch(&e, &poses[0].p[0], count, HT_POSE_DOF, costs);
