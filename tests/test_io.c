@@ -29,80 +29,16 @@
 /* Fixtures and helpers                                                     */
 /* ------------------------------------------------------------------------ */
 
-typedef struct fixture {
-    char dir[256];
-    char paths[8][512]; /* in_dir() hands them out in turn */
-    int next;
-} fixture;
-
-static int rm_rf(const char *path)
-{
-    struct stat st;
-    if (lstat(path, &st) != 0)
-        return -1;
-    if (S_ISDIR(st.st_mode)) {
-        DIR *d = opendir(path);
-        if (!d)
-            return -1;
-        struct dirent *e;
-        while ((e = readdir(d)) != NULL) {
-            if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, ".."))
-                continue;
-            char sub[1024];
-            snprintf(sub, sizeof sub, "%s/%s", path, e->d_name);
-            rm_rf(sub);
-        }
-        closedir(d);
-        return rmdir(path);
-    }
-    return unlink(path);
-}
+#include "tmpdir_fixture.h"
 
 static int setup(void **state)
 {
-    fixture *f = calloc(1, sizeof *f);
-    if (!f)
-        return -1;
-    const char *tmp = getenv("TMPDIR");
-    snprintf(f->dir, sizeof f->dir, "%s/ht_test_io_XXXXXX", tmp && *tmp ? tmp : "/tmp");
-    if (!mkdtemp(f->dir)) {
-        free(f);
-        return -1;
-    }
-    *state = f;
-    return 0;
+    return tmp_setup(state, "ht_test_io");
 }
 
 static int teardown(void **state)
 {
-    fixture *f = *state;
-    rm_rf(f->dir);
-    free(f);
-    return 0;
-}
-
-static const char *in_dir(fixture *f, const char *name)
-{
-    char tmp[sizeof f->paths[0]];
-    char *p = f->paths[f->next++ % 8];
-    snprintf(tmp, sizeof tmp, "%s/%s", f->dir, name);
-    memcpy(p, tmp, sizeof tmp);
-    return p;
-}
-
-/* Entries of a folder, "." and ".." excluded. */
-static int count_entries(const char *dir)
-{
-    DIR *d = opendir(dir);
-    int n = 0;
-    if (!d)
-        return -1;
-    struct dirent *e;
-    while ((e = readdir(d)) != NULL)
-        if (strcmp(e->d_name, ".") && strcmp(e->d_name, ".."))
-            n++;
-    closedir(d);
-    return n;
+    return tmp_teardown(state);
 }
 
 static uint64_t rng_next(uint64_t *s)

@@ -17,68 +17,16 @@
 #include "handtrack.h"
 #include "pointcloud.h"
 
-typedef struct fixture {
-    char dir[256];
-    char paths[8][512]; /* in_dir() hands them out in turn */
-    int next;
-} fixture;
+#include "tmpdir_fixture.h"
 
 static int setup(void **state)
 {
-    fixture *f = calloc(1, sizeof *f);
-    if (!f)
-        return -1;
-    const char *tmp = getenv("TMPDIR");
-    snprintf(f->dir, sizeof f->dir, "%s/ht_test_pc_XXXXXX", tmp && *tmp ? tmp : "/tmp");
-    if (!mkdtemp(f->dir)) {
-        free(f);
-        return -1;
-    }
-    *state = f;
-    return 0;
+    return tmp_setup(state, "ht_test_pc");
 }
 
 static int teardown(void **state)
 {
-    fixture *f = *state;
-    DIR *d = opendir(f->dir);
-    if (d) {
-        struct dirent *e;
-        while ((e = readdir(d)) != NULL) {
-            if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, ".."))
-                continue;
-            char p[600];
-            snprintf(p, sizeof p, "%s/%s", f->dir, e->d_name);
-            unlink(p);
-        }
-        closedir(d);
-    }
-    rmdir(f->dir);
-    free(f);
-    return 0;
-}
-
-static const char *in_dir(fixture *f, const char *name)
-{
-    char tmp[sizeof f->paths[0]];
-    char *p = f->paths[f->next++ % 8];
-    snprintf(tmp, sizeof tmp, "%s/%s", f->dir, name);
-    memcpy(p, tmp, sizeof tmp);
-    return p;
-}
-
-static int count_entries(const char *dir)
-{
-    DIR *d = opendir(dir);
-    int n = 0;
-    if (!d)
-        return -1;
-    struct dirent *e;
-    while ((e = readdir(d)) != NULL)
-        if (strcmp(e->d_name, ".") && strcmp(e->d_name, ".."))
-            n++;
-    closedir(d);
-    return n;
+    return tmp_teardown(state);
 }
 
 static unsigned char *read_all(const char *path, size_t *len)
