@@ -89,9 +89,23 @@ static inline float8 to_box8(const vparams *p, float8 x, float8 y, float8 z,
     return sqrt(dx * dx + dy * dy + dz * dz);
 }
 
+static inline int all_inside8(const vparams *p, float8 gx, float8 gy, float8 gz, int8 m);
+
 static inline float8 lookup_nearest8(const vparams *p, __global const float *vol,
-                                     float8 x, float8 y, float8 z)
+                                     float8 x, float8 y, float8 z, int8 m)
 {
+    {
+        const float8 gx = (x - p->lox) * p->inv_voxel;
+        const float8 gy = (y - p->loy) * p->inv_voxel;
+        const float8 gz = (z - p->loz) * p->inv_voxel;
+        if (all_inside8(p, gx, gy, gz, m)) {
+            const int8 at = select((int8)0,
+                                   (convert_int8(gz) * p->ny + convert_int8(gy)) * p->pitch +
+                                       convert_int8(gx),
+                                   m);
+            return GATHER8(vol, at);
+        }
+    }
     float8 gx, gy, gz;
     float8 out = to_box8(p, x, y, z, &gx, &gy, &gz);
     int8 ix = clamp(convert_int8(floor(gx)), 0, p->nx - 1);
@@ -109,9 +123,53 @@ static inline float8 lerp_axis8(float8 g, int n, int8 *i0, int8 *i1)
     return c - convert_float8(*i0);
 }
 
-static inline float8 lookup_trilinear8(const vparams *p, __global const float *vol,
-                                       float8 x, float8 y, float8 z)
+/* Lanes whose grid coordinate g = (x - lo) / s lies in [0.5, n - 0.5) on
+ * every axis are inside the box by half a voxel, far beyond rounding: there
+ * the general lookups' clamps all pass their input through, the outside
+ * distance is sqrt(0) = 0, floor is truncation and x0 + 1 < n. The fast
+ * paths below drop those operations only when every model lane (m) is such
+ * a lane, so they return the general path's bits; the other lanes read
+ * voxel 0 and are dropped by the caller. */
+static inline int all_inside8(const vparams *p, float8 gx, float8 gy, float8 gz, int8 m)
 {
+    const int8 in = isgreaterequal(gx, 0.5f) & isless(gx, (float)p->nx - 0.5f) &
+                    isgreaterequal(gy, 0.5f) & isless(gy, (float)p->ny - 0.5f) &
+                    isgreaterequal(gz, 0.5f) & isless(gz, (float)p->nz - 0.5f);
+    return all(in | ~m);
+}
+
+static inline float8 lookup_trilinear8(const vparams *p, __global const float *vol,
+                                       float8 x, float8 y, float8 z, int8 m)
+{
+    {
+        const float8 gx = (x - p->lox) * p->inv_voxel;
+        const float8 gy = (y - p->loy) * p->inv_voxel;
+        const float8 gz = (z - p->loz) * p->inv_voxel;
+        if (all_inside8(p, gx, gy, gz, m)) {
+            const float8 cx = gx - 0.5f, cy = gy - 0.5f, cz = gz - 0.5f;
+            const int8 x0 = convert_int8(cx), y0 = convert_int8(cy), z0 = convert_int8(cz);
+            const float8 tx = cx - convert_float8(x0);
+            const float8 ty = cy - convert_float8(y0);
+            const float8 tz = cz - convert_float8(z0);
+            const int row = p->pitch, slab = p->pitch * p->ny;
+            /* lanes without a model point read voxel 0 */
+            const int8 at = select((int8)0, (z0 * p->ny + y0) * row + x0, m);
+            __global const float *b1 = vol + 1, *br = vol + row, *br1 = vol + row + 1;
+            __global const float *bs = vol + slab, *bs1 = vol + slab + 1;
+            __global const float *bsr = vol + slab + row, *bsr1 = vol + slab + row + 1;
+            const float8 v000 = GATHER8(vol, at), v100 = GATHER8(b1, at);
+            const float8 v010 = GATHER8(br, at), v110 = GATHER8(br1, at);
+            const float8 v001 = GATHER8(bs, at), v101 = GATHER8(bs1, at);
+            const float8 v011 = GATHER8(bsr, at), v111 = GATHER8(bsr1, at);
+            const float8 c00 = v000 + tx * (v100 - v000);
+            const float8 c10 = v010 + tx * (v110 - v010);
+            const float8 c01 = v001 + tx * (v101 - v001);
+            const float8 c11 = v011 + tx * (v111 - v011);
+            const float8 c0 = c00 + ty * (c10 - c00);
+            const float8 c1 = c01 + ty * (c11 - c01);
+            return c0 + tz * (c1 - c0);
+        }
+    }
     float8 gx, gy, gz;
     float8 out = to_box8(p, x, y, z, &gx, &gy, &gz);
     int8 x0, x1, y0, y1, z0, z1;
@@ -183,7 +241,7 @@ static inline float8 lookup_trilinear8(const vparams *p, __global const float *v
                 const float8 u = (float)(u0 + x) + lane;                       \
                 const float8 bx = (u - cam.x) * z * cam.z;                     \
                 const float8 by = fy * z * cam.w;                              \
-                const float8 v = LOOKUP8(&p, vol, bx, by, z);                  \
+                const float8 v = LOOKUP8(&p, vol, bx, by, z, m);                  \
                 s8 += select((float8)0.0f, v, m);                              \
                 c -= (m.s0 + m.s1 + m.s2 + m.s3 + m.s4 + m.s5 + m.s6 + m.s7);  \
             }                                                                  \
