@@ -130,12 +130,21 @@ static inline float8 lerp_axis8(float8 g, int n, int8 *i0, int8 *i1)
  * paths below drop those operations only when every model lane (m) is such
  * a lane, so they return the general path's bits; the other lanes read
  * voxel 0 and are dropped by the caller. */
+/* The number of set lanes of a comparison mask (lanes are 0 or -1), by a
+ * tree of adds: PoCL's any() and all() test lane by lane with a branch each. */
+static inline int lanes_set8(int8 m)
+{
+    const int4 a = m.lo + m.hi;
+    const int2 b = a.lo + a.hi;
+    return -(b.x + b.y);
+}
+
 static inline int all_inside8(const vparams *p, float8 gx, float8 gy, float8 gz, int8 m)
 {
     const int8 in = isgreaterequal(gx, 0.5f) & isless(gx, (float)p->nx - 0.5f) &
                     isgreaterequal(gy, 0.5f) & isless(gy, (float)p->ny - 0.5f) &
                     isgreaterequal(gz, 0.5f) & isless(gz, (float)p->nz - 0.5f);
-    return all(in | ~m);
+    return lanes_set8(in | ~m) == 8;
 }
 
 static inline float8 lookup_trilinear8(const vparams *p, __global const float *vol,
@@ -235,7 +244,8 @@ static inline float8 lookup_trilinear8(const vparams *p, __global const float *v
             for (int x = 0; x < w8; x += 8) {                                  \
                 const float8 z = vload8(0, row + x);                           \
                 const int8 m = isgreater(z, 0.0f) & isless(z, INFINITY);       \
-                if (!any(m))                                                   \
+                const int nm = lanes_set8(m);                                  \
+                if (nm == 0)                                                   \
                     continue;                                                  \
                 /* (float)(u0 + x + j) is exact for |u| < 2^24 */              \
                 const float8 u = (float)(u0 + x) + lane;                       \
@@ -243,7 +253,7 @@ static inline float8 lookup_trilinear8(const vparams *p, __global const float *v
                 const float8 by = fy * z * cam.w;                              \
                 const float8 v = LOOKUP8(&p, vol, bx, by, z, m);                  \
                 s8 += select((float8)0.0f, v, m);                              \
-                c -= (m.s0 + m.s1 + m.s2 + m.s3 + m.s4 + m.s5 + m.s6 + m.s7);  \
+                c += nm;                                                       \
             }                                                                  \
             for (int x = w8; x < w; x++) {                                     \
                 const float z = row[x];                                        \
