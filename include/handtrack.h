@@ -328,8 +328,10 @@ typedef struct ht_options {
      * the previous pose's model grown by this margin (<= 0: no box, only the
      * depth range). Default 40 mm. */
     double segment_margin_mm;
-    /* The rendered region of interest is the previous pose's box grown by
-     * this margin, projected to the image. Default 30 mm. */
+    /* The silhouette cost's rendered region of interest is the previous
+     * pose's box grown by this margin, projected to the image. Default
+     * 30 mm. F, d1 and d2 need no margin: each batch is rendered over the
+     * region that holds every pixel its candidate poses can cover. */
     double roi_margin_mm;
     /* At most this many rounds of palm step + finger step (default 6); a
      * round after the first is the last when it lowered the cost by less

@@ -101,6 +101,50 @@ ht_status rd_layout_for(const rd_renderer *r, const rd_roi *roi, size_t n,
     return HT_OK;
 }
 
+void rd_roi_covering(const ht_camera *cam, const hm_geometry *geoms, size_t n, rd_roi *roi)
+{
+    double lo[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
+    for (size_t k = 0; k < n; k++) {
+        double a[3], b[3];
+        hm_geometry_bounds(&geoms[k], a, b);
+        for (int i = 0; i < 3; i++) {
+            lo[i] = fmin(lo[i], a[i]);
+            hi[i] = fmax(hi[i], b[i]);
+        }
+    }
+    const rd_roi whole = {0, 0, cam->width, cam->height};
+    if (!(hi[2] > 0)) { /* behind the camera, or no geometry */
+        *roi = (rd_roi){0, 0, 1, 1};
+        return;
+    }
+    if (!(lo[2] >= 1.0) || !isfinite(hi[0] - lo[0]) || !isfinite(hi[1] - lo[1]) ||
+        !isfinite(hi[2])) {
+        *roi = whole;
+        return;
+    }
+    double umin = HUGE_VAL, umax = -HUGE_VAL, vmin = HUGE_VAL, vmax = -HUGE_VAL;
+    for (int c = 0; c < 8; c++) {
+        const double X = c & 1 ? hi[0] : lo[0], Y = c & 2 ? hi[1] : lo[1];
+        const double Z = c & 4 ? hi[2] : lo[2];
+        /* image pixel u has its centre at u = fx X / Z + cx */
+        const double u = cam->fx * X / Z + cam->cx, v = cam->fy * Y / Z + cam->cy;
+        umin = fmin(umin, u);
+        umax = fmax(umax, u);
+        vmin = fmin(vmin, v);
+        vmax = fmax(vmax, v);
+    }
+    const double u0 = fmax(0.0, floor(umin) - 1), v0 = fmax(0.0, floor(vmin) - 1);
+    const double u1 = fmin(cam->width - 1.0, ceil(umax) + 1);
+    const double v1 = fmin(cam->height - 1.0, ceil(vmax) + 1);
+    if (u0 > u1 || v0 > v1) { /* misses the image */
+        const int u = umin >= cam->width ? cam->width - 1 : 0;
+        const int v = vmin >= cam->height ? cam->height - 1 : 0;
+        *roi = (rd_roi){u, v, 1, 1};
+        return;
+    }
+    *roi = (rd_roi){(int)u0, (int)v0, (int)(u1 - u0) + 1, (int)(v1 - v0) + 1};
+}
+
 static int finite3(const double v[3])
 {
     return isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]);

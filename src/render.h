@@ -56,6 +56,17 @@ void rd_framebuffer_size(const rd_renderer *r, int *fb_w, int *fb_h);
 ht_status rd_layout_for(const rd_renderer *r, const rd_roi *roi, size_t n,
                         rd_layout *layout, char *err, size_t err_len);
 
+/* The smallest ROI inside the camera image that holds every pixel that one
+ * of the n geometries can cover. A pixel is covered when the ray through its
+ * centre meets a primitive; every primitive lies in the union of the
+ * geometries' boxes (hm_geometry_bounds()), and the image of a box in front
+ * of the camera lies in the hull of its 8 corners' images, so the ROI is
+ * the corners' pixel range grown by 1 pixel for rounding. A box reaching
+ * within 1 mm of the camera plane gives the whole image; a box that misses
+ * the image (or lies behind the camera) gives a 1x1 ROI at the image's
+ * nearest corner, where nothing renders. cam must be valid, n >= 1. */
+void rd_roi_covering(const ht_camera *cam, const hm_geometry *geoms, size_t n, rd_roi *roi);
+
 /* Renders n poses' geometry. `out` holds layout.floats floats (from
  * rd_layout_for()); it should be 128-byte aligned, so that it can back an
  * OpenCL buffer without a copy. */

@@ -391,20 +391,33 @@ typedef struct eval_ctx {
     ht_pose base;          /* the fixed parameters */
     int first;             /* varied parameters: first .. first + n - 1 */
     const cost_observation *obs;
-    rd_roi roi;
-    size_t per_batch;      /* tiles per render, <= max_batch */
+    rd_roi roi;            /* the silhouette cost's region (see eval_batch) */
+    size_t max_tiles;      /* the most tiles per render: max_batch, the cost stage's */
     ht_frame_stats *st;
     double time_in_callback_s;
     ht_status status;      /* first error inside the callback */
 } eval_ctx;
+
+/* Tiles per render for an ROI: what the framebuffer and the cost stage hold. */
+static size_t tiles_per_batch(ht_tracker *t, const rd_roi *roi)
+{
+    rd_layout lay;
+    size_t n = (size_t)t->opt.max_batch;
+    if (n > cost_max_batch(t->cost))
+        n = cost_max_batch(t->cost);
+    while (n > 1 && rd_layout_for(t->rd, roi, n, &lay, NULL, 0) != HT_OK)
+        n--;
+    return n;
+}
 
 static int eval_batch(void *user, const double *x, size_t k, size_t n, double *f)
 {
     eval_ctx *e = user;
     ht_tracker *t = e->t;
     const double t0 = ht_now_s();
-    for (size_t first = 0; first < k; first += e->per_batch) {
-        const size_t m = k - first < e->per_batch ? k - first : e->per_batch;
+    size_t m = 0;
+    for (size_t first = 0; first < k; first += m) {
+        m = k - first < e->max_tiles ? k - first : e->max_tiles;
         const double tr = ht_now_s();
         for (size_t j = 0; j < m; j++) {
             ht_pose *p = &t->batch_poses[j];
@@ -412,18 +425,27 @@ static int eval_batch(void *user, const double *x, size_t k, size_t n, double *f
             memcpy(&p->p[e->first], x + (first + j) * n, n * sizeof(double));
             hm_geometry_of(&t->shape, p, &t->geoms[j]);
         }
+        /* F, d1 and d2 read only the model's pixels: render just the region
+         * that holds every pixel of these poses. The silhouette cost also
+         * counts the observation's pixels, so it keeps the frame's region. */
+        rd_roi roi = e->roi;
+        if (t->opt.cost != HT_COST_SILHOUETTE)
+            rd_roi_covering(&t->cam, t->geoms, m, &roi);
+        const size_t fit = tiles_per_batch(t, &roi);
+        if (fit < m)
+            m = fit; /* the region still covers the first m */
         float *tiles = NULL;
         rd_layout lay;
         ht_status s;
         if ((s = cost_tiles_acquire(t->cost, &tiles, t->err, sizeof t->err)) != HT_OK ||
-            (s = rd_layout_for(t->rd, &e->roi, m, &lay, t->err, sizeof t->err)) != HT_OK ||
-            (s = rd_render(t->rd, &t->cam, &e->roi, t->geoms, m, tiles, t->err,
+            (s = rd_layout_for(t->rd, &roi, m, &lay, t->err, sizeof t->err)) != HT_OK ||
+            (s = rd_render(t->rd, &t->cam, &roi, t->geoms, m, tiles, t->err,
                            sizeof t->err)) != HT_OK) {
             e->status = s;
             return 1;
         }
         const double tc = ht_now_s();
-        const cost_batch b = {&t->cam, e->roi, lay, tiles, m};
+        const cost_batch b = {&t->cam, roi, lay, tiles, m};
         if ((s = cost_eval(t->cost, t->opt.cost, e->obs, &b, f + first, t->err,
                            sizeof t->err)) != HT_OK) {
             e->status = s;
@@ -603,17 +625,6 @@ static ht_status observe(ht_tracker *t, const uint16_t *depth, const double lo[3
     return HT_OK;
 }
 
-/* Tiles per render for an ROI: what the framebuffer and the cost stage hold. */
-static size_t tiles_per_batch(ht_tracker *t, const rd_roi *roi)
-{
-    rd_layout lay;
-    size_t n = (size_t)t->opt.max_batch;
-    if (n > cost_max_batch(t->cost))
-        n = cost_max_batch(t->cost);
-    while (n > 1 && rd_layout_for(t->rd, roi, n, &lay, NULL, 0) != HT_OK)
-        n--;
-    return n;
-}
 
 /* Everything a frame needs, made on first use: renderer, compute backend,
  * scratch buffers. */
@@ -636,7 +647,9 @@ static void eval_init(eval_ctx *e, ht_tracker *t, const cost_observation *obs,
     e->obs = obs;
     e->st = st;
     e->roi = roi_of_box(&t->cam, lo, hi, margin);
-    e->per_batch = tiles_per_batch(t, &e->roi);
+    e->max_tiles = (size_t)t->opt.max_batch;
+    if (e->max_tiles > cost_max_batch(t->cost))
+        e->max_tiles = cost_max_batch(t->cost);
 }
 
 ht_status ht_track_frame(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,

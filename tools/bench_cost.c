@@ -35,7 +35,12 @@ static void usage(FILE *f)
         "or, without --seq, a hand rendered in the pose of the paper's sequence\n"
         "halfway through its closing. Candidates: the frame's pose with every\n"
         "finger angle moved by up to --spread-rad and the palm by up to\n"
-        "--spread-mm, at random (fixed seed).\n"
+        "--spread-mm, at random (fixed seed). The batch is rendered over the\n"
+        "region that covers every candidate's pixels, as the tracker renders\n"
+        "F, d1 and d2. Each cost is timed on the same rendered tiles, again\n"
+        "and again (the fastest repetition is reported); the last line times\n"
+        "render then F in turn, as in tracking, where F reads tiles fresh from\n"
+        "the renderer (medians).\n"
         "\n"
         "Options:\n"
         "      --seq DIR        sequence folder (camera.json, depth/, poses.csv)\n"
@@ -177,26 +182,6 @@ static int observe(bench *b, const char *cmd)
         b->obs[i] = img[i] > 0 ? (uint16_t)lrintf(img[i]) : 0;
     ht_aligned_free(img);
     return CLI_OK;
-}
-
-/* ROI: the observed hand's pixel box grown by 12 pixels on each side. */
-static void observed_roi(bench *b)
-{
-    int u0 = b->cam.width, v0 = b->cam.height, u1 = -1, v1 = -1;
-    for (int v = 0; v < b->cam.height; v++)
-        for (int u = 0; u < b->cam.width; u++)
-            if (b->obs[(size_t)v * b->cam.width + u]) {
-                u0 = u < u0 ? u : u0;
-                u1 = u > u1 ? u : u1;
-                v0 = v < v0 ? v : v0;
-                v1 = v > v1 ? v : v1;
-            }
-    const int m = 12;
-    u0 = u0 - m < 0 ? 0 : u0 - m;
-    v0 = v0 - m < 0 ? 0 : v0 - m;
-    u1 = u1 + m >= b->cam.width ? b->cam.width - 1 : u1 + m;
-    v1 = v1 + m >= b->cam.height ? b->cam.height - 1 : v1 + m;
-    b->roi = (rd_roi){u0, v0, u1 - u0 + 1, v1 - v0 + 1};
 }
 
 static void candidates(bench *b, ht_pose *poses)
@@ -362,7 +347,6 @@ int bench_cost(int argc, char **argv)
         rc = cli_error(cmd, "the observed frame has no hand pixel");
         goto out;
     }
-    observed_roi(b);
 
     /* observation: volumes (OpenCL, C) and the exact-distance grid */
     vol_params vp;
@@ -399,25 +383,17 @@ int bench_cost(int argc, char **argv)
     }
     const double t_cloud = ht_now_s() - t0;
 
-    /* the batch: layout, cost contexts, geometry, render */
+    /* the batch: geometry, the region that covers it (as the tracker
+     * renders F, d1 and d2), layout, cost contexts, render */
     const size_t n = (size_t)b->o.batch;
-    if (rd_layout_for(b->rd, &b->roi, n, &b->lay, b->err, sizeof b->err) != HT_OK) {
-        rc = cli_error(cmd, "--batch %zu: %s", n, b->err);
-        goto out;
-    }
-    if (cost_create(NULL, n, b->lay.floats, &b->cost_c, b->err, sizeof b->err) != HT_OK ||
-        (b->cl && cost_create(b->cl, n, b->lay.floats, &b->cost_cl, b->err, sizeof b->err) !=
-                      HT_OK)) {
-        rc = cli_error(cmd, "cost context: %s", b->err);
-        goto out;
-    }
-    size_t wg = b->cost_cl ? cost_set_work_group(b->cost_cl, (size_t)b->o.wg) : 0;
     ht_pose *poses = malloc(n * sizeof *poses);
     b->geoms = malloc(n * sizeof *b->geoms);
     double *ts = malloc((size_t)reps * sizeof *ts);
-    if (!poses || !b->geoms || !ts) {
+    double *tf = malloc((size_t)reps * sizeof *tf);
+    if (!poses || !b->geoms || !ts || !tf) {
         free(poses);
         free(ts);
+        free(tf);
         rc = cli_error(cmd, "out of memory");
         goto out;
     }
@@ -426,10 +402,27 @@ int bench_cost(int argc, char **argv)
         if (hm_geometry_of(&b->shape, &poses[k], &b->geoms[k]) != HT_OK) {
             free(poses);
             free(ts);
+            free(tf);
             rc = cli_error(cmd, "geometry of candidate %zu", k);
             goto out;
         }
     free(poses);
+    rd_roi_covering(&b->cam, b->geoms, n, &b->roi);
+    if (rd_layout_for(b->rd, &b->roi, n, &b->lay, b->err, sizeof b->err) != HT_OK) {
+        free(ts);
+        free(tf);
+        rc = cli_error(cmd, "--batch %zu: %s", n, b->err);
+        goto out;
+    }
+    if (cost_create(NULL, n, b->lay.floats, &b->cost_c, b->err, sizeof b->err) != HT_OK ||
+        (b->cl && cost_create(b->cl, n, b->lay.floats, &b->cost_cl, b->err, sizeof b->err) !=
+                      HT_OK)) {
+        free(ts);
+        free(tf);
+        rc = cli_error(cmd, "cost context: %s", b->err);
+        goto out;
+    }
+    size_t wg = b->cost_cl ? cost_set_work_group(b->cost_cl, (size_t)b->o.wg) : 0;
     cost_ctx *own = b->cost_cl ? b->cost_cl : b->cost_c;
     for (int r = -1; r < reps; r++) {
         double tr = ht_now_s();
@@ -437,6 +430,7 @@ int bench_cost(int argc, char **argv)
             rd_render(b->rd, &b->cam, &b->roi, b->geoms, n, b->tiles, b->err, sizeof b->err) !=
                 HT_OK) {
             free(ts);
+            free(tf);
             rc = cli_error(cmd, "render: %s", b->err);
             goto out;
         }
@@ -445,7 +439,6 @@ int bench_cost(int argc, char **argv)
     }
     median(ts, reps);
     const double t_render = ts[0];
-    free(ts);
 
     /* model points in the batch, and brute-force d1 of pose 0 for the ratio
      * to the grid */
@@ -455,6 +448,8 @@ int bench_cost(int argc, char **argv)
         cost_batch batch = {&b->cam, b->roi, b->lay, b->tiles, n};
         float *tmp = malloc(3 * (size_t)b->roi.w * b->roi.h * sizeof *tmp);
         if (!tmp) {
+            free(ts);
+            free(tf);
             rc = cli_error(cmd, "out of memory");
             goto out;
         }
@@ -479,13 +474,64 @@ int bench_cost(int argc, char **argv)
         (rc = time_cost(b, b->cost_c, &b->cv_c, HT_COST_F_TRILINEAR, reps, cmd, &ft_c)) ||
         (rc = time_cost(b, b->cost_c, &b->cv_c, HT_COST_D1, slow_reps, cmd, &d1)) ||
         (rc = time_cost(b, b->cost_c, &b->cv_c, HT_COST_D2, slow_reps, cmd, &d2)) ||
-        (rc = time_cost(b, b->cost_c, &b->cv_c, HT_COST_SILHOUETTE, reps, cmd, &sil)))
+        (rc = time_cost(b, b->cost_c, &b->cv_c, HT_COST_SILHOUETTE, reps, cmd, &sil))) {
+        free(ts);
+        free(tf);
         goto out;
+    }
     if (b->cost_cl) {
         if ((rc = time_cost(b, b->cost_cl, &b->cv_cl, HT_COST_F_NEAREST, reps, cmd, &fn_cl)) ||
-            (rc = time_cost(b, b->cost_cl, &b->cv_cl, HT_COST_F_TRILINEAR, reps, cmd, &ft_cl)))
+            (rc = time_cost(b, b->cost_cl, &b->cv_cl, HT_COST_F_TRILINEAR, reps, cmd, &ft_cl))) {
+            free(ts);
+            free(tf);
             goto out;
+        }
     }
+
+    /* as in tracking: each F right after the render of its batch, so that
+     * the kernel reads tiles fresh from the renderer rather than the ones
+     * the repetitions above keep in cache */
+    double t_render_fresh = NAN, t_ft_fresh = NAN;
+    {
+        const cost_volume *cv = b->cost_cl ? &b->cv_cl : &b->cv_c;
+        cost_observation obs = {cv, b->cloud, b->obs};
+        double *costs = malloc(n * sizeof *costs);
+        if (!costs) {
+            free(ts);
+            free(tf);
+            rc = cli_error(cmd, "out of memory");
+            goto out;
+        }
+        for (int r = 0; r < reps; r++) {
+            const double ta = ht_now_s();
+            if (cost_tiles_acquire(own, &b->tiles, b->err, sizeof b->err) != HT_OK ||
+                rd_render(b->rd, &b->cam, &b->roi, b->geoms, n, b->tiles, b->err,
+                          sizeof b->err) != HT_OK) {
+                free(costs);
+                free(ts);
+                free(tf);
+                rc = cli_error(cmd, "render: %s", b->err);
+                goto out;
+            }
+            const double tb = ht_now_s();
+            cost_batch batch = {&b->cam, b->roi, b->lay, b->tiles, n};
+            if (cost_eval(own, HT_COST_F_TRILINEAR, &obs, &batch, costs, b->err,
+                          sizeof b->err) != HT_OK) {
+                free(costs);
+                free(ts);
+                free(tf);
+                rc = cli_error(cmd, "cost_eval: %s", b->err);
+                goto out;
+            }
+            ts[r] = tb - ta;
+            tf[r] = ht_now_s() - tb;
+        }
+        free(costs);
+        t_render_fresh = median(ts, reps);
+        t_ft_fresh = median(tf, reps);
+    }
+    free(ts);
+    free(tf);
 
     const double nd = (double)n;
     const double per_fn = (b->cost_cl ? fn_cl.batch_s : fn_c.batch_s) / nd;
@@ -515,6 +561,9 @@ int bench_cost(int argc, char **argv)
         printf(" \"batch_s\": {\"render\": %.4g, \"f_trilinear\": %.4g, "
                "\"reduce_share_of_render\": %.4g},\n",
                t_render, per_ft * nd, per_ft * nd / t_render);
+        printf(" \"fresh_batch_median_s\": {\"render\": %.4g, \"f_trilinear\": %.4g, "
+               "\"reduce_share_of_render\": %.4g},\n",
+               t_render_fresh, t_ft_fresh, t_ft_fresh / t_render_fresh);
         printf(" \"setup_s\": {\"volume_cl\": %.4g, \"volume_c\": %.4g, \"d1_d2_grid\": %.4g},\n",
                t_vol_cl, t_vol_c, t_cloud);
         printf(" \"cost_of_own_pose\": {\"f_trilinear\": %.4g, \"f_nearest\": %.4g, "
@@ -551,8 +600,11 @@ int bench_cost(int argc, char **argv)
                "C: %.3g, %.3g\n",
                (double)model_pts / fn_cl.batch_s, (double)model_pts / ft_cl.batch_s,
                (double)model_pts / fn_c.batch_s, (double)model_pts / ft_c.batch_s);
-        printf("one batch: render %.2f ms, F trilinear %.3f ms = %.1f%% of the render\n",
+        printf("one batch, tiles in cache: render %.2f ms, F trilinear %.3f ms = %.1f%% of the render\n",
                1e3 * t_render, 1e3 * per_ft * nd, 100 * per_ft * nd / t_render);
+        printf("render then F, as in tracking (median of %d): render %.2f ms, F trilinear "
+               "%.3f ms = %.1f%% of the render\n",
+               reps, 1e3 * t_render_fresh, 1e3 * t_ft_fresh, 100 * t_ft_fresh / t_render_fresh);
         printf("per frame: volume %.2f ms (OpenCL), %.2f ms (C); d1/d2 grid %.2f ms\n",
                1e3 * t_vol_cl, 1e3 * t_vol_c, 1e3 * t_cloud);
         printf("cost of the frame's own pose: F_tri %.3f, F_near %.3f, d1 %.3f, d2 %.3f mm, "
