@@ -216,12 +216,13 @@ static inline float8 lookup_trilinear8(const vparams *p, __global const float *v
  * cam      (cx, cy, 1/fx, 1/fy);
  * vol      the distance volume, padded layout, and its box (vparams), at
  *          most INT_MAX floats (int indices);
- * sums, counts  wg partials per pose. */
+ * parts    wg partials per pose: (sum, the count's bits as a float), one
+ *          buffer so that the host reads them back in one command. */
 #define COST_F_KERNEL(NAME, LOOKUP, LOOKUP8)                                   \
     __kernel void NAME(__global const float *tiles, int cols, int pitch,       \
                        int w, int h, int u0, int v0, float4 cam,               \
                        __global const float *vol, float4 lo_inv, float4 hi,    \
-                       int4 dims, __global float *sums, __global int *counts)  \
+                       int4 dims, __global float2 *parts)                      \
     {                                                                          \
         const int i = (int)get_global_id(0), wg = (int)get_global_size(0);     \
         const int k = (int)get_global_id(1);                                   \
@@ -267,8 +268,7 @@ static inline float8 lookup_trilinear8(const vparams *p, __global const float *v
         }                                                                      \
         s += ((s8.s0 + s8.s1) + (s8.s2 + s8.s3)) +                             \
              ((s8.s4 + s8.s5) + (s8.s6 + s8.s7));                              \
-        sums[(size_t)k * (size_t)wg + (size_t)i] = s;                          \
-        counts[(size_t)k * (size_t)wg + (size_t)i] = c;                        \
+        parts[(size_t)k * (size_t)wg + (size_t)i] = (float2)(s, as_float(c));  \
     }
 
 COST_F_KERNEL(cost_f_nearest, lookup_nearest, lookup_nearest8)

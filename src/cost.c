@@ -17,14 +17,11 @@ struct cost_ctx {
     /* OpenCL */
     cl_program prog;
     cl_kernel k_nearest, k_trilinear;
-    cl_mem tiles_mem; /* CL_MEM_USE_HOST_PTR over tiles */
-    cl_mem sums_mem, counts_mem; /* max_batch * wg_max partials */
+    cl_mem parts_mem; /* max_batch * wg_max partials: (sum, count bits) */
     size_t wg;     /* work-items per pose, a power of two */
     size_t wg_max; /* the most the device and kernels allow */
-    int mapped;
     /* results and scratch */
-    float *sums_f; /* the partials, max_batch * wg_max */
-    int *counts_i;
+    cl_float2 *parts; /* the partials read back, max_batch * wg_max */
     double *sums;
     long *counts;
     int have_last;
@@ -42,17 +39,8 @@ void cost_destroy(cost_ctx *c)
 {
     if (!c)
         return;
-    if (c->mapped && c->cl) {
-        if (clEnqueueUnmapMemObject(c->cl->queue, c->tiles_mem, c->tiles, 0, NULL, NULL) ==
-            CL_SUCCESS)
-            clFinish(c->cl->queue);
-    }
-    if (c->tiles_mem)
-        clReleaseMemObject(c->tiles_mem);
-    if (c->sums_mem)
-        clReleaseMemObject(c->sums_mem);
-    if (c->counts_mem)
-        clReleaseMemObject(c->counts_mem);
+    if (c->parts_mem)
+        clReleaseMemObject(c->parts_mem);
     if (c->k_nearest)
         clReleaseKernel(c->k_nearest);
     if (c->k_trilinear)
@@ -60,8 +48,7 @@ void cost_destroy(cost_ctx *c)
     if (c->prog)
         clReleaseProgram(c->prog);
     ht_aligned_free(c->tiles);
-    free(c->sums_f);
-    free(c->counts_i);
+    free(c->parts);
     free(c->sums);
     free(c->counts);
     free(c->scratch);
@@ -111,24 +98,16 @@ static ht_status setup_cl(cost_ctx *c, char *err, size_t err_len)
     }
     c->wg_max = pow2_floor(wg ? wg : 1);
     c->wg = c->wg_max < COST_WG_DEFAULT ? c->wg_max : COST_WG_DEFAULT;
-    c->tiles_mem = clCreateBuffer(cl->context, CL_MEM_READ_ONLY | CL_MEM_USE_HOST_PTR,
-                                  c->tile_floats * sizeof(float), c->tiles, &rc);
-    if (rc != CL_SUCCESS)
-        return cl_fail(err, err_len, "clCreateBuffer(tiles, CL_MEM_USE_HOST_PTR)", rc);
     const size_t parts = c->max_batch * c->wg_max;
-    c->sums_f = malloc(parts * sizeof *c->sums_f);
-    c->counts_i = malloc(parts * sizeof *c->counts_i);
-    if (!c->sums_f || !c->counts_i)
+    c->parts = malloc(parts * sizeof *c->parts);
+    if (!c->parts)
         return ht_fail(err, err_len, HT_ERR_NO_MEMORY,
                        "cost_create: out of memory for %zu partial sums", parts);
-    c->sums_mem = clCreateBuffer(cl->context, CL_MEM_WRITE_ONLY, parts * sizeof(cl_float),
-                                 NULL, &rc);
+    /* sums and counts in one buffer: one read back, one queue command */
+    c->parts_mem = clCreateBuffer(cl->context, CL_MEM_WRITE_ONLY, parts * sizeof(cl_float2),
+                                  NULL, &rc);
     if (rc != CL_SUCCESS)
-        return cl_fail(err, err_len, "clCreateBuffer(sums)", rc);
-    c->counts_mem = clCreateBuffer(cl->context, CL_MEM_WRITE_ONLY, parts * sizeof(cl_int),
-                                   NULL, &rc);
-    if (rc != CL_SUCCESS)
-        return cl_fail(err, err_len, "clCreateBuffer(counts)", rc);
+        return cl_fail(err, err_len, "clCreateBuffer(partials)", rc);
     return HT_OK;
 }
 
@@ -179,24 +158,8 @@ ht_status cost_tiles_acquire(cost_ctx *c, float **tiles, char *err, size_t err_l
 {
     if (!c || !tiles)
         return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "cost_tiles_acquire: NULL argument");
-    *tiles = NULL;
-    if (c->cl && !c->mapped) {
-        cl_int rc;
-        void *p = clEnqueueMapBuffer(c->cl->queue, c->tiles_mem, CL_TRUE,
-                                     CL_MAP_WRITE_INVALIDATE_REGION, 0,
-                                     c->tile_floats * sizeof(float), 0, NULL, NULL, &rc);
-        if (rc != CL_SUCCESS)
-            return cl_fail(err, err_len, "clEnqueueMapBuffer(tiles)", rc);
-        if (p != (void *)c->tiles) {
-            /* OpenCL 1.2 promises host_ptr for CL_MEM_USE_HOST_PTR */
-            clEnqueueUnmapMemObject(c->cl->queue, c->tiles_mem, p, 0, NULL, NULL);
-            clFinish(c->cl->queue);
-            return ht_fail(err, err_len, HT_ERR_OPENCL,
-                           "cost_tiles_acquire: the device mapped the tile buffer at a "
-                           "different address than its host pointer");
-        }
-        c->mapped = 1;
-    }
+    /* no map: cost_eval() wraps the array in a buffer for the one launch
+     * and releases it before it returns, so the host owns it in between */
     *tiles = c->tiles;
     return HT_OK;
 }
@@ -284,29 +247,22 @@ static ht_status eval_f_cl(cost_ctx *c, const cost_volume *vol, cost_lookup lk,
     cl_mem tiles = NULL;
     ht_status s = HT_OK;
     const size_t bytes = b->layout.floats * sizeof(float);
-    if (b->tiles == c->tiles) {
-        if (c->mapped) {
-            rc = clEnqueueUnmapMemObject(cl->queue, c->tiles_mem, c->tiles, 0, NULL, NULL);
-            if (rc != CL_SUCCESS)
-                return cl_fail(err, err_len, "clEnqueueUnmapMemObject(tiles)", rc);
-            c->mapped = 0;
-        }
-        tiles = c->tiles_mem;
-        clRetainMemObject(tiles);
-    } else {
-        /* the caller's own array: in place when aligned, else one copy */
-        cl_mem_flags fl = CL_MEM_READ_ONLY |
-                          ((uintptr_t)b->tiles % COST_TILE_ALIGN == 0 ? CL_MEM_USE_HOST_PTR
-                                                                      : CL_MEM_COPY_HOST_PTR);
-        tiles = clCreateBuffer(cl->context, fl, bytes, (void *)b->tiles, &rc);
-        if (rc != CL_SUCCESS)
-            return cl_fail(err, err_len, "clCreateBuffer(caller's tiles)", rc);
-    }
     const vol_grid *g = &vol->grid;
     if ((size_t)g->pitch * (size_t)g->ny * (size_t)g->nz > (size_t)INT32_MAX)
         return ht_fail(err, err_len, HT_ERR_SIZE,
                        "cost_eval: volume %dx%dx%d (pitch %d) over the kernel's int indices",
                        g->nx, g->ny, g->nz, g->pitch);
+    /* The tiles, read in place (CL_MEM_USE_HOST_PTR) when aligned, as the
+     * context's own buffer always is, else copied once. Making the buffer
+     * is no queue command: a map and unmap of a long-lived buffer instead
+     * cost two queue round trips, 70-200 us on PoCL, more than a 60-pose
+     * launch's work of 0.6 ms can spare. */
+    cl_mem_flags fl = CL_MEM_READ_ONLY |
+                      ((uintptr_t)b->tiles % COST_TILE_ALIGN == 0 ? CL_MEM_USE_HOST_PTR
+                                                                  : CL_MEM_COPY_HOST_PTR);
+    tiles = clCreateBuffer(cl->context, fl, bytes, (void *)b->tiles, &rc);
+    if (rc != CL_SUCCESS)
+        return cl_fail(err, err_len, "clCreateBuffer(tiles)", rc);
     cost_vparams p;
     cost_vparams_of(g, &p);
     const cl_int cols = b->layout.cols, pitch = b->layout.pitch, w = b->roi.w, h = b->roi.h,
@@ -330,8 +286,7 @@ static ht_status eval_f_cl(cost_ctx *c, const cost_volume *vol, cost_lookup lk,
     rc |= clSetKernelArg(k, a++, sizeof lo_inv, &lo_inv);
     rc |= clSetKernelArg(k, a++, sizeof hi, &hi);
     rc |= clSetKernelArg(k, a++, sizeof dims, &dims);
-    rc |= clSetKernelArg(k, a++, sizeof c->sums_mem, &c->sums_mem);
-    rc |= clSetKernelArg(k, a++, sizeof c->counts_mem, &c->counts_mem);
+    rc |= clSetKernelArg(k, a++, sizeof c->parts_mem, &c->parts_mem);
     if (rc != CL_SUCCESS) {
         s = ht_fail(err, err_len, HT_ERR_OPENCL, "cost: clSetKernelArg failed");
         goto done;
@@ -343,13 +298,10 @@ static ht_status eval_f_cl(cost_ctx *c, const cost_volume *vol, cost_lookup lk,
         goto done;
     }
     const size_t parts = b->n * c->wg;
-    rc = clEnqueueReadBuffer(cl->queue, c->sums_mem, CL_FALSE, 0, parts * sizeof(cl_float),
-                             c->sums_f, 0, NULL, NULL);
-    if (rc == CL_SUCCESS)
-        rc = clEnqueueReadBuffer(cl->queue, c->counts_mem, CL_TRUE, 0, parts * sizeof(cl_int),
-                                 c->counts_i, 0, NULL, NULL);
+    rc = clEnqueueReadBuffer(cl->queue, c->parts_mem, CL_TRUE, 0, parts * sizeof(cl_float2),
+                             c->parts, 0, NULL, NULL);
     if (rc != CL_SUCCESS) {
-        s = cl_fail(err, err_len, "clEnqueueReadBuffer(sums, counts)", rc);
+        s = cl_fail(err, err_len, "clEnqueueReadBuffer(partials)", rc);
         goto done;
     }
     /* a pose's partials in double: float only within a block of rows */
@@ -357,8 +309,10 @@ static ht_status eval_f_cl(cost_ctx *c, const cost_volume *vol, cost_lookup lk,
         double sum = 0;
         long count = 0;
         for (size_t j = i * c->wg; j < (i + 1) * c->wg; j++) {
-            sum += c->sums_f[j];
-            count += c->counts_i[j];
+            int32_t n_j;
+            memcpy(&n_j, &c->parts[j].s[1], sizeof n_j); /* the kernel's as_float(count) */
+            sum += c->parts[j].s[0];
+            count += n_j;
         }
         c->sums[i] = sum;
         c->counts[i] = count;

@@ -145,9 +145,10 @@ void cost_destroy(cost_ctx *c);
 /* The context's tile buffer (COST_TILE_ALIGN-aligned, tile_floats floats),
  * ready for the host to write: render into it, then call cost_eval() with
  * batch.tiles set to it, which the OpenCL backend then reads in place
- * (CL_MEM_USE_HOST_PTR, mapped for writing here and unmapped by
- * cost_eval()). Call it again before each new render. The same pointer is
- * returned every time. */
+ * (CL_MEM_USE_HOST_PTR, through a buffer object made for that one launch
+ * and released before cost_eval() returns, so that the host owns the array
+ * between calls without a map or unmap). The same pointer is returned
+ * every time. */
 ht_status cost_tiles_acquire(cost_ctx *c, float **tiles, char *err, size_t err_len);
 size_t cost_tiles_capacity(const cost_ctx *c);
 size_t cost_max_batch(const cost_ctx *c);
