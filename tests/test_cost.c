@@ -697,7 +697,7 @@ static void test_kernel_batch_equals_one_pose_at_a_time_c_loop(void **state)
         t[43 * lay.pitch + TW - 2] = NAN; /* in the row's last TW % 8 */
         t[44 * lay.pitch + TW - 1] = INFINITY;
     }
-    /* the oracle first: the host may read the buffer while it is mapped */
+    /* the oracle: the C loop over the same buffer */
     double want[2][N];
     long want_n[N];
     for (int lk = 0; lk < 2; lk++)

@@ -464,8 +464,7 @@ int bench_cost(int argc, char **argv)
         free(tmp);
     }
 
-    /* the C costs first, while the tile buffer is still mapped for the host;
-     * the OpenCL ones last (cost_eval unmaps it) */
+    /* the C costs, then the OpenCL ones, on the same tiles */
     timing fn_cl = {NAN, NAN, NAN}, ft_cl = {NAN, NAN, NAN}, fn_c = {NAN, NAN, NAN},
            ft_c = {NAN, NAN, NAN}, d1 = {NAN, NAN, NAN}, d2 = {NAN, NAN, NAN},
            sil = {NAN, NAN, NAN};
