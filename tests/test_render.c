@@ -660,6 +660,98 @@ static void check_hand(rd_renderer *r, const ht_pose *pose)
     ht_aligned_free(out);
 }
 
+/* rd_roi_covering(): every covered pixel of each pose lies in the region,
+ * and rendering the batch over it gives the full frame's pixels bit for
+ * bit; the region is not the whole image. */
+static void test_covering_roi_holds_every_covered_pixel(void **state)
+{
+    enum { N = 5 };
+    ht_hand_shape shape;
+    ht_hand_shape_default(&shape);
+    hm_geometry g[N];
+    for (int k = 0; k < N; k++) {
+        ht_pose pose;
+        ht_pose_default(&pose);
+        pose.p[HT_PALM_TX] = -40 + 20 * k;
+        pose.p[HT_PALM_TY] = 15 - 7 * k;
+        pose.p[HT_PALM_TZ] = 450 + 30 * k;
+        pose.p[HT_PALM_RX] = 0.3 - 0.15 * k;
+        pose.p[HT_PALM_RY] = 0.5 * (k - 2);
+        pose.p[HT_INDEX_PIP_FLEX] = 0.3 * k;
+        assert_int_equal(HT_OK, hm_geometry_of(&shape, &pose, &g[k]));
+    }
+    ht_camera cam = off_centre_camera();
+    rd_roi cover;
+    rd_roi_covering(&cam, g, N, &cover);
+    assert_true(cover.u0 >= 0 && cover.v0 >= 0 && cover.w > 0 && cover.h > 0);
+    assert_true(cover.u0 + cover.w <= cam.width && cover.v0 + cover.h <= cam.height);
+    assert_true((long)cover.w * cover.h < (long)cam.width * cam.height);
+    rd_layout lc;
+    float *batch = render(*state, &cam, &cover, g, N, &lc);
+    long covered = 0;
+    for (size_t k = 0; k < N; k++) {
+        rd_roi own;
+        rd_roi_covering(&cam, &g[k], 1, &own);
+        rd_layout lf;
+        float *full = render(*state, &cam, &full_roi, &g[k], 1, &lf);
+        for (int v = 0; v < cam.height; v++)
+            for (int u = 0; u < cam.width; u++) {
+                const float a = tile_px(full, &lf, &full_roi, 0, u, v);
+                const int in_cover = u >= cover.u0 && u < cover.u0 + cover.w &&
+                                     v >= cover.v0 && v < cover.v0 + cover.h;
+                const int in_own = u >= own.u0 && u < own.u0 + own.w && v >= own.v0 &&
+                                   v < own.v0 + own.h;
+                if (a != 0.0f && (!in_cover || !in_own))
+                    fail_msg("pose %zu covers pixel (%d, %d) outside its region", k, u, v);
+                covered += a != 0.0f;
+                if (!in_cover)
+                    continue;
+                const float b = tile_px(batch, &lc, &cover, k, u - cover.u0, v - cover.v0);
+                if (memcmp(&a, &b, sizeof a) != 0)
+                    fail_msg("pose %zu pixel (%d, %d): full frame %.9g, region %.9g", k, u, v,
+                             (double)a, (double)b);
+            }
+        ht_aligned_free(full);
+    }
+    assert_true(covered > N * 2000);
+    ht_aligned_free(batch);
+}
+
+/* The edge cases: geometry behind the camera or beside the image gets a
+ * 1x1 region where nothing renders; geometry reaching the camera plane gets
+ * the whole image. */
+static void test_covering_roi_edge_cases(void **state)
+{
+    ht_hand_shape shape;
+    ht_hand_shape_default(&shape);
+    ht_camera cam = default_camera();
+    ht_pose pose;
+    ht_pose_default(&pose);
+    hm_geometry g;
+    rd_roi r;
+
+    pose.p[HT_PALM_TZ] = -600; /* behind */
+    assert_int_equal(HT_OK, hm_geometry_of(&shape, &pose, &g));
+    rd_roi_covering(&cam, &g, 1, &r);
+    assert_true(r.w == 1 && r.h == 1);
+
+    pose.p[HT_PALM_TZ] = 500;
+    pose.p[HT_PALM_TX] = 2000; /* far right of the image */
+    assert_int_equal(HT_OK, hm_geometry_of(&shape, &pose, &g));
+    rd_roi_covering(&cam, &g, 1, &r);
+    assert_true(r.w == 1 && r.h == 1 && r.u0 == cam.width - 1);
+    rd_layout l;
+    float *out = render(*state, &cam, &r, &g, 1, &l);
+    assert_true(out[0] == 0.0f);
+    ht_aligned_free(out);
+
+    pose.p[HT_PALM_TX] = 0;
+    pose.p[HT_PALM_TZ] = 20; /* reaches through the camera plane */
+    assert_int_equal(HT_OK, hm_geometry_of(&shape, &pose, &g));
+    rd_roi_covering(&cam, &g, 1, &r);
+    assert_true(r.u0 == 0 && r.v0 == 0 && r.w == cam.width && r.h == cam.height);
+}
+
 static void test_hand_pose_renders_pinhole_silhouette_inside_bounds(void **state)
 {
     ht_pose pose;
@@ -907,6 +999,8 @@ int main(void)
         cmocka_unit_test(test_roi_crop_of_full_frame_equals_cropped_render),
         cmocka_unit_test(test_every_tile_of_a_batch_matches_the_oracle),
         cmocka_unit_test(test_hand_pose_renders_pinhole_silhouette_inside_bounds),
+        cmocka_unit_test(test_covering_roi_holds_every_covered_pixel),
+        cmocka_unit_test(test_covering_roi_edge_cases),
         cmocka_unit_test(test_two_renderers_render_in_parallel_threads),
         cmocka_unit_test(test_layout_uses_fewest_rows_and_fits_the_framebuffer),
         cmocka_unit_test(test_render_rejects_misuse_with_exact_statuses),
