@@ -89,7 +89,29 @@ static inline float8 to_box8(const vparams *p, float8 x, float8 y, float8 z,
     return sqrt(dx * dx + dy * dy + dz * dz);
 }
 
-static inline int all_inside8(const vparams *p, float8 gx, float8 gy, float8 gz, int8 m);
+/* The number of set lanes of a comparison mask (lanes are 0 or -1), by a
+ * tree of adds: PoCL's any() and all() test lane by lane with a branch each. */
+static inline int lanes_set8(int8 m)
+{
+    const int4 a = m.lo + m.hi;
+    const int2 b = a.lo + a.hi;
+    return -(b.x + b.y);
+}
+
+/* Lanes whose grid coordinate g = (x - lo) / s lies in [0.5, n - 0.5) on
+ * every axis are inside the box by half a voxel, far beyond rounding: there
+ * the general lookups' clamps all pass their input through, the outside
+ * distance is sqrt(0) = 0, floor is truncation and x0 + 1 < n. The fast
+ * paths below drop those operations only when every model lane (m) is such
+ * a lane, so they return the general path's bits; the other lanes read
+ * voxel 0 and are dropped by the caller. */
+static inline int all_inside8(const vparams *p, float8 gx, float8 gy, float8 gz, int8 m)
+{
+    const int8 in = isgreaterequal(gx, 0.5f) & isless(gx, (float)p->nx - 0.5f) &
+                    isgreaterequal(gy, 0.5f) & isless(gy, (float)p->ny - 0.5f) &
+                    isgreaterequal(gz, 0.5f) & isless(gz, (float)p->nz - 0.5f);
+    return lanes_set8(in | ~m) == 8;
+}
 
 static inline float8 lookup_nearest8(const vparams *p, __global const float *vol,
                                      float8 x, float8 y, float8 z, int8 m)
@@ -121,30 +143,6 @@ static inline float8 lerp_axis8(float8 g, int n, int8 *i0, int8 *i1)
     *i0 = clamp(convert_int8(floor(c)), 0, n - 1);
     *i1 = select(*i0, *i0 + 1, *i0 + 1 < n);
     return c - convert_float8(*i0);
-}
-
-/* Lanes whose grid coordinate g = (x - lo) / s lies in [0.5, n - 0.5) on
- * every axis are inside the box by half a voxel, far beyond rounding: there
- * the general lookups' clamps all pass their input through, the outside
- * distance is sqrt(0) = 0, floor is truncation and x0 + 1 < n. The fast
- * paths below drop those operations only when every model lane (m) is such
- * a lane, so they return the general path's bits; the other lanes read
- * voxel 0 and are dropped by the caller. */
-/* The number of set lanes of a comparison mask (lanes are 0 or -1), by a
- * tree of adds: PoCL's any() and all() test lane by lane with a branch each. */
-static inline int lanes_set8(int8 m)
-{
-    const int4 a = m.lo + m.hi;
-    const int2 b = a.lo + a.hi;
-    return -(b.x + b.y);
-}
-
-static inline int all_inside8(const vparams *p, float8 gx, float8 gy, float8 gz, int8 m)
-{
-    const int8 in = isgreaterequal(gx, 0.5f) & isless(gx, (float)p->nx - 0.5f) &
-                    isgreaterequal(gy, 0.5f) & isless(gy, (float)p->ny - 0.5f) &
-                    isgreaterequal(gz, 0.5f) & isless(gz, (float)p->nz - 0.5f);
-    return lanes_set8(in | ~m) == 8;
 }
 
 static inline float8 lookup_trilinear8(const vparams *p, __global const float *vol,

@@ -770,6 +770,102 @@ static void test_kernel_batch_equals_one_pose_at_a_time_c_loop(void **state)
     frame_free(&f);
 }
 
+/* One model pixel per tile, anywhere in the image and at depths in front
+ * of, inside and behind the volume: with one point a pose, the kernel's
+ * sum is that point's value, so F equals the C lookup of the same float
+ * point bit for bit. Points inside the box by half a voxel take the
+ * kernel's fast path, the others its general path; both must give the C
+ * lookup's bits, under both lookups. */
+static void test_kernel_point_values_equal_the_c_lookup_bit_for_bit(void **state)
+{
+    cl_fixture *fx = *state;
+    if (!fx->cl)
+        skip();
+    frame f;
+    frame_make(&f);
+    bf_volume bv;
+    bf_volume_build(f.a, f.na, VOXEL_MM, MARGIN_MM, &bv);
+    const vol_grid *g = &bv.v.grid;
+    cl_int rc;
+    size_t vbytes = (size_t)g->pitch * g->ny * g->nz * sizeof(float);
+    cl_mem dev = clCreateBuffer(fx->cl->context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, vbytes,
+                                bv.data, &rc);
+    assert_int_equal(CL_SUCCESS, rc);
+    cost_volume cv = {*g, dev, NULL};
+    cost_observation obs = {&cv, NULL, NULL};
+
+    enum { N = 48, TW = 320, TH = 240 };
+    const rd_roi roi = {0, 0, TW, TH};
+    const rd_layout lay = {1, N, TW, (size_t)TW * TH * N};
+    char err[2048] = "";
+    cost_ctx *ctx = NULL;
+    assert_int_equal(HT_OK, cost_create(fx->cl, N, lay.floats, &ctx, err, sizeof err));
+    float *tiles = NULL;
+    assert_int_equal(HT_OK, cost_tiles_acquire(ctx, &tiles, err, sizeof err));
+    memset(tiles, 0, lay.floats * sizeof(float));
+    float *one = calloc((size_t)TW * TH, sizeof(float));
+    int px[N][2];
+    float pz[N];
+    uint32_t r = 12345;
+    int inside = 0, outside = 0;
+    for (int k = 0; k < N; k++) {
+        /* a fixed LCG: pixels over the whole image, depths 0.6x to 1.4x
+         * the observation's */
+        r = r * 1664525u + 1013904223u;
+        px[k][0] = (int)(r >> 8) % TW;
+        r = r * 1664525u + 1013904223u;
+        px[k][1] = (int)(r >> 8) % TH;
+        r = r * 1664525u + 1013904223u;
+        pz[k] = (float)(OBS_C[2] * (0.6 + 0.8 * (double)(r >> 8) / 16777216.0));
+        if (k < 8) { /* the observed sphere's centre column: inside */
+            px[k][0] = (int)lrint(f.cam.cx + f.cam.fx * OBS_C[0] / OBS_C[2]) + k;
+            px[k][1] = (int)lrint(f.cam.cy + f.cam.fy * OBS_C[1] / OBS_C[2]);
+            pz[k] = (float)OBS_C[2] + (float)k;
+        }
+        tiles[(size_t)k * TH * TW + (size_t)px[k][1] * TW + (size_t)px[k][0]] = pz[k];
+    }
+    cost_batch b = {&f.cam, roi, lay, tiles, N};
+    for (int lk = 0; lk < 2; lk++) {
+        double got[N];
+        ht_cost kind = lk == COST_LOOKUP_NEAREST ? HT_COST_F_NEAREST : HT_COST_F_TRILINEAR;
+        ht_status s = cost_eval(ctx, kind, &obs, &b, got, err, sizeof err);
+        if (s != HT_OK)
+            print_message("%s\n", err);
+        assert_int_equal(HT_OK, s);
+        for (int k = 0; k < N; k++) {
+            one[(size_t)px[k][1] * TW + (size_t)px[k][0]] = pz[k];
+            cost_batch b1 = one_tile(&f.cam, roi, one);
+            float q[3];
+            assert_int_equal(1, cost_tile_points(&b1, 0, q));
+            double want;
+            long n;
+            cost_f_tile_ref(&b1, 0, g, bv.data, (cost_lookup)lk, &want, &n);
+            assert_int_equal(1, n);
+            one[(size_t)px[k][1] * TW + (size_t)px[k][0]] = 0.0f;
+            if (memcmp(&got[k], &want, sizeof want) != 0)
+                fail_msg("%s, pixel (%d, %d) at %.3f mm: kernel %.9g, C %.9g",
+                         lk ? "trilinear" : "nearest", px[k][0], px[k][1], (double)pz[k],
+                         got[k], want);
+            if (lk == 0) {
+                const double gx = (q[0] - g->origin_mm[0]) / g->voxel_mm;
+                const double gy = (q[1] - g->origin_mm[1]) / g->voxel_mm;
+                const double gz = (q[2] - g->origin_mm[2]) / g->voxel_mm;
+                const int in = gx > 0.5 && gx < g->nx - 0.5 && gy > 0.5 && gy < g->ny - 0.5 &&
+                               gz > 0.5 && gz < g->nz - 0.5;
+                inside += in;
+                outside += !in;
+            }
+        }
+    }
+    print_message("%d points inside the box by half a voxel, %d not\n", inside, outside);
+    assert_true(inside >= 8 && outside >= 8); /* both paths ran */
+    free(one);
+    cost_destroy(ctx);
+    clReleaseMemObject(dev);
+    free(bv.data);
+    frame_free(&f);
+}
+
 int main(void)
 {
     const struct CMUnitTest c_tests[] = {
@@ -785,6 +881,7 @@ int main(void)
     };
     const struct CMUnitTest cl_tests[] = {
         cmocka_unit_test(test_kernel_batch_equals_one_pose_at_a_time_c_loop),
+        cmocka_unit_test(test_kernel_point_values_equal_the_c_lookup_bit_for_bit),
     };
     int fails = cmocka_run_group_tests_name("cost (C)", c_tests, NULL, NULL);
     fails += cmocka_run_group_tests_name("cost (OpenCL)", cl_tests, cl_setup, cl_teardown);
