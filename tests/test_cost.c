@@ -640,6 +640,33 @@ static int cl_teardown(void **state)
     return 0;
 }
 
+/* The test frame, its brute-force volume and that volume on the device. */
+typedef struct dev_frame {
+    frame f;
+    bf_volume bv;
+    cost_volume cv; /* cv.device: bv's data, copied */
+} dev_frame;
+
+static void dev_frame_make(cl_fixture *fx, dev_frame *d)
+{
+    frame_make(&d->f);
+    bf_volume_build(d->f.a, d->f.na, VOXEL_MM, MARGIN_MM, &d->bv);
+    const vol_grid *g = &d->bv.v.grid;
+    cl_int rc;
+    size_t vbytes = (size_t)g->pitch * g->ny * g->nz * sizeof(float);
+    cl_mem dev = clCreateBuffer(fx->cl->context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, vbytes,
+                                d->bv.data, &rc);
+    assert_int_equal(CL_SUCCESS, rc);
+    d->cv = (cost_volume){*g, dev, NULL};
+}
+
+static void dev_frame_free(dev_frame *d)
+{
+    clReleaseMemObject(d->cv.device);
+    free(d->bv.data);
+    frame_free(&d->f);
+}
+
 /* A batch of 11 poses in a 4 x 3 grid of 93 x 80 tiles: spheres moved around
  * the observation, some partly or wholly outside the volume's box, one
  * empty, and one tile with NaN and infinite pixels (not model points). Each
@@ -652,18 +679,12 @@ static void test_kernel_batch_equals_one_pose_at_a_time_c_loop(void **state)
     cl_fixture *fx = *state;
     if (!fx->cl)
         skip();
-    frame f;
-    frame_make(&f);
-    bf_volume bv;
-    bf_volume_build(f.a, f.na, VOXEL_MM, MARGIN_MM, &bv);
+    dev_frame d;
+    dev_frame_make(fx, &d);
+    frame f = d.f;
+    bf_volume bv = d.bv;
     const vol_grid *g = &bv.v.grid;
-    cl_int rc;
-    size_t vbytes = (size_t)g->pitch * g->ny * g->nz * sizeof(float);
-    cl_mem dev = clCreateBuffer(fx->cl->context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, vbytes,
-                                bv.data, &rc);
-    assert_int_equal(CL_SUCCESS, rc);
-    cost_volume cv = {*g, dev, NULL};
-    cost_observation obs = {&cv, NULL, NULL};
+    cost_observation obs = {&d.cv, NULL, NULL};
 
     /* TW % 8 != 0: the kernel's 8-pixel groups and its one-by-one row ends */
     enum { N = 11, COLS = 4, ROWS = 3, TW = 93, TH = 80 };
@@ -765,9 +786,7 @@ static void test_kernel_batch_equals_one_pose_at_a_time_c_loop(void **state)
     free(one);
     cost_destroy(cref);
     cost_destroy(ctx);
-    clReleaseMemObject(dev);
-    free(bv.data);
-    frame_free(&f);
+    dev_frame_free(&d);
 }
 
 /* One model pixel per tile, anywhere in the image and at depths in front
@@ -781,18 +800,12 @@ static void test_kernel_point_values_equal_the_c_lookup_bit_for_bit(void **state
     cl_fixture *fx = *state;
     if (!fx->cl)
         skip();
-    frame f;
-    frame_make(&f);
-    bf_volume bv;
-    bf_volume_build(f.a, f.na, VOXEL_MM, MARGIN_MM, &bv);
+    dev_frame d;
+    dev_frame_make(fx, &d);
+    frame f = d.f;
+    bf_volume bv = d.bv;
     const vol_grid *g = &bv.v.grid;
-    cl_int rc;
-    size_t vbytes = (size_t)g->pitch * g->ny * g->nz * sizeof(float);
-    cl_mem dev = clCreateBuffer(fx->cl->context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, vbytes,
-                                bv.data, &rc);
-    assert_int_equal(CL_SUCCESS, rc);
-    cost_volume cv = {*g, dev, NULL};
-    cost_observation obs = {&cv, NULL, NULL};
+    cost_observation obs = {&d.cv, NULL, NULL};
 
     enum { N = 48, TW = 320, TH = 240 };
     const rd_roi roi = {0, 0, TW, TH};
@@ -861,9 +874,7 @@ static void test_kernel_point_values_equal_the_c_lookup_bit_for_bit(void **state
     assert_true(inside >= 8 && outside >= 8); /* both paths ran */
     free(one);
     cost_destroy(ctx);
-    clReleaseMemObject(dev);
-    free(bv.data);
-    frame_free(&f);
+    dev_frame_free(&d);
 }
 
 int main(void)
