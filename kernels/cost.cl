@@ -222,8 +222,8 @@ static inline float8 lookup_trilinear8(const vparams *p, __global const float *v
  * tracking is the compare after a row's first load). On x86 CPUs each row
  * asks for the row COST_PREFETCH_ROWS ahead, one request per 64-byte line;
  * a prefetch never faults, past the tile or not. Elsewhere it is a no-op.
- * In interleaved runs of `httrack bench cost` it took 8-13% off F on fresh
- * tiles. */
+ * In interleaved runs of `httrack bench cost` it took F on fresh tiles
+ * from 1.54 to 1.40 ms a 60-pose batch. */
 #define COST_PREFETCH_ROWS 2
 #if defined(__x86_64__) && defined(__has_builtin)
 #if __has_builtin(__builtin_prefetch)
