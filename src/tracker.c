@@ -612,7 +612,10 @@ static ht_status observe(ht_tracker *t, const uint16_t *depth, const double lo[3
     if (t->opt.cost == HT_COST_F_TRILINEAR || t->opt.cost == HT_COST_F_NEAREST) {
         const vol_params vp = {t->opt.voxel_mm, t->opt.margin_mm, t->opt.max_voxels};
         vol_grid grid;
-        if ((s = vol_build(t->vol, t->points, na, &vp, &grid, t->err, sizeof t->err)) != HT_OK)
+        /* waited for, so that the EDT's time is the volume's in the stats
+         * and not the first cost launch's, which would wait for it */
+        if ((s = vol_build(t->vol, t->points, na, &vp, &grid, t->err, sizeof t->err)) != HT_OK ||
+            (s = vol_finish(t->vol, t->err, sizeof t->err)) != HT_OK)
             return s;
         cost_volume_from(t->vol, &fo->cv);
         fo->obs.volume = &fo->cv;

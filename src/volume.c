@@ -574,6 +574,19 @@ ht_status vol_build(vol_ctx *v, const float *pts, size_t n, const vol_params *p,
     return HT_OK;
 }
 
+ht_status vol_finish(vol_ctx *v, char *err, size_t len)
+{
+    if (!v)
+        return ht_fail(err, len, HT_ERR_INVALID_ARG, "vol_finish: context is NULL");
+    if (v->cl) {
+        const cl_int rc = clFinish(v->cl->queue);
+        if (rc != CL_SUCCESS)
+            return ht_fail(err, len, HT_ERR_OPENCL, "vol_finish: clFinish failed: %s (%d)",
+                           clx_error_name(rc), (int)rc);
+    }
+    return HT_OK;
+}
+
 ht_status vol_read(vol_ctx *v, float *dst, char *err, size_t len)
 {
     if (!v || !dst)

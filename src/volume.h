@@ -53,6 +53,11 @@ void vol_destroy(vol_ctx *v);
 ht_status vol_build(vol_ctx *v, const float *points_xyz, size_t n, const vol_params *p,
                     vol_grid *grid, char *err, size_t err_len);
 
+/* Waits until the work vol_build() enqueued has run (OpenCL; nothing to
+ * wait for on the C backend), so that its time can be told apart from what
+ * comes after it on the queue. */
+ht_status vol_finish(vol_ctx *v, char *err, size_t len);
+
 /* Copies the last volume to dst as nx * ny * nz floats, [z][y][x], unpadded
  * (blocking). HT_ERR_STATE when there is no last volume. */
 ht_status vol_read(vol_ctx *v, float *dst, char *err, size_t err_len);
