@@ -628,7 +628,6 @@ static ht_status observe(ht_tracker *t, const uint16_t *depth, const double lo[3
     return HT_OK;
 }
 
-
 /* Everything a frame needs, made on first use: renderer, compute backend,
  * scratch buffers. */
 static ht_status ensure_frame(ht_tracker *t)
