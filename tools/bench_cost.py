@@ -1,5 +1,7 @@
 #!/usr/bin/env python3
-"""Run `httrack bench cost --json` several times and report, per figure, the
+"""Median and range of the `httrack bench cost` figures over several runs.
+
+Runs `httrack bench cost --json` N times and reports, per figure, the
 median and the range over the runs, with the issue's targets.
 
 usage: bench_cost.py [--httrack PATH] [--seq DIR] [--runs N] [--reps R] [--json]
@@ -70,11 +72,14 @@ def one_run(httrack, seq, reps):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--httrack", default=os.environ.get("HTTRACK", default_httrack()))
+    ap.add_argument("--httrack", default=os.environ.get("HTTRACK", default_httrack()),
+                    help="the httrack binary (default: $HTTRACK, then build/tools/httrack)")
     ap.add_argument("--seq", help="sequence folder (httrack synth -o DIR); default: "
                     "httrack's own rendered frame")
-    ap.add_argument("--runs", type=int, default=7, help="runs of httrack bench cost")
-    ap.add_argument("--reps", type=int, default=30, help="repetitions inside a run")
+    ap.add_argument("--runs", type=int, default=7,
+                    help="runs of httrack bench cost (default 7)")
+    ap.add_argument("--reps", type=int, default=30,
+                    help="repetitions of each timing inside a run (default 30)")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     a = ap.parse_args()
     if a.runs < 1 or a.reps < 1:
