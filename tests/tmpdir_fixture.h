@@ -1,6 +1,7 @@
 /* A temporary folder per cmocka group, shared by the file tests
  * (test_io.c, test_pointcloud.c): tmp_setup() makes it, tmp_teardown()
- * removes it with everything in it, in_dir() names files inside it. */
+ * removes it with everything in it, in_dir() names files inside it;
+ * read_all() reads a file whole. Include it after <cmocka.h>. */
 #ifndef HT_TEST_TMPDIR_H
 #define HT_TEST_TMPDIR_H
 
@@ -85,6 +86,24 @@ static inline int count_entries(const char *dir)
             n++;
     closedir(d);
     return n;
+}
+
+/* The whole file, NUL-terminated (*len bytes before the NUL); the test
+ * fails when it cannot be read. free() it. */
+static inline unsigned char *read_all(const char *path, size_t *len)
+{
+    FILE *fp = fopen(path, "rb");
+    assert_non_null(fp);
+    fseek(fp, 0, SEEK_END);
+    long n = ftell(fp);
+    fseek(fp, 0, SEEK_SET);
+    unsigned char *buf = malloc((size_t)n + 1);
+    assert_non_null(buf);
+    assert_int_equal(fread(buf, 1, (size_t)n, fp), (size_t)n);
+    buf[n] = 0;
+    fclose(fp);
+    *len = (size_t)n;
+    return buf;
 }
 
 #endif
