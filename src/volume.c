@@ -251,6 +251,18 @@ static int cell(float c, double origin, double voxel, int n)
     return f < 0 ? 0 : f >= n ? n - 1 : (int)f;
 }
 
+/* The voxel (x, y, z) of point q; 0 when q has a coordinate that is not
+ * finite (such points mark nothing). */
+static int voxel_of(const float *q, const vol_grid *g, int *x, int *y, int *z)
+{
+    if (!point_finite(q))
+        return 0;
+    *x = cell(q[0], g->origin_mm[0], g->voxel_mm, g->nx);
+    *y = cell(q[1], g->origin_mm[1], g->voxel_mm, g->ny);
+    *z = cell(q[2], g->origin_mm[2], g->voxel_mm, g->nz);
+    return 1;
+}
+
 /* Rows y0..y1 of slices z0..z1: the box of the feature voxels in y and z
  * (empty when y0 > y1). */
 typedef struct feature_box {
@@ -265,12 +277,9 @@ static size_t point_indices(const float *pts, size_t n, const vol_grid *g, uint3
     size_t m = 0;
     feature_box b = {g->ny, -1, g->nz, -1};
     for (size_t i = 0; i < n; i++) {
-        const float *q = pts + 3 * i;
-        if (!point_finite(q))
+        int x, y, z;
+        if (!voxel_of(pts + 3 * i, g, &x, &y, &z))
             continue;
-        const int x = cell(q[0], g->origin_mm[0], g->voxel_mm, g->nx);
-        const int y = cell(q[1], g->origin_mm[1], g->voxel_mm, g->ny);
-        const int z = cell(q[2], g->origin_mm[2], g->voxel_mm, g->nz);
         idx[m++] = (uint32_t)(((size_t)z * g->ny + y) * g->pitch + x);
         b.y0 = y < b.y0 ? y : b.y0;
         b.y1 = y > b.y1 ? y : b.y1;
@@ -284,12 +293,9 @@ static size_t point_indices(const float *pts, size_t n, const vol_grid *g, uint3
 void vol_occupancy(const float *pts, size_t n, const vol_grid *g, uint8_t *occ)
 {
     for (size_t i = 0; i < n; i++) {
-        const float *q = pts + 3 * i;
-        if (!point_finite(q))
+        int x, y, z;
+        if (!voxel_of(pts + 3 * i, g, &x, &y, &z))
             continue;
-        const int x = cell(q[0], g->origin_mm[0], g->voxel_mm, g->nx);
-        const int y = cell(q[1], g->origin_mm[1], g->voxel_mm, g->ny);
-        const int z = cell(q[2], g->origin_mm[2], g->voxel_mm, g->nz);
         occ[((size_t)z * g->ny + y) * g->nx + x] = 1;
     }
 }
