@@ -73,6 +73,13 @@ void rd_framebuffer_size(const rd_renderer *r, int *fb_w, int *fb_h)
         *fb_h = r ? r->fb_h : 0;
 }
 
+size_t rd_max_tiles(const rd_renderer *r, const rd_roi *roi)
+{
+    if (!r || !roi || roi->w <= 0 || roi->h <= 0)
+        return 0;
+    return (size_t)(r->fb_w / roi->w) * (size_t)(r->fb_h / roi->h);
+}
+
 ht_status rd_layout_for(const rd_renderer *r, const rd_roi *roi, size_t n,
                         rd_layout *layout, char *err, size_t err_len)
 {

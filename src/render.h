@@ -52,6 +52,10 @@ void rd_framebuffer_size(const rd_renderer *r, int *fb_w, int *fb_h);
  * range) draw nothing. Depth is exact to float precision: each primitive is
  * ray-cast through the pixel centre. */
 
+/* How many tiles of roi size the framebuffer holds (0: not one, or a bad
+ * ROI). */
+size_t rd_max_tiles(const rd_renderer *r, const rd_roi *roi);
+
 /* Grid for n tiles of roi size. HT_ERR_SIZE when they do not fit. */
 ht_status rd_layout_for(const rd_renderer *r, const rd_roi *roi, size_t n,
                         rd_layout *layout, char *err, size_t err_len);

@@ -284,6 +284,14 @@ static ht_status reserve_tiles(ht_tracker *t, size_t floats)
     return HT_OK;
 }
 
+/* The most of n tiles of roi size that the framebuffer holds, at least 1
+ * (rd_layout_for() then says why not even one fits). */
+static size_t tiles_that_fit(const ht_tracker *t, const rd_roi *roi, size_t n)
+{
+    const size_t fit = rd_max_tiles(t->rd, roi);
+    return fit >= n ? n : fit > 0 ? fit : 1;
+}
+
 ht_status ht_render_depth(ht_tracker *t, const ht_pose *poses, size_t count,
                           uint16_t *depth_mm)
 {
@@ -303,8 +311,7 @@ ht_status ht_render_depth(ht_tracker *t, const ht_pose *poses, size_t count,
         return s;
     /* The largest batch of full frames that the framebuffer holds. */
     size_t per_pass = count < (size_t)t->opt.max_batch ? count : (size_t)t->opt.max_batch;
-    while (per_pass > 1 && rd_layout_for(t->rd, &roi, per_pass, &lay, NULL, 0) != HT_OK)
-        per_pass--;
+    per_pass = tiles_that_fit(t, &roi, per_pass);
     if ((s = rd_layout_for(t->rd, &roi, per_pass, &lay, t->err, sizeof t->err)) != HT_OK)
         return s;
     hm_geometry *geoms = malloc(per_pass * sizeof *geoms);
@@ -398,17 +405,6 @@ typedef struct eval_ctx {
     ht_status status;      /* first error inside the callback */
 } eval_ctx;
 
-/* Tiles per render for an ROI: what the framebuffer and the cost stage hold. */
-static size_t tiles_per_batch(ht_tracker *t, const rd_roi *roi)
-{
-    rd_layout lay;
-    size_t n = (size_t)t->opt.max_batch;
-    if (n > cost_max_batch(t->cost))
-        n = cost_max_batch(t->cost);
-    while (n > 1 && rd_layout_for(t->rd, roi, n, &lay, NULL, 0) != HT_OK)
-        n--;
-    return n;
-}
 
 static int eval_batch(void *user, const double *x, size_t k, size_t n, double *f)
 {
@@ -431,9 +427,7 @@ static int eval_batch(void *user, const double *x, size_t k, size_t n, double *f
         rd_roi roi = e->roi;
         if (t->opt.cost != HT_COST_SILHOUETTE)
             rd_roi_covering(&t->cam, t->geoms, m, &roi);
-        const size_t fit = tiles_per_batch(t, &roi);
-        if (fit < m)
-            m = fit; /* the region still covers the first m */
+        m = tiles_that_fit(t, &roi, m); /* the region still covers the first m */
         float *tiles = NULL;
         rd_layout lay;
         ht_status s;

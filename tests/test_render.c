@@ -860,9 +860,12 @@ static void test_layout_uses_fewest_rows_and_fits_the_framebuffer(void **state)
     assert_int_equal((size_t)120 * 140, l.floats);
     assert_int_equal(HT_ERR_SIZE, rd_layout_for(*state, &roi, 57, &l, err, sizeof err));
     assert_non_null(strstr(err, "57 tiles of 120x140 do not fit the 1024x1024"));
+    assert_int_equal(56, rd_max_tiles(*state, &roi)); /* the most rd_layout_for takes */
     rd_roi wide = {0, 0, 1025, 10};
     assert_int_equal(HT_ERR_SIZE, rd_layout_for(*state, &wide, 1, &l, err, sizeof err));
+    assert_int_equal(0, rd_max_tiles(*state, &wide));
     rd_roi empty = {0, 0, 0, 10};
+    assert_int_equal(0, rd_max_tiles(*state, &empty));
     assert_int_equal(HT_ERR_INVALID_ARG,
                      rd_layout_for(*state, &empty, 1, &l, err, sizeof err));
     assert_int_equal(HT_ERR_INVALID_ARG, rd_layout_for(*state, &roi, 0, &l, err, sizeof err));
