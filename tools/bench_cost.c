@@ -84,17 +84,9 @@ static void synth_like_pose(ht_pose *p)
     }
 }
 
-static uint64_t rng_next(uint64_t *s)
-{
-    uint64_t z = (*s += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-}
-
 static double rng_sym(uint64_t *s)
 {
-    return 2.0 * ((double)(rng_next(s) >> 11) * (1.0 / 9007199254740992.0)) - 1.0;
+    return 2.0 * cli_rng_uniform(s) - 1.0;
 }
 
 static int cmp_double(const void *a, const void *b)

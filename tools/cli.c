@@ -77,3 +77,16 @@ int cli_mkdir_p(const char *path)
     struct stat st;
     return (stat(buf, &st) == 0 && S_ISDIR(st.st_mode)) ? 0 : -1;
 }
+
+uint64_t cli_rng_next(uint64_t *s)
+{
+    uint64_t z = (*s += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+}
+
+double cli_rng_uniform(uint64_t *s)
+{
+    return (double)(cli_rng_next(s) >> 11) * (1.0 / 9007199254740992.0);
+}

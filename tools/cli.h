@@ -4,6 +4,7 @@
 #ifndef HT_CLI_H
 #define HT_CLI_H
 
+#include <stdint.h>
 #include <stdio.h>
 
 #include "handtrack.h"
@@ -43,5 +44,10 @@ int cli_parse_int(const char *s, int *out);
 
 /* mkdir -p; returns 0 on success. */
 int cli_mkdir_p(const char *path);
+
+/* splitmix64 on the state *s: small, deterministic, good enough for noise
+ * and random candidates; cli_rng_uniform() is in [0, 1). */
+uint64_t cli_rng_next(uint64_t *s);
+double cli_rng_uniform(uint64_t *s);
 
 #endif

@@ -46,23 +46,9 @@ static void usage(FILE *f)
         "      --motion-deg 5 --shape tests/data/shape_large.json\n");
 }
 
-/* splitmix64: small, deterministic, good enough for noise. */
-static uint64_t rng_next(uint64_t *s)
-{
-    uint64_t z = (*s += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-}
-
-static double rng_uniform(uint64_t *s)
-{
-    return (double)(rng_next(s) >> 11) * (1.0 / 9007199254740992.0);
-}
-
 static double rng_gauss(uint64_t *s)
 {
-    double u1 = rng_uniform(s), u2 = rng_uniform(s);
+    double u1 = cli_rng_uniform(s), u2 = cli_rng_uniform(s);
     if (u1 < 1e-300)
         u1 = 1e-300;
     return sqrt(-2.0 * log(u1)) * cos(2.0 * PI * u2);
@@ -142,7 +128,7 @@ static void degrade(const synth_opts *o, int w, int h, uint16_t *d, uint64_t *rn
             }
             double p_edge = n_edge ? fmin(1.0, o->missing * (double)n_hand / n_edge) : 0;
             for (size_t i = 0; i < (size_t)w * h; i++)
-                if (edge[i] && rng_uniform(rng) < p_edge)
+                if (edge[i] && cli_rng_uniform(rng) < p_edge)
                     d[i] = 0;
             free(edge);
         }
@@ -150,7 +136,7 @@ static void degrade(const synth_opts *o, int w, int h, uint16_t *d, uint64_t *rn
     for (size_t i = 0; i < (size_t)w * h; i++) {
         if (!d[i])
             continue;
-        if (o->missing > 0 && rng_uniform(rng) < o->missing) {
+        if (o->missing > 0 && cli_rng_uniform(rng) < o->missing) {
             d[i] = 0;
             continue;
         }
