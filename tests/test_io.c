@@ -251,18 +251,43 @@ static void test_png_empty_and_garbage_are_format_errors(void **state)
     }
 }
 
+/* A valid PNG of random depth written to good.png, its bytes, and a
+ * buffer of the same size to read damaged copies into. */
+typedef struct good_png {
+    uint16_t *depth, *back;
+    unsigned char *bytes;
+    size_t len;
+} good_png;
+
+static good_png good_png_make(fixture *f, int w, int h, uint64_t seed)
+{
+    char err[512];
+    good_png g;
+    g.depth = random_depth(w, h, seed);
+    g.back = malloc((size_t)w * h * sizeof *g.back);
+    assert_non_null(g.back);
+    const char *path = in_dir(f, "good.png");
+    assert_int_equal(ht_depth_png_write(path, g.depth, w, h, err, sizeof err), HT_OK);
+    g.bytes = read_all(path, &g.len);
+    return g;
+}
+
+static void good_png_free(good_png *g)
+{
+    free(g->bytes);
+    free(g->depth);
+    free(g->back);
+}
+
 static void test_png_truncated_or_corrupted_is_format_error(void **state)
 {
     fixture *f = *state;
     char err[512];
     const int w = 317, h = 239;
-    uint16_t *d = random_depth(w, h, 7);
-    uint16_t *back = malloc((size_t)w * h * sizeof *back);
-    assert_non_null(back);
-    const char *good = in_dir(f, "good.png");
-    assert_int_equal(ht_depth_png_write(good, d, w, h, err, sizeof err), HT_OK);
-    size_t len;
-    unsigned char *bytes = read_all(good, &len);
+    good_png g = good_png_make(f, w, h, 7);
+    uint16_t *back = g.back;
+    unsigned char *bytes = g.bytes;
+    const size_t len = g.len;
     assert_true(len > 1000);
 
     const char *path = in_dir(f, "cut.png");
@@ -300,9 +325,7 @@ static void test_png_truncated_or_corrupted_is_format_error(void **state)
     assert_int_equal(ht_depth_png_read(path, back, w, h, err, sizeof err), HT_ERR_FORMAT);
     assert_non_null(strstr(err, "broken PNG"));
     free(bad);
-    free(bytes);
-    free(d);
-    free(back);
+    good_png_free(&g);
 }
 
 static uint32_t crc32_png(const unsigned char *p, size_t n)
@@ -330,13 +353,10 @@ static void test_png_damage_behind_valid_crcs_never_crashes(void **state)
     fixture *f = *state;
     char err[512];
     const int w = 37, h = 23;
-    uint16_t *d = random_depth(w, h, 11);
-    uint16_t *back = malloc((size_t)w * h * sizeof *back);
-    assert_non_null(back);
-    const char *good = in_dir(f, "good.png");
-    assert_int_equal(ht_depth_png_write(good, d, w, h, err, sizeof err), HT_OK);
-    size_t len;
-    unsigned char *bytes = read_all(good, &len);
+    good_png g = good_png_make(f, w, h, 11);
+    uint16_t *back = g.back;
+    unsigned char *bytes = g.bytes;
+    const size_t len = g.len;
     size_t chunk_at[16], n_chunks = 0;
     for (size_t at = 8; at + 12 <= len && n_chunks < 16; n_chunks++) {
         chunk_at[n_chunks] = at;
@@ -379,9 +399,7 @@ static void test_png_damage_behind_valid_crcs_never_crashes(void **state)
     /* the damage reached the decoder: some files were refused */
     assert_true(outcomes[1] > 0);
     free(bad);
-    free(bytes);
-    free(d);
-    free(back);
+    good_png_free(&g);
 }
 
 static void test_png_other_color_types_are_format_errors(void **state)
