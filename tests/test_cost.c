@@ -681,9 +681,9 @@ static void test_kernel_batch_equals_one_pose_at_a_time_c_loop(void **state)
         skip();
     dev_frame d;
     dev_frame_make(fx, &d);
-    frame f = d.f;
-    bf_volume bv = d.bv;
-    const vol_grid *g = &bv.v.grid;
+    const frame *f = &d.f;
+    const bf_volume *bv = &d.bv;
+    const vol_grid *g = &bv->v.grid;
     cost_observation obs = {&d.cv, NULL, NULL};
 
     /* TW % 8 != 0: the kernel's 8-pixel groups and its one-by-one row ends */
@@ -708,7 +708,7 @@ static void test_kernel_batch_equals_one_pose_at_a_time_c_loop(void **state)
         const double c[3] = {OBS_C[0] + moves[k][0], OBS_C[1] + moves[k][1],
                              OBS_C[2] + moves[k][2]};
         float *t = tiles + (size_t)(k / COLS) * TH * lay.pitch + (size_t)(k % COLS) * TW;
-        draw_sphere(t, lay.pitch, &f.cam, roi, c, moves[k][3]);
+        draw_sphere(t, lay.pitch, &f->cam, roi, c, moves[k][3]);
     }
     { /* pose 10: the observation with bad pixels */
         float *t = tiles + (size_t)(10 / COLS) * TH * lay.pitch + (size_t)(10 % COLS) * TW;
@@ -726,10 +726,10 @@ static void test_kernel_batch_equals_one_pose_at_a_time_c_loop(void **state)
             const float *t = tiles + (size_t)(k / COLS) * TH * lay.pitch + (size_t)(k % COLS) * TW;
             for (int y = 0; y < TH; y++)
                 memcpy(one + (size_t)y * TW, t + (size_t)y * lay.pitch, TW * sizeof(float));
-            cost_batch b1 = one_tile(&f.cam, roi, one);
+            cost_batch b1 = one_tile(&f->cam, roi, one);
             double s;
             long n;
-            cost_f_tile_ref(&b1, 0, g, bv.data, (cost_lookup)lk, &s, &n);
+            cost_f_tile_ref(&b1, 0, g, bv->data, (cost_lookup)lk, &s, &n);
             want[lk][k] = n ? s / (double)n : INFINITY;
             want_n[k] = n;
         }
@@ -753,7 +753,7 @@ static void test_kernel_batch_equals_one_pose_at_a_time_c_loop(void **state)
                 assert_int_equal(HT_OK, cost_tiles_acquire(ctx, &again, err, sizeof err));
                 assert_ptr_equal(tiles, again);
             }
-            cost_batch b = {&f.cam, roi, lay, inputs[way], N};
+            cost_batch b = {&f->cam, roi, lay, inputs[way], N};
             double got[N];
             ht_cost kind = lk == COST_LOOKUP_NEAREST ? HT_COST_F_NEAREST : HT_COST_F_TRILINEAR;
             ht_status s = cost_eval(ctx, kind, &obs, &b, got, err, sizeof err);
@@ -771,11 +771,11 @@ static void test_kernel_batch_equals_one_pose_at_a_time_c_loop(void **state)
             }
         }
     /* the same batch on the C backend gives the oracle to the last bit */
-    cost_volume hv = {*g, NULL, bv.data};
+    cost_volume hv = {*g, NULL, bv->data};
     cost_observation hobs = {&hv, NULL, NULL};
     cost_ctx *cc = NULL;
     assert_int_equal(HT_OK, cost_create(NULL, N, lay.floats, &cc, err, sizeof err));
-    cost_batch b = {&f.cam, roi, lay, aligned, N};
+    cost_batch b = {&f->cam, roi, lay, aligned, N};
     double got[N];
     assert_int_equal(HT_OK, cost_eval(cc, HT_COST_F_TRILINEAR, &hobs, &b, got, err, sizeof err));
     for (int k = 0; k < N; k++)
@@ -802,9 +802,9 @@ static void test_kernel_point_values_equal_the_c_lookup_bit_for_bit(void **state
         skip();
     dev_frame d;
     dev_frame_make(fx, &d);
-    frame f = d.f;
-    bf_volume bv = d.bv;
-    const vol_grid *g = &bv.v.grid;
+    const frame *f = &d.f;
+    const bf_volume *bv = &d.bv;
+    const vol_grid *g = &bv->v.grid;
     cost_observation obs = {&d.cv, NULL, NULL};
 
     enum { N = 48, TW = 320, TH = 240 };
@@ -831,13 +831,13 @@ static void test_kernel_point_values_equal_the_c_lookup_bit_for_bit(void **state
         r = r * 1664525u + 1013904223u;
         pz[k] = (float)(OBS_C[2] * (0.6 + 0.8 * (double)(r >> 8) / 16777216.0));
         if (k < 8) { /* the observed sphere's centre column: inside */
-            px[k][0] = (int)lrint(f.cam.cx + f.cam.fx * OBS_C[0] / OBS_C[2]) + k;
-            px[k][1] = (int)lrint(f.cam.cy + f.cam.fy * OBS_C[1] / OBS_C[2]);
+            px[k][0] = (int)lrint(f->cam.cx + f->cam.fx * OBS_C[0] / OBS_C[2]) + k;
+            px[k][1] = (int)lrint(f->cam.cy + f->cam.fy * OBS_C[1] / OBS_C[2]);
             pz[k] = (float)OBS_C[2] + (float)k;
         }
         tiles[(size_t)k * TH * TW + (size_t)px[k][1] * TW + (size_t)px[k][0]] = pz[k];
     }
-    cost_batch b = {&f.cam, roi, lay, tiles, N};
+    cost_batch b = {&f->cam, roi, lay, tiles, N};
     for (int lk = 0; lk < 2; lk++) {
         double got[N];
         ht_cost kind = lk == COST_LOOKUP_NEAREST ? HT_COST_F_NEAREST : HT_COST_F_TRILINEAR;
@@ -847,12 +847,12 @@ static void test_kernel_point_values_equal_the_c_lookup_bit_for_bit(void **state
         assert_int_equal(HT_OK, s);
         for (int k = 0; k < N; k++) {
             one[(size_t)px[k][1] * TW + (size_t)px[k][0]] = pz[k];
-            cost_batch b1 = one_tile(&f.cam, roi, one);
+            cost_batch b1 = one_tile(&f->cam, roi, one);
             float q[3];
             assert_int_equal(1, cost_tile_points(&b1, 0, q));
             double want;
             long n;
-            cost_f_tile_ref(&b1, 0, g, bv.data, (cost_lookup)lk, &want, &n);
+            cost_f_tile_ref(&b1, 0, g, bv->data, (cost_lookup)lk, &want, &n);
             assert_int_equal(1, n);
             one[(size_t)px[k][1] * TW + (size_t)px[k][0]] = 0.0f;
             if (memcmp(&got[k], &want, sizeof want) != 0)
