@@ -118,6 +118,7 @@ typedef struct bench {
     rd_roi roi;
     rd_layout lay;
     hm_geometry *geoms;
+    double *ts, *tf; /* per-repetition times */
     cost_ctx *cost_cl, *cost_c;
     float *tiles; /* cost_cl's (or cost_c's) buffer */
     char err[4096];
@@ -260,6 +261,8 @@ static void destroy(bench *b)
     clx_destroy(b->cl);
     rd_destroy(b->rd);
     free(b->geoms);
+    free(b->ts);
+    free(b->tf);
     free(b->obs);
     free(b->a);
 }
@@ -380,12 +383,11 @@ int bench_cost(int argc, char **argv)
     const size_t n = (size_t)b->o.batch;
     ht_pose *poses = malloc(n * sizeof *poses);
     b->geoms = malloc(n * sizeof *b->geoms);
-    double *ts = malloc((size_t)reps * sizeof *ts);
-    double *tf = malloc((size_t)reps * sizeof *tf);
+    /* per-repetition times; destroy() frees them */
+    double *ts = b->ts = malloc((size_t)reps * sizeof *ts);
+    double *tf = b->tf = malloc((size_t)reps * sizeof *tf);
     if (!poses || !b->geoms || !ts || !tf) {
         free(poses);
-        free(ts);
-        free(tf);
         rc = cli_error(cmd, "out of memory");
         goto out;
     }
@@ -393,24 +395,18 @@ int bench_cost(int argc, char **argv)
     for (size_t k = 0; k < n; k++)
         if (hm_geometry_of(&b->shape, &poses[k], &b->geoms[k]) != HT_OK) {
             free(poses);
-            free(ts);
-            free(tf);
             rc = cli_error(cmd, "geometry of candidate %zu", k);
             goto out;
         }
     free(poses);
     rd_roi_covering(&b->cam, b->geoms, n, &b->roi);
     if (rd_layout_for(b->rd, &b->roi, n, &b->lay, b->err, sizeof b->err) != HT_OK) {
-        free(ts);
-        free(tf);
         rc = cli_error(cmd, "--batch %zu: %s", n, b->err);
         goto out;
     }
     if (cost_create(NULL, n, b->lay.floats, &b->cost_c, b->err, sizeof b->err) != HT_OK ||
         (b->cl && cost_create(b->cl, n, b->lay.floats, &b->cost_cl, b->err, sizeof b->err) !=
                       HT_OK)) {
-        free(ts);
-        free(tf);
         rc = cli_error(cmd, "cost context: %s", b->err);
         goto out;
     }
@@ -421,8 +417,6 @@ int bench_cost(int argc, char **argv)
         if (cost_tiles_acquire(own, &b->tiles, b->err, sizeof b->err) != HT_OK ||
             rd_render(b->rd, &b->cam, &b->roi, b->geoms, n, b->tiles, b->err, sizeof b->err) !=
                 HT_OK) {
-            free(ts);
-            free(tf);
             rc = cli_error(cmd, "render: %s", b->err);
             goto out;
         }
@@ -440,8 +434,6 @@ int bench_cost(int argc, char **argv)
         cost_batch batch = {&b->cam, b->roi, b->lay, b->tiles, n};
         float *tmp = malloc(3 * (size_t)b->roi.w * b->roi.h * sizeof *tmp);
         if (!tmp) {
-            free(ts);
-            free(tf);
             rc = cli_error(cmd, "out of memory");
             goto out;
         }
@@ -466,15 +458,11 @@ int bench_cost(int argc, char **argv)
         (rc = time_cost(b, b->cost_c, &b->cv_c, HT_COST_D1, slow_reps, cmd, &d1)) ||
         (rc = time_cost(b, b->cost_c, &b->cv_c, HT_COST_D2, slow_reps, cmd, &d2)) ||
         (rc = time_cost(b, b->cost_c, &b->cv_c, HT_COST_SILHOUETTE, reps, cmd, &sil))) {
-        free(ts);
-        free(tf);
         goto out;
     }
     if (b->cost_cl) {
         if ((rc = time_cost(b, b->cost_cl, &b->cv_cl, HT_COST_F_NEAREST, reps, cmd, &fn_cl)) ||
             (rc = time_cost(b, b->cost_cl, &b->cv_cl, HT_COST_F_TRILINEAR, reps, cmd, &ft_cl))) {
-            free(ts);
-            free(tf);
             goto out;
         }
     }
@@ -488,8 +476,6 @@ int bench_cost(int argc, char **argv)
         cost_observation obs = {cv, b->cloud, b->obs};
         double *costs = malloc(n * sizeof *costs);
         if (!costs) {
-            free(ts);
-            free(tf);
             rc = cli_error(cmd, "out of memory");
             goto out;
         }
@@ -499,8 +485,6 @@ int bench_cost(int argc, char **argv)
                 rd_render(b->rd, &b->cam, &b->roi, b->geoms, n, b->tiles, b->err,
                           sizeof b->err) != HT_OK) {
                 free(costs);
-                free(ts);
-                free(tf);
                 rc = cli_error(cmd, "render: %s", b->err);
                 goto out;
             }
@@ -509,8 +493,6 @@ int bench_cost(int argc, char **argv)
             if (cost_eval(own, HT_COST_F_TRILINEAR, &obs, &batch, costs, b->err,
                           sizeof b->err) != HT_OK) {
                 free(costs);
-                free(ts);
-                free(tf);
                 rc = cli_error(cmd, "cost_eval: %s", b->err);
                 goto out;
             }
@@ -521,8 +503,6 @@ int bench_cost(int argc, char **argv)
         t_render_fresh = median(ts, reps);
         t_ft_fresh = median(tf, reps);
     }
-    free(ts);
-    free(tf);
 
     const double nd = (double)n;
     const double per_fn = (b->cost_cl ? fn_cl.batch_s : fn_c.batch_s) / nd;
