@@ -108,6 +108,28 @@ ht_status rd_layout_for(const rd_renderer *r, const rd_roi *roi, size_t n,
     return HT_OK;
 }
 
+void rd_box_image_range(const ht_camera *cam, const double lo[3], const double hi[3],
+                        double range[4])
+{
+    double umin = HUGE_VAL, umax = -HUGE_VAL, vmin = HUGE_VAL, vmax = -HUGE_VAL;
+    for (int c = 0; c < 8; c++) {
+        const double X = c & 1 ? hi[0] : lo[0], Y = c & 2 ? hi[1] : lo[1];
+        double Z = c & 4 ? hi[2] : lo[2];
+        if (Z < 1.0)
+            Z = 1.0;
+        /* image pixel u has its centre at u = fx X / Z + cx */
+        const double u = cam->fx * X / Z + cam->cx, v = cam->fy * Y / Z + cam->cy;
+        umin = fmin(umin, u);
+        umax = fmax(umax, u);
+        vmin = fmin(vmin, v);
+        vmax = fmax(vmax, v);
+    }
+    range[0] = umin;
+    range[1] = umax;
+    range[2] = vmin;
+    range[3] = vmax;
+}
+
 void rd_roi_covering(const ht_camera *cam, const hm_geometry *geoms, size_t n, rd_roi *roi)
 {
     double lo[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
@@ -129,17 +151,9 @@ void rd_roi_covering(const ht_camera *cam, const hm_geometry *geoms, size_t n, r
         *roi = whole;
         return;
     }
-    double umin = HUGE_VAL, umax = -HUGE_VAL, vmin = HUGE_VAL, vmax = -HUGE_VAL;
-    for (int c = 0; c < 8; c++) {
-        const double X = c & 1 ? hi[0] : lo[0], Y = c & 2 ? hi[1] : lo[1];
-        const double Z = c & 4 ? hi[2] : lo[2];
-        /* image pixel u has its centre at u = fx X / Z + cx */
-        const double u = cam->fx * X / Z + cam->cx, v = cam->fy * Y / Z + cam->cy;
-        umin = fmin(umin, u);
-        umax = fmax(umax, u);
-        vmin = fmin(vmin, v);
-        vmax = fmax(vmax, v);
-    }
+    double range[4];
+    rd_box_image_range(cam, lo, hi, range); /* lo[2] >= 1: no corner moved */
+    const double umin = range[0], umax = range[1], vmin = range[2], vmax = range[3];
     const double u0 = fmax(0.0, floor(umin) - 1), v0 = fmax(0.0, floor(vmin) - 1);
     const double u1 = fmin(cam->width - 1.0, ceil(umax) + 1);
     const double v1 = fmin(cam->height - 1.0, ceil(vmax) + 1);

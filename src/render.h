@@ -60,6 +60,12 @@ size_t rd_max_tiles(const rd_renderer *r, const rd_roi *roi);
 ht_status rd_layout_for(const rd_renderer *r, const rd_roi *roi, size_t n,
                         rd_layout *layout, char *err, size_t err_len);
 
+/* The image range {umin, umax, vmin, vmax} (continuous pixel coordinates,
+ * pixel u's centre at u) of the 8 corners of the box lo..hi (camera mm);
+ * a corner nearer than 1 mm is taken at Z = 1 mm. */
+void rd_box_image_range(const ht_camera *cam, const double lo[3], const double hi[3],
+                        double range[4]);
+
 /* The smallest ROI inside the camera image that holds every pixel that one
  * of the n geometries can cover. A pixel is covered when the ray through its
  * centre meets a primitive; every primitive lies in the union of the

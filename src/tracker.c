@@ -488,19 +488,11 @@ static size_t segment(ht_tracker *t, const uint16_t *depth, const double lo[3],
 static rd_roi roi_of_box(const ht_camera *c, const double lo[3], const double hi[3],
                          double margin)
 {
-    double umin = HUGE_VAL, umax = -HUGE_VAL, vmin = HUGE_VAL, vmax = -HUGE_VAL;
-    for (int k = 0; k < 8; k++) {
-        const double X = (k & 1 ? hi[0] : lo[0]) + (k & 1 ? margin : -margin);
-        const double Y = (k & 2 ? hi[1] : lo[1]) + (k & 2 ? margin : -margin);
-        double Z = (k & 4 ? hi[2] : lo[2]) + (k & 4 ? margin : -margin);
-        if (Z < 1.0)
-            Z = 1.0;
-        const double u = c->fx * X / Z + c->cx, v = c->fy * Y / Z + c->cy;
-        umin = fmin(umin, u);
-        umax = fmax(umax, u);
-        vmin = fmin(vmin, v);
-        vmax = fmax(vmax, v);
-    }
+    const double glo[3] = {lo[0] - margin, lo[1] - margin, lo[2] - margin};
+    const double ghi[3] = {hi[0] + margin, hi[1] + margin, hi[2] + margin};
+    double range[4];
+    rd_box_image_range(c, glo, ghi, range);
+    const double umin = range[0], umax = range[1], vmin = range[2], vmax = range[3];
     rd_roi r;
     const double u0 = fmax(0.0, floor(umin)), v0 = fmax(0.0, floor(vmin));
     const double u1 = fmin((double)c->width, ceil(umax) + 1), v1 = fmin((double)c->height, ceil(vmax) + 1);
