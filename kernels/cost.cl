@@ -1,7 +1,8 @@
 /* The paper's F(A, B) = (1/|B|) sum_b CV[b] (eq. 3) for a batch of poses in
  * one launch: the work-items of pose k read tile k of the rendered depth
  * (render.h's tile grid), back-project every pixel with Z > 0, look it up in
- * the distance volume and reduce to partial (sum, count) pairs for pose k.
+ * the distance volume and reduce to partial (sum, count) pairs for pose k;
+ * the two-sided cost (cost_fd_trilinear) also sums its data term there.
  *
  * The lookups repeat src/cost_ref.c operation for operation, in float and
  * without contraction, so the C reference gets the same value per point;
@@ -214,8 +215,11 @@ static inline float8 lookup_trilinear8(const vparams *p, __global const float *v
  * cam      (cx, cy, 1/fx, 1/fy);
  * vol      the distance volume, padded layout, and its box (vparams), at
  *          most INT_MAX floats (int indices);
- * parts    wg partials per pose: (sum, the count's bits as a float), one
- *          buffer so that the host reads them back in one command. */
+ * obs      the segmented observed depth (camera image, obs_w a row, mm,
+ *          0 = no hand), read by FD only; tau its truncation (mm);
+ * parts    wg partials per pose: (sum, the count's bits as a float, the
+ *          data sum, 0), one buffer so that the host reads them back in
+ *          one command. */
 /* The tiles come fresh from the renderer, a tile row every `pitch` floats:
  * streams too short for the hardware prefetcher, so the scan of a row
  * waits on its loads (the hottest instruction in a perf profile of
@@ -236,11 +240,19 @@ static inline float8 lookup_trilinear8(const vparams *p, __global const float *v
 #define COST_PREFETCH_ROW(r, n) ((void)0)
 #endif
 
-#define COST_F_KERNEL(NAME, LOOKUP, LOOKUP8)                                   \
+/* The two-sided cost (FD) adds the data term's sum in the same pass: where
+ * a model pixel also holds an observed hand pixel (obs > 0, the segmented
+ * depth image, obs_w pixels a row, the ROI inside it), it adds
+ * max(tau - |z_obs - z_model|, 0); the host turns that sum S into
+ * D = (tau |O| - S) / |O|. One load more per group of 8 model pixels,
+ * none for background groups. F's kernels take the same arguments and
+ * leave the data sum at 0; their (sum, count) are the same bits as FD's. */
+#define COST_KERNEL(NAME, LOOKUP, LOOKUP8, FD)                                 \
     __kernel void NAME(__global const float *tiles, int cols, int pitch,       \
                        int w, int h, int u0, int v0, float4 cam,               \
                        __global const float *vol, float4 lo_inv, float4 hi,    \
-                       int4 dims, __global float2 *parts)                      \
+                       int4 dims, __global const ushort *obs, int obs_w,       \
+                       float tau, __global float4 *parts)                      \
     {                                                                          \
         const int i = (int)get_global_id(0), wg = (int)get_global_size(0);     \
         const int k = (int)get_global_id(1);                                   \
@@ -254,11 +266,13 @@ static inline float8 lookup_trilinear8(const vparams *p, __global const float *v
         const int w8 = w & ~7;                                                 \
         const float8 lane = (float8)(0.0f, 1.0f, 2.0f, 3.0f, 4.0f, 5.0f,       \
                                      6.0f, 7.0f);                              \
-        float8 s8 = 0.0f;                                                      \
-        float s = 0.0f;                                                        \
-        int c = 0;                                                             \
+        float8 s8 = 0.0f, d8 = 0.0f;                                           \
+        float s = 0.0f, ds = 0.0f;                                             \
+        int c = 0, off = 0;                                                    \
         for (int y = y0; y < y1; y++) {                                        \
             __global const float *row = tile + (size_t)y * (size_t)pitch;      \
+            __global const ushort *orow =                                      \
+                FD ? obs + (size_t)(v0 + y) * (size_t)obs_w + (size_t)u0 : obs; \
             COST_PREFETCH_ROW(row + (size_t)COST_PREFETCH_ROWS * (size_t)pitch, w); \
             const float fy = (float)(v0 + y) - cam.y;                          \
             for (int x = 0; x < w8; x += 8) {                                  \
@@ -271,9 +285,15 @@ static inline float8 lookup_trilinear8(const vparams *p, __global const float *v
                 const float8 u = (float)(u0 + x) + lane;                       \
                 const float8 bx = (u - cam.x) * z * cam.z;                     \
                 const float8 by = fy * z * cam.w;                              \
-                const float8 v = LOOKUP8(&p, vol, bx, by, z, m);                  \
+                const float8 v = LOOKUP8(&p, vol, bx, by, z, m);               \
                 s8 += select((float8)0.0f, v, m);                              \
                 c += nm;                                                       \
+                if (FD) {                                                      \
+                    const float8 zo = convert_float8(vload8(0, orow + x));     \
+                    const int8 mo = m & isgreater(zo, 0.0f);                   \
+                    d8 += select((float8)0.0f, fmax(tau - fabs(zo - z), 0.0f), mo); \
+                    off += nm - lanes_set8(mo);                                \
+                }                                                              \
             }                                                                  \
             for (int x = w8; x < w; x++) {                                     \
                 const float z = row[x];                                        \
@@ -282,13 +302,24 @@ static inline float8 lookup_trilinear8(const vparams *p, __global const float *v
                     const float by = fy * z * cam.w;                           \
                     s += LOOKUP(&p, vol, bx, by, z);                           \
                     c++;                                                       \
+                    if (FD) {                                                  \
+                        const float zo = (float)orow[x];                       \
+                        if (zo > 0.0f)                                         \
+                            ds += fmax(tau - fabs(zo - z), 0.0f);              \
+                        else                                                   \
+                            off++;                                             \
+                    }                                                          \
                 }                                                              \
             }                                                                  \
         }                                                                      \
         s += ((s8.s0 + s8.s1) + (s8.s2 + s8.s3)) +                             \
              ((s8.s4 + s8.s5) + (s8.s6 + s8.s7));                              \
-        parts[(size_t)k * (size_t)wg + (size_t)i] = (float2)(s, as_float(c));  \
+        ds += ((d8.s0 + d8.s1) + (d8.s2 + d8.s3)) +                            \
+              ((d8.s4 + d8.s5) + (d8.s6 + d8.s7));                             \
+        parts[(size_t)k * (size_t)wg + (size_t)i] =                            \
+            (float4)(s, as_float(c), ds, as_float(off));                       \
     }
 
-COST_F_KERNEL(cost_f_nearest, lookup_nearest, lookup_nearest8)
-COST_F_KERNEL(cost_f_trilinear, lookup_trilinear, lookup_trilinear8)
+COST_KERNEL(cost_f_nearest, lookup_nearest, lookup_nearest8, 0)
+COST_KERNEL(cost_f_trilinear, lookup_trilinear, lookup_trilinear8, 0)
+COST_KERNEL(cost_fd_trilinear, lookup_trilinear, lookup_trilinear8, 1)

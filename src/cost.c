@@ -16,15 +16,19 @@ struct cost_ctx {
     float *tiles; /* COST_TILE_ALIGN-aligned, tile_floats */
     /* OpenCL */
     cl_program prog;
-    cl_kernel k_nearest, k_trilinear;
-    cl_mem parts_mem; /* max_batch * wg_max partials: (sum, count bits) */
+    cl_kernel k_nearest, k_trilinear, k_fd;
+    cl_mem parts_mem; /* max_batch * wg_max partials: (sum, count bits, data sum, 0) */
     size_t wg;     /* work-items per pose, a power of two */
     size_t wg_max; /* the most the device and kernels allow */
     /* results and scratch */
-    cl_float2 *parts; /* the partials read back, max_batch * wg_max */
+    cl_float4 *parts; /* the partials read back, max_batch * wg_max */
     double *sums;
     long *counts;
-    int have_last;
+    double *data_sums;
+    long *offs;          /* FD: model pixels where the observation has none */
+    int have_last, have_last_data;
+    /* the two-sided cost: C = F + weight * D, D truncated at tau_mm */
+    double fd_weight, fd_tau_mm;
     float *scratch; /* back-projected model cloud, 3 * scratch_pts */
     size_t scratch_pts;
 };
@@ -45,12 +49,16 @@ void cost_destroy(cost_ctx *c)
         clReleaseKernel(c->k_nearest);
     if (c->k_trilinear)
         clReleaseKernel(c->k_trilinear);
+    if (c->k_fd)
+        clReleaseKernel(c->k_fd);
     if (c->prog)
         clReleaseProgram(c->prog);
     ht_aligned_free(c->tiles);
     free(c->parts);
     free(c->sums);
     free(c->counts);
+    free(c->data_sums);
+    free(c->offs);
     free(c->scratch);
     free(c);
 }
@@ -83,11 +91,14 @@ static ht_status setup_cl(cost_ctx *c, char *err, size_t err_len)
     c->k_trilinear = clCreateKernel(c->prog, "cost_f_trilinear", &rc);
     if (rc != CL_SUCCESS)
         return cl_fail(err, err_len, "clCreateKernel(cost_f_trilinear)", rc);
+    c->k_fd = clCreateKernel(c->prog, "cost_fd_trilinear", &rc);
+    if (rc != CL_SUCCESS)
+        return cl_fail(err, err_len, "clCreateKernel(cost_fd_trilinear)", rc);
     size_t wg = COST_WG_MAX;
     if (cl->max_work_group && cl->max_work_group < wg)
         wg = cl->max_work_group;
-    cl_kernel ks[2] = {c->k_nearest, c->k_trilinear};
-    for (int i = 0; i < 2; i++) {
+    cl_kernel ks[3] = {c->k_nearest, c->k_trilinear, c->k_fd};
+    for (int i = 0; i < 3; i++) {
         size_t kwg = 0;
         rc = clGetKernelWorkGroupInfo(ks[i], cl->device, CL_KERNEL_WORK_GROUP_SIZE,
                                       sizeof kwg, &kwg, NULL);
@@ -104,7 +115,7 @@ static ht_status setup_cl(cost_ctx *c, char *err, size_t err_len)
         return ht_fail(err, err_len, HT_ERR_NO_MEMORY,
                        "cost_create: out of memory for %zu partial sums", parts);
     /* sums and counts in one buffer: one read back, one queue command */
-    c->parts_mem = clCreateBuffer(cl->context, CL_MEM_WRITE_ONLY, parts * sizeof(cl_float2),
+    c->parts_mem = clCreateBuffer(cl->context, CL_MEM_WRITE_ONLY, parts * sizeof(cl_float4),
                                   NULL, &rc);
     if (rc != CL_SUCCESS)
         return cl_fail(err, err_len, "clCreateBuffer(partials)", rc);
@@ -137,7 +148,11 @@ ht_status cost_create(clx_ctx *cl, size_t max_batch, size_t tile_floats, cost_ct
     c->tiles = ht_aligned_alloc(align, tile_floats * sizeof(float));
     c->sums = malloc(max_batch * sizeof *c->sums);
     c->counts = malloc(max_batch * sizeof *c->counts);
-    if (!c->tiles || !c->sums || !c->counts) {
+    c->data_sums = malloc(max_batch * sizeof *c->data_sums);
+    c->offs = malloc(max_batch * sizeof *c->offs);
+    c->fd_weight = 1.0;
+    c->fd_tau_mm = 25.0;
+    if (!c->tiles || !c->sums || !c->counts || !c->data_sums || !c->offs) {
         cost_destroy(c);
         return ht_fail(err, err_len, HT_ERR_NO_MEMORY,
                        "cost_create: out of memory for %zu tile floats", tile_floats);
@@ -193,6 +208,51 @@ const long *cost_last_counts(const cost_ctx *c)
     return c && c->have_last ? c->counts : NULL;
 }
 
+const double *cost_last_data_sums(const cost_ctx *c)
+{
+    return c && c->have_last_data ? c->data_sums : NULL;
+}
+
+ht_status cost_set_data_term(cost_ctx *c, double weight, double tau_mm)
+{
+    if (!c || !isfinite(weight) || weight < 0 || !isfinite(tau_mm) || !(tau_mm > 0))
+        return HT_ERR_INVALID_ARG;
+    c->fd_weight = weight;
+    c->fd_tau_mm = tau_mm;
+    return HT_OK;
+}
+
+ht_status cost_depth_make(cost_ctx *c, const ht_camera *cam, const uint16_t *mask,
+                          cost_depth *out, char *err, size_t err_len)
+{
+    if (!c || !cam || !mask || !out)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "cost_depth_make: NULL argument");
+    memset(out, 0, sizeof *out);
+    if (cam->width <= 0 || cam->height <= 0)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "cost_depth_make: bad camera size");
+    out->host = mask;
+    out->count = cost_mask_count(cam, mask);
+    if (c->cl) {
+        cl_int rc;
+        const size_t bytes = (size_t)cam->width * (size_t)cam->height * sizeof *mask;
+        out->device = clCreateBuffer(c->cl->context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
+                                     bytes, (void *)mask, &rc);
+        if (rc != CL_SUCCESS) {
+            out->device = NULL;
+            return cl_fail(err, err_len, "clCreateBuffer(observed depth)", rc);
+        }
+    }
+    return HT_OK;
+}
+
+void cost_depth_release(cost_depth *d)
+{
+    if (d && d->device) {
+        clReleaseMemObject(d->device);
+        d->device = NULL;
+    }
+}
+
 static ht_status check_batch(const cost_ctx *c, const cost_batch *b, char *err,
                              size_t err_len)
 {
@@ -239,8 +299,10 @@ static ht_status check_batch(const cost_ctx *c, const cost_batch *b, char *err,
     return HT_OK;
 }
 
-static ht_status eval_f_cl(cost_ctx *c, const cost_volume *vol, cost_lookup lk,
-                           const cost_batch *b, char *err, size_t err_len)
+/* One launch of kernel k (F or FD) over the batch; fills sums, counts and,
+ * for FD (obs != NULL), data_sums. */
+static ht_status eval_kernel_cl(cost_ctx *c, const cost_volume *vol, cl_kernel k,
+                                cl_mem obs, const cost_batch *b, char *err, size_t err_len)
 {
     clx_ctx *cl = c->cl;
     cl_int rc;
@@ -272,7 +334,10 @@ static ht_status eval_f_cl(cost_ctx *c, const cost_volume *vol, cost_lookup lk,
     const cl_float4 lo_inv = {{p.lo[0], p.lo[1], p.lo[2], p.inv_voxel}};
     const cl_float4 hi = {{p.hi[0], p.hi[1], p.hi[2], 0.0f}};
     const cl_int4 dims = {{p.n[0], p.n[1], p.n[2], p.pitch}};
-    cl_kernel k = lk == COST_LOOKUP_NEAREST ? c->k_nearest : c->k_trilinear;
+    /* F's kernels do not read obs: any buffer will do */
+    const cl_mem obs_arg = obs ? obs : c->parts_mem;
+    const cl_int obs_w = b->cam->width;
+    const cl_float tau = (cl_float)c->fd_tau_mm;
     int a = 0;
     rc = clSetKernelArg(k, a++, sizeof tiles, &tiles);
     rc |= clSetKernelArg(k, a++, sizeof cols, &cols);
@@ -286,6 +351,9 @@ static ht_status eval_f_cl(cost_ctx *c, const cost_volume *vol, cost_lookup lk,
     rc |= clSetKernelArg(k, a++, sizeof lo_inv, &lo_inv);
     rc |= clSetKernelArg(k, a++, sizeof hi, &hi);
     rc |= clSetKernelArg(k, a++, sizeof dims, &dims);
+    rc |= clSetKernelArg(k, a++, sizeof obs_arg, &obs_arg);
+    rc |= clSetKernelArg(k, a++, sizeof obs_w, &obs_w);
+    rc |= clSetKernelArg(k, a++, sizeof tau, &tau);
     rc |= clSetKernelArg(k, a++, sizeof c->parts_mem, &c->parts_mem);
     if (rc != CL_SUCCESS) {
         s = ht_fail(err, err_len, HT_ERR_OPENCL, "cost: clSetKernelArg failed");
@@ -298,7 +366,7 @@ static ht_status eval_f_cl(cost_ctx *c, const cost_volume *vol, cost_lookup lk,
         goto done;
     }
     const size_t parts = b->n * c->wg;
-    rc = clEnqueueReadBuffer(cl->queue, c->parts_mem, CL_TRUE, 0, parts * sizeof(cl_float2),
+    rc = clEnqueueReadBuffer(cl->queue, c->parts_mem, CL_TRUE, 0, parts * sizeof(cl_float4),
                              c->parts, 0, NULL, NULL);
     if (rc != CL_SUCCESS) {
         s = cl_fail(err, err_len, "clEnqueueReadBuffer(partials)", rc);
@@ -306,16 +374,21 @@ static ht_status eval_f_cl(cost_ctx *c, const cost_volume *vol, cost_lookup lk,
     }
     /* a pose's partials in double: float only within a block of rows */
     for (size_t i = 0; i < b->n; i++) {
-        double sum = 0;
-        long count = 0;
+        double sum = 0, dsum = 0;
+        long count = 0, off = 0;
         for (size_t j = i * c->wg; j < (i + 1) * c->wg; j++) {
             int32_t n_j;
             memcpy(&n_j, &c->parts[j].s[1], sizeof n_j); /* the kernel's as_float(count) */
             sum += c->parts[j].s[0];
             count += n_j;
+            dsum += c->parts[j].s[2];
+            memcpy(&n_j, &c->parts[j].s[3], sizeof n_j);
+            off += n_j;
         }
         c->sums[i] = sum;
         c->counts[i] = count;
+        c->data_sums[i] = dsum;
+        c->offs[i] = off;
     }
 done:
     clReleaseMemObject(tiles);
@@ -339,11 +412,57 @@ static const char *kind_name(ht_cost kind)
     switch (kind) {
     case HT_COST_F_TRILINEAR: return "F_TRILINEAR";
     case HT_COST_F_NEAREST: return "F_NEAREST";
-    case HT_COST_D1: return "D1";
-    case HT_COST_D2: return "D2";
+    case HT_COST_D1_MODEL: return "D1_MODEL";
+    case HT_COST_D2_MODEL: return "D2_MODEL";
     case HT_COST_SILHOUETTE: return "SILHOUETTE";
+    case HT_COST_FD: return "FD";
+    case HT_COST_D1_DATA: return "D1_DATA";
+    case HT_COST_D2_DATA: return "D2_DATA";
     }
     return "?";
+}
+
+static ht_status check_volume(ht_cost kind, const cost_volume *v, char *err, size_t err_len)
+{
+    if (!v || (!v->device && !v->host))
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
+                       "cost_eval(%s): the observation has no distance volume",
+                       kind_name(kind));
+    const vol_grid *g = &v->grid;
+    if (g->nx <= 0 || g->ny <= 0 || g->nz <= 0 || g->pitch < g->nx ||
+        !(g->voxel_mm > 0) || !isfinite(g->voxel_mm))
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
+                       "cost_eval(%s): bad volume grid %dx%dx%d pitch %d voxel %g mm",
+                       kind_name(kind), g->nx, g->ny, g->nz, g->pitch, g->voxel_mm);
+    return HT_OK;
+}
+
+/* F (depth NULL) or FD: sums, counts and data sums of the batch, on the
+ * device when both the context and the observation have one, else in C. */
+static ht_status eval_volume_costs(cost_ctx *c, ht_cost kind, const cost_volume *v,
+                                   const cost_depth *depth, const cost_batch *b, char *err,
+                                   size_t err_len)
+{
+    const cost_lookup lk = kind == HT_COST_F_NEAREST ? COST_LOOKUP_NEAREST
+                                                     : COST_LOOKUP_TRILINEAR;
+    if (c->cl && v->device && (!depth || depth->device)) {
+        cl_kernel k = depth ? c->k_fd : lk == COST_LOOKUP_NEAREST ? c->k_nearest
+                                                                   : c->k_trilinear;
+        return eval_kernel_cl(c, v, k, depth ? depth->device : NULL, b, err, err_len);
+    }
+    if (!v->host)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
+                       "cost_eval(%s): the volume is on an OpenCL device and this "
+                       "cost context has none (C backend): pass its host data",
+                       kind_name(kind));
+    for (size_t k = 0; k < b->n; k++) {
+        if (depth)
+            cost_fd_tile_ref(b, k, &v->grid, v->host, lk, depth->host, (float)c->fd_tau_mm,
+                             &c->sums[k], &c->counts[k], &c->data_sums[k], &c->offs[k]);
+        else
+            cost_f_tile_ref(b, k, &v->grid, v->host, lk, &c->sums[k], &c->counts[k]);
+    }
+    return HT_OK;
 }
 
 ht_status cost_eval(cost_ctx *c, ht_cost kind, const cost_observation *obs,
@@ -351,7 +470,7 @@ ht_status cost_eval(cost_ctx *c, ht_cost kind, const cost_observation *obs,
 {
     if (!c || !obs || !b || !costs)
         return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "cost_eval: NULL argument");
-    if ((int)kind < HT_COST_F_TRILINEAR || (int)kind > HT_COST_SILHOUETTE)
+    if ((int)kind < HT_COST_F_TRILINEAR || (int)kind > HT_COST_LAST)
         return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "cost_eval: unknown cost kind %d",
                        (int)kind);
     ht_status s = check_batch(c, b, err, err_len);
@@ -360,39 +479,43 @@ ht_status cost_eval(cost_ctx *c, ht_cost kind, const cost_observation *obs,
     const size_t n = b->n;
     switch (kind) {
     case HT_COST_F_TRILINEAR:
-    case HT_COST_F_NEAREST: {
-        const cost_volume *v = obs->volume;
-        cost_lookup lk = kind == HT_COST_F_NEAREST ? COST_LOOKUP_NEAREST : COST_LOOKUP_TRILINEAR;
-        if (!v || (!v->device && !v->host))
-            return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
-                           "cost_eval(%s): the observation has no distance volume",
-                           kind_name(kind));
-        const vol_grid *g = &v->grid;
-        if (g->nx <= 0 || g->ny <= 0 || g->nz <= 0 || g->pitch < g->nx ||
-            !(g->voxel_mm > 0) || !isfinite(g->voxel_mm))
-            return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
-                           "cost_eval(%s): bad volume grid %dx%dx%d pitch %d voxel %g mm",
-                           kind_name(kind), g->nx, g->ny, g->nz, g->pitch, g->voxel_mm);
-        if (c->cl && v->device) {
-            s = eval_f_cl(c, v, lk, b, err, err_len);
-            if (s != HT_OK)
-                return s;
-        } else if (v->host) {
-            for (size_t k = 0; k < n; k++)
-                cost_f_tile_ref(b, k, g, v->host, lk, &c->sums[k], &c->counts[k]);
-        } else {
-            return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
-                           "cost_eval(%s): the volume is on an OpenCL device and this "
-                           "cost context has none (C backend): pass its host data",
-                           kind_name(kind));
+    case HT_COST_F_NEAREST:
+    case HT_COST_FD: {
+        const cost_depth *depth = NULL;
+        if ((s = check_volume(kind, obs->volume, err, err_len)) != HT_OK)
+            return s;
+        if (kind == HT_COST_FD) {
+            depth = obs->depth;
+            if (!depth || !depth->host)
+                return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
+                               "cost_eval(FD): the observation has no observed depth");
+            const rd_roi *r = &b->roi;
+            if (r->u0 < 0 || r->v0 < 0 || r->u0 + r->w > b->cam->width ||
+                r->v0 + r->h > b->cam->height)
+                return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
+                               "cost_eval(FD): ROI %dx%d at (%d, %d) is not inside the "
+                               "%dx%d image", r->w, r->h, r->u0, r->v0, b->cam->width,
+                               b->cam->height);
         }
+        if ((s = eval_volume_costs(c, kind, obs->volume, depth, b, err, err_len)) != HT_OK)
+            return s;
         c->have_last = 1;
-        for (size_t k = 0; k < n; k++)
+        c->have_last_data = depth != NULL;
+        /* D = (tau |O| - S) / |O|: every observed pixel costs tau unless a
+         * model pixel at it, inside the ROI, says less */
+        const double tau = c->fd_tau_mm, w = c->fd_weight, no = (double)(depth ? depth->count : 0);
+        for (size_t k = 0; k < n; k++) {
             costs[k] = c->counts[k] > 0 ? c->sums[k] / (double)c->counts[k] : INFINITY;
+            if (depth && no > 0 && c->counts[k] > 0)
+                costs[k] += w * ((tau * no - c->data_sums[k]) / no +
+                                 tau * (double)c->offs[k] / (double)c->counts[k]);
+        }
         return HT_OK;
     }
-    case HT_COST_D1:
-    case HT_COST_D2: {
+    case HT_COST_D1_MODEL:
+    case HT_COST_D2_MODEL:
+    case HT_COST_D1_DATA:
+    case HT_COST_D2_DATA: {
         if (!obs->cloud)
             return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
                            "cost_eval(%s): the observation has no cloud", kind_name(kind));
@@ -400,8 +523,23 @@ ht_status cost_eval(cost_ctx *c, ht_cost kind, const cost_observation *obs,
             return ht_fail(err, err_len, HT_ERR_NO_MEMORY, "cost_eval: out of memory");
         for (size_t k = 0; k < n; k++) {
             size_t nb = cost_tile_points(b, k, c->scratch);
-            costs[k] = kind == HT_COST_D1 ? cost_d1_ref(obs->cloud, c->scratch, nb)
-                                          : cost_d2_ref(obs->cloud, c->scratch, nb);
+            if (kind == HT_COST_D1_MODEL) {
+                costs[k] = cost_d1_ref(obs->cloud, c->scratch, nb);
+            } else if (kind == HT_COST_D2_MODEL) {
+                costs[k] = cost_d2_ref(obs->cloud, c->scratch, nb);
+            } else {
+                /* the paper's direction: a grid over this pose's B, queried
+                 * by every point of A */
+                cost_cloud *bc = NULL;
+                if (nb > 0 && (s = cost_cloud_create(c->scratch, nb, &bc, err, err_len)) != HT_OK &&
+                    s != HT_ERR_EMPTY)
+                    return s;
+                const float *a = cost_cloud_points(obs->cloud);
+                const size_t na = cost_cloud_size(obs->cloud);
+                costs[k] = kind == HT_COST_D1_DATA ? cost_d1_data_ref(bc, a, na)
+                                                   : cost_d2_data_ref(bc, a, na);
+                cost_cloud_destroy(bc);
+            }
         }
         return HT_OK;
     }

@@ -13,14 +13,30 @@
  * A plain-C version of every step is the fallback without OpenCL and the
  * tests' oracle.
  *
+ * The two-sided cost reads the observed (segmented) depth image O as well,
+ * in the same pass:
+ *   HT_COST_FD          F (trilinear) + w D, with the data term
+ *                       D = (1/|O|) sum_{o in O} min(|z_o - z_B(o)|, tau),
+ *                       tau where the model does not render at o. Only
+ *                       pixels where both show need a read:
+ *                       D = (tau |O| - S) / |O|,
+ *                       S = sum_{model pixels p, O(p) > 0} max(tau - |z_O(p) - z_B(p)|, 0),
+ *                       so observed pixels outside the rendered region
+ *                       count tau exactly, through |O|. The kernel reduces
+ *                       (sum F, count, S) per pose. w = 0 gives F's bits.
+ *
  * The baselines read the same tiles and return the same per-pose costs:
- *   HT_COST_D1          exact mean distance, model to observation:
+ *   HT_COST_D1_MODEL    exact mean distance, model to observation:
  *                       (1/|B|) sum_{b in B} min_{a in A} |a - b|
- *                       (the direction of F; the paper's eq. 1 is written
- *                       with the roles of A and B the other way round)
- *   HT_COST_D2          exact directed Hausdorff distance, model to
+ *                       (the direction of F)
+ *   HT_COST_D2_MODEL    exact directed Hausdorff distance, model to
  *                       observation: max_{b in B} min_{a in A} |a - b|
  *                       (Taha & Hanbury 2015 early break, fixed seed)
+ *   HT_COST_D1_DATA     the paper's eq. 1, observation to model:
+ *                       (1/|A|) sum_{a in A} min_{b in B} |a - b|
+ *   HT_COST_D2_DATA     the paper's eq. 2: max_{a in A} min_{b in B} |a - b|
+ *                       (both by exact nearest-neighbour queries in a
+ *                       uniform grid over each pose's B)
  *   HT_COST_SILHOUETTE  after Henia et al. 2010: |M xor O| / |M or O|, M the
  *                       model's silhouette (tile pixels > 0) and O the
  *                       observation's (segmented depth > 0) over the whole
@@ -114,13 +130,24 @@ ht_status cost_cloud_create(const float *points_xyz, size_t n, cost_cloud **out,
 void cost_cloud_destroy(cost_cloud *c);
 size_t cost_cloud_size(const cost_cloud *c);
 
-/* Everything a frame offers the costs. Each kind needs one member:
+/* The segmented observed depth as the two-sided cost reads it: the image
+ * (camera size, mm, > 0 = hand) on the host, the same on the device (or
+ * NULL), and its number of hand pixels |O|. From cost_depth_make(). */
+typedef struct cost_depth {
+    const uint16_t *host;
+    cl_mem device;
+    size_t count;
+} cost_depth;
+
+/* Everything a frame offers the costs. Each kind needs its members:
  * F_* the volume, D1/D2 the cloud, SILHOUETTE the segmented depth image
- * (cam->width * cam->height values, > 0 = hand). */
+ * (cam->width * cam->height values, > 0 = hand), FD the volume and the
+ * depth. */
 typedef struct cost_observation {
     const cost_volume *volume;
     const cost_cloud *cloud;
     const uint16_t *mask_depth_mm;
+    const cost_depth *depth;
 } cost_observation;
 
 /* A rendered batch, as rd_render() wrote it (render.h's tile layout). */
@@ -164,16 +191,30 @@ size_t cost_max_batch(const cost_ctx *c);
 ht_status cost_eval(cost_ctx *c, ht_cost kind, const cost_observation *obs,
                     const cost_batch *batch, double *costs, char *err, size_t err_len);
 
+/* The observed depth of a frame for HT_COST_FD: counts its hand pixels and,
+ * with an OpenCL backend, copies it to a device buffer once (the kernel
+ * then reads it for every pose of every batch). `mask` (cam size) must
+ * outlive *out; release the buffer with cost_depth_release(). */
+ht_status cost_depth_make(cost_ctx *c, const ht_camera *cam, const uint16_t *mask,
+                          cost_depth *out, char *err, size_t err_len);
+void cost_depth_release(cost_depth *d);
+
+/* The two-sided cost's weight w >= 0 and truncation tau > 0 (mm); defaults
+ * 1 and 25. HT_ERR_INVALID_ARG when out of range. */
+ht_status cost_set_data_term(cost_ctx *c, double weight, double tau_mm);
+
 /* Tuning knob of the OpenCL backend: work-items per pose, each taking
  * ceil(roi.h / wg) rows (rounded down to a power of two, at most what the
  * device allows; default 16). Returns the size now in use; 0 for the C
  * backend. */
 size_t cost_set_work_group(cost_ctx *c, size_t wg);
 
-/* Per-pose sums and model-pixel counts of the last F evaluation (n values
- * each), for throughput figures. NULL before the first F evaluation. */
+/* Per-pose sums and model-pixel counts of the last F or FD evaluation (n
+ * values each), for throughput figures. NULL before the first one. The
+ * data sums S of the last FD evaluation (NULL before one). */
 const double *cost_last_sums(const cost_ctx *c);
 const long *cost_last_counts(const cost_ctx *c);
+const double *cost_last_data_sums(const cost_ctx *c);
 
 /* ---- plain-C reference (cost_ref.c): the fallback and the tests' oracle */
 
@@ -200,6 +241,16 @@ size_t cost_tile_points(const cost_batch *b, size_t k, float *xyz);
 void cost_f_tile_ref(const cost_batch *b, size_t k, const vol_grid *g,
                      const float *data, cost_lookup lk, double *sum, long *count);
 
+/* FD's three sums for tile k, one pose, in C (double accumulation): F's
+ * sum and count as cost_f_tile_ref() gives them, and the data sum S over
+ * the model pixels where `depth` (the whole camera image) is > 0 of
+ * max(tau - |z_O - z_B|, 0), each term in float as the kernel has it. */
+void cost_fd_tile_ref(const cost_batch *b, size_t k, const vol_grid *g, const float *data,
+                      cost_lookup lk, const uint16_t *depth, float tau_mm, double *sum,
+                      long *count, double *data_sum, long *off);
+/* The per-pixel data term: max(tau - |zo - zb|, 0) in float (zo > 0). */
+float cost_data_term_ref(float zo, float zb, float tau_mm);
+
 /* The exact baselines for one model cloud B (xyz, nb points): mean and max
  * over B of the distance to the nearest point of A. +INFINITY when nb == 0.
  * Squared distances are computed in double from the float coordinates, so
@@ -208,6 +259,14 @@ double cost_d1_ref(const cost_cloud *a, const float *b_xyz, size_t nb);
 double cost_d2_ref(const cost_cloud *a, const float *b_xyz, size_t nb);
 /* Squared distance (double) from x to the nearest point of A, exact. */
 double cost_cloud_nearest_sq(const cost_cloud *a, const float x[3]);
+/* The paper's direction for one model cloud B (xyz, nb points) given as a
+ * grid of its own (cost_cloud_create() over B): mean (d1) and max (d2)
+ * over the points of A (xyz, na) of the distance to the nearest point of
+ * B, double. +INFINITY when B is NULL (no model pixel). */
+double cost_d1_data_ref(const cost_cloud *b, const float *a_xyz, size_t na);
+double cost_d2_data_ref(const cost_cloud *b, const float *a_xyz, size_t na);
+/* A's finite points in the fixed order of the cloud (n = cost_cloud_size()). */
+const float *cost_cloud_points(const cost_cloud *c);
 
 /* Silhouette cost of tile k against the observed mask (the whole image). */
 double cost_silhouette_tile_ref(const cost_batch *b, size_t k,

@@ -156,6 +156,44 @@ void cost_f_tile_ref(const cost_batch *b, size_t k, const vol_grid *g, const flo
     *count = c;
 }
 
+float cost_data_term_ref(float zo, float zb, float tau_mm)
+{
+    const float v = tau_mm - fabsf(zo - zb);
+    return v > 0.0f ? v : 0.0f;
+}
+
+void cost_fd_tile_ref(const cost_batch *b, size_t k, const vol_grid *g, const float *data,
+                      cost_lookup lk, const uint16_t *depth, float tau_mm, double *sum,
+                      long *count, double *data_sum, long *off)
+{
+    tile_view t;
+    cost_vparams p;
+    tile_view_of(b, k, &t);
+    cost_vparams_of(g, &p);
+    const size_t W = (size_t)b->cam->width;
+    double s = 0, ds = 0;
+    long c = 0, n_off = 0;
+    for (int y = 0; y < t.h; y++) {
+        const float *r = t.px + (size_t)y * (size_t)t.pitch;
+        const uint16_t *o = depth + (size_t)(t.v0 + y) * W + (size_t)t.u0;
+        for (int x = 0; x < t.w; x++)
+            if (is_model(r[x])) {
+                float q[3];
+                back_project(&t, x, y, r[x], q);
+                s += lookup_p(&p, data, lk, q);
+                c++;
+                if (o[x] > 0)
+                    ds += cost_data_term_ref((float)o[x], r[x], tau_mm);
+                else
+                    n_off++;
+            }
+    }
+    *sum = s;
+    *count = c;
+    *data_sum = ds;
+    *off = n_off;
+}
+
 /* ---- the observed cloud for d1 and d2 --------------------------------- */
 
 struct cost_cloud {
@@ -405,6 +443,34 @@ double cost_cloud_nearest_sq(const cost_cloud *c, const float x[3])
             break;
     }
     return best;
+}
+
+const float *cost_cloud_points(const cost_cloud *c)
+{
+    return c ? c->pts : NULL;
+}
+
+double cost_d1_data_ref(const cost_cloud *b, const float *a, size_t na)
+{
+    if (!b || na == 0)
+        return INFINITY;
+    double s = 0;
+    for (size_t i = 0; i < na; i++)
+        s += sqrt(cost_cloud_nearest_sq(b, a + 3 * i));
+    return s / (double)na;
+}
+
+double cost_d2_data_ref(const cost_cloud *b, const float *a, size_t na)
+{
+    if (!b || na == 0)
+        return INFINITY;
+    double m = 0;
+    for (size_t i = 0; i < na; i++) {
+        const double d = cost_cloud_nearest_sq(b, a + 3 * i);
+        if (d > m)
+            m = d;
+    }
+    return sqrt(m);
 }
 
 double cost_d1_ref(const cost_cloud *a, const float *b, size_t nb)

@@ -270,7 +270,7 @@ static void test_f_trilinear_within_a_voxel_diagonal_of_exact_d1(void **state)
                 assert_true(fabs(got - exact) <= bound);
             }
             /* the batch interface */
-            cost_observation obs = {&bv.v, NULL, NULL};
+            cost_observation obs = {&bv.v, NULL, NULL, NULL};
             double F;
             ht_cost kind = lk == COST_LOOKUP_NEAREST ? HT_COST_F_NEAREST : HT_COST_F_TRILINEAR;
             assert_int_equal(HT_OK, cost_eval(ctx, kind, &obs, &batch, &F, NULL, 0));
@@ -301,7 +301,7 @@ static void test_f_is_zero_when_the_model_cloud_is_the_observed_cloud(void **sta
     cost_ctx *ctx = NULL;
     assert_int_equal(HT_OK, cost_create(NULL, 1, 320 * 240, &ctx, NULL, 0));
     cost_batch batch = one_tile(&f.cam, f.roi, f.depth);
-    cost_observation obs = {&bv.v, NULL, NULL};
+    cost_observation obs = {&bv.v, NULL, NULL, NULL};
     double fn = -1, ft = -1;
     assert_int_equal(HT_OK, cost_eval(ctx, HT_COST_F_NEAREST, &obs, &batch, &fn, NULL, 0));
     assert_true(fn == 0.0);
@@ -490,7 +490,7 @@ static void test_silhouette_is_disagreement_over_union(void **state)
     cost_ctx *ctx = NULL;
     assert_int_equal(HT_OK, cost_create(NULL, 1, 50 * 40, &ctx, NULL, 0));
     cost_batch b = one_tile(&cam, roi, img);
-    cost_observation obs = {NULL, NULL, mask};
+    cost_observation obs = {NULL, NULL, mask, NULL};
     double got = -1;
     assert_int_equal(HT_OK, cost_eval(ctx, HT_COST_SILHOUETTE, &obs, &b, &got, NULL, 0));
     assert_true(fabs(got - want) < 1e-12);
@@ -528,7 +528,7 @@ static void test_empty_render_costs_infinity_under_every_kind(void **state)
     for (int y = 0; y < 240; y++)
         memcpy(tiles + (size_t)y * 640 + 320, f.depth + (size_t)y * 320, 320 * sizeof(float));
     cost_batch b = {&f.cam, f.roi, {2, 1, 640, 2 * 320 * 240}, tiles, 2};
-    cost_observation obs = {&bv.v, cc, mask};
+    cost_observation obs = {&bv.v, cc, mask, NULL};
     for (int kind = HT_COST_F_TRILINEAR; kind <= HT_COST_SILHOUETTE; kind++) {
         double c[2] = {0, 0};
         assert_int_equal(HT_OK, cost_eval(ctx, (ht_cost)kind, &obs, &b, c, NULL, 0));
@@ -565,7 +565,7 @@ static void test_bad_sizes_and_arguments_get_exact_status(void **state)
     tiles[5] = 300.0f;
     float vol[8] = {1, 1, 1, 1, 1, 1, 1, 1};
     cost_volume cv = {{2, 2, 2, 2, {-500, -500, 0}, 500}, NULL, vol};
-    cost_observation obs = {&cv, NULL, NULL};
+    cost_observation obs = {&cv, NULL, NULL, NULL};
     double c[5];
     /* a 10 x 10 ROI, a 2 x 2 grid of tiles */
     cost_batch ok = {&cam, {0, 0, 10, 10}, {2, 2, 20, 400}, tiles, 4};
@@ -598,14 +598,14 @@ static void test_bad_sizes_and_arguments_get_exact_status(void **state)
                      cost_eval(ctx, HT_COST_F_NEAREST, &obs, &b, c, err, sizeof err));
     assert_int_equal(HT_ERR_INVALID_ARG,
                      cost_eval(ctx, (ht_cost)7, &obs, &ok, c, err, sizeof err));
-    cost_observation none = {NULL, NULL, NULL};
+    cost_observation none = {NULL, NULL, NULL, NULL};
     for (int kind = HT_COST_F_TRILINEAR; kind <= HT_COST_SILHOUETTE; kind++)
         assert_int_equal(HT_ERR_INVALID_ARG,
                          cost_eval(ctx, (ht_cost)kind, &none, &ok, c, err, sizeof err));
     cost_volume dev_only = cv;
     dev_only.host = NULL;
     dev_only.device = (cl_mem)&dev_only; /* never dereferenced: no OpenCL here */
-    cost_observation dev_obs = {&dev_only, NULL, NULL};
+    cost_observation dev_obs = {&dev_only, NULL, NULL, NULL};
     assert_int_equal(HT_ERR_INVALID_ARG,
                      cost_eval(ctx, HT_COST_F_TRILINEAR, &dev_obs, &ok, c, err, sizeof err));
     assert_int_equal(HT_ERR_INVALID_ARG, cost_eval(ctx, HT_COST_F_NEAREST, &obs, &ok, NULL, err,
@@ -684,7 +684,7 @@ static void test_kernel_batch_equals_one_pose_at_a_time_c_loop(void **state)
     const frame *f = &d.f;
     const bf_volume *bv = &d.bv;
     const vol_grid *g = &bv->v.grid;
-    cost_observation obs = {&d.cv, NULL, NULL};
+    cost_observation obs = {&d.cv, NULL, NULL, NULL};
 
     /* TW % 8 != 0: the kernel's 8-pixel groups and its one-by-one row ends */
     enum { N = 11, COLS = 4, ROWS = 3, TW = 93, TH = 80 };
@@ -772,7 +772,7 @@ static void test_kernel_batch_equals_one_pose_at_a_time_c_loop(void **state)
         }
     /* the same batch on the C backend gives the oracle to the last bit */
     cost_volume hv = {*g, NULL, bv->data};
-    cost_observation hobs = {&hv, NULL, NULL};
+    cost_observation hobs = {&hv, NULL, NULL, NULL};
     cost_ctx *cc = NULL;
     assert_int_equal(HT_OK, cost_create(NULL, N, lay.floats, &cc, err, sizeof err));
     cost_batch b = {&f->cam, roi, lay, aligned, N};
@@ -805,7 +805,7 @@ static void test_kernel_point_values_equal_the_c_lookup_bit_for_bit(void **state
     const frame *f = &d.f;
     const bf_volume *bv = &d.bv;
     const vol_grid *g = &bv->v.grid;
-    cost_observation obs = {&d.cv, NULL, NULL};
+    cost_observation obs = {&d.cv, NULL, NULL, NULL};
 
     enum { N = 48, TW = 320, TH = 240 };
     const rd_roi roi = {0, 0, TW, TH};

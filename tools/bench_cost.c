@@ -204,7 +204,7 @@ typedef struct timing {
 static int time_cost(bench *b, cost_ctx *ctx, const cost_volume *cv, ht_cost kind, int reps,
                      const char *cmd, timing *t)
 {
-    cost_observation obs = {cv, b->cloud, b->obs};
+    cost_observation obs = {cv, b->cloud, b->obs, NULL};
     cost_batch batch = {&b->cam, b->roi, b->lay, b->tiles, (size_t)b->o.batch};
     double *costs = malloc((size_t)b->o.batch * sizeof *costs);
     double *ts = malloc((size_t)reps * sizeof *ts);
@@ -455,8 +455,8 @@ int bench_cost(int argc, char **argv)
     const int slow_reps = reps < 3 ? reps : 3;
     if ((rc = time_cost(b, b->cost_c, &b->cv_c, HT_COST_F_NEAREST, reps, cmd, &fn_c)) ||
         (rc = time_cost(b, b->cost_c, &b->cv_c, HT_COST_F_TRILINEAR, reps, cmd, &ft_c)) ||
-        (rc = time_cost(b, b->cost_c, &b->cv_c, HT_COST_D1, slow_reps, cmd, &d1)) ||
-        (rc = time_cost(b, b->cost_c, &b->cv_c, HT_COST_D2, slow_reps, cmd, &d2)) ||
+        (rc = time_cost(b, b->cost_c, &b->cv_c, HT_COST_D1_MODEL, slow_reps, cmd, &d1)) ||
+        (rc = time_cost(b, b->cost_c, &b->cv_c, HT_COST_D2_MODEL, slow_reps, cmd, &d2)) ||
         (rc = time_cost(b, b->cost_c, &b->cv_c, HT_COST_SILHOUETTE, reps, cmd, &sil))) {
         goto out;
     }
@@ -473,7 +473,7 @@ int bench_cost(int argc, char **argv)
     double t_render_fresh = NAN, t_ft_fresh = NAN;
     {
         const cost_volume *cv = b->cost_cl ? &b->cv_cl : &b->cv_c;
-        cost_observation obs = {cv, b->cloud, b->obs};
+        cost_observation obs = {cv, b->cloud, b->obs, NULL};
         double *costs = malloc(n * sizeof *costs);
         if (!costs) {
             rc = cli_error(cmd, "out of memory");
