@@ -212,6 +212,10 @@ HT_API ht_status ht_hand_shape_read_json(const char *path, ht_hand_shape *shape,
                                          char *err, size_t err_len);
 HT_API ht_status ht_hand_shape_check(const ht_hand_shape *shape, char *err,
                                      size_t err_len);
+/* Writes every field of the shape in the reader's format (numbers that read
+ * back bit for bit), to a temporary name and renamed. */
+HT_API ht_status ht_hand_shape_write_json(const char *path, const ht_hand_shape *shape,
+                                          char *err, size_t err_len);
 
 #define HT_NUM_KEYPOINTS 21
 /* Keypoints: wrist; thumb CMC, MCP, IP, tip; then for index, middle, ring and
@@ -295,13 +299,35 @@ HT_API ht_status ht_keypoints_csv_write(const char *path, const double *keypoint
 
 typedef struct ht_tracker ht_tracker;
 
+/* The cost of a pose against a frame. A is the observed (segmented) cloud,
+ * B the model's rendered points (the pixels where the model shows), all in
+ * camera mm. "model to data" means a mean or max over B of the distance to
+ * A; "data to model" over A of the distance to B, the direction of the
+ * paper's eq. 1 and 2. A model-to-data cost alone is lowest for a model
+ * tucked inside the data (two model fingers on one real finger, a real
+ * finger bare); a data-to-model term penalises what the model leaves
+ * unexplained. The values are those of the released enum; the old names
+ * HT_COST_D1 and HT_COST_D2 (model to data) are now HT_COST_D1_MODEL and
+ * HT_COST_D2_MODEL, so that code written for them does not change meaning
+ * silently. */
 typedef enum ht_cost {
-    HT_COST_F_TRILINEAR = 0, /* the paper's F with trilinear lookups (default) */
-    HT_COST_F_NEAREST,       /* the paper's F, nearest voxel CV[bx][by][bz]   */
-    HT_COST_D1,              /* exact mean distance, no voxels                 */
-    HT_COST_D2,              /* exact directed Hausdorff distance              */
-    HT_COST_SILHOUETTE       /* silhouette disagreement over union             */
+    HT_COST_F_TRILINEAR = 0, /* the paper's F (eq. 3), trilinear lookups      */
+    HT_COST_F_NEAREST = 1,   /* the paper's F, nearest voxel CV[bx][by][bz]   */
+    HT_COST_D1_MODEL = 2,    /* exact mean distance, model to data            */
+    HT_COST_D2_MODEL = 3,    /* exact directed Hausdorff, model to data       */
+    HT_COST_SILHOUETTE = 4,  /* silhouette disagreement over union            */
+    /* Two-sided, the default: F (trilinear) + fd_weight * D, with D the mean
+     * over the observed hand pixels o of min(|z_obs(o) - z_model(o)|,
+     * fd_tau_mm), fd_tau_mm where the model does not render (observed
+     * pixels outside the rendered region included), in the same kernel
+     * pass as F. mm. */
+    HT_COST_FD = 5,
+    HT_COST_D1_DATA = 6,     /* the paper's d1 (eq. 1): mean over A of the
+                              * exact distance to B, data to model          */
+    HT_COST_D2_DATA = 7      /* the paper's d2 (eq. 2): directed Hausdorff
+                              * max over A of the distance to B             */
 } ht_cost;
+#define HT_COST_LAST HT_COST_D2_DATA
 
 typedef enum ht_backend {
     HT_BACKEND_AUTO = 0, /* OpenCL when a device can be had, else plain C */
@@ -363,6 +389,11 @@ typedef struct ht_options {
      * constant-velocity prediction, clamped to the joint limits); 0: start
      * from the pose passed in, as the paper does. */
     int predict;
+    /* The two-sided cost (HT_COST_FD): C = F + fd_weight * D, the data term
+     * D truncated at fd_tau_mm per observed pixel. Defaults 1 and 25 mm;
+     * fd_weight 0 gives F's bits. */
+    double fd_weight;
+    double fd_tau_mm;
 } ht_options;
 
 HT_API void ht_options_default(ht_options *opt);
@@ -380,6 +411,12 @@ HT_API void ht_tracker_destroy(ht_tracker *t);
 /* Text of the last error on this tracker ("" when none); valid until the next
  * call on it. With NULL it returns "tracker is NULL". */
 HT_API const char *ht_tracker_last_error(const ht_tracker *t);
+
+/* The tracker's hand shape: a copy out, or a new one in (checked with
+ * ht_hand_shape_check(); the prediction's history is cleared, so the next
+ * ht_track_frame() starts from the pose passed in). */
+HT_API ht_status ht_tracker_get_shape(const ht_tracker *t, ht_hand_shape *shape);
+HT_API ht_status ht_tracker_set_shape(ht_tracker *t, const ht_hand_shape *shape);
 
 /* What computes the distance volume and the costs: "OpenCL: <platform> /
  * <device>", or "C (...)" with the reason when the plain-C fallback is in
@@ -619,6 +656,69 @@ HT_API ht_status ht_track_frame(ht_tracker *t, const uint16_t *depth_mm, ht_pose
 HT_API ht_status ht_evaluate_costs(ht_tracker *t, const uint16_t *observed_depth_mm,
                                    const ht_pose *poses, size_t count, double *costs,
                                    ht_frame_stats *stats);
+
+/* ------------------------------------------------------------------------ */
+/* Hand-size calibration                                                    */
+/* ------------------------------------------------------------------------ */
+/* Real hands differ in size, and a model of the wrong size cannot explain
+ * the data however it is posed. ht_calibrate_shape() fits the tracker's
+ * hand shape to several frames with their poses, alternating:
+ *   1. each frame's pose, re-fitted with the shape fixed (the palm and
+ *      finger steps of ht_track_frame(), from the frame's current pose);
+ *   2. the shape, with the poses fixed: Torczon's search over factors that
+ *      multiply the start shape's dimensions (below), every candidate shape
+ *      rendered at every frame's pose in one batch per frame, its cost the
+ *      mean over the frames.
+ * The cost is always the two-sided HT_COST_FD (with the tracker's
+ * fd_weight and fd_tau_mm), whatever options.cost says: F alone is lowest
+ * for a model that shrinks inside the data. Each frame is segmented once,
+ * around its pose as passed in, as ht_track_frame() would.
+ *
+ * The factors, each within [min_factor, max_factor] of the start shape:
+ *   HT_CALIB_SCALE    the global scale (shape.scale);
+ *   HT_CALIB_PALM     palm width, length and thickness (the finger bases'
+ *                     x, y and z move with them);
+ *   HT_CALIB_LENGTHS  per finger, its three phalanx lengths;
+ *   HT_CALIB_RADII    per finger, its four radii.
+ * The scale is fitted first in each round, then the other factors. */
+enum {
+    HT_CALIB_SCALE = 1,
+    HT_CALIB_PALM = 2,
+    HT_CALIB_LENGTHS = 4,
+    HT_CALIB_RADII = 8,
+    HT_CALIB_ALL = 15
+};
+
+typedef struct ht_calibrate_options {
+    unsigned params;     /* HT_CALIB_* bits; default HT_CALIB_ALL           */
+    int rounds;          /* pose + shape alternations, default 3           */
+    int max_evals;       /* evaluations per shape step, default 600        */
+    double step;         /* start simplex step of each factor, default 0.06 */
+    double min_factor;   /* bounds of every factor, default 0.6 and 1.6    */
+    double max_factor;
+} ht_calibrate_options;
+
+typedef struct ht_calibrate_stats {
+    double cost_start;   /* mean two-sided cost over the frames, before    */
+    double cost_end;     /* and after (mm)                                 */
+    size_t evaluations;  /* shape candidates scored (each at every frame)  */
+    int rounds;          /* rounds done                                    */
+    double time_s;
+} ht_calibrate_stats;
+
+HT_API void ht_calibrate_options_default(ht_calibrate_options *opt);
+
+/* Fits the shape to `count` frames depth_mm[0..count-1] (camera size, mm)
+ * whose poses[] are given (e.g. tracked with the current shape); poses[]
+ * receive the poses re-fitted with the final shape, *shape (may be NULL)
+ * the fitted shape, and the tracker uses it from then on
+ * (ht_tracker_set_shape()). opt and stats may be NULL. HT_ERR_NO_HAND
+ * when a frame keeps no pixel around its pose; the tracker's shape is
+ * then unchanged. */
+HT_API ht_status ht_calibrate_shape(ht_tracker *t, const uint16_t *const *depth_mm,
+                                    size_t count, ht_pose *poses,
+                                    const ht_calibrate_options *opt, ht_hand_shape *shape,
+                                    ht_calibrate_stats *stats);
 
 #ifdef __cplusplus
 }

@@ -22,6 +22,7 @@
 #include <cjson/cJSON.h>
 
 #include "hand_model.h"
+#include "image_io.h"
 #include "util.h"
 
 /* Largest accepted length, radius or |base coordinate| after scaling: a hand
@@ -349,4 +350,46 @@ ht_status ht_hand_shape_read_json(const char *path, ht_hand_shape *shape, char *
         return ht_fail(err, err_len, st, "%s: %s", path, msg);
     *shape = tmp;
     return HT_OK;
+}
+
+static int add_array(cJSON *obj, const char *key, const double *v, int n)
+{
+    cJSON *a = cJSON_CreateDoubleArray(v, n);
+    return a && cJSON_AddItemToObject(obj, key, a);
+}
+
+ht_status ht_hand_shape_write_json(const char *path, const ht_hand_shape *shape, char *err,
+                                   size_t err_len)
+{
+    if (!path)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "hand-shape path is NULL");
+    ht_status s = ht_hand_shape_check(shape, err, err_len);
+    if (s != HT_OK)
+        return s;
+    cJSON *root = cJSON_CreateObject(), *palm = NULL, *fingers = NULL;
+    int ok = root && cJSON_AddNumberToObject(root, "scale", shape->scale) &&
+             (palm = cJSON_AddObjectToObject(root, "palm")) &&
+             cJSON_AddNumberToObject(palm, "width_mm", shape->palm_width_mm) &&
+             cJSON_AddNumberToObject(palm, "length_mm", shape->palm_length_mm) &&
+             cJSON_AddNumberToObject(palm, "thickness_mm", shape->palm_thickness_mm) &&
+             (fingers = cJSON_AddObjectToObject(root, "fingers"));
+    for (int f = 0; ok && f < HT_NUM_FINGERS; f++) {
+        cJSON *fo = cJSON_AddObjectToObject(fingers, finger_keys[f]);
+        ok = fo && add_array(fo, "base_mm", shape->finger_base_mm[f], 3) &&
+             add_array(fo, "lengths_mm", shape->finger_length_mm[f], 3) &&
+             add_array(fo, "radii_mm", shape->finger_radius_mm[f], 4);
+    }
+    char *text = ok ? cJSON_Print(root) : NULL;
+    cJSON_Delete(root);
+    if (!text)
+        return ht_fail(err, err_len, HT_ERR_NO_MEMORY, "out of memory writing %s", path);
+    io_atomic fa;
+    s = io_atomic_open(&fa, path, err, err_len);
+    if (s == HT_OK) {
+        fputs(text, fa.fp);
+        fputc('\n', fa.fp);
+        s = io_atomic_commit(&fa, err, err_len);
+    }
+    cJSON_free(text);
+    return s;
 }

@@ -21,8 +21,8 @@ io_dep = declare_dependency(link_with: lib_io, dependencies: util_dep)
 
 # H-Anim hand model: shape, kinematics, quadric geometry
 lib_model = static_library('ht_model', 'hand_model.c', 'hand_shape.c',
-  dependencies: [util_dep, cjson_dep], kwargs: mod_kw)
-model_dep = declare_dependency(link_with: lib_model, dependencies: util_dep)
+  dependencies: [io_dep, cjson_dep], kwargs: mod_kw)
+model_dep = declare_dependency(link_with: lib_model, dependencies: io_dep)
 
 # depth renderer (OSMesa backend behind render.h)
 lib_render = static_library('ht_render', 'render.c', 'render_osmesa.c',
@@ -57,8 +57,12 @@ mds_dep = declare_dependency(link_with: lib_mds, dependencies: util_dep)
 lib_tracker = static_library('ht_tracker', 'tracker.c',
   dependencies: [io_dep, render_dep, volume_dep, cost_dep, mds_dep], kwargs: mod_kw)
 
+# hand-size calibration: drives the tracker (tracker.h), makes a hand shape
+lib_calibrate = static_library('ht_calibrate', 'calibrate.c',
+  dependencies: [model_dep, mds_dep], kwargs: mod_kw)
+
 modules = [lib_util, lib_io, lib_model, lib_render, lib_clctx, lib_volume,
-           lib_cost, lib_mds, lib_tracker]
+           lib_cost, lib_mds, lib_tracker, lib_calibrate]
 ext_deps = [m_dep, thread_dep, osmesa_dep, opencl_dep, png_dep, cjson_dep]
 
 libhandtrack = both_libraries('handtrack',

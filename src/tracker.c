@@ -12,6 +12,7 @@
 #include "hand_model.h"
 #include "handtrack.h"
 #include "render.h"
+#include "tracker.h"
 #include "util.h"
 #include "volume.h"
 
@@ -57,7 +58,7 @@ void ht_options_default(ht_options *opt)
     memset(opt, 0, sizeof *opt);
     opt->backend = HT_BACKEND_AUTO;
     opt->opencl_device = NULL;
-    opt->cost = HT_COST_F_TRILINEAR;
+    opt->cost = HT_COST_FD;
     opt->voxel_mm = 2.0;
     opt->margin_mm = 30.0;
     opt->max_voxels = (size_t)64 << 20;
@@ -79,6 +80,8 @@ void ht_options_default(ht_options *opt)
     opt->speculative = 0;
     opt->restarts = 0;
     opt->predict = 1;
+    opt->fd_weight = 1.0;
+    opt->fd_tau_mm = 25.0;
 }
 
 ht_status ht_options_check(const ht_options *o, char *err, size_t len)
@@ -88,7 +91,7 @@ ht_status ht_options_check(const ht_options *o, char *err, size_t len)
     if (o->backend < HT_BACKEND_AUTO || o->backend > HT_BACKEND_C)
         return ht_fail(err, len, HT_ERR_INVALID_ARG, "options.backend %d is not a ht_backend",
                        (int)o->backend);
-    if (o->cost < HT_COST_F_TRILINEAR || o->cost > HT_COST_SILHOUETTE)
+    if (o->cost < HT_COST_F_TRILINEAR || o->cost > HT_COST_LAST)
         return ht_fail(err, len, HT_ERR_INVALID_ARG, "options.cost %d is not a ht_cost",
                        (int)o->cost);
     if (!isfinite(o->voxel_mm) || !(o->voxel_mm > 0))
@@ -136,6 +139,11 @@ ht_status ht_options_check(const ht_options *o, char *err, size_t len)
     if (o->restarts < 0 || o->restarts > 100)
         return ht_fail(err, len, HT_ERR_INVALID_ARG,
                        "options.restarts %d is not within 0..100", o->restarts);
+    if (!isfinite(o->fd_weight) || o->fd_weight < 0 || !isfinite(o->fd_tau_mm) ||
+        !(o->fd_tau_mm > 0))
+        return ht_fail(err, len, HT_ERR_INVALID_ARG,
+                       "options.fd_weight %g must be finite and >= 0, options.fd_tau_mm %g "
+                       "finite and > 0", o->fd_weight, o->fd_tau_mm);
     if (o->opencl_device && strlen(o->opencl_device) >= 256)
         return ht_fail(err, len, HT_ERR_INVALID_ARG,
                        "options.opencl_device is longer than 255 characters");
@@ -201,6 +209,35 @@ void ht_tracker_destroy(ht_tracker *t)
     free(t->batch_poses);
     free(t->mds_work);
     free(t);
+}
+
+ht_status tk_fail(ht_tracker *t, ht_status s, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    ht_vfail(t->err, sizeof t->err, s, fmt, ap);
+    va_end(ap);
+    return s;
+}
+
+ht_status ht_tracker_get_shape(const ht_tracker *t, ht_hand_shape *shape)
+{
+    if (!t || !shape)
+        return HT_ERR_INVALID_ARG;
+    *shape = t->shape;
+    return HT_OK;
+}
+
+ht_status ht_tracker_set_shape(ht_tracker *t, const ht_hand_shape *shape)
+{
+    if (!t)
+        return HT_ERR_INVALID_ARG;
+    ht_status s = ht_hand_shape_check(shape, t->err, sizeof t->err);
+    if (s != HT_OK)
+        return s;
+    t->shape = *shape;
+    t->history = 0;
+    return HT_OK;
 }
 
 const char *ht_tracker_last_error(const ht_tracker *t)
@@ -391,69 +428,6 @@ ht_status ht_distance_volume(ht_tracker *t, const float *points_xyz, size_t coun
 /* ht_track_frame                                                           */
 /* ------------------------------------------------------------------------ */
 
-/* What the Torczon callback needs: the pose it varies, which parameters, the
- * frame's observation and where to put the time it spends. */
-typedef struct eval_ctx {
-    ht_tracker *t;
-    ht_pose base;          /* the fixed parameters */
-    int first;             /* varied parameters: first .. first + n - 1 */
-    const cost_observation *obs;
-    rd_roi roi;            /* the silhouette cost's region (see eval_batch) */
-    size_t max_tiles;      /* the most tiles per render: max_batch, the cost stage's */
-    ht_frame_stats *st;
-    double time_in_callback_s;
-    ht_status status;      /* first error inside the callback */
-} eval_ctx;
-
-
-static int eval_batch(void *user, const double *x, size_t k, size_t n, double *f)
-{
-    eval_ctx *e = user;
-    ht_tracker *t = e->t;
-    const double t0 = ht_now_s();
-    size_t m = 0;
-    for (size_t first = 0; first < k; first += m) {
-        m = k - first < e->max_tiles ? k - first : e->max_tiles;
-        const double tr = ht_now_s();
-        for (size_t j = 0; j < m; j++) {
-            ht_pose *p = &t->batch_poses[j];
-            *p = e->base;
-            memcpy(&p->p[e->first], x + (first + j) * n, n * sizeof(double));
-            hm_geometry_of(&t->shape, p, &t->geoms[j]);
-        }
-        /* F, d1 and d2 read only the model's pixels: render just the region
-         * that holds every pixel of these poses. The silhouette cost also
-         * counts the observation's pixels, so it keeps the frame's region. */
-        rd_roi roi = e->roi;
-        if (t->opt.cost != HT_COST_SILHOUETTE)
-            rd_roi_covering(&t->cam, t->geoms, m, &roi);
-        m = tiles_that_fit(t, &roi, m); /* the region still covers the first m */
-        float *tiles = NULL;
-        rd_layout lay;
-        ht_status s;
-        if ((s = cost_tiles_acquire(t->cost, &tiles, t->err, sizeof t->err)) != HT_OK ||
-            (s = rd_layout_for(t->rd, &roi, m, &lay, t->err, sizeof t->err)) != HT_OK ||
-            (s = rd_render(t->rd, &t->cam, &roi, t->geoms, m, tiles, t->err,
-                           sizeof t->err)) != HT_OK) {
-            e->status = s;
-            return 1;
-        }
-        const double tc = ht_now_s();
-        const cost_batch b = {&t->cam, roi, lay, tiles, m};
-        if ((s = cost_eval(t->cost, t->opt.cost, e->obs, &b, f + first, t->err,
-                           sizeof t->err)) != HT_OK) {
-            e->status = s;
-            return 1;
-        }
-        const double te = ht_now_s();
-        e->st->time_render_s += tc - tr;
-        e->st->time_cost_s += te - tc;
-        e->st->batches++;
-    }
-    e->time_in_callback_s += ht_now_s() - t0;
-    return 0;
-}
-
 /* Keeps the pixels within the depth range and, when the margin is positive,
  * inside the previous pose's box grown by it; writes the mask image and the
  * observed cloud. */
@@ -528,6 +502,209 @@ static ht_status reserve_frame(ht_tracker *t)
     return HT_OK;
 }
 
+/* The observation of one frame, as the costs read it, under one cost kind.
+ * ht_track_frame() makes one on its stack that borrows the tracker's mask
+ * and volume; the calibration keeps several at once (tk_frame_make()), each
+ * with its own copies. */
+struct tk_frame {
+    ht_cost kind;
+    size_t observed;     /* |A| */
+    double lo[3], hi[3]; /* the box segmentation kept the pixels in (grown) */
+    double margin;
+    uint16_t *own_mask;  /* kept frames: a copy of the segmented depth */
+    vol_kept kept;       /* kept frames: a copy of the volume */
+    cost_volume cv;
+    cost_cloud *cloud;   /* d1, d2 only */
+    cost_depth depth;    /* the two-sided cost only */
+    cost_observation obs;
+};
+typedef struct tk_frame frame_obs;
+
+static void frame_obs_release(frame_obs *fo)
+{
+    cost_cloud_destroy(fo->cloud);
+    fo->cloud = NULL;
+    cost_depth_release(&fo->depth);
+    vol_kept_release(&fo->kept);
+    free(fo->own_mask);
+    fo->own_mask = NULL;
+}
+
+static int cost_reads_volume(ht_cost c)
+{
+    return c == HT_COST_F_TRILINEAR || c == HT_COST_F_NEAREST || c == HT_COST_FD;
+}
+
+/* Segments the frame (depth range, and the box lo..hi grown by margin when
+ * margin > 0), then builds what cost `kind` needs: the distance volume for
+ * F and FD, the observed depth for FD, the exact index for d1 and d2, the
+ * mask for the silhouette. keep: copy the mask and the volume, so that the
+ * observation outlives the next one. */
+static ht_status observe(ht_tracker *t, ht_cost kind, const uint16_t *depth,
+                         const double lo[3], const double hi[3], double margin, int keep,
+                         frame_obs *fo, ht_frame_stats *st)
+{
+    ht_status s;
+    const double t0 = ht_now_s();
+    memset(fo, 0, sizeof *fo);
+    fo->kind = kind;
+    memcpy(fo->lo, lo, sizeof fo->lo);
+    memcpy(fo->hi, hi, sizeof fo->hi);
+    fo->margin = margin;
+    const size_t na = segment(t, depth, lo, hi, margin);
+    fo->observed = st->observed_points = na;
+    const double t1 = ht_now_s();
+    st->time_segment_s = t1 - t0;
+    if (na == 0) {
+        if (margin > 0)
+            return set_error(t, HT_ERR_NO_HAND,
+                             "no observed pixel within %g..%g mm and %g mm of the previous pose",
+                             t->opt.depth_min_mm, t->opt.depth_max_mm, margin);
+        return set_error(t, HT_ERR_NO_HAND, "no observed pixel within %g..%g mm",
+                         t->opt.depth_min_mm, t->opt.depth_max_mm);
+    }
+    const uint16_t *mask = t->mask;
+    if (keep) {
+        const size_t npix = (size_t)t->cam.width * t->cam.height;
+        if (!(fo->own_mask = malloc(npix * sizeof *fo->own_mask)))
+            return set_error(t, HT_ERR_NO_MEMORY, "cannot allocate a frame's mask");
+        memcpy(fo->own_mask, t->mask, npix * sizeof *fo->own_mask);
+        mask = fo->own_mask;
+    }
+    fo->obs.mask_depth_mm = mask;
+    if (cost_reads_volume(kind)) {
+        const vol_params vp = {t->opt.voxel_mm, t->opt.margin_mm, t->opt.max_voxels};
+        vol_grid grid;
+        /* waited for, so that the EDT's time is the volume's in the stats
+         * and not the first cost launch's, which would wait for it */
+        if ((s = vol_build(t->vol, t->points, na, &vp, &grid, t->err, sizeof t->err)) != HT_OK ||
+            (s = vol_finish(t->vol, t->err, sizeof t->err)) != HT_OK)
+            goto fail;
+        if (keep) {
+            if ((s = vol_keep_last(t->vol, &fo->kept, t->err, sizeof t->err)) != HT_OK)
+                goto fail;
+            fo->cv = (cost_volume){fo->kept.grid, fo->kept.device, fo->kept.host};
+        } else {
+            cost_volume_from(t->vol, &fo->cv);
+        }
+        fo->obs.volume = &fo->cv;
+        if (kind == HT_COST_FD) {
+            /* the segmented depth goes to the device once per frame */
+            if ((s = cost_depth_make(t->cost, &t->cam, mask, &fo->depth, t->err,
+                                     sizeof t->err)) != HT_OK)
+                goto fail;
+            fo->obs.depth = &fo->depth;
+        }
+    } else if (kind != HT_COST_SILHOUETTE) {
+        if ((s = cost_cloud_create(t->points, na, &fo->cloud, t->err, sizeof t->err)) != HT_OK)
+            goto fail;
+        fo->obs.cloud = fo->cloud;
+    }
+    st->time_volume_s = ht_now_s() - t1;
+    return HT_OK;
+fail:
+    frame_obs_release(fo);
+    return s;
+}
+
+/* Everything a frame needs, made on first use: renderer, compute backend,
+ * scratch buffers. */
+static ht_status ensure_frame(ht_tracker *t)
+{
+    ht_status s;
+    if ((s = ensure_renderer(t)) != HT_OK || (s = ensure_compute(t)) != HT_OK ||
+        (s = reserve_frame(t)) != HT_OK)
+        return s;
+    if (cost_set_data_term(t->cost, t->opt.fd_weight, t->opt.fd_tau_mm) != HT_OK)
+        return set_error(t, HT_ERR_INVALID_ARG, "bad two-sided cost weight or tau");
+    return HT_OK;
+}
+
+/* What the Torczon callback needs: the pose it varies, which parameters, the
+ * frame's observation and where to put the time it spends. */
+typedef struct eval_ctx {
+    ht_tracker *t;
+    ht_pose base;          /* the fixed parameters */
+    int first;             /* varied parameters: first .. first + n - 1 */
+    const frame_obs *fo;
+    rd_roi roi;            /* the silhouette cost's region (see score_chunk) */
+    size_t max_tiles;      /* the most tiles per render: max_batch, the cost stage's */
+    ht_frame_stats *st;
+    double time_in_callback_s;
+    ht_status status;      /* first error inside the callback */
+} eval_ctx;
+
+/* The callback's context for one frame's observation: the silhouette's
+ * region of interest is the box lo..hi grown by margin, projected. */
+static void eval_init(eval_ctx *e, ht_tracker *t, const frame_obs *fo, ht_frame_stats *st,
+                      const double lo[3], const double hi[3], double margin)
+{
+    memset(e, 0, sizeof *e);
+    e->t = t;
+    e->fo = fo;
+    e->st = st;
+    e->roi = roi_of_box(&t->cam, lo, hi, margin);
+    e->max_tiles = (size_t)t->opt.max_batch;
+    if (e->max_tiles > cost_max_batch(t->cost))
+        e->max_tiles = cost_max_batch(t->cost);
+}
+
+/* Renders the first *m geometries (at most e->max_tiles) as one tiled batch
+ * and scores them into f; *m is lowered when the framebuffer holds fewer
+ * tiles of the batch's region. t0 is when the caller started making the
+ * geometries (their time counts as the render's). */
+static ht_status score_chunk(eval_ctx *e, const hm_geometry *geoms, size_t *m, double *f,
+                             double t0)
+{
+    ht_tracker *t = e->t;
+    /* F, FD, d1 and d2 read only the model's pixels: render just the region
+     * that holds every pixel of these poses (FD counts the observed pixels
+     * outside it exactly). The silhouette cost also counts the
+     * observation's pixels, so it keeps the frame's region. */
+    rd_roi roi = e->roi;
+    if (e->fo->kind != HT_COST_SILHOUETTE)
+        rd_roi_covering(&t->cam, geoms, *m, &roi);
+    *m = tiles_that_fit(t, &roi, *m); /* the region still covers the first m */
+    float *tiles = NULL;
+    rd_layout lay;
+    ht_status s;
+    if ((s = cost_tiles_acquire(t->cost, &tiles, t->err, sizeof t->err)) != HT_OK ||
+        (s = rd_layout_for(t->rd, &roi, *m, &lay, t->err, sizeof t->err)) != HT_OK ||
+        (s = rd_render(t->rd, &t->cam, &roi, geoms, *m, tiles, t->err, sizeof t->err)) != HT_OK)
+        return s;
+    const double tc = ht_now_s();
+    const cost_batch b = {&t->cam, roi, lay, tiles, *m};
+    if ((s = cost_eval(t->cost, e->fo->kind, &e->fo->obs, &b, f, t->err, sizeof t->err)) != HT_OK)
+        return s;
+    const double te = ht_now_s();
+    e->st->time_render_s += tc - t0;
+    e->st->time_cost_s += te - tc;
+    e->st->batches++;
+    return HT_OK;
+}
+
+static int eval_batch(void *user, const double *x, size_t k, size_t n, double *f)
+{
+    eval_ctx *e = user;
+    ht_tracker *t = e->t;
+    const double t0 = ht_now_s();
+    size_t m = 0;
+    for (size_t first = 0; first < k; first += m) {
+        m = k - first < e->max_tiles ? k - first : e->max_tiles;
+        const double tr = ht_now_s();
+        for (size_t j = 0; j < m; j++) {
+            ht_pose *p = &t->batch_poses[j];
+            *p = e->base;
+            memcpy(&p->p[e->first], x + (first + j) * n, n * sizeof(double));
+            hm_geometry_of(&t->shape, p, &t->geoms[j]);
+        }
+        if ((e->status = score_chunk(e, t->geoms, &m, f + first, tr)) != HT_OK)
+            return 1;
+    }
+    e->time_in_callback_s += ht_now_s() - t0;
+    return 0;
+}
+
 /* One Torczon step over parameters first .. first + n - 1 of *pose. */
 static ht_status minimize_step(ht_tracker *t, eval_ctx *e, ht_pose *pose, int first, int n,
                                const double *steps, int max_evals, const ht_pose *lo,
@@ -565,79 +742,82 @@ static ht_status minimize_step(ht_tracker *t, eval_ctx *e, ht_pose *pose, int fi
     return HT_OK;
 }
 
-/* The observation of one frame, as the costs read it. */
-typedef struct frame_obs {
-    cost_volume cv;
-    cost_cloud *cloud;   /* d1, d2 only; the caller destroys it */
-    cost_observation obs;
-} frame_obs;
-
-/* Segments the frame (depth range, and the box lo..hi grown by margin when
- * margin > 0), then builds what the tracker's cost needs: the distance
- * volume for F, the exact index for d1 and d2, the mask for the silhouette. */
-static ht_status observe(ht_tracker *t, const uint16_t *depth, const double lo[3],
-                         const double hi[3], double margin, frame_obs *fo,
-                         ht_frame_stats *st)
+/* Steps 3-4 of a frame: the palm step and the finger step, alternated, from
+ * *cur (the start pose, inside the joint limits or clamped there) against
+ * the observation of e. *cur receives the pose, *f_out its cost. */
+static ht_status fit_pose(ht_tracker *t, eval_ctx *e, ht_pose *cur, double *f_out)
 {
     ht_status s;
-    const double t0 = ht_now_s();
-    memset(fo, 0, sizeof *fo);
-    fo->obs.mask_depth_mm = t->mask;
-    const size_t na = segment(t, depth, lo, hi, margin);
-    st->observed_points = na;
-    const double t1 = ht_now_s();
-    st->time_segment_s = t1 - t0;
-    if (na == 0) {
-        if (margin > 0)
-            return set_error(t, HT_ERR_NO_HAND,
-                             "no observed pixel within %g..%g mm and %g mm of the previous pose",
-                             t->opt.depth_min_mm, t->opt.depth_max_mm, margin);
-        return set_error(t, HT_ERR_NO_HAND, "no observed pixel within %g..%g mm",
-                         t->opt.depth_min_mm, t->opt.depth_max_mm);
-    }
-    if (t->opt.cost == HT_COST_F_TRILINEAR || t->opt.cost == HT_COST_F_NEAREST) {
-        const vol_params vp = {t->opt.voxel_mm, t->opt.margin_mm, t->opt.max_voxels};
-        vol_grid grid;
-        /* waited for, so that the EDT's time is the volume's in the stats
-         * and not the first cost launch's, which would wait for it */
-        if ((s = vol_build(t->vol, t->points, na, &vp, &grid, t->err, sizeof t->err)) != HT_OK ||
-            (s = vol_finish(t->vol, t->err, sizeof t->err)) != HT_OK)
+    ht_frame_stats *st = e->st;
+    ht_pose lim_lo, lim_hi;
+    ht_pose_limits(&lim_lo, &lim_hi);
+    double palm_steps[6], finger_steps[20], f = HUGE_VAL;
+    for (int i = 0; i < 6; i++)
+        palm_steps[i] = i < 3 ? t->opt.palm_step_mm : t->opt.palm_step_rad;
+    for (int i = 0; i < 20; i++)
+        finger_steps[i] = t->opt.finger_step_rad;
+    const double tol = t->opt.alternation_tol, shrink = t->opt.step_shrink;
+    double f_round = HUGE_VAL;
+    for (int a = 0; a < t->opt.alternations; a++) {
+        /* palm step, then finger step */
+        ht_pose alt = *cur;
+        double f_alt = HUGE_VAL;
+        if ((s = minimize_step(t, e, cur, HT_PALM_TX, 6, palm_steps, t->opt.max_evals_palm,
+                               &lim_lo, &lim_hi, &f, &st->evaluations_palm,
+                               &st->iterations_palm)) != HT_OK ||
+            (s = minimize_step(t, e, cur, HT_THUMB_CMC_FLEX, 20, finger_steps,
+                               t->opt.max_evals_fingers, &lim_lo, &lim_hi, &f,
+                               &st->evaluations_fingers, &st->iterations_fingers)) != HT_OK)
             return s;
-        cost_volume_from(t->vol, &fo->cv);
-        fo->obs.volume = &fo->cv;
-    } else if (t->opt.cost != HT_COST_SILHOUETTE) {
-        if ((s = cost_cloud_create(t->points, na, &fo->cloud, t->err, sizeof t->err)) != HT_OK)
-            return s;
-        fo->obs.cloud = fo->cloud;
+        /* The first round also tries the other order from the same start and
+         * keeps the better: with the fingers fixed at the previous frame's
+         * angles, the palm step drifts to explain moving fingers; with the
+         * palm fixed, the finger step bends to explain a moving palm. */
+        if (a == 0 && t->opt.both_orders) {
+            if ((s = minimize_step(t, e, &alt, HT_THUMB_CMC_FLEX, 20, finger_steps,
+                                   t->opt.max_evals_fingers, &lim_lo, &lim_hi, &f_alt,
+                                   &st->evaluations_fingers, &st->iterations_fingers)) != HT_OK ||
+                (s = minimize_step(t, e, &alt, HT_PALM_TX, 6, palm_steps,
+                                   t->opt.max_evals_palm, &lim_lo, &lim_hi, &f_alt,
+                                   &st->evaluations_palm, &st->iterations_palm)) != HT_OK)
+                return s;
+            if (f_alt < f) {
+                *cur = alt;
+                f = f_alt;
+            }
+        }
+        /* another round only while the last one still paid */
+        if (a > 0 && f > (1 - tol) * f_round)
+            break;
+        f_round = f;
+        for (int i = 0; i < 6; i++)
+            palm_steps[i] *= shrink;
+        for (int i = 0; i < 20; i++)
+            finger_steps[i] *= shrink;
     }
-    st->time_volume_s = ht_now_s() - t1;
+    *f_out = f;
     return HT_OK;
 }
 
-/* Everything a frame needs, made on first use: renderer, compute backend,
- * scratch buffers. */
-static ht_status ensure_frame(ht_tracker *t)
+static ht_status check_pose(ht_tracker *t, const char *fn, const ht_pose *pose)
 {
-    ht_status s;
-    if ((s = ensure_renderer(t)) != HT_OK || (s = ensure_compute(t)) != HT_OK)
-        return s;
-    return reserve_frame(t);
+    for (int i = 0; i < HT_POSE_DOF; i++)
+        if (!isfinite(pose->p[i]))
+            return set_error(t, HT_ERR_INVALID_ARG, "%s: pose parameter %s is not finite", fn,
+                             ht_pose_param_name(i));
+    return HT_OK;
 }
 
-/* The callback's context for one frame's observation: the region of
- * interest is the box lo..hi grown by margin, projected. */
-static void eval_init(eval_ctx *e, ht_tracker *t, const cost_observation *obs,
-                      ht_frame_stats *st, const double lo[3], const double hi[3],
-                      double margin)
+/* The model's box at a pose (the segmentation's and the silhouette's). */
+static ht_status pose_box(ht_tracker *t, const char *fn, const ht_pose *pose, double lo[3],
+                          double hi[3])
 {
-    memset(e, 0, sizeof *e);
-    e->t = t;
-    e->obs = obs;
-    e->st = st;
-    e->roi = roi_of_box(&t->cam, lo, hi, margin);
-    e->max_tiles = (size_t)t->opt.max_batch;
-    if (e->max_tiles > cost_max_batch(t->cost))
-        e->max_tiles = cost_max_batch(t->cost);
+    hm_geometry g;
+    ht_status s = hm_geometry_of(&t->shape, pose, &g);
+    if (s != HT_OK)
+        return set_error(t, s, "%s: the pose has no geometry", fn);
+    hm_geometry_bounds(&g, lo, hi);
+    return HT_OK;
 }
 
 ht_status ht_track_frame(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
@@ -652,82 +832,37 @@ ht_status ht_track_frame(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
     if (!depth_mm || !pose)
         return set_error(t, HT_ERR_INVALID_ARG, "ht_track_frame: %s is NULL",
                          depth_mm ? "pose" : "depth_mm");
-    for (int i = 0; i < HT_POSE_DOF; i++)
-        if (!isfinite(pose->p[i]))
-            return set_error(t, HT_ERR_INVALID_ARG,
-                             "ht_track_frame: pose parameter %s is not finite",
-                             ht_pose_param_name(i));
+    if ((s = check_pose(t, "ht_track_frame", pose)) != HT_OK)
+        return s;
     const double t_start = ht_now_s();
     if ((s = ensure_frame(t)) != HT_OK)
         return s;
 
     /* 1. segmentation around the previous pose */
-    hm_geometry g;
     double lo[3], hi[3];
-    if ((s = hm_geometry_of(&t->shape, pose, &g)) != HT_OK)
-        return set_error(t, s, "ht_track_frame: the pose has no geometry");
-    hm_geometry_bounds(&g, lo, hi);
-    /* 2. the observation: distance volume (F) or exact index (d1, d2) */
+    if ((s = pose_box(t, "ht_track_frame", pose, lo, hi)) != HT_OK)
+        return s;
+    /* 2. the observation: distance volume (F, FD), observed depth (FD) or
+     * exact index (d1, d2) */
     frame_obs fo;
-    if ((s = observe(t, depth_mm, lo, hi, t->opt.segment_margin_mm, &fo, st)) != HT_OK)
+    if ((s = observe(t, t->opt.cost, depth_mm, lo, hi, t->opt.segment_margin_mm, 0, &fo,
+                     st)) != HT_OK)
         return s;
 
-    /* 3.-4. palm step and finger step, alternated */
+    /* 3.-4. palm step and finger step, alternated, from the prediction */
     eval_ctx e;
-    eval_init(&e, t, &fo.obs, st, lo, hi, t->opt.roi_margin_mm);
-
+    eval_init(&e, t, &fo, st, lo, hi, t->opt.roi_margin_mm);
     ht_pose lim_lo, lim_hi, cur = *pose;
     ht_pose_limits(&lim_lo, &lim_hi);
     if (t->opt.predict && t->history == 2 && !memcmp(pose, &t->last_out, sizeof *pose))
         for (int i = 0; i < HT_POSE_DOF; i++)
             cur.p[i] = fmin(fmax(pose->p[i] + (t->last_out.p[i] - t->prev_out.p[i]),
                                  lim_lo.p[i]), lim_hi.p[i]);
-    double palm_steps[6], finger_steps[20], f = HUGE_VAL;
-    for (int i = 0; i < 6; i++)
-        palm_steps[i] = i < 3 ? t->opt.palm_step_mm : t->opt.palm_step_rad;
-    for (int i = 0; i < 20; i++)
-        finger_steps[i] = t->opt.finger_step_rad;
-    const double tol = t->opt.alternation_tol, shrink = t->opt.step_shrink;
-    double f_round = HUGE_VAL;
-    for (int a = 0; a < t->opt.alternations; a++) {
-        /* palm step, then finger step */
-        ht_pose alt = cur;
-        double f_alt = HUGE_VAL;
-        if ((s = minimize_step(t, &e, &cur, HT_PALM_TX, 6, palm_steps, t->opt.max_evals_palm,
-                               &lim_lo, &lim_hi, &f, &st->evaluations_palm,
-                               &st->iterations_palm)) != HT_OK ||
-            (s = minimize_step(t, &e, &cur, HT_THUMB_CMC_FLEX, 20, finger_steps,
-                               t->opt.max_evals_fingers, &lim_lo, &lim_hi, &f,
-                               &st->evaluations_fingers, &st->iterations_fingers)) != HT_OK)
-            goto fail;
-        /* The first round also tries the other order from the same start and
-         * keeps the better: with the fingers fixed at the previous frame's
-         * angles, the palm step drifts to explain moving fingers; with the
-         * palm fixed, the finger step bends to explain a moving palm. */
-        if (a == 0 && t->opt.both_orders) {
-            if ((s = minimize_step(t, &e, &alt, HT_THUMB_CMC_FLEX, 20, finger_steps,
-                                   t->opt.max_evals_fingers, &lim_lo, &lim_hi, &f_alt,
-                                   &st->evaluations_fingers, &st->iterations_fingers)) != HT_OK ||
-                (s = minimize_step(t, &e, &alt, HT_PALM_TX, 6, palm_steps,
-                                   t->opt.max_evals_palm, &lim_lo, &lim_hi, &f_alt,
-                                   &st->evaluations_palm, &st->iterations_palm)) != HT_OK)
-                goto fail;
-            if (f_alt < f) {
-                cur = alt;
-                f = f_alt;
-            }
-        }
-        /* another round only while the last one still paid */
-        if (a > 0 && f > (1 - tol) * f_round)
-            break;
-        f_round = f;
-        for (int i = 0; i < 6; i++)
-            palm_steps[i] *= shrink;
-        for (int i = 0; i < 20; i++)
-            finger_steps[i] *= shrink;
-    }
-    cost_cloud_destroy(fo.cloud);
-    fo.cloud = NULL;
+    double f = HUGE_VAL;
+    s = fit_pose(t, &e, &cur, &f);
+    frame_obs_release(&fo);
+    if (s != HT_OK)
+        return s;
     if (t->history > 0 && !memcmp(pose, &t->last_out, sizeof *pose)) {
         t->prev_out = t->last_out;
         t->history = 2;
@@ -739,9 +874,6 @@ ht_status ht_track_frame(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
     st->cost = f;
     st->time_total_s = ht_now_s() - t_start;
     return HT_OK;
-fail:
-    cost_cloud_destroy(fo.cloud);
-    return s;
 }
 
 ht_status ht_evaluate_costs(ht_tracker *t, const uint16_t *observed_depth_mm,
@@ -778,16 +910,87 @@ ht_status ht_evaluate_costs(ht_tracker *t, const uint16_t *observed_depth_mm,
         }
     }
     frame_obs fo;
-    if ((s = observe(t, observed_depth_mm, lo, hi, 0.0, &fo, st)) != HT_OK)
+    if ((s = observe(t, t->opt.cost, observed_depth_mm, lo, hi, 0.0, 0, &fo, st)) != HT_OK)
         return s;
     eval_ctx e;
-    eval_init(&e, t, &fo.obs, st, lo, hi, 0.0);
+    eval_init(&e, t, &fo, st, lo, hi, 0.0);
     /* an array of ht_pose is a row-major count x 26 matrix: all parameters
      * vary, in one batch */
     const int failed = eval_batch(&e, &poses[0].p[0], count, HT_POSE_DOF, costs);
-    cost_cloud_destroy(fo.cloud);
+    frame_obs_release(&fo);
     if (failed)
         return e.status;
     st->time_total_s = ht_now_s() - t_start;
+    return HT_OK;
+}
+
+/* ------------------------------------------------------------------------ */
+/* What the calibration drives (tracker.h)                                  */
+/* ------------------------------------------------------------------------ */
+
+ht_status tk_ready(ht_tracker *t)
+{
+    return ensure_frame(t);
+}
+
+ht_status tk_frame_make(ht_tracker *t, ht_cost kind, const uint16_t *depth,
+                        const ht_pose *around, tk_frame **out)
+{
+    ht_status s;
+    *out = NULL;
+    if ((s = check_pose(t, "tk_frame_make", around)) != HT_OK || (s = ensure_frame(t)) != HT_OK)
+        return s;
+    double lo[3], hi[3];
+    if ((s = pose_box(t, "tk_frame_make", around, lo, hi)) != HT_OK)
+        return s;
+    tk_frame *f = malloc(sizeof *f);
+    if (!f)
+        return set_error(t, HT_ERR_NO_MEMORY, "cannot allocate a frame");
+    ht_frame_stats st;
+    memset(&st, 0, sizeof st);
+    if ((s = observe(t, kind, depth, lo, hi, t->opt.segment_margin_mm, 1, f, &st)) != HT_OK) {
+        free(f);
+        return s;
+    }
+    *out = f;
+    return HT_OK;
+}
+
+void tk_frame_destroy(tk_frame *f)
+{
+    if (!f)
+        return;
+    frame_obs_release(f);
+    free(f);
+}
+
+size_t tk_frame_points(const tk_frame *f)
+{
+    return f ? f->observed : 0;
+}
+
+ht_status tk_fit_pose(ht_tracker *t, const tk_frame *f, ht_pose *pose, double *cost)
+{
+    ht_frame_stats st;
+    memset(&st, 0, sizeof st);
+    eval_ctx e;
+    eval_init(&e, t, f, &st, f->lo, f->hi, t->opt.roi_margin_mm);
+    return fit_pose(t, &e, pose, cost);
+}
+
+ht_status tk_score(ht_tracker *t, const tk_frame *f, const hm_geometry *geoms, size_t n,
+                   double *costs)
+{
+    ht_frame_stats st;
+    memset(&st, 0, sizeof st);
+    eval_ctx e;
+    eval_init(&e, t, f, &st, f->lo, f->hi, t->opt.roi_margin_mm);
+    size_t m = 0;
+    for (size_t first = 0; first < n; first += m) {
+        m = n - first < e.max_tiles ? n - first : e.max_tiles;
+        ht_status s = score_chunk(&e, geoms + first, &m, costs + first, ht_now_s());
+        if (s != HT_OK)
+            return s;
+    }
     return HT_OK;
 }

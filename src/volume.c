@@ -617,6 +617,50 @@ ht_status vol_read(vol_ctx *v, float *dst, char *err, size_t len)
     return HT_OK;
 }
 
+ht_status vol_keep_last(vol_ctx *v, vol_kept *out, char *err, size_t len)
+{
+    if (!v || !out)
+        return ht_fail(err, len, HT_ERR_INVALID_ARG, "vol_keep_last: NULL argument");
+    memset(out, 0, sizeof *out);
+    if (!v->have)
+        return ht_fail(err, len, HT_ERR_STATE, "vol_keep_last: no volume has been built");
+    const vol_grid *g = &v->grid;
+    const size_t bytes = (size_t)g->pitch * (size_t)g->ny * (size_t)g->nz * sizeof(float);
+    out->grid = *g;
+    if (v->cl) {
+        cl_int rc;
+        out->device = clCreateBuffer(v->cl->context, CL_MEM_READ_ONLY, bytes, NULL, &rc);
+        if (rc != CL_SUCCESS) {
+            out->device = NULL;
+            return ht_fail(err, len, HT_ERR_OPENCL, "vol_keep_last: clCreateBuffer: %s (%d)",
+                           clx_error_name(rc), (int)rc);
+        }
+        rc = clEnqueueCopyBuffer(v->cl->queue, v->buf, out->device, 0, 0, bytes, 0, NULL, NULL);
+        if (rc != CL_SUCCESS) {
+            vol_kept_release(out);
+            return ht_fail(err, len, HT_ERR_OPENCL, "vol_keep_last: clEnqueueCopyBuffer: %s (%d)",
+                           clx_error_name(rc), (int)rc);
+        }
+        return HT_OK;
+    }
+    out->host = malloc(bytes);
+    if (!out->host)
+        return ht_fail(err, len, HT_ERR_NO_MEMORY, "vol_keep_last: out of memory for %zu bytes",
+                       bytes);
+    memcpy(out->host, v->data, bytes);
+    return HT_OK;
+}
+
+void vol_kept_release(vol_kept *k)
+{
+    if (!k)
+        return;
+    if (k->device)
+        clReleaseMemObject(k->device);
+    free(k->host);
+    memset(k, 0, sizeof *k);
+}
+
 cl_mem vol_device_buffer(const vol_ctx *v)
 {
     return v && v->have && v->cl ? v->buf : NULL;

@@ -70,6 +70,18 @@ cl_mem vol_device_buffer(const vol_ctx *v);
 const float *vol_host_data(const vol_ctx *v);
 const vol_grid *vol_last_grid(const vol_ctx *v);
 
+/* A copy of the last volume that outlives later vol_build() calls (the
+ * calibration keeps one per frame): the device buffer copied on the device
+ * (enqueued on the queue, so kernels after it see the copy), or the host
+ * array copied; padded layout. Release with vol_kept_release(). */
+typedef struct vol_kept {
+    vol_grid grid;
+    cl_mem device; /* OpenCL backend, else NULL */
+    float *host;   /* C backend, else NULL */
+} vol_kept;
+ht_status vol_keep_last(vol_ctx *v, vol_kept *out, char *err, size_t len);
+void vol_kept_release(vol_kept *k);
+
 /* Largest accepted side of a volume, in voxels: keeps every squared voxel
  * distance (at most nx^2 + ny^2 + nz^2) and every intermediate of the EDT in
  * an int32. */

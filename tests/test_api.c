@@ -71,7 +71,8 @@ static void test_options_check_names_the_field(void **state)
     ht_options_default(&o);
     assert_int_equal(ht_options_check(&o, err, sizeof err), HT_OK);
     assert_true(o.voxel_mm == 2.0 && o.margin_mm == 30.0);
-    assert_int_equal(o.cost, HT_COST_F_TRILINEAR);
+    assert_int_equal(o.cost, HT_COST_FD);
+    assert_true(o.fd_weight == 1.0 && o.fd_tau_mm == 25.0);
 
     ht_options b = o;
     b.voxel_mm = 0;

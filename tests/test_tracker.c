@@ -81,14 +81,19 @@ static double max_keypoint_error_mm(const ht_pose *a, const ht_pose *b)
 }
 
 /* Tracking from the true first pose follows the truth. The bounds are what a
- * working tracker keeps with room to spare (it measured under 3 mm and
- * 0.05 rad here); a broken cost, renderer or optimizer exceeds them within
- * a few frames, since the fingers move 0.03-0.05 rad a frame. */
-static void run_sequence(const fixture *fx, ht_backend backend)
+ * working tracker keeps with room to spare; a broken cost, renderer or
+ * optimizer exceeds them within a few frames, since the fingers move
+ * 0.03-0.05 rad a frame. Measured on this sequence (both backends): F at
+ * most 3.5 mm and 0.16 rad (the thumb's MCP), the two-sided cost at most
+ * 2.3 mm and 0.21 rad (the little finger's PIP, half hidden behind the
+ * ring finger: its angle moves the keypoints little). */
+static void run_sequence(const fixture *fx, ht_backend backend, ht_cost cost, double kp_mm,
+                         double angle_rad)
 {
     ht_options o;
     ht_options_default(&o);
     o.backend = backend;
+    o.cost = cost;
     ht_tracker *t = NULL;
     assert_int_equal(ht_tracker_create(&fx->cam, NULL, &o, &t), HT_OK);
     ht_pose pose = fx->truth[0];
@@ -100,21 +105,23 @@ static void run_sequence(const fixture *fx, ht_backend backend)
         assert_true(st.evaluations_palm >= 7 && st.evaluations_fingers >= 21);
         assert_true(st.batches > 0 && isfinite(st.cost) && st.cost >= 0);
         const double kp = max_keypoint_error_mm(&pose, &fx->truth[i]);
-        assert_true(kp < 10.0);
+        assert_true(kp < kp_mm);
         for (int j = HT_THUMB_CMC_FLEX; j < HT_POSE_DOF; j++)
-            assert_true(fabs(pose.p[j] - fx->truth[i].p[j]) < 0.2);
+            assert_true(fabs(pose.p[j] - fx->truth[i].p[j]) < angle_rad);
     }
     ht_tracker_destroy(t);
 }
 
 static void test_tracking_follows_the_truth_opencl(void **state)
 {
-    run_sequence(*state, HT_BACKEND_AUTO);
+    run_sequence(*state, HT_BACKEND_AUTO, HT_COST_F_TRILINEAR, 10.0, 0.2);
+    run_sequence(*state, HT_BACKEND_AUTO, HT_COST_FD, 4.0, 0.3);
 }
 
 static void test_tracking_follows_the_truth_c(void **state)
 {
-    run_sequence(*state, HT_BACKEND_C);
+    run_sequence(*state, HT_BACKEND_C, HT_COST_F_TRILINEAR, 10.0, 0.2);
+    run_sequence(*state, HT_BACKEND_C, HT_COST_FD, 4.0, 0.3);
 }
 
 /* An empty frame returns HT_ERR_NO_HAND, leaves the pose untouched, and the
@@ -171,7 +178,7 @@ static void test_track_frame_rejects_misuse(void **state)
 static void test_costs_prefer_the_true_pose(void **state)
 {
     const fixture *fx = *state;
-    for (int c = HT_COST_F_TRILINEAR; c <= HT_COST_SILHOUETTE; c++) {
+    for (int c = HT_COST_F_TRILINEAR; c <= HT_COST_LAST; c++) {
         ht_options o;
         ht_options_default(&o);
         o.cost = (ht_cost)c;

@@ -10,6 +10,7 @@
 #include "cli.h"
 #include "image_io.h"
 #include "seq.h"
+#include "track_opts.h"
 #include "util.h"
 
 static void usage(FILE *f)
@@ -26,55 +27,20 @@ static void usage(FILE *f)
         "\n"
         "Options:\n"
         "  -o, --output DIR        output folder (created)\n"
-        "      --init CSV          initial pose: first row of this poses.csv\n"
         "      --frames N          track only the first N frames\n"
-        "      --cost NAME         f (F, trilinear lookups; default), f-nearest (F,\n"
-        "                          nearest voxel), d1 (exact mean distance), d2 (exact\n"
-        "                          directed Hausdorff), silhouette\n"
-        "      --voxel MM          distance volume voxel side (default 2)\n"
-        "      --alternations N    at most N rounds of palm step + finger step per\n"
-        "                          frame (default 6); a round that lowers the cost by\n"
-        "                          less than --alternation-tol (default 0.01, relative)\n"
-        "                          is the last\n"
-        "      --alternation-tol X\n"
-        "      --step-shrink X     each round starts with the last one's simplex steps\n"
-        "                          times X (default 0.5)\n"
-        "      --max-evals-palm N  evaluation budget of each palm step (default 400)\n"
-        "      --max-evals-fingers N  same for each finger step (default 1200)\n"
-        "      --size-tol X        stop a step when the simplex is X times its start\n"
-        "                          size (default 0.015625 = 1/64)\n"
-        "      --speculative       Torczon's speculative batches of 3n points\n"
-        "      --palm-first        only palm step then finger step in the first round\n"
-        "                          (default: also the other order, keep the better)\n"
-        "      --no-predict        start each frame from the previous pose, without the\n"
-        "                          constant-velocity prediction\n"
-        "      --restarts N        restart a converged step from its best point with\n"
-        "                          the start steps, up to N times (default 0)\n"
-        "      --shape JSON        hand-shape file of the tracker's model\n"
-        "      --backend NAME      auto (default), opencl or c\n"
-        "      --device SEL        OpenCL device: \"P:D\" or a name substring\n"
-        "                          (default: $HT_OPENCL_DEVICE, then the first)\n"
+        "      --calibrate N       first fit the hand's size: track frames 0..N-1,\n"
+        "                          fit the shape to them (as `httrack calibrate`),\n"
+        "                          write OUT_DIR/shape.json, then track the sequence\n"
+        "                          from frame 0 again with that shape\n"
         "  -q, --quiet             no progress, only the summary\n"
         "  -h, --help              this text\n"
+        "\n");
+    track_opts_help(f);
+    fprintf(f,
         "\n"
         "Example:\n"
-        "  httrack synth -o seq && httrack track seq -o out && httrack eval out seq\n");
-}
-
-static int parse_cost(const char *s, ht_cost *c)
-{
-    static const struct {
-        const char *name;
-        ht_cost cost;
-    } names[] = {{"f", HT_COST_F_TRILINEAR},    {"f-trilinear", HT_COST_F_TRILINEAR},
-                 {"f-nearest", HT_COST_F_NEAREST}, {"d1", HT_COST_D1},
-                 {"d2", HT_COST_D2},               {"silhouette", HT_COST_SILHOUETTE}};
-    for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
-        if (!strcmp(s, names[i].name)) {
-            *c = names[i].cost;
-            return 0;
-        }
-    return -1;
+        "  httrack synth -o seq && httrack track seq -o out && httrack eval out seq\n"
+        "  httrack track seq -o out --calibrate 10     # a hand of unknown size\n");
 }
 
 /* One stats row per frame. */
@@ -104,94 +70,161 @@ static ht_status write_stats(const char *path, const frame_row *rows, size_t n, 
     return io_atomic_commit(&f, err, len);
 }
 
+/* Tracks frames [0, n) from *pose with the tracker's shape. Results go to
+ * rows/poses/kp (n entries) and, when write is set, to the output files
+ * after every frame. Counts the failed and lost frames. */
+typedef struct track_run {
+    const char *cmd;
+    seq_dir *seq;
+    ht_tracker *t;
+    uint16_t *depth;
+    ht_pose *poses;
+    double *kp;
+    frame_row *rows;
+    int tty;
+    char pose_path[4200], kp_path[4200], stats_path[4200];
+    size_t failed, lost;
+} track_run;
+
+static int track_frames(track_run *r, size_t n, ht_pose pose, int write, const char *label)
+{
+    char path[4200], err[2048];
+    ht_hand_shape shape;
+    ht_tracker_get_shape(r->t, &shape);
+    r->failed = r->lost = 0;
+    const double t0 = ht_now_s();
+    for (size_t i = 0; i < n; i++) {
+        seq_depth_path(r->seq, i, path, sizeof path);
+        ht_status s = ht_depth_png_read(path, r->depth, r->seq->cam.width, r->seq->cam.height,
+                                        err, sizeof err);
+        memset(&r->rows[i].st, 0, sizeof r->rows[i].st);
+        if (s != HT_OK) {
+            fprintf(stderr, "%shttrack track: frame %zu (%s) skipped: %s\n", r->tty ? "\n" : "",
+                    i, path, err);
+            r->failed++;
+        } else {
+            s = ht_track_frame(r->t, r->depth, &pose, &r->rows[i].st);
+            if (s == HT_ERR_NO_HAND) {
+                r->lost++;
+            } else if (s != HT_OK) {
+                fprintf(stderr, "%shttrack track: frame %zu (%s): %s\n", r->tty ? "\n" : "", i,
+                        path, ht_tracker_last_error(r->t));
+                r->failed++;
+            }
+        }
+        r->rows[i].status = s;
+        r->poses[i] = pose;
+        ht_pose_keypoints(&shape, &pose, r->kp + i * HT_NUM_KEYPOINTS * 3);
+        if (write && (ht_poses_csv_write(r->pose_path, r->poses, i + 1, err, sizeof err) != HT_OK ||
+                      ht_keypoints_csv_write(r->kp_path, r->kp, i + 1, err, sizeof err) != HT_OK ||
+                      write_stats(r->stats_path, r->rows, i + 1, err, sizeof err) != HT_OK))
+            return cli_error(r->cmd, "%s", err);
+        if (r->tty) {
+            const double el = ht_now_s() - t0;
+            const int width = 30, filled = (int)((i + 1) * width / n);
+            fprintf(stderr, "\r%s[%.*s%*s] %zu/%zu  %.2f frames/s  cost %.2f ", label, filled,
+                    "##############################", width - filled, "", i + 1, n,
+                    (double)(i + 1) / el, r->rows[i].st.cost);
+        }
+    }
+    if (r->tty)
+        fputc('\n', stderr);
+    return CLI_OK;
+}
+
+/* --calibrate N: the shape fitted to frames [0, n) as the first pass
+ * tracked them; the frames that could not be read or had no hand are left
+ * out. */
+static int calibrate_on(track_run *r, size_t n, const char *out)
+{
+    char path[4200], err[2048];
+    uint16_t **frames = calloc(n, sizeof *frames);
+    ht_pose *poses = calloc(n, sizeof *poses);
+    size_t m = 0;
+    int rc = CLI_FAIL;
+    const size_t npix = (size_t)r->seq->cam.width * r->seq->cam.height;
+    if (!frames || !poses) {
+        cli_error(r->cmd, "out of memory");
+        goto done;
+    }
+    for (size_t i = 0; i < n; i++) {
+        if (r->rows[i].status != HT_OK)
+            continue;
+        seq_depth_path(r->seq, i, path, sizeof path);
+        if (!(frames[m] = malloc(npix * sizeof **frames))) {
+            cli_error(r->cmd, "out of memory");
+            goto done;
+        }
+        if (ht_depth_png_read(path, frames[m], r->seq->cam.width, r->seq->cam.height, err,
+                              sizeof err) != HT_OK) {
+            cli_error(r->cmd, "%s", err);
+            m++;
+            goto done;
+        }
+        poses[m++] = r->poses[i];
+    }
+    if (m == 0) {
+        cli_error(r->cmd, "--calibrate: none of the first %zu frames was tracked", n);
+        goto done;
+    }
+    ht_calibrate_stats cs;
+    ht_hand_shape shape;
+    if (ht_calibrate_shape(r->t, (const uint16_t *const *)frames, m, poses, NULL, &shape, &cs) !=
+        HT_OK) {
+        cli_error(r->cmd, "calibration: %s", ht_tracker_last_error(r->t));
+        goto done;
+    }
+    snprintf(path, sizeof path, "%s/shape.json", out);
+    if (ht_hand_shape_write_json(path, &shape, err, sizeof err) != HT_OK) {
+        cli_error(r->cmd, "%s", err);
+        goto done;
+    }
+    printf("calibrate: %zu frames, cost %.3f -> %.3f mm, scale %.4f, palm %.1f x %.1f x %.1f mm, "
+           "%.1f s; %s\n", m, cs.cost_start, cs.cost_end, shape.scale, shape.palm_width_mm,
+           shape.palm_length_mm, shape.palm_thickness_mm, cs.time_s, path);
+    rc = CLI_OK;
+done:
+    for (size_t i = 0; frames && i < m; i++)
+        free(frames[i]);
+    free(frames);
+    free(poses);
+    return rc;
+}
+
 int cmd_track(int argc, char **argv)
 {
-    static const struct option longopts[] = {
+    enum { O_FRAMES = 1, O_CALIBRATE };
+    struct option longopts[TRACK_OPTS_COUNT + 6] = {
         {"output", required_argument, 0, 'o'},
-        {"init", required_argument, 0, 'I'},
-        {"frames", required_argument, 0, 'n'},
-        {"cost", required_argument, 0, 'C'},
-        {"voxel", required_argument, 0, 'V'},
-        {"alternations", required_argument, 0, 'A'},
-        {"alternation-tol", required_argument, 0, 'a'},
-        {"step-shrink", required_argument, 0, 'k'},
-        {"max-evals-palm", required_argument, 0, 'P'},
-        {"max-evals-fingers", required_argument, 0, 'F'},
-        {"size-tol", required_argument, 0, 'T'},
-        {"speculative", no_argument, 0, 'S'},
-        {"restarts", required_argument, 0, 'R'},
-        {"no-predict", no_argument, 0, 'N'},
-        {"palm-first", no_argument, 0, 'O'},
-        {"shape", required_argument, 0, 'H'},
-        {"backend", required_argument, 0, 'B'},
-        {"device", required_argument, 0, 'D'},
+        {"frames", required_argument, 0, O_FRAMES},
+        {"calibrate", required_argument, 0, O_CALIBRATE},
         {"quiet", no_argument, 0, 'q'},
         {"help", no_argument, 0, 'h'},
-        {0, 0, 0, 0}};
-    const char *cmd = "track", *out = NULL, *init = NULL, *shape_path = NULL;
-    int max_frames = -1, quiet = 0, c;
-    ht_options opt;
-    ht_options_default(&opt);
+    };
+    memcpy(longopts + 5, track_opts, sizeof track_opts);
+    const char *cmd = "track", *out = NULL;
+    int max_frames = -1, calib = 0, quiet = 0, c;
+    track_cli tc;
+    track_cli_default(&tc);
     optind = 1;
-    int li = 0;
-    while ((c = getopt_long(argc, argv, "o:qh", longopts, &li)) != -1) {
-        double v;
-        int iv;
+    while ((c = getopt_long(argc, argv, "o:qh", longopts, NULL)) != -1) {
+        int r = track_opts_handle(cmd, c, optarg, &tc);
+        if (r >= 0) {
+            if (r)
+                return r;
+            continue;
+        }
         switch (c) {
         case 'o': out = optarg; break;
-        case 'I': init = optarg; break;
-        case 'n':
+        case O_FRAMES:
             if (cli_parse_int(optarg, &max_frames) || max_frames < 1)
                 return cli_usage_error(cmd, "--frames wants an integer >= 1, not '%s'", optarg);
             break;
-        case 'C':
-            if (parse_cost(optarg, &opt.cost))
-                return cli_usage_error(cmd, "unknown --cost '%s'", optarg);
+        case O_CALIBRATE:
+            if (cli_parse_int(optarg, &calib) || calib < 1)
+                return cli_usage_error(cmd, "--calibrate wants an integer >= 1, not '%s'",
+                                       optarg);
             break;
-        case 'V':
-            if (cli_parse_double(optarg, &v) || !(v > 0))
-                return cli_usage_error(cmd, "--voxel wants a number > 0, not '%s'", optarg);
-            opt.voxel_mm = v;
-            break;
-        case 'a':
-            if (cli_parse_double(optarg, &v) || v < 0 || v >= 1)
-                return cli_usage_error(cmd, "--alternation-tol wants a number in [0, 1), not '%s'", optarg);
-            opt.alternation_tol = v;
-            break;
-        case 'k':
-            if (cli_parse_double(optarg, &v) || !(v > 0) || v > 1)
-                return cli_usage_error(cmd, "--step-shrink wants a number in (0, 1], not '%s'", optarg);
-            opt.step_shrink = v;
-            break;
-        case 'T':
-            if (cli_parse_double(optarg, &v) || !(v > 0) || v >= 1)
-                return cli_usage_error(cmd, "--size-tol wants a number in (0, 1), not '%s'", optarg);
-            opt.size_tol = v;
-            break;
-        case 'R':
-            if (cli_parse_int(optarg, &iv) || iv < 0)
-                return cli_usage_error(cmd, "--restarts wants an integer >= 0, not '%s'", optarg);
-            opt.restarts = iv;
-            break;
-        case 'A': case 'P': case 'F':
-            if (cli_parse_int(optarg, &iv) || iv < 1)
-                return cli_usage_error(cmd, "--%s wants an integer >= 1, not '%s'",
-                                       longopts[li].name, optarg);
-            if (c == 'A') opt.alternations = iv;
-            if (c == 'P') opt.max_evals_palm = iv;
-            if (c == 'F') opt.max_evals_fingers = iv;
-            break;
-        case 'S': opt.speculative = 1; break;
-        case 'N': opt.predict = 0; break;
-        case 'O': opt.both_orders = 0; break;
-        case 'H': shape_path = optarg; break;
-        case 'B':
-            if (!strcmp(optarg, "auto")) opt.backend = HT_BACKEND_AUTO;
-            else if (!strcmp(optarg, "opencl")) opt.backend = HT_BACKEND_OPENCL;
-            else if (!strcmp(optarg, "c")) opt.backend = HT_BACKEND_C;
-            else return cli_usage_error(cmd, "--backend is auto, opencl or c, not '%s'", optarg);
-            break;
-        case 'D': opt.opencl_device = optarg; break;
         case 'q': quiet = 1; break;
         case 'h': usage(stdout); return CLI_OK;
         default: return cli_usage_error(cmd, "unknown option");
@@ -203,131 +236,81 @@ int cmd_track(int argc, char **argv)
     if (!out)
         return cli_usage_error(cmd, "the output folder is missing (-o DIR)");
     char err[2048];
-    if (ht_options_check(&opt, err, sizeof err) != HT_OK)
+    if (ht_options_check(&tc.opt, err, sizeof err) != HT_OK)
         return cli_usage_error(cmd, "%s", err);
 
     seq_dir seq;
     if (seq_open(&seq, argv[optind], err, sizeof err))
         return cli_error(cmd, "%s", err);
     int rc = CLI_FAIL;
-    ht_tracker *t = NULL;
-    ht_pose *poses = NULL, *init_poses = NULL;
-    double *kp = NULL;
-    frame_row *rows = NULL;
-    uint16_t *depth = NULL;
+    track_run r;
+    memset(&r, 0, sizeof r);
+    r.cmd = cmd;
+    r.seq = &seq;
     ht_hand_shape shape;
-    ht_hand_shape_default(&shape);
     ht_pose pose;
     size_t n = seq.frames;
     if (max_frames > 0 && (size_t)max_frames < n)
         n = (size_t)max_frames;
-    if (shape_path && ht_hand_shape_read_json(shape_path, &shape, err, sizeof err) != HT_OK) {
-        cli_error(cmd, "%s", err);
+    rc = track_cli_finish(cmd, &tc, seq.gt_poses && seq.gt_count > 0 ? seq.gt_poses : NULL,
+                          seq.root, &shape, &pose);
+    if (rc != CLI_OK)
         goto done;
-    }
-    if (init) {
-        size_t ni;
-        if (seq_read_poses(init, &init_poses, &ni, err, sizeof err)) {
-            cli_error(cmd, "%s", err);
-            goto done;
-        }
-        if (ni == 0) {
-            cli_error(cmd, "%s has no pose", init);
-            goto done;
-        }
-        pose = init_poses[0];
-    } else if (seq.gt_poses && seq.gt_count > 0) {
-        pose = seq.gt_poses[0];
-    } else {
-        cli_usage_error(cmd, "%s has no poses.csv: give the initial pose with --init",
-                        seq.root);
-        goto done;
-    }
+    rc = CLI_FAIL;
     if (cli_mkdir_p(out)) {
         cli_error(cmd, "cannot create folder '%s'", out);
         goto done;
     }
     const size_t npix = (size_t)seq.cam.width * seq.cam.height;
-    poses = calloc(n, sizeof *poses);
-    kp = calloc(n * HT_NUM_KEYPOINTS * 3, sizeof *kp);
-    rows = calloc(n, sizeof *rows);
-    depth = malloc(npix * sizeof *depth);
-    if (!poses || !kp || !rows || !depth) {
+    r.poses = calloc(n, sizeof *r.poses);
+    r.kp = calloc(n * HT_NUM_KEYPOINTS * 3, sizeof *r.kp);
+    r.rows = calloc(n, sizeof *r.rows);
+    r.depth = malloc(npix * sizeof *r.depth);
+    if (!r.poses || !r.kp || !r.rows || !r.depth) {
         cli_error(cmd, "out of memory");
         goto done;
     }
-    ht_status s = ht_tracker_create(&seq.cam, &shape, &opt, &t);
+    ht_status s = ht_tracker_create(&seq.cam, &shape, &tc.opt, &r.t);
     if (s != HT_OK) {
         cli_error(cmd, "cannot create the tracker: %s", ht_status_string(s));
         goto done;
     }
-    const char *device = ht_tracker_device(t);
+    const char *device = ht_tracker_device(r.t);
     if (!strncmp(device, "C (no OpenCL", 12))
         fprintf(stderr, "httrack track: warning: %s; using the plain-C fallback\n", device);
 
-    const int tty = !quiet && isatty(2);
-    char path[4200], pose_path[4200], kp_path[4200], stats_path[4200];
-    snprintf(pose_path, sizeof pose_path, "%s/poses.csv", out);
-    snprintf(kp_path, sizeof kp_path, "%s/keypoints.csv", out);
-    snprintf(stats_path, sizeof stats_path, "%s/stats.csv", out);
-    size_t failed = 0, lost = 0;
-    double time_sum = 0, t0 = ht_now_s();
-    for (size_t i = 0; i < n; i++) {
-        seq_depth_path(&seq, i, path, sizeof path);
-        s = ht_depth_png_read(path, depth, seq.cam.width, seq.cam.height, err, sizeof err);
-        if (s != HT_OK) {
-            fprintf(stderr, "%shttrack track: frame %zu (%s) skipped: %s\n", tty ? "\n" : "", i,
-                    path, err);
-            failed++;
-        } else {
-            s = ht_track_frame(t, depth, &pose, &rows[i].st);
-            if (s == HT_ERR_NO_HAND) {
-                lost++;
-            } else if (s != HT_OK) {
-                fprintf(stderr, "%shttrack track: frame %zu (%s): %s\n", tty ? "\n" : "", i,
-                        path, ht_tracker_last_error(t));
-                failed++;
-            }
-        }
-        rows[i].status = s;
-        time_sum += rows[i].st.time_total_s;
-        poses[i] = pose;
-        ht_pose_keypoints(&shape, &pose, kp + i * HT_NUM_KEYPOINTS * 3);
-        if (ht_poses_csv_write(pose_path, poses, i + 1, err, sizeof err) != HT_OK ||
-            ht_keypoints_csv_write(kp_path, kp, i + 1, err, sizeof err) != HT_OK ||
-            write_stats(stats_path, rows, i + 1, err, sizeof err) != HT_OK) {
-            cli_error(cmd, "%s", err);
+    r.tty = !quiet && isatty(2);
+    snprintf(r.pose_path, sizeof r.pose_path, "%s/poses.csv", out);
+    snprintf(r.kp_path, sizeof r.kp_path, "%s/keypoints.csv", out);
+    snprintf(r.stats_path, sizeof r.stats_path, "%s/stats.csv", out);
+    if (calib > 0) {
+        const size_t nc = (size_t)calib < n ? (size_t)calib : n;
+        if (track_frames(&r, nc, pose, 0, "calibration frames ") != CLI_OK ||
+            calibrate_on(&r, nc, out) != CLI_OK)
             goto done;
-        }
-        if (tty) {
-            const double el = ht_now_s() - t0;
-            const int width = 30, filled = (int)((i + 1) * width / n);
-            fprintf(stderr, "\r[%.*s%*s] %zu/%zu  %.2f frames/s  cost %.2f ", filled,
-                    "##############################", width - filled, "", i + 1, n,
-                    (double)(i + 1) / el, rows[i].st.cost);
-        }
     }
-    if (tty)
-        fputc('\n', stderr);
-    double ev = 0, tr = 0, tc = 0, tv = 0, to = 0;
+    if (track_frames(&r, n, pose, 1, "") != CLI_OK)
+        goto done;
+    double ev = 0, tr = 0, tcs = 0, tv = 0, to = 0, time_sum = 0;
     for (size_t i = 0; i < n; i++) {
-        ev += (double)(rows[i].st.evaluations_palm + rows[i].st.evaluations_fingers);
-        tr += rows[i].st.time_render_s;
-        tc += rows[i].st.time_cost_s;
-        tv += rows[i].st.time_volume_s;
-        to += rows[i].st.time_optimizer_s;
+        ev += (double)(r.rows[i].st.evaluations_palm + r.rows[i].st.evaluations_fingers);
+        tr += r.rows[i].st.time_render_s;
+        tcs += r.rows[i].st.time_cost_s;
+        tv += r.rows[i].st.time_volume_s;
+        to += r.rows[i].st.time_optimizer_s;
+        time_sum += r.rows[i].st.time_total_s;
     }
     printf("track: %zu frames, %.3f s/frame (render %.3f, cost %.3f, volume %.3f, "
-           "optimizer %.3f), %.0f evaluations/frame, %zu without hand, %zu failed; %s\n",
-           n, time_sum / n, tr / n, tc / n, tv / n, to / n, ev / n, lost, failed, device);
-    rc = failed ? CLI_FAIL : CLI_OK;
+           "optimizer %.3f), %.0f evaluations/frame, %zu without hand, %zu failed; cost %s; %s\n",
+           n, time_sum / n, tr / n, tcs / n, tv / n, to / n, ev / n, r.lost, r.failed,
+           track_cost_name(tc.opt.cost), device);
+    rc = r.failed ? CLI_FAIL : CLI_OK;
 done:
-    ht_tracker_destroy(t);
+    ht_tracker_destroy(r.t);
     seq_close(&seq);
-    free(poses);
-    free(init_poses);
-    free(kp);
-    free(rows);
-    free(depth);
+    free(r.poses);
+    free(r.kp);
+    free(r.rows);
+    free(r.depth);
     return rc;
 }

@@ -12,6 +12,7 @@ static const struct {
     {"synth", cmd_synth, "write the paper's synthetic benchmark sequence"},
     {"render", cmd_render, "render the depth image (PNG) and point cloud (PLY) of a pose"},
     {"track", cmd_track, "track a sequence folder, writing poses and keypoints"},
+    {"calibrate", cmd_calibrate, "fit the hand model's size to a sequence's first frames"},
     {"eval", cmd_eval, "compare tracked poses with the ground truth"},
     {"volume", cmd_volume, "write the distance volume of a depth image as .npy"},
     {"info", cmd_info, "print the version and the OpenCL platform and device"},
@@ -25,7 +26,7 @@ static void usage(FILE *f)
                "Commands:\n",
             ht_version_string());
     for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
-        fprintf(f, "  %-8s %s\n", commands[i].name, commands[i].summary);
+        fprintf(f, "  %-10s %s\n", commands[i].name, commands[i].summary);
     fprintf(f, "\nRun 'httrack COMMAND --help' for a command's options.\n"
                "Exit codes: 0 success, 1 failure, 2 misuse.\n");
 }

@@ -20,6 +20,7 @@ from ctypes import (
     c_int,
     c_size_t,
     c_uint,
+    c_uint16,
     c_void_p,
 )
 
@@ -51,8 +52,11 @@ HT_ERR_CALLBACK = -12
 HT_ERR_STATE = -13
 
 # enum ht_cost, ht_backend, ht_mds_mode, ht_mds_bounds
-COSTS = {"f": 0, "f-trilinear": 0, "f-nearest": 1, "d1": 2, "d2": 3, "silhouette": 4}
-COST_NAMES = {0: "f", 1: "f-nearest", 2: "d1", 3: "d2", 4: "silhouette"}
+# the CLI's cost names: d1 and d2 are the paper's direction (data to model)
+COSTS = {"f": 0, "f-trilinear": 0, "f-nearest": 1, "d1-model": 2, "d2-model": 3,
+         "silhouette": 4, "fd": 5, "d1": 6, "d2": 7}
+COST_NAMES = {0: "f", 1: "f-nearest", 2: "d1-model", 3: "d2-model", 4: "silhouette",
+              5: "fd", 6: "d1", 7: "d2"}
 BACKENDS = {"auto": 0, "opencl": 1, "c": 2}
 BACKEND_NAMES = {v: k for k, v in BACKENDS.items()}
 MDS_MODES = {"sequential": 0, "speculative": 1}
@@ -114,6 +118,8 @@ class Options_c(Structure):
         ("speculative", c_int),
         ("restarts", c_int),
         ("predict", c_int),
+        ("fd_weight", c_double),
+        ("fd_tau_mm", c_double),
     ]
 
 
@@ -188,6 +194,31 @@ class MdsResult_c(Structure):
     ]
 
 
+class CalibrateOptions_c(Structure):
+    _fields_ = [
+        ("params", c_uint),
+        ("rounds", c_int),
+        ("max_evals", c_int),
+        ("step", c_double),
+        ("min_factor", c_double),
+        ("max_factor", c_double),
+    ]
+
+
+class CalibrateStats_c(Structure):
+    _fields_ = [
+        ("cost_start", c_double),
+        ("cost_end", c_double),
+        ("evaluations", c_size_t),
+        ("rounds", c_int),
+        ("time_s", c_double),
+    ]
+
+
+# HT_CALIB_* bits
+CALIB_PARAMS = {"scale": 1, "palm": 2, "lengths": 4, "radii": 8}
+
+
 class Tracker_c(Structure):
     """Opaque ht_tracker; only TrackerPtr is ever used."""
 
@@ -235,6 +266,7 @@ _SIGNATURES = {
     "ht_hand_shape_default": (None, [POINTER(HandShape_c)]),
     "ht_hand_shape_read_json": (_status, [_path, POINTER(HandShape_c), _err, c_size_t]),
     "ht_hand_shape_check": (_status, [POINTER(HandShape_c), _err, c_size_t]),
+    "ht_hand_shape_write_json": (_status, [_path, POINTER(HandShape_c), _err, c_size_t]),
     "ht_keypoint_name": (c_char_p, [c_int]),
     "ht_pose_keypoints": (_status, [POINTER(HandShape_c), POINTER(Pose_c), _f64]),
     # depth images and sequences on disk
@@ -268,6 +300,8 @@ _SIGNATURES = {
     "ht_tracker_last_error": (c_char_p, [TrackerPtr]),
     "ht_tracker_device": (c_char_p, [TrackerPtr]),
     "ht_render_depth": (_status, [TrackerPtr, _f64, c_size_t, _u16]),
+    "ht_tracker_get_shape": (_status, [TrackerPtr, POINTER(HandShape_c)]),
+    "ht_tracker_set_shape": (_status, [TrackerPtr, POINTER(HandShape_c)]),
     # distance volume
     "ht_distance_volume": (
         _status,
@@ -312,11 +346,20 @@ _SIGNATURES = {
         _status,
         [TrackerPtr, _u16, _f64, c_size_t, _f64, POINTER(FrameStats_c)],
     ),
+    # hand-size calibration
+    "ht_calibrate_options_default": (None, [POINTER(CalibrateOptions_c)]),
+    "ht_calibrate_shape": (
+        _status,
+        [TrackerPtr, POINTER(POINTER(c_uint16)), c_size_t, _f64, POINTER(CalibrateOptions_c),
+         POINTER(HandShape_c), POINTER(CalibrateStats_c)],
+    ),
 }
 
 # Entry points a library of the expected major version may lack (added
 # during 0.x); the wrappers that need them say so when called.
-OPTIONAL = frozenset(["ht_evaluate_costs"])
+OPTIONAL = frozenset(["ht_evaluate_costs", "ht_hand_shape_write_json", "ht_tracker_get_shape",
+                      "ht_tracker_set_shape", "ht_calibrate_options_default",
+                      "ht_calibrate_shape"])
 
 
 def _declare():

@@ -267,6 +267,57 @@ class Tracker:
             stats.append(s)
         return poses, kps, stats
 
+    # ---- hand shape ---------------------------------------------------------
+
+    def set_shape(self, shape):
+        """Replaces the tracker's hand shape (checked); the next track()
+        starts from the pose passed in, without the prediction."""
+        h = self._handle()
+        if not isinstance(shape, HandShape):
+            raise TypeError("shape must be a handtrack.HandShape, got %s" % type(shape).__name__)
+        self._check(_ffi.lib.ht_tracker_set_shape(h, ctypes.byref(shape._to_c())),
+                    "ht_tracker_set_shape")
+        self.shape = shape
+
+    def calibrate(self, frames, poses, params=("scale", "palm", "lengths", "radii"),
+                  **options):
+        """Fits the hand shape to depth frames (a list of (height, width)
+        uint16 arrays, or a (n, height, width) array) with their poses
+        ((n, 26), e.g. tracked with the current shape), alternating pose
+        and shape with the two-sided cost (ht_calibrate_shape()). params:
+        which factors to fit ("scale", "palm", "lengths", "radii");
+        options: ht_calibrate_options' rounds, max_evals, step, min_factor,
+        max_factor. The tracker keeps the fitted shape. Returns (HandShape,
+        poses (n, 26) re-fitted with it, stats dict)."""
+        h = self._handle()
+        depths = [check_depth(d, self.camera, "frames[%d]" % i) for i, d in enumerate(frames)]
+        arr = np.require(poses_as_array(poses), np.float64, ["C_CONTIGUOUS", "WRITEABLE"]).copy()
+        if arr.shape[0] != len(depths) or not depths:
+            raise ValueError("%d frames and %d poses: give one pose per frame, at least one"
+                             % (len(depths), arr.shape[0]))
+        opt = _ffi.CalibrateOptions_c()
+        _ffi.lib.ht_calibrate_options_default(ctypes.byref(opt))
+        bits = 0
+        for p in params:
+            if p not in _ffi.CALIB_PARAMS:
+                raise ValueError("params are %s, not %r" % (sorted(_ffi.CALIB_PARAMS), p))
+            bits |= _ffi.CALIB_PARAMS[p]
+        opt.params = bits
+        for k, v in options.items():
+            if k not in ("rounds", "max_evals", "step", "min_factor", "max_factor"):
+                raise TypeError("calibrate() has no option %r" % k)
+            setattr(opt, k, v)
+        ptrs = (ctypes.POINTER(ctypes.c_uint16) * len(depths))(
+            *[d.ctypes.data_as(ctypes.POINTER(ctypes.c_uint16)) for d in depths])
+        shape_c = _ffi.HandShape_c()
+        st = _ffi.CalibrateStats_c()
+        self._check(_ffi.lib.ht_calibrate_shape(h, ptrs, len(depths), arr, ctypes.byref(opt),
+                                                ctypes.byref(shape_c), ctypes.byref(st)),
+                    "ht_calibrate_shape")
+        self.shape = HandShape._from_c(shape_c)
+        stats = {name: getattr(st, name) for name, _ in _ffi.CalibrateStats_c._fields_}
+        return self.shape, arr, stats
+
     def __repr__(self):
         state = "closed" if self.closed else "cost=%s" % self.options["cost"]
         return "<handtrack.Tracker %dx%d %s>" % (self.camera.width, self.camera.height, state)

@@ -372,6 +372,18 @@ class HandShape:
               "ht_hand_shape_check")
         return self
 
+    def write_json(self, path):
+        """Writes every field in the format read_json() reads (bit for bit)."""
+        err = _ffi.err_buffer()
+        check(_ffi.lib.ht_hand_shape_write_json(fspath(path), ctypes.byref(self._to_c()), err,
+                                                len(err)), err, "ht_hand_shape_write_json")
+
+    def __eq__(self, other):
+        if not isinstance(other, HandShape):
+            return NotImplemented
+        return (all(getattr(self, k) == getattr(other, k) for k in self._SCALARS) and
+                all(np.array_equal(getattr(self, k), getattr(other, k)) for k in self._ARRAYS))
+
     def __repr__(self):
         return "HandShape(scale=%g, palm %gx%gx%g mm)" % (
             self.scale, self.palm_width_mm, self.palm_length_mm, self.palm_thickness_mm)

@@ -1,0 +1,43 @@
+/* The tracker's internals that a later stage drives: the hand-size
+ * calibration (calibrate.c) keeps several frames' observations at once,
+ * re-fits their poses and scores candidate shapes. The tracker object
+ * itself (handtrack.h's ht_tracker) stays opaque everywhere else. */
+#ifndef HT_TRACKER_H
+#define HT_TRACKER_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "hand_model.h"
+#include "handtrack.h"
+#include "util.h"
+
+/* One frame's observation under one cost kind, with its own copies of the
+ * segmented depth and the distance volume, so that several live at once. */
+typedef struct tk_frame tk_frame;
+
+/* Opens the renderer and the compute backend on first need. */
+ht_status tk_ready(ht_tracker *t);
+
+/* Segments depth (camera size) around the model's box at `around` grown by
+ * options.segment_margin_mm, as ht_track_frame() does, and builds what
+ * `kind` needs. HT_ERR_NO_HAND when no pixel is kept. */
+ht_status tk_frame_make(ht_tracker *t, ht_cost kind, const uint16_t *depth,
+                        const ht_pose *around, tk_frame **out);
+void tk_frame_destroy(tk_frame *f);
+size_t tk_frame_points(const tk_frame *f);
+
+/* ht_track_frame()'s palm and finger steps from *pose against frame f, with
+ * the tracker's current shape and no prediction: *pose receives the pose,
+ * *cost its cost. */
+ht_status tk_fit_pose(ht_tracker *t, const tk_frame *f, ht_pose *pose, double *cost);
+
+/* Costs of n geometries against frame f, rendered in batches of at most
+ * options.max_batch. */
+ht_status tk_score(ht_tracker *t, const tk_frame *f, const hm_geometry *geoms, size_t n,
+                   double *costs);
+
+/* The tracker's last-error text, formatted; returns s. */
+ht_status tk_fail(ht_tracker *t, ht_status s, const char *fmt, ...) HT_PRINTF(3, 4);
+
+#endif

@@ -1,0 +1,231 @@
+/* The tracking options shared by `httrack track` and `httrack calibrate`. */
+#define _GNU_SOURCE
+#include "track_opts.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli.h"
+#include "seq.h"
+
+static const struct {
+    const char *name;
+    ht_cost cost;
+} cost_names[] = {{"fd", HT_COST_FD},
+                  {"f", HT_COST_F_TRILINEAR},
+                  {"f-trilinear", HT_COST_F_TRILINEAR},
+                  {"f-nearest", HT_COST_F_NEAREST},
+                  {"d1", HT_COST_D1_DATA},
+                  {"d2", HT_COST_D2_DATA},
+                  {"d1-model", HT_COST_D1_MODEL},
+                  {"d2-model", HT_COST_D2_MODEL},
+                  {"silhouette", HT_COST_SILHOUETTE}};
+
+const char *track_cost_name(ht_cost c)
+{
+    for (size_t i = 0; i < sizeof cost_names / sizeof cost_names[0]; i++)
+        if (cost_names[i].cost == c)
+            return cost_names[i].name;
+    return "?";
+}
+
+enum {
+    O_INIT = 256, O_COST, O_VOXEL, O_ALTS, O_ALT_TOL, O_SHRINK, O_EV_PALM, O_EV_FING,
+    O_SIZE_TOL, O_SPEC, O_RESTARTS, O_NO_PREDICT, O_PALM_FIRST, O_SHAPE, O_BACKEND,
+    O_DEVICE, O_FD_W, O_FD_TAU, O_SEG, O_DMIN, O_DMAX, O_PALM_MM, O_PALM_RAD, O_FING_RAD
+};
+
+const struct option track_opts[TRACK_OPTS_COUNT] = {
+    {"init", required_argument, 0, O_INIT},
+    {"cost", required_argument, 0, O_COST},
+    {"voxel", required_argument, 0, O_VOXEL},
+    {"alternations", required_argument, 0, O_ALTS},
+    {"alternation-tol", required_argument, 0, O_ALT_TOL},
+    {"step-shrink", required_argument, 0, O_SHRINK},
+    {"max-evals-palm", required_argument, 0, O_EV_PALM},
+    {"max-evals-fingers", required_argument, 0, O_EV_FING},
+    {"size-tol", required_argument, 0, O_SIZE_TOL},
+    {"speculative", no_argument, 0, O_SPEC},
+    {"restarts", required_argument, 0, O_RESTARTS},
+    {"no-predict", no_argument, 0, O_NO_PREDICT},
+    {"palm-first", no_argument, 0, O_PALM_FIRST},
+    {"shape", required_argument, 0, O_SHAPE},
+    {"backend", required_argument, 0, O_BACKEND},
+    {"device", required_argument, 0, O_DEVICE},
+    {"fd-weight", required_argument, 0, O_FD_W},
+    {"fd-tau", required_argument, 0, O_FD_TAU},
+    {"segment-margin", required_argument, 0, O_SEG},
+    {"depth-min", required_argument, 0, O_DMIN},
+    {"depth-max", required_argument, 0, O_DMAX},
+    {"palm-step-mm", required_argument, 0, O_PALM_MM},
+    {"palm-step-rad", required_argument, 0, O_PALM_RAD},
+    {"finger-step-rad", required_argument, 0, O_FING_RAD},
+};
+
+void track_cli_default(track_cli *tc)
+{
+    memset(tc, 0, sizeof *tc);
+    ht_options_default(&tc->opt);
+}
+
+void track_opts_help(FILE *f)
+{
+    fprintf(f,
+        "Tracking options:\n"
+        "      --init CSV          start pose: the first row of this poses.csv\n"
+        "                          (default: the sequence's own poses.csv)\n"
+        "      --cost NAME         fd (default: F plus the data-to-model term, both\n"
+        "                          ways), f (the paper's F, model to data, trilinear\n"
+        "                          lookups), f-nearest (F, nearest voxel), d1, d2 (the\n"
+        "                          paper's eq. 1 and 2, exact, data to model), d1-model,\n"
+        "                          d2-model (the same, model to data), silhouette\n"
+        "      --fd-weight W       fd = F + W * D (default 1; 0 gives F)\n"
+        "      --fd-tau MM         fd's truncation of each pixel's depth difference and\n"
+        "                          the cost of an unexplained pixel (default 25)\n"
+        "      --shape JSON        hand-shape file of the tracker's model (e.g. one that\n"
+        "                          `httrack calibrate` wrote)\n"
+        "      --segment-margin MM keep observed pixels within MM of the previous pose's\n"
+        "                          model box (default 40; 0: the depth range only, for\n"
+        "                          frames that are already masked to the hand)\n"
+        "      --depth-min MM      observed depth range kept (default 100 and 2000)\n"
+        "      --depth-max MM\n"
+        "      --voxel MM          distance volume voxel side (default 2)\n"
+        "      --alternations N    at most N rounds of palm step + finger step per\n"
+        "                          frame (default 6); a round that lowers the cost by\n"
+        "                          less than --alternation-tol (default 0.01, relative)\n"
+        "                          is the last\n"
+        "      --alternation-tol X\n"
+        "      --step-shrink X     each round starts with the last one's simplex steps\n"
+        "                          times X (default 0.5)\n"
+        "      --palm-step-mm MM   start simplex steps: palm translation (default 8),\n"
+        "      --palm-step-rad R   palm rotation (default 0.08), finger angles\n"
+        "      --finger-step-rad R (default 0.25)\n"
+        "      --max-evals-palm N  evaluation budget of each palm step (default 400)\n"
+        "      --max-evals-fingers N  same for each finger step (default 1200)\n"
+        "      --size-tol X        stop a step when the simplex is X times its start\n"
+        "                          size (default 0.015625 = 1/64)\n"
+        "      --speculative       Torczon's speculative batches of 3n points\n"
+        "      --palm-first        only palm step then finger step in the first round\n"
+        "                          (default: also the other order, keep the better)\n"
+        "      --no-predict        start each frame from the previous pose, without the\n"
+        "                          constant-velocity prediction\n"
+        "      --restarts N        restart a converged step from its best point with\n"
+        "                          the start steps, up to N times (default 0)\n"
+        "      --backend NAME      auto (default), opencl or c\n"
+        "      --device SEL        OpenCL device: \"P:D\" or a name substring\n"
+        "                          (default: $HT_OPENCL_DEVICE, then the first)\n");
+}
+
+static const char *opt_name(int c)
+{
+    for (size_t i = 0; i < TRACK_OPTS_COUNT; i++)
+        if (track_opts[i].val == c)
+            return track_opts[i].name;
+    return "?";
+}
+
+int track_opts_handle(const char *cmd, int c, const char *arg, track_cli *tc)
+{
+    ht_options *o = &tc->opt;
+    double v = 0;
+    int iv = 0;
+    const char *name = opt_name(c);
+    switch (c) {
+    case O_INIT: tc->init = arg; return 0;
+    case O_SHAPE: tc->shape_path = arg; return 0;
+    case O_DEVICE: o->opencl_device = arg; return 0;
+    case O_SPEC: o->speculative = 1; return 0;
+    case O_NO_PREDICT: o->predict = 0; return 0;
+    case O_PALM_FIRST: o->both_orders = 0; return 0;
+    case O_COST:
+        for (size_t i = 0; i < sizeof cost_names / sizeof cost_names[0]; i++)
+            if (!strcmp(arg, cost_names[i].name)) {
+                o->cost = cost_names[i].cost;
+                return 0;
+            }
+        return cli_usage_error(cmd, "unknown --cost '%s' (fd, f, f-nearest, d1, d2, d1-model, "
+                               "d2-model, silhouette)", arg);
+    case O_BACKEND:
+        if (!strcmp(arg, "auto")) o->backend = HT_BACKEND_AUTO;
+        else if (!strcmp(arg, "opencl")) o->backend = HT_BACKEND_OPENCL;
+        else if (!strcmp(arg, "c")) o->backend = HT_BACKEND_C;
+        else return cli_usage_error(cmd, "--backend is auto, opencl or c, not '%s'", arg);
+        return 0;
+    /* whole numbers >= 1 (restarts >= 0) */
+    case O_ALTS: case O_EV_PALM: case O_EV_FING: case O_RESTARTS:
+        if (cli_parse_int(arg, &iv) || iv < (c == O_RESTARTS ? 0 : 1))
+            return cli_usage_error(cmd, "--%s wants an integer >= %d, not '%s'", name,
+                                   c == O_RESTARTS ? 0 : 1, arg);
+        if (c == O_ALTS) o->alternations = iv;
+        if (c == O_EV_PALM) o->max_evals_palm = iv;
+        if (c == O_EV_FING) o->max_evals_fingers = iv;
+        if (c == O_RESTARTS) o->restarts = iv;
+        return 0;
+    /* numbers > 0 */
+    case O_VOXEL: case O_FD_TAU: case O_PALM_MM: case O_PALM_RAD: case O_FING_RAD:
+        if (cli_parse_double(arg, &v) || !(v > 0))
+            return cli_usage_error(cmd, "--%s wants a number > 0, not '%s'", name, arg);
+        if (c == O_VOXEL) o->voxel_mm = v;
+        if (c == O_FD_TAU) o->fd_tau_mm = v;
+        if (c == O_PALM_MM) o->palm_step_mm = v;
+        if (c == O_PALM_RAD) o->palm_step_rad = v;
+        if (c == O_FING_RAD) o->finger_step_rad = v;
+        return 0;
+    /* numbers >= 0 */
+    case O_FD_W: case O_SEG: case O_DMIN: case O_DMAX:
+        if (cli_parse_double(arg, &v) || v < 0)
+            return cli_usage_error(cmd, "--%s wants a number >= 0, not '%s'", name, arg);
+        if (c == O_FD_W) o->fd_weight = v;
+        if (c == O_SEG) o->segment_margin_mm = v;
+        if (c == O_DMIN) o->depth_min_mm = v;
+        if (c == O_DMAX) o->depth_max_mm = v;
+        return 0;
+    case O_ALT_TOL:
+        if (cli_parse_double(arg, &v) || v < 0 || v >= 1)
+            return cli_usage_error(cmd, "--alternation-tol wants a number in [0, 1), not '%s'",
+                                   arg);
+        o->alternation_tol = v;
+        return 0;
+    case O_SHRINK:
+        if (cli_parse_double(arg, &v) || !(v > 0) || v > 1)
+            return cli_usage_error(cmd, "--step-shrink wants a number in (0, 1], not '%s'", arg);
+        o->step_shrink = v;
+        return 0;
+    case O_SIZE_TOL:
+        if (cli_parse_double(arg, &v) || !(v > 0) || v >= 1)
+            return cli_usage_error(cmd, "--size-tol wants a number in (0, 1), not '%s'", arg);
+        o->size_tol = v;
+        return 0;
+    }
+    return -1;
+}
+
+int track_cli_finish(const char *cmd, track_cli *tc, const ht_pose *gt, const char *seq_root,
+                     ht_hand_shape *shape, ht_pose *start)
+{
+    char err[2048];
+    if (ht_options_check(&tc->opt, err, sizeof err) != HT_OK)
+        return cli_usage_error(cmd, "%s", err);
+    ht_hand_shape_default(shape);
+    if (tc->shape_path &&
+        ht_hand_shape_read_json(tc->shape_path, shape, err, sizeof err) != HT_OK)
+        return cli_error(cmd, "%s", err);
+    if (tc->init) {
+        ht_pose *p = NULL;
+        size_t n = 0;
+        if (seq_read_poses(tc->init, &p, &n, err, sizeof err))
+            return cli_error(cmd, "%s", err);
+        if (n == 0) {
+            free(p);
+            return cli_error(cmd, "%s has no pose", tc->init);
+        }
+        *start = p[0];
+        free(p);
+    } else if (gt) {
+        *start = *gt;
+    } else {
+        return cli_usage_error(cmd, "%s has no poses.csv: give the initial pose with --init",
+                               seq_root);
+    }
+    return CLI_OK;
+}

@@ -1,0 +1,42 @@
+/* The options that `httrack track` and `httrack calibrate` share: the
+ * tracker's cost, search and device settings, the hand shape and the start
+ * pose, parsed into an ht_options and a little more, with one help text. */
+#ifndef HT_CLI_TRACK_OPTS_H
+#define HT_CLI_TRACK_OPTS_H
+
+#include <getopt.h>
+#include <stdio.h>
+
+#include "handtrack.h"
+
+typedef struct track_cli {
+    ht_options opt;
+    const char *init;       /* --init CSV */
+    const char *shape_path; /* --shape JSON */
+} track_cli;
+
+void track_cli_default(track_cli *tc);
+
+/* The long options (each with a code >= 256), to be copied into a
+ * subcommand's own table; TRACK_OPTS_COUNT entries, no terminator. */
+#define TRACK_OPTS_COUNT 24
+extern const struct option track_opts[TRACK_OPTS_COUNT];
+
+/* Handles getopt_long's code c (with optarg): 0 when it was one of
+ * track_opts and is valid, CLI_USAGE (after the message) when its value is
+ * not, -1 when c is not one of them. */
+int track_opts_handle(const char *cmd, int c, const char *arg, track_cli *tc);
+
+/* The options' help lines. */
+void track_opts_help(FILE *f);
+
+/* Checks the options, reads the shape file and the start pose: --init's
+ * first row, else the sequence's first ground-truth pose (gt, may be
+ * NULL). Returns CLI_OK, or CLI_USAGE / CLI_FAIL after the message. */
+int track_cli_finish(const char *cmd, track_cli *tc, const ht_pose *gt, const char *seq_root,
+                     ht_hand_shape *shape, ht_pose *start);
+
+/* A cost's name as --cost spells it ("fd", "d2-model", ...). */
+const char *track_cost_name(ht_cost c);
+
+#endif
