@@ -528,8 +528,10 @@ static void test_empty_render_costs_infinity_under_every_kind(void **state)
     for (int y = 0; y < 240; y++)
         memcpy(tiles + (size_t)y * 640 + 320, f.depth + (size_t)y * 320, 320 * sizeof(float));
     cost_batch b = {&f.cam, f.roi, {2, 1, 640, 2 * 320 * 240}, tiles, 2};
-    cost_observation obs = {&bv.v, cc, mask, NULL};
-    for (int kind = HT_COST_F_TRILINEAR; kind <= HT_COST_SILHOUETTE; kind++) {
+    cost_depth dep;
+    assert_int_equal(HT_OK, cost_depth_make(ctx, &f.cam, mask, &dep, NULL, 0));
+    cost_observation obs = {&bv.v, cc, mask, &dep};
+    for (int kind = HT_COST_F_TRILINEAR; kind <= HT_COST_LAST; kind++) {
         double c[2] = {0, 0};
         assert_int_equal(HT_OK, cost_eval(ctx, (ht_cost)kind, &obs, &b, c, NULL, 0));
         assert_true(isinf(c[0]) && c[0] > 0);
@@ -539,6 +541,242 @@ static void test_empty_render_costs_infinity_under_every_kind(void **state)
     free(tiles);
     free(mask);
     cost_cloud_destroy(cc);
+    free(bv.data);
+    cost_destroy(ctx);
+    frame_free(&f);
+}
+
+/* ---- the paper's direction: observation to model --------------------------- */
+
+/* d1 and d2 of eq. 1 and 2: every observed point's exact distance to the
+ * model cloud, through a grid over B, equal a brute-force loop over B to the
+ * last bit (the same double operations, A in the order the cloud keeps it). */
+static void test_d1_and_d2_data_to_model_equal_brute_force_exactly(void **state)
+{
+    (void)state;
+    uint64_t rng = 11;
+    enum { NA = 600, NB = 900 };
+    float *a = malloc(3 * NA * sizeof(float)), *b = malloc(3 * NB * sizeof(float));
+    for (int trial = 0; trial < 4; trial++) {
+        random_cloud(a, NA, &rng, trial == 1 ? 1000 : 120, 300);
+        random_cloud(b, NB, &rng, 100, trial == 2 ? 350 : 300);
+        if (trial == 3)
+            for (size_t i = 0; i < NB; i++)
+                b[3 * i + 2] = 410.0f; /* the model a plane */
+        cost_cloud *ca = NULL, *cb = NULL;
+        assert_int_equal(HT_OK, cost_cloud_create(a, NA, &ca, NULL, 0));
+        assert_int_equal(HT_OK, cost_cloud_create(b, NB, &cb, NULL, 0));
+        const float *ord = cost_cloud_points(ca);
+        double s = 0, m = 0;
+        for (size_t i = 0; i < NA; i++) {
+            const double d = bf_nearest_sq(b, NB, ord + 3 * i);
+            s += sqrt(d);
+            m = fmax(m, d);
+        }
+        assert_true(cost_d1_data_ref(cb, ord, NA) == s / NA);
+        assert_true(cost_d2_data_ref(cb, ord, NA) == sqrt(m));
+        /* the direction matters: model to data is another number */
+        assert_true(fabs(cost_d1_ref(ca, b, NB) - s / NA) > 1e-3);
+        cost_cloud_destroy(ca);
+        cost_cloud_destroy(cb);
+    }
+    assert_true(isinf(cost_d1_data_ref(NULL, a, NA)) && isinf(cost_d2_data_ref(NULL, a, NA)));
+    free(a);
+    free(b);
+}
+
+/* The same through cost_eval() on rendered tiles: D1_DATA and D2_DATA of a
+ * batch equal the brute-force loop over each tile's back-projected model
+ * points, and a model that covers only part of the observation pays for the
+ * part it leaves bare (where the model-to-data d1 does not). */
+static void test_data_to_model_costs_of_a_batch(void **state)
+{
+    (void)state;
+    frame f;
+    frame_make(&f);
+    cost_cloud *cc = NULL;
+    assert_int_equal(HT_OK, cost_cloud_create(f.a, f.na, &cc, NULL, 0));
+    enum { TW = 160, TH = 120 };
+    const rd_roi roi = {80, 60, TW, TH};
+    float *tiles = calloc((size_t)2 * TW * TH, sizeof(float));
+    const rd_layout lay = {2, 1, 2 * TW, (size_t)2 * TW * TH};
+    /* tile 0: the observation itself; tile 1: a sphere of half its radius */
+    draw_sphere(tiles, lay.pitch, &f.cam, roi, OBS_C, OBS_R);
+    draw_sphere(tiles + TW, lay.pitch, &f.cam, roi, OBS_C, OBS_R / 2);
+    cost_batch b = {&f.cam, roi, lay, tiles, 2};
+    cost_ctx *ctx = NULL;
+    assert_int_equal(HT_OK, cost_create(NULL, 2, lay.floats, &ctx, NULL, 0));
+    cost_observation obs = {NULL, cc, NULL, NULL};
+    double d1[2], d2[2], d1m[2];
+    assert_int_equal(HT_OK, cost_eval(ctx, HT_COST_D1_DATA, &obs, &b, d1, NULL, 0));
+    assert_int_equal(HT_OK, cost_eval(ctx, HT_COST_D2_DATA, &obs, &b, d2, NULL, 0));
+    assert_int_equal(HT_OK, cost_eval(ctx, HT_COST_D1_MODEL, &obs, &b, d1m, NULL, 0));
+    float *pts = malloc(3 * (size_t)TW * TH * sizeof(float));
+    const float *ord = cost_cloud_points(cc);
+    for (size_t k = 0; k < 2; k++) {
+        const size_t nb = cost_tile_points(&b, k, pts);
+        double s = 0, m = 0;
+        for (size_t i = 0; i < f.na; i++) {
+            const double d = bf_nearest_sq(pts, nb, ord + 3 * i);
+            s += sqrt(d);
+            m = fmax(m, d);
+        }
+        assert_true(d1[k] == s / (double)f.na);
+        assert_true(d2[k] == sqrt(m));
+    }
+    assert_true(d1[0] < 1e-3 && d2[0] < 1e-3);
+    /* the half-size sphere lies inside the observed one's outline, in front
+     * of it: model to data it is off by at most its own offset, data to
+     * model the observed rim is 17 mm and more from it */
+    assert_true(d2[1] > 15.0 && d1[1] > d1m[1]);
+    free(pts);
+    free(tiles);
+    cost_destroy(ctx);
+    cost_cloud_destroy(cc);
+    frame_free(&f);
+}
+
+/* ---- the two-sided cost ---------------------------------------------------- */
+
+/* FD by its definition, in double, from the tile and the observed image:
+ * F (given) + w ((1/|O|) sum over observed pixels of min(|z_O - z_B|, tau),
+ * tau where no model pixel is, + tau |model pixels without observation| /
+ * |M|). */
+static double bf_fd(double f, const cost_batch *b, size_t k, const uint16_t *obs, double w,
+                    double tau)
+{
+    const int W = b->cam->width, H = b->cam->height;
+    const size_t col = k % (size_t)b->layout.cols, row = k / (size_t)b->layout.cols;
+    const float *t = b->tiles + row * (size_t)b->roi.h * b->layout.pitch + col * (size_t)b->roi.w;
+    double dsum = 0;
+    long no = 0, nm = 0, off = 0;
+    for (int v = 0; v < H; v++)
+        for (int u = 0; u < W; u++) {
+            const int x = u - b->roi.u0, y = v - b->roi.v0;
+            const int in = x >= 0 && x < b->roi.w && y >= 0 && y < b->roi.h;
+            const double zb = in ? t[(size_t)y * b->layout.pitch + (size_t)x] : 0.0;
+            const int model = zb > 0 && isfinite(zb);
+            const double zo = obs[(size_t)v * W + u];
+            nm += model;
+            if (zo > 0) {
+                no++;
+                dsum += model ? fmin(fabs(zo - zb), tau) : tau;
+            } else if (model) {
+                off++;
+            }
+        }
+    if (nm == 0)
+        return INFINITY;
+    return f + w * (dsum / (double)no + tau * (double)off / (double)nm);
+}
+
+/* The frame's observed depth as the tracker keeps it: whole mm, 0 = none. */
+static uint16_t *mask_of(const frame *f)
+{
+    const size_t px = (size_t)f->cam.width * f->cam.height;
+    uint16_t *m = calloc(px, sizeof *m);
+    assert_non_null(m);
+    for (size_t i = 0; i < px; i++)
+        m[i] = f->depth[i] > 0 ? (uint16_t)lrintf(f->depth[i]) : 0;
+    return m;
+}
+
+/* FD on the C backend equals its definition computed by brute force, for
+ * several weights and truncations; with w = 0 it is F to the last bit. */
+static void test_fd_is_f_plus_the_data_term_by_brute_force(void **state)
+{
+    (void)state;
+    frame f;
+    frame_make(&f);
+    bf_volume bv;
+    bf_volume_build(f.a, f.na, VOXEL_MM, MARGIN_MM, &bv);
+    uint16_t *mask = mask_of(&f);
+    enum { N = 5, TW = 120, TH = 100 };
+    const rd_roi roi = {100, 70, TW, TH};
+    const rd_layout lay = {N, 1, N * TW, (size_t)N * TW * TH};
+    float *tiles = calloc(lay.floats, sizeof(float));
+    /* the observation, moved sideways, towards the camera, shrunk, grown,
+     * and one sphere partly outside the ROI (cut: the ROI is what counts) */
+    const double mv[N][4] = {{0, 0, 0, 35}, {6, 0, 0, 35}, {0, 0, -12, 35}, {0, 0, 0, 25},
+                             {0, 0, 0, 45}};
+    for (int k = 0; k < N; k++) {
+        const double c[3] = {OBS_C[0] + mv[k][0], OBS_C[1] + mv[k][1], OBS_C[2] + mv[k][2]};
+        draw_sphere(tiles + (size_t)k * TW, lay.pitch, &f.cam, roi, c, mv[k][3]);
+    }
+    cost_batch b = {&f.cam, roi, lay, tiles, N};
+    cost_ctx *ctx = NULL;
+    assert_int_equal(HT_OK, cost_create(NULL, N, lay.floats, &ctx, NULL, 0));
+    cost_depth dep;
+    assert_int_equal(HT_OK, cost_depth_make(ctx, &f.cam, mask, &dep, NULL, 0));
+    assert_int_equal(cost_mask_count(&f.cam, mask), dep.count);
+    assert_null(dep.device);
+    cost_observation obs = {&bv.v, NULL, mask, &dep};
+    double fc[N], fd[N];
+    assert_int_equal(HT_OK, cost_eval(ctx, HT_COST_F_TRILINEAR, &obs, &b, fc, NULL, 0));
+    const double ws[3] = {1.0, 0.3, 2.0}, taus[3] = {25.0, 10.0, 40.0};
+    for (int i = 0; i < 3; i++) {
+        assert_int_equal(HT_OK, cost_set_data_term(ctx, ws[i], taus[i]));
+        assert_int_equal(HT_OK, cost_eval(ctx, HT_COST_FD, &obs, &b, fd, NULL, 0));
+        for (int k = 0; k < N; k++) {
+            const double want = bf_fd(fc[k], &b, k, mask, ws[i], taus[i]);
+            /* per-pixel terms in float: 1e-6 relative of a few thousand */
+            assert_true(fabs(fd[k] - want) <= 1e-5 * want);
+        }
+        /* the true pose scores best, and by the data term more clearly */
+        for (int k = 1; k < N; k++)
+            assert_true(fd[0] < fd[k]);
+    }
+    assert_int_equal(HT_OK, cost_set_data_term(ctx, 0.0, 25.0));
+    assert_int_equal(HT_OK, cost_eval(ctx, HT_COST_FD, &obs, &b, fd, NULL, 0));
+    assert_memory_equal(fd, fc, sizeof fd);
+    /* F alone prefers the shrunk sphere tucked inside the data to the true
+     * one (k = 3 vs 0 is F's blind spot only if so: check the data term
+     * does not share it) */
+    assert_int_equal(HT_OK, cost_set_data_term(ctx, 1.0, 25.0));
+    assert_int_equal(HT_OK, cost_eval(ctx, HT_COST_FD, &obs, &b, fd, NULL, 0));
+    assert_true(fd[3] - fc[3] > fd[0] - fc[0] + 2.0);
+    free(tiles);
+    free(mask);
+    free(bv.data);
+    cost_destroy(ctx);
+    frame_free(&f);
+}
+
+/* A model that renders almost nothing cannot win under FD: one model pixel
+ * on the observation scores better than the true pose under F (its one
+ * lookup is near 0), but under FD it leaves every other observed pixel
+ * unexplained and costs at least tau (|O| - 1) / |O|. */
+static void test_fd_a_pose_that_renders_almost_nothing_cannot_win(void **state)
+{
+    (void)state;
+    frame f;
+    frame_make(&f);
+    bf_volume bv;
+    bf_volume_build(f.a, f.na, VOXEL_MM, MARGIN_MM, &bv);
+    uint16_t *mask = mask_of(&f);
+    const size_t px = (size_t)f.cam.width * f.cam.height;
+    float *tiles = calloc(2 * px, sizeof(float));
+    for (int y = 0; y < f.cam.height; y++)
+        memcpy(tiles + (size_t)y * 2 * f.cam.width, f.depth + (size_t)y * f.cam.width,
+               (size_t)f.cam.width * sizeof(float));
+    /* tile 1: the observation's centre pixel only, at the observed depth */
+    const int uc = (int)lrint(f.cam.cx + f.cam.fx * OBS_C[0] / (OBS_C[2] - OBS_R));
+    const int vc = (int)lrint(f.cam.cy + f.cam.fy * OBS_C[1] / (OBS_C[2] - OBS_R));
+    tiles[(size_t)vc * 2 * f.cam.width + f.cam.width + uc] = f.depth[(size_t)vc * f.cam.width + uc];
+    cost_batch b = {&f.cam, f.roi, {2, 1, 2 * f.cam.width, 2 * px}, tiles, 2};
+    cost_ctx *ctx = NULL;
+    assert_int_equal(HT_OK, cost_create(NULL, 2, 2 * px, &ctx, NULL, 0));
+    cost_depth dep;
+    assert_int_equal(HT_OK, cost_depth_make(ctx, &f.cam, mask, &dep, NULL, 0));
+    cost_observation obs = {&bv.v, NULL, mask, &dep};
+    double fc[2], fd[2];
+    assert_int_equal(HT_OK, cost_eval(ctx, HT_COST_F_NEAREST, &obs, &b, fc, NULL, 0));
+    assert_true(fc[1] <= fc[0]); /* F cannot tell them apart */
+    assert_int_equal(HT_OK, cost_eval(ctx, HT_COST_FD, &obs, &b, fd, NULL, 0));
+    assert_true(fd[1] > fd[0]);
+    assert_true(fd[1] >= 25.0 * (double)(dep.count - 1) / (double)dep.count);
+    free(tiles);
+    free(mask);
     free(bv.data);
     cost_destroy(ctx);
     frame_free(&f);
@@ -597,9 +835,10 @@ static void test_bad_sizes_and_arguments_get_exact_status(void **state)
     assert_int_equal(HT_ERR_INVALID_ARG,
                      cost_eval(ctx, HT_COST_F_NEAREST, &obs, &b, c, err, sizeof err));
     assert_int_equal(HT_ERR_INVALID_ARG,
-                     cost_eval(ctx, (ht_cost)7, &obs, &ok, c, err, sizeof err));
+                     cost_eval(ctx, (ht_cost)(HT_COST_LAST + 1), &obs, &ok, c, err, sizeof err));
+    assert_non_null(strstr(err, "unknown cost kind"));
     cost_observation none = {NULL, NULL, NULL, NULL};
-    for (int kind = HT_COST_F_TRILINEAR; kind <= HT_COST_SILHOUETTE; kind++)
+    for (int kind = HT_COST_F_TRILINEAR; kind <= HT_COST_LAST; kind++)
         assert_int_equal(HT_ERR_INVALID_ARG,
                          cost_eval(ctx, (ht_cost)kind, &none, &ok, c, err, sizeof err));
     cost_volume dev_only = cv;
@@ -611,6 +850,40 @@ static void test_bad_sizes_and_arguments_get_exact_status(void **state)
     assert_int_equal(HT_ERR_INVALID_ARG, cost_eval(ctx, HT_COST_F_NEAREST, &obs, &ok, NULL, err,
                                                    sizeof err));
     assert_null(cost_last_sums(NULL));
+    assert_null(cost_last_data_sums(ctx)); /* no FD evaluation yet */
+    /* FD: no observed depth; an ROI reaching outside the image; bad terms */
+    assert_int_equal(HT_ERR_INVALID_ARG,
+                     cost_eval(ctx, HT_COST_FD, &obs, &ok, c, err, sizeof err));
+    assert_non_null(strstr(err, "observed depth"));
+    uint16_t *zero = calloc((size_t)cam.width * cam.height, sizeof *zero);
+    cost_depth dep;
+    assert_int_equal(HT_ERR_INVALID_ARG, cost_depth_make(ctx, &cam, NULL, &dep, err, sizeof err));
+    assert_int_equal(HT_ERR_INVALID_ARG, cost_depth_make(NULL, &cam, zero, &dep, err, sizeof err));
+    assert_int_equal(HT_OK, cost_depth_make(ctx, &cam, zero, &dep, err, sizeof err));
+    assert_int_equal(0, dep.count);
+    cost_observation fobs = obs;
+    fobs.depth = &dep;
+    cost_batch out = ok;
+    out.roi.u0 = -1;
+    assert_int_equal(HT_ERR_INVALID_ARG,
+                     cost_eval(ctx, HT_COST_FD, &fobs, &out, c, err, sizeof err));
+    assert_non_null(strstr(err, "inside"));
+    out.roi.u0 = cam.width - out.roi.w + 1;
+    assert_int_equal(HT_ERR_INVALID_ARG,
+                     cost_eval(ctx, HT_COST_FD, &fobs, &out, c, err, sizeof err));
+    assert_int_equal(HT_ERR_INVALID_ARG, cost_set_data_term(ctx, -1.0, 25.0));
+    assert_int_equal(HT_ERR_INVALID_ARG, cost_set_data_term(ctx, NAN, 25.0));
+    assert_int_equal(HT_ERR_INVALID_ARG, cost_set_data_term(ctx, 1.0, 0.0));
+    assert_int_equal(HT_ERR_INVALID_ARG, cost_set_data_term(ctx, 1.0, INFINITY));
+    assert_int_equal(HT_ERR_INVALID_ARG, cost_set_data_term(NULL, 1.0, 25.0));
+    /* an observation with no hand pixel: D has nothing to average, FD = F */
+    double cf[4], cfd[4];
+    assert_int_equal(HT_OK, cost_eval(ctx, HT_COST_F_TRILINEAR, &fobs, &ok, cf, err, sizeof err));
+    assert_int_equal(HT_OK, cost_eval(ctx, HT_COST_FD, &fobs, &ok, cfd, err, sizeof err));
+    assert_memory_equal(cf, cfd, sizeof cf);
+    cost_depth_release(&dep);
+    cost_depth_release(NULL);
+    free(zero);
     cost_destroy(ctx);
     cost_destroy(NULL);
 }
@@ -877,6 +1150,121 @@ static void test_kernel_point_values_equal_the_c_lookup_bit_for_bit(void **state
     dev_frame_free(&d);
 }
 
+/* The two-sided kernel against the C loop: on the batch of spheres the
+ * model-pixel counts are equal, the costs within 2e-6 (float sums in the
+ * kernel); with w = 0 the kernel's FD is its F to the last bit; and with one
+ * model pixel a pose, anywhere (8-pixel groups and row ends alike), the
+ * kernel's FD equals the C backend's bit for bit, so each pixel's data
+ * term is the same float operation. */
+static void test_kernel_fd_equals_the_c_loop(void **state)
+{
+    cl_fixture *fx = *state;
+    if (!fx->cl)
+        skip();
+    dev_frame d;
+    dev_frame_make(fx, &d);
+    const frame *f = &d.f;
+    const vol_grid *g = &d.bv.v.grid;
+    uint16_t *mask = mask_of(f);
+    enum { N = 11, COLS = 4, ROWS = 3, TW = 93, TH = 80 };
+    const rd_roi roi = {112, 72, TW, TH};
+    const rd_layout lay = {COLS, ROWS, COLS * TW, (size_t)COLS * TW * ROWS * TH};
+    char err[2048] = "";
+    cost_ctx *ctx = NULL, *cc = NULL;
+    assert_int_equal(HT_OK, cost_create(fx->cl, N, lay.floats, &ctx, err, sizeof err));
+    assert_int_equal(HT_OK, cost_create(NULL, N, lay.floats, &cc, err, sizeof err));
+    cost_depth dk, dc;
+    assert_int_equal(HT_OK, cost_depth_make(ctx, &f->cam, mask, &dk, err, sizeof err));
+    assert_int_equal(HT_OK, cost_depth_make(cc, &f->cam, mask, &dc, err, sizeof err));
+    assert_non_null(dk.device);
+    assert_int_equal(dk.count, dc.count);
+    cost_volume hv = {*g, NULL, d.bv.data};
+    cost_observation ok_obs = {&d.cv, NULL, mask, &dk}, oc_obs = {&hv, NULL, mask, &dc};
+    float *tiles = NULL;
+    assert_int_equal(HT_OK, cost_tiles_acquire(ctx, &tiles, err, sizeof err));
+    memset(tiles, 0, lay.floats * sizeof(float));
+    const double moves[N][4] = {{0, 0, 0, 35},     {4, -3, 2, 34},  {-10, 6, -5, 30},
+                                {0, 0, 0, 0},      {20, 15, 40, 35}, {0, 0, 90, 20},
+                                {-30, 0, -60, 18}, {7, 7, 7, 28},   {0, -25, 0, 35},
+                                {2, 1, -1, 36},    {0, 0, -20, 35}};
+    for (int k = 0; k < N; k++) {
+        if (moves[k][3] == 0)
+            continue;
+        const double c[3] = {OBS_C[0] + moves[k][0], OBS_C[1] + moves[k][1],
+                             OBS_C[2] + moves[k][2]};
+        draw_sphere(tiles + (size_t)(k / COLS) * TH * lay.pitch + (size_t)(k % COLS) * TW,
+                    lay.pitch, &f->cam, roi, c, moves[k][3]);
+    }
+    cost_batch b = {&f->cam, roi, lay, tiles, N};
+    double fk[N], fdk[N], fdc[N];
+    assert_int_equal(HT_OK, cost_eval(ctx, HT_COST_FD, &ok_obs, &b, fdk, err, sizeof err));
+    const long *nk = cost_last_counts(ctx);
+    long nk_copy[N];
+    memcpy(nk_copy, nk, sizeof nk_copy);
+    double sk[N];
+    memcpy(sk, cost_last_data_sums(ctx), sizeof sk);
+    assert_int_equal(HT_OK, cost_eval(cc, HT_COST_FD, &oc_obs, &b, fdc, err, sizeof err));
+    const long *nc = cost_last_counts(cc);
+    const double *sc = cost_last_data_sums(cc);
+    int with_data = 0;
+    for (int k = 0; k < N; k++) {
+        assert_int_equal(nk_copy[k], nc[k]);
+        assert_true(fabs(sk[k] - sc[k]) <= 2e-6 * sc[k] + 1e-6);
+        with_data += sc[k] > 0;
+        if (nc[k] == 0) {
+            assert_true(isinf(fdk[k]) && isinf(fdc[k]));
+            continue;
+        }
+        assert_true(fabs(fdk[k] - fdc[k]) <= 2e-6 * fdc[k] + 1e-9);
+    }
+    assert_true(with_data >= 8);
+    assert_int_equal(HT_OK, cost_set_data_term(ctx, 0.0, 25.0));
+    assert_int_equal(HT_OK, cost_eval(ctx, HT_COST_FD, &ok_obs, &b, fdk, err, sizeof err));
+    assert_int_equal(HT_OK, cost_eval(ctx, HT_COST_F_TRILINEAR, &ok_obs, &b, fk, err, sizeof err));
+    assert_memory_equal(fk, fdk, sizeof fk);
+    assert_int_equal(HT_OK, cost_set_data_term(ctx, 1.5, 12.0));
+    assert_int_equal(HT_OK, cost_set_data_term(cc, 1.5, 12.0));
+
+    /* one model pixel a pose, full-image tiles: the observation's pixels
+     * (some in a group of 8, some in a row's last w % 8, one where the
+     * observation has none) */
+    enum { M = 24, FW = 317, FH = 240 }; /* 317 % 8 = 5: row ends */
+    cost_destroy(ctx);
+    cost_destroy(cc);
+    const rd_roi full = {0, 0, FW, FH};
+    const rd_layout l1 = {1, M, FW, (size_t)FW * FH * M};
+    assert_int_equal(HT_OK, cost_create(fx->cl, M, l1.floats, &ctx, err, sizeof err));
+    assert_int_equal(HT_OK, cost_create(NULL, M, l1.floats, &cc, err, sizeof err));
+    assert_int_equal(HT_OK, cost_set_data_term(ctx, 1.5, 12.0));
+    assert_int_equal(HT_OK, cost_set_data_term(cc, 1.5, 12.0));
+    assert_int_equal(HT_OK, cost_tiles_acquire(ctx, &tiles, err, sizeof err));
+    memset(tiles, 0, l1.floats * sizeof(float));
+    const int uc = (int)lrint(f->cam.cx + f->cam.fx * OBS_C[0] / OBS_C[2]);
+    const int vc = (int)lrint(f->cam.cy + f->cam.fy * OBS_C[1] / OBS_C[2]);
+    for (int k = 0; k < M; k++) {
+        const int u = k == M - 1 ? 2 : k % 2 ? FW - 1 - (k % 5) : uc - 8 + k;
+        const int v = k == M - 1 ? 3 : vc - 10 + k;
+        const float zo = (float)mask[(size_t)v * f->cam.width + u];
+        /* in front of, on and behind the observation, some beyond tau */
+        const float z = zo > 0 ? zo + (float)(k % 7 - 3) * 4.1f : 420.0f;
+        tiles[(size_t)k * FH * FW + (size_t)v * FW + (size_t)u] = z;
+    }
+    cost_batch b1 = {&f->cam, full, l1, tiles, M};
+    double gk[M], gc[M];
+    cost_observation ok1 = {&d.cv, NULL, mask, &dk};
+    assert_int_equal(HT_OK, cost_eval(ctx, HT_COST_FD, &ok1, &b1, gk, err, sizeof err));
+    assert_int_equal(HT_OK, cost_eval(cc, HT_COST_FD, &oc_obs, &b1, gc, err, sizeof err));
+    for (int k = 0; k < M; k++)
+        if (memcmp(&gk[k], &gc[k], sizeof gk[k]) != 0)
+            fail_msg("pose %d: kernel %.17g, C %.17g", k, gk[k], gc[k]);
+    cost_depth_release(&dk);
+    cost_depth_release(&dc);
+    free(mask);
+    cost_destroy(ctx);
+    cost_destroy(cc);
+    dev_frame_free(&d);
+}
+
 int main(void)
 {
     const struct CMUnitTest c_tests[] = {
@@ -888,11 +1276,16 @@ int main(void)
         cmocka_unit_test(test_cloud_skips_non_finite_points),
         cmocka_unit_test(test_silhouette_is_disagreement_over_union),
         cmocka_unit_test(test_empty_render_costs_infinity_under_every_kind),
+        cmocka_unit_test(test_d1_and_d2_data_to_model_equal_brute_force_exactly),
+        cmocka_unit_test(test_data_to_model_costs_of_a_batch),
+        cmocka_unit_test(test_fd_is_f_plus_the_data_term_by_brute_force),
+        cmocka_unit_test(test_fd_a_pose_that_renders_almost_nothing_cannot_win),
         cmocka_unit_test(test_bad_sizes_and_arguments_get_exact_status),
     };
     const struct CMUnitTest cl_tests[] = {
         cmocka_unit_test(test_kernel_batch_equals_one_pose_at_a_time_c_loop),
         cmocka_unit_test(test_kernel_point_values_equal_the_c_lookup_bit_for_bit),
+        cmocka_unit_test(test_kernel_fd_equals_the_c_loop),
     };
     int fails = cmocka_run_group_tests_name("cost (C)", c_tests, NULL, NULL);
     fails += cmocka_run_group_tests_name("cost (OpenCL)", cl_tests, cl_setup, cl_teardown);
