@@ -268,7 +268,7 @@ static inline float8 lookup_trilinear8(const vparams *p, __global const float *v
                                      6.0f, 7.0f);                              \
         float8 s8 = 0.0f, d8 = 0.0f;                                           \
         float s = 0.0f, ds = 0.0f;                                             \
-        int c = 0, off = 0;                                                    \
+        int c = 0;                                                             \
         for (int y = y0; y < y1; y++) {                                        \
             __global const float *row = tile + (size_t)y * (size_t)pitch;      \
             __global const ushort *orow =                                      \
@@ -292,7 +292,6 @@ static inline float8 lookup_trilinear8(const vparams *p, __global const float *v
                     const float8 zo = convert_float8(vload8(0, orow + x));     \
                     const int8 mo = m & isgreater(zo, 0.0f);                   \
                     d8 += select((float8)0.0f, fmax(tau - fabs(zo - z), 0.0f), mo); \
-                    off += nm - lanes_set8(mo);                                \
                 }                                                              \
             }                                                                  \
             for (int x = w8; x < w; x++) {                                     \
@@ -306,8 +305,6 @@ static inline float8 lookup_trilinear8(const vparams *p, __global const float *v
                         const float zo = (float)orow[x];                       \
                         if (zo > 0.0f)                                         \
                             ds += fmax(tau - fabs(zo - z), 0.0f);              \
-                        else                                                   \
-                            off++;                                             \
                     }                                                          \
                 }                                                              \
             }                                                                  \
@@ -317,7 +314,7 @@ static inline float8 lookup_trilinear8(const vparams *p, __global const float *v
         ds += ((d8.s0 + d8.s1) + (d8.s2 + d8.s3)) +                            \
               ((d8.s4 + d8.s5) + (d8.s6 + d8.s7));                             \
         parts[(size_t)k * (size_t)wg + (size_t)i] =                            \
-            (float4)(s, as_float(c), ds, as_float(off));                       \
+            (float4)(s, as_float(c), ds, 0.0f);                                \
     }
 
 COST_KERNEL(cost_f_nearest, lookup_nearest, lookup_nearest8, 0)

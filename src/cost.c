@@ -25,7 +25,6 @@ struct cost_ctx {
     double *sums;
     long *counts;
     double *data_sums;
-    long *offs;          /* FD: model pixels where the observation has none */
     int have_last, have_last_data;
     /* the two-sided cost: C = F + weight * D, D truncated at tau_mm */
     double fd_weight, fd_tau_mm;
@@ -58,7 +57,6 @@ void cost_destroy(cost_ctx *c)
     free(c->sums);
     free(c->counts);
     free(c->data_sums);
-    free(c->offs);
     free(c->scratch);
     free(c);
 }
@@ -149,10 +147,9 @@ ht_status cost_create(clx_ctx *cl, size_t max_batch, size_t tile_floats, cost_ct
     c->sums = malloc(max_batch * sizeof *c->sums);
     c->counts = malloc(max_batch * sizeof *c->counts);
     c->data_sums = malloc(max_batch * sizeof *c->data_sums);
-    c->offs = malloc(max_batch * sizeof *c->offs);
     c->fd_weight = 1.0;
     c->fd_tau_mm = 25.0;
-    if (!c->tiles || !c->sums || !c->counts || !c->data_sums || !c->offs) {
+    if (!c->tiles || !c->sums || !c->counts || !c->data_sums) {
         cost_destroy(c);
         return ht_fail(err, err_len, HT_ERR_NO_MEMORY,
                        "cost_create: out of memory for %zu tile floats", tile_floats);
@@ -375,20 +372,17 @@ static ht_status eval_kernel_cl(cost_ctx *c, const cost_volume *vol, cl_kernel k
     /* a pose's partials in double: float only within a block of rows */
     for (size_t i = 0; i < b->n; i++) {
         double sum = 0, dsum = 0;
-        long count = 0, off = 0;
+        long count = 0;
         for (size_t j = i * c->wg; j < (i + 1) * c->wg; j++) {
             int32_t n_j;
             memcpy(&n_j, &c->parts[j].s[1], sizeof n_j); /* the kernel's as_float(count) */
             sum += c->parts[j].s[0];
             count += n_j;
             dsum += c->parts[j].s[2];
-            memcpy(&n_j, &c->parts[j].s[3], sizeof n_j);
-            off += n_j;
         }
         c->sums[i] = sum;
         c->counts[i] = count;
         c->data_sums[i] = dsum;
-        c->offs[i] = off;
     }
 done:
     clReleaseMemObject(tiles);
@@ -458,7 +452,7 @@ static ht_status eval_volume_costs(cost_ctx *c, ht_cost kind, const cost_volume 
     for (size_t k = 0; k < b->n; k++) {
         if (depth)
             cost_fd_tile_ref(b, k, &v->grid, v->host, lk, depth->host, (float)c->fd_tau_mm,
-                             &c->sums[k], &c->counts[k], &c->data_sums[k], &c->offs[k]);
+                             &c->sums[k], &c->counts[k], &c->data_sums[k]);
         else
             cost_f_tile_ref(b, k, &v->grid, v->host, lk, &c->sums[k], &c->counts[k]);
     }
@@ -506,9 +500,8 @@ ht_status cost_eval(cost_ctx *c, ht_cost kind, const cost_observation *obs,
         const double tau = c->fd_tau_mm, w = c->fd_weight, no = (double)(depth ? depth->count : 0);
         for (size_t k = 0; k < n; k++) {
             costs[k] = c->counts[k] > 0 ? c->sums[k] / (double)c->counts[k] : INFINITY;
-            if (depth && no > 0 && c->counts[k] > 0)
-                costs[k] += w * ((tau * no - c->data_sums[k]) / no +
-                                 tau * (double)c->offs[k] / (double)c->counts[k]);
+            if (depth && no > 0)
+                costs[k] += w * ((tau * no - c->data_sums[k]) / no);
         }
         return HT_OK;
     }

@@ -247,7 +247,7 @@ void cost_f_tile_ref(const cost_batch *b, size_t k, const vol_grid *g,
  * max(tau - |z_O - z_B|, 0), each term in float as the kernel has it. */
 void cost_fd_tile_ref(const cost_batch *b, size_t k, const vol_grid *g, const float *data,
                       cost_lookup lk, const uint16_t *depth, float tau_mm, double *sum,
-                      long *count, double *data_sum, long *off);
+                      long *count, double *data_sum);
 /* The per-pixel data term: max(tau - |zo - zb|, 0) in float (zo > 0). */
 float cost_data_term_ref(float zo, float zb, float tau_mm);
 

@@ -164,7 +164,7 @@ float cost_data_term_ref(float zo, float zb, float tau_mm)
 
 void cost_fd_tile_ref(const cost_batch *b, size_t k, const vol_grid *g, const float *data,
                       cost_lookup lk, const uint16_t *depth, float tau_mm, double *sum,
-                      long *count, double *data_sum, long *off)
+                      long *count, double *data_sum)
 {
     tile_view t;
     cost_vparams p;
@@ -172,7 +172,7 @@ void cost_fd_tile_ref(const cost_batch *b, size_t k, const vol_grid *g, const fl
     cost_vparams_of(g, &p);
     const size_t W = (size_t)b->cam->width;
     double s = 0, ds = 0;
-    long c = 0, n_off = 0;
+    long c = 0;
     for (int y = 0; y < t.h; y++) {
         const float *r = t.px + (size_t)y * (size_t)t.pitch;
         const uint16_t *o = depth + (size_t)(t.v0 + y) * W + (size_t)t.u0;
@@ -184,14 +184,11 @@ void cost_fd_tile_ref(const cost_batch *b, size_t k, const vol_grid *g, const fl
                 c++;
                 if (o[x] > 0)
                     ds += cost_data_term_ref((float)o[x], r[x], tau_mm);
-                else
-                    n_off++;
             }
     }
     *sum = s;
     *count = c;
     *data_sum = ds;
-    *off = n_off;
 }
 
 /* ---- the observed cloud for d1 and d2 --------------------------------- */

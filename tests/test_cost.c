@@ -639,9 +639,8 @@ static void test_data_to_model_costs_of_a_batch(void **state)
 /* ---- the two-sided cost ---------------------------------------------------- */
 
 /* FD by its definition, in double, from the tile and the observed image:
- * F (given) + w ((1/|O|) sum over observed pixels of min(|z_O - z_B|, tau),
- * tau where no model pixel is, + tau |model pixels without observation| /
- * |M|). */
+ * F (given) + w (1/|O|) sum over the observed pixels of min(|z_O - z_B|,
+ * tau), tau where no model pixel is. */
 static double bf_fd(double f, const cost_batch *b, size_t k, const uint16_t *obs, double w,
                     double tau)
 {
@@ -649,7 +648,7 @@ static double bf_fd(double f, const cost_batch *b, size_t k, const uint16_t *obs
     const size_t col = k % (size_t)b->layout.cols, row = k / (size_t)b->layout.cols;
     const float *t = b->tiles + row * (size_t)b->roi.h * b->layout.pitch + col * (size_t)b->roi.w;
     double dsum = 0;
-    long no = 0, nm = 0, off = 0;
+    long no = 0, nm = 0;
     for (int v = 0; v < H; v++)
         for (int u = 0; u < W; u++) {
             const int x = u - b->roi.u0, y = v - b->roi.v0;
@@ -661,13 +660,11 @@ static double bf_fd(double f, const cost_batch *b, size_t k, const uint16_t *obs
             if (zo > 0) {
                 no++;
                 dsum += model ? fmin(fabs(zo - zb), tau) : tau;
-            } else if (model) {
-                off++;
             }
         }
     if (nm == 0)
         return INFINITY;
-    return f + w * (dsum / (double)no + tau * (double)off / (double)nm);
+    return f + w * dsum / (double)no;
 }
 
 /* The frame's observed depth as the tracker keeps it: whole mm, 0 = none. */
@@ -729,9 +726,8 @@ static void test_fd_is_f_plus_the_data_term_by_brute_force(void **state)
     assert_int_equal(HT_OK, cost_set_data_term(ctx, 0.0, 25.0));
     assert_int_equal(HT_OK, cost_eval(ctx, HT_COST_FD, &obs, &b, fd, NULL, 0));
     assert_memory_equal(fd, fc, sizeof fd);
-    /* F alone prefers the shrunk sphere tucked inside the data to the true
-     * one (k = 3 vs 0 is F's blind spot only if so: check the data term
-     * does not share it) */
+    /* the shrunk sphere, tucked inside the data, leaves the observed rim
+     * bare: the data term sees it */
     assert_int_equal(HT_OK, cost_set_data_term(ctx, 1.0, 25.0));
     assert_int_equal(HT_OK, cost_eval(ctx, HT_COST_FD, &obs, &b, fd, NULL, 0));
     assert_true(fd[3] - fc[3] > fd[0] - fc[0] + 2.0);

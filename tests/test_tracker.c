@@ -85,7 +85,7 @@ static double max_keypoint_error_mm(const ht_pose *a, const ht_pose *b)
  * optimizer exceeds them within a few frames, since the fingers move
  * 0.03-0.05 rad a frame. Measured on this sequence (both backends): F at
  * most 3.5 mm and 0.16 rad (the thumb's MCP), the two-sided cost at most
- * 2.3 mm and 0.21 rad (the little finger's PIP, half hidden behind the
+ * 2.1 mm and 0.21 rad (the little finger's PIP, half hidden behind the
  * ring finger: its angle moves the keypoints little). */
 static void run_sequence(const fixture *fx, ht_backend backend, ht_cost cost, double kp_mm,
                          double angle_rad)

@@ -1,4 +1,7 @@
-"""The cost functions over a batch (ht_evaluate_costs) against scipy.
+"""The cost functions over a batch (ht_evaluate_costs) against scipy and
+numpy: d1 and d2 in both directions (kd-tree queries, scipy's directed
+Hausdorff distance), the silhouette cost, and the two-sided cost's data term
+computed from the depth images.
 
 The model cloud B of a pose is what the renderer draws: its depth pixels
 back-projected. The library scores the renderer's float depth; the binding
@@ -60,11 +63,11 @@ def costs_of(camera, kind, obs, poses, backend="c"):
         return t.costs(obs, poses)
 
 
-def test_d1_matches_a_kdtree_query(camera, scene):
+def test_d1_model_matches_a_kdtree_query(camera, scene):
     obs, cands, model = scene
     a = observed_points(camera, obs)
     tree = cKDTree(a)
-    got = costs_of(camera, "d1", obs, cands)
+    got = costs_of(camera, "d1-model", obs, cands)
     want = np.array([tree.query(camera.depth_to_points(m).astype(np.float64))[0].mean()
                      for m in model])
     tol = rounding_bound(camera)
@@ -75,10 +78,10 @@ def test_d1_matches_a_kdtree_query(camera, scene):
     print("d1 library", np.round(got, 3), "kd-tree", np.round(want, 3))
 
 
-def test_d2_matches_scipy_directed_hausdorff(camera, scene):
+def test_d2_model_matches_scipy_directed_hausdorff(camera, scene):
     obs, cands, model = scene
     a = observed_points(camera, obs)
-    got = costs_of(camera, "d2", obs, cands)
+    got = costs_of(camera, "d2-model", obs, cands)
     want = np.array([directed_hausdorff(camera.depth_to_points(m).astype(np.float64), a)[0]
                      for m in model])
     tol = rounding_bound(camera)
@@ -86,6 +89,47 @@ def test_d2_matches_scipy_directed_hausdorff(camera, scene):
     reverse = np.array([directed_hausdorff(a, camera.depth_to_points(m))[0] for m in model])
     assert np.max(np.abs(reverse - got)) > 4 * tol
     print("d2 library", np.round(got, 3), "scipy", np.round(want, 3))
+
+
+def test_d1_and_d2_are_the_papers_direction_data_to_model(camera, scene):
+    """The paper's eq. 1 and 2: over the observed points a, the distance to
+    the nearest model point."""
+    obs, cands, model = scene
+    a = observed_points(camera, obs)
+    d1 = costs_of(camera, "d1", obs, cands)
+    d2 = costs_of(camera, "d2", obs, cands)
+    want1 = np.array([cKDTree(camera.depth_to_points(m).astype(np.float64)).query(a)[0].mean()
+                      for m in model])
+    want2 = np.array([directed_hausdorff(a, camera.depth_to_points(m).astype(np.float64))[0]
+                      for m in model])
+    tol = rounding_bound(camera)
+    np.testing.assert_allclose(d1, want1, rtol=0, atol=tol)
+    np.testing.assert_allclose(d2, want2, rtol=0, atol=tol)
+    assert np.argmin(d1) == 0 and np.argmin(d2) == 0
+    print("d1", np.round(d1, 3), "d2", np.round(d2, 3))
+
+
+def test_fd_is_f_plus_the_data_term_of_the_depth_images(camera, scene):
+    """fd - f = w * the mean over the observed pixels of min(|z_obs -
+    z_model|, tau), tau where the model is absent. The images here are
+    rounded to whole mm, the library's model depth is not: within 0.5 mm
+    per pixel."""
+    obs, cands, model = scene
+    o = (obs >= DEPTH_MIN) & (obs <= DEPTH_MAX)
+    for w, tau in ((1.0, 25.0), (0.5, 10.0)):
+        with ht.Tracker(camera, cost="fd", backend="c", fd_weight=w, fd_tau_mm=tau,
+                        depth_min_mm=DEPTH_MIN, depth_max_mm=DEPTH_MAX) as t:
+            fd = t.costs(obs, cands)
+        f = costs_of(camera, "f", obs, cands)
+        for k, m in enumerate(model):
+            zo, zm = obs.astype(np.float64), m.astype(np.float64)
+            per = np.where(m > 0, np.minimum(np.abs(zo - zm), tau), tau)[o]
+            want = w * per.mean()
+            assert abs((fd[k] - f[k]) - want) <= 0.5 * w + 1e-6, (k, fd[k] - f[k], want)
+        assert np.argmin(fd) == 0
+    with ht.Tracker(camera, cost="fd", backend="c", fd_weight=0.0, depth_min_mm=DEPTH_MIN,
+                    depth_max_mm=DEPTH_MAX) as t:
+        np.testing.assert_array_equal(t.costs(obs, cands), costs_of(camera, "f", obs, cands))
 
 
 def test_silhouette_is_xor_over_union(camera, scene):
@@ -102,7 +146,7 @@ def test_f_is_within_a_voxel_diagonal_of_d1(camera, scene, backend, kind):
     """cost.h: |F - d1| <= sqrt(3) * voxel_mm for a model cloud inside the box."""
     obs, cands, model = scene
     f = costs_of(camera, kind, obs, cands, backend)
-    d1 = costs_of(camera, "d1", obs, cands)
+    d1 = costs_of(camera, "d1-model", obs, cands)
     assert np.all(np.abs(f - d1) <= np.sqrt(3) * 2.0 + 1e-6)
     assert np.argmin(f) == 0
 
@@ -110,7 +154,7 @@ def test_f_is_within_a_voxel_diagonal_of_d1(camera, scene, backend, kind):
 def test_a_pose_that_renders_nothing_costs_inf(camera, scene):
     obs, cands, _ = scene
     behind = ht.Pose(palm_tz=-500.0)
-    for kind in ("f", "d1", "d2", "silhouette"):
+    for kind in ("f", "fd", "d1", "d2", "d1-model", "d2-model", "silhouette"):
         c = costs_of(camera, kind, obs, [cands[0], behind])
         assert np.isfinite(c[0]) and c[1] == np.inf
 

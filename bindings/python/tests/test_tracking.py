@@ -28,7 +28,8 @@ def synth(cli, tmp_path_factory):
 
 
 # The baselines d1/d2 run in C on every backend, so d2 is run once.
-@pytest.mark.parametrize("backend,cost", [("c", "f"), ("auto", "f"), ("c", "d2")])
+@pytest.mark.parametrize("backend,cost", [("c", "f"), ("auto", "f"), ("c", "fd"), ("auto", "fd"),
+                                          ("c", "d2")])
 def test_tracking_from_python_gives_the_clis_poses(cli, synth, tmp_path, backend, cost):
     opts = dict(FAST, backend=backend, cost=cost)
     out = tmp_path / "cli"
