@@ -27,10 +27,12 @@ static void usage(FILE *f)
         "\n"
         "Times one batch of candidate poses, rendered once, under every cost:\n"
         "F with nearest and trilinear lookups (OpenCL, one kernel launch for the\n"
-        "batch, and plain C), the exact mean distance d1 (uniform grid over the\n"
-        "observed cloud), the directed Hausdorff distance d2 (early break of\n"
-        "Taha and Hanbury), both also by brute force for one pose,\n"
-        "and the silhouette cost.\n"
+        "batch, and plain C), the two-sided cost FD (F plus the data term, in the\n"
+        "same launch; timed in turn with F, three rounds), the exact mean distance\n"
+        "d1 and the directed Hausdorff distance d2 model to data (uniform grid\n"
+        "over the observed cloud; early break of Taha and Hanbury), both also by\n"
+        "brute force for one pose, d1 and d2 data to model (the paper's eq. 1\n"
+        "and 2: a grid over each pose's model cloud), and the silhouette cost.\n"
         "The observation is frame I of a sequence folder (httrack synth -o DIR),\n"
         "or, without --seq, a hand rendered in the pose of the paper's sequence\n"
         "halfway through its closing. Candidates: the frame's pose with every\n"
@@ -40,7 +42,7 @@ static void usage(FILE *f)
         "F, d1 and d2. Each cost is timed on the same rendered tiles, again\n"
         "and again (the fastest repetition is reported); the last line times\n"
         "render then F in turn, as in tracking, where F reads tiles fresh from\n"
-        "the renderer (medians).\n"
+        "the renderer, and the same for FD, interleaved with F (medians).\n"
         "\n"
         "Options:\n"
         "      --seq DIR        sequence folder (camera.json, depth/, poses.csv)\n"
@@ -120,6 +122,7 @@ typedef struct bench {
     hm_geometry *geoms;
     double *ts, *tf; /* per-repetition times */
     cost_ctx *cost_cl, *cost_c;
+    cost_depth dep_cl, dep_c; /* the observed depth for FD, per context */
     float *tiles; /* cost_cl's (or cost_c's) buffer */
     char err[4096];
 } bench;
@@ -204,7 +207,7 @@ typedef struct timing {
 static int time_cost(bench *b, cost_ctx *ctx, const cost_volume *cv, ht_cost kind, int reps,
                      const char *cmd, timing *t)
 {
-    cost_observation obs = {cv, b->cloud, b->obs, NULL};
+    cost_observation obs = {cv, b->cloud, b->obs, ctx == b->cost_cl ? &b->dep_cl : &b->dep_c};
     cost_batch batch = {&b->cam, b->roi, b->lay, b->tiles, (size_t)b->o.batch};
     double *costs = malloc((size_t)b->o.batch * sizeof *costs);
     double *ts = malloc((size_t)reps * sizeof *ts);
@@ -253,6 +256,8 @@ static double d1_brute(const float *a, size_t na, const float *pb, size_t nb, do
 
 static void destroy(bench *b)
 {
+    cost_depth_release(&b->dep_cl);
+    cost_depth_release(&b->dep_c);
     cost_destroy(b->cost_cl);
     cost_destroy(b->cost_c);
     cost_cloud_destroy(b->cloud);
@@ -411,6 +416,15 @@ int bench_cost(int argc, char **argv)
         goto out;
     }
     size_t wg = b->cost_cl ? cost_set_work_group(b->cost_cl, (size_t)b->o.wg) : 0;
+    /* the observed depth, once per frame as the tracker uploads it */
+    t0 = ht_now_s();
+    if (cost_depth_make(b->cost_c, &b->cam, b->obs, &b->dep_c, b->err, sizeof b->err) != HT_OK ||
+        (b->cost_cl &&
+         cost_depth_make(b->cost_cl, &b->cam, b->obs, &b->dep_cl, b->err, sizeof b->err) != HT_OK)) {
+        rc = cli_error(cmd, "observed depth: %s", b->err);
+        goto out;
+    }
+    const double t_depth = ht_now_s() - t0;
     cost_ctx *own = b->cost_cl ? b->cost_cl : b->cost_c;
     for (int r = -1; r < reps; r++) {
         double tr = ht_now_s();
@@ -451,62 +465,90 @@ int bench_cost(int argc, char **argv)
     /* the C costs, then the OpenCL ones, on the same tiles */
     timing fn_cl = {NAN, NAN, NAN}, ft_cl = {NAN, NAN, NAN}, fn_c = {NAN, NAN, NAN},
            ft_c = {NAN, NAN, NAN}, d1 = {NAN, NAN, NAN}, d2 = {NAN, NAN, NAN},
-           sil = {NAN, NAN, NAN};
+           sil = {NAN, NAN, NAN}, fd_cl = {NAN, NAN, NAN}, fd_c = {NAN, NAN, NAN},
+           d1d = {NAN, NAN, NAN}, d2d = {NAN, NAN, NAN};
     const int slow_reps = reps < 3 ? reps : 3;
     if ((rc = time_cost(b, b->cost_c, &b->cv_c, HT_COST_F_NEAREST, reps, cmd, &fn_c)) ||
         (rc = time_cost(b, b->cost_c, &b->cv_c, HT_COST_F_TRILINEAR, reps, cmd, &ft_c)) ||
+        (rc = time_cost(b, b->cost_c, &b->cv_c, HT_COST_FD, reps, cmd, &fd_c)) ||
         (rc = time_cost(b, b->cost_c, &b->cv_c, HT_COST_D1_MODEL, slow_reps, cmd, &d1)) ||
         (rc = time_cost(b, b->cost_c, &b->cv_c, HT_COST_D2_MODEL, slow_reps, cmd, &d2)) ||
+        (rc = time_cost(b, b->cost_c, &b->cv_c, HT_COST_D1_DATA, slow_reps, cmd, &d1d)) ||
+        (rc = time_cost(b, b->cost_c, &b->cv_c, HT_COST_D2_DATA, slow_reps, cmd, &d2d)) ||
         (rc = time_cost(b, b->cost_c, &b->cv_c, HT_COST_SILHOUETTE, reps, cmd, &sil))) {
         goto out;
     }
     if (b->cost_cl) {
-        if ((rc = time_cost(b, b->cost_cl, &b->cv_cl, HT_COST_F_NEAREST, reps, cmd, &fn_cl)) ||
-            (rc = time_cost(b, b->cost_cl, &b->cv_cl, HT_COST_F_TRILINEAR, reps, cmd, &ft_cl))) {
-            goto out;
+        /* F and FD in turn, so that both see the machine in the same state */
+        timing t_ft, t_fd;
+        ft_cl.batch_s = fd_cl.batch_s = INFINITY;
+        for (int round = 0; round < 3; round++) {
+            if ((rc = time_cost(b, b->cost_cl, &b->cv_cl, HT_COST_F_TRILINEAR, reps, cmd,
+                                &t_ft)) ||
+                (rc = time_cost(b, b->cost_cl, &b->cv_cl, HT_COST_FD, reps, cmd, &t_fd)))
+                goto out;
+            if (t_ft.batch_s < ft_cl.batch_s)
+                ft_cl = t_ft;
+            if (t_fd.batch_s < fd_cl.batch_s)
+                fd_cl = t_fd;
         }
+        if ((rc = time_cost(b, b->cost_cl, &b->cv_cl, HT_COST_F_NEAREST, reps, cmd, &fn_cl)))
+            goto out;
     }
 
     /* as in tracking: each F right after the render of its batch, so that
      * the kernel reads tiles fresh from the renderer rather than the ones
      * the repetitions above keep in cache */
-    double t_render_fresh = NAN, t_ft_fresh = NAN;
+    double t_render_fresh = NAN, t_ft_fresh = NAN, t_fd_fresh = NAN;
     {
         const cost_volume *cv = b->cost_cl ? &b->cv_cl : &b->cv_c;
-        cost_observation obs = {cv, b->cloud, b->obs, NULL};
+        cost_observation obs = {cv, b->cloud, b->obs, b->cost_cl ? &b->dep_cl : &b->dep_c};
+        double *tfd = malloc((size_t)reps * sizeof *tfd);
         double *costs = malloc(n * sizeof *costs);
-        if (!costs) {
+        if (!costs || !tfd) {
+            free(costs);
+            free(tfd);
             rc = cli_error(cmd, "out of memory");
             goto out;
         }
-        for (int r = 0; r < reps; r++) {
+        /* each repetition: render, F; render, FD */
+        for (int r = 0; r < 2 * reps; r++) {
             const double ta = ht_now_s();
             if (cost_tiles_acquire(own, &b->tiles, b->err, sizeof b->err) != HT_OK ||
                 rd_render(b->rd, &b->cam, &b->roi, b->geoms, n, b->tiles, b->err,
                           sizeof b->err) != HT_OK) {
                 free(costs);
+                free(tfd);
                 rc = cli_error(cmd, "render: %s", b->err);
                 goto out;
             }
             const double tb = ht_now_s();
             cost_batch batch = {&b->cam, b->roi, b->lay, b->tiles, n};
-            if (cost_eval(own, HT_COST_F_TRILINEAR, &obs, &batch, costs, b->err,
-                          sizeof b->err) != HT_OK) {
+            if (cost_eval(own, r % 2 ? HT_COST_FD : HT_COST_F_TRILINEAR, &obs, &batch, costs,
+                          b->err, sizeof b->err) != HT_OK) {
                 free(costs);
+                free(tfd);
                 rc = cli_error(cmd, "cost_eval: %s", b->err);
                 goto out;
             }
-            ts[r] = tb - ta;
-            tf[r] = ht_now_s() - tb;
+            if (r % 2) {
+                tfd[r / 2] = ht_now_s() - tb;
+            } else {
+                ts[r / 2] = tb - ta;
+                tf[r / 2] = ht_now_s() - tb;
+            }
         }
         free(costs);
         t_render_fresh = median(ts, reps);
         t_ft_fresh = median(tf, reps);
+        t_fd_fresh = median(tfd, reps);
+        free(tfd);
     }
 
     const double nd = (double)n;
     const double per_fn = (b->cost_cl ? fn_cl.batch_s : fn_c.batch_s) / nd;
     const double per_ft = (b->cost_cl ? ft_cl.batch_s : ft_c.batch_s) / nd;
+    const double per_fd = (b->cost_cl ? fd_cl.batch_s : fd_c.batch_s) / nd;
     const char *dev = b->cl ? b->cl->device_name : "none";
     if (b->o.json) {
         printf("{\"device\": \"%s\", \"frame_source\": \"%s\", \"frame\": %d, "
@@ -518,13 +560,19 @@ int bench_cost(int argc, char **argv)
                b->roi.u0, b->roi.v0, b->roi.w, b->roi.h, n, (double)model_pts / nd,
                b->o.voxel_mm, grid.nx, grid.ny, grid.nz, wg, reps);
         printf(" \"per_eval_s\": {\"f_nearest_cl\": %.4g, \"f_trilinear_cl\": %.4g, "
-               "\"f_nearest_c\": %.4g, \"f_trilinear_c\": %.4g, \"d1\": %.4g, "
-               "\"d1_d2_bruteforce\": %.4g, \"d2\": %.4g, \"silhouette\": %.4g, "
+               "\"fd_cl\": %.4g, \"f_nearest_c\": %.4g, \"f_trilinear_c\": %.4g, "
+               "\"fd_c\": %.4g, \"d1\": %.4g, \"d1_d2_bruteforce\": %.4g, \"d2\": %.4g, "
+               "\"d1_data\": %.4g, \"d2_data\": %.4g, \"silhouette\": %.4g, "
                "\"render\": %.4g},\n",
-               fn_cl.batch_s / nd, ft_cl.batch_s / nd, fn_c.batch_s / nd, ft_c.batch_s / nd,
-               d1.batch_s / nd, t_d1_brute, d2.batch_s / nd, sil.batch_s / nd, t_render / nd);
-        printf(" \"ratio_to_f_trilinear\": {\"d1\": %.4g, \"d2\": %.4g, \"f_nearest\": %.4g},\n",
-               d1.batch_s / nd / per_ft, d2.batch_s / nd / per_ft, per_fn / per_ft);
+               fn_cl.batch_s / nd, ft_cl.batch_s / nd, fd_cl.batch_s / nd, fn_c.batch_s / nd,
+               ft_c.batch_s / nd, fd_c.batch_s / nd, d1.batch_s / nd, t_d1_brute,
+               d2.batch_s / nd, d1d.batch_s / nd, d2d.batch_s / nd, sil.batch_s / nd,
+               t_render / nd);
+        printf(" \"ratio_to_f_trilinear\": {\"d1\": %.4g, \"d2\": %.4g, \"f_nearest\": %.4g, "
+               "\"fd\": %.4g, \"fd_fresh\": %.4g, \"d1_data\": %.4g, \"d2_data\": %.4g},\n",
+               d1.batch_s / nd / per_ft, d2.batch_s / nd / per_ft, per_fn / per_ft,
+               per_fd / per_ft, t_fd_fresh / t_ft_fresh, d1d.batch_s / nd / per_ft,
+               d2d.batch_s / nd / per_ft);
         printf(" \"kernel_points_per_s\": {\"nearest\": %.4g, \"trilinear\": %.4g},\n",
                (double)model_pts / fn_cl.batch_s, (double)model_pts / ft_cl.batch_s);
         printf(" \"c_points_per_s\": {\"nearest\": %.4g, \"trilinear\": %.4g},\n",
@@ -533,10 +581,11 @@ int bench_cost(int argc, char **argv)
                "\"reduce_share_of_render\": %.4g},\n",
                t_render, per_ft * nd, per_ft * nd / t_render);
         printf(" \"fresh_batch_median_s\": {\"render\": %.4g, \"f_trilinear\": %.4g, "
-               "\"reduce_share_of_render\": %.4g},\n",
-               t_render_fresh, t_ft_fresh, t_ft_fresh / t_render_fresh);
-        printf(" \"setup_s\": {\"volume_cl\": %.4g, \"volume_c\": %.4g, \"d1_d2_grid\": %.4g},\n",
-               t_vol_cl, t_vol_c, t_cloud);
+               "\"fd\": %.4g, \"reduce_share_of_render\": %.4g},\n",
+               t_render_fresh, t_ft_fresh, t_fd_fresh, t_ft_fresh / t_render_fresh);
+        printf(" \"setup_s\": {\"volume_cl\": %.4g, \"volume_c\": %.4g, \"d1_d2_grid\": %.4g, "
+               "\"observed_depth\": %.4g},\n",
+               t_vol_cl, t_vol_c, t_cloud, t_depth);
         printf(" \"cost_of_own_pose\": {\"f_trilinear\": %.4g, \"f_nearest\": %.4g, "
                "\"d1\": %.4g, \"d2\": %.4g, \"silhouette\": %.4g}}\n",
                ft_c.cost0, fn_c.cost0, d1.cost0, d2.cost0, sil.cost0);
@@ -554,11 +603,15 @@ int bench_cost(int argc, char **argv)
         } rows[] = {
             {"F nearest, OpenCL batched", fn_cl.batch_s / nd},
             {"F trilinear, OpenCL batched", ft_cl.batch_s / nd},
+            {"FD (two-sided), OpenCL", fd_cl.batch_s / nd},
             {"F nearest, C", fn_c.batch_s / nd},
             {"F trilinear, C", ft_c.batch_s / nd},
-            {"d1 exact (grid)", d1.batch_s / nd},
+            {"FD (two-sided), C", fd_c.batch_s / nd},
+            {"d1 model->data (grid)", d1.batch_s / nd},
             {"d1 and d2 brute force", t_d1_brute},
-            {"d2 exact (early break)", d2.batch_s / nd},
+            {"d2 model->data (early brk)", d2.batch_s / nd},
+            {"d1 data->model (paper)", d1d.batch_s / nd},
+            {"d2 data->model (paper)", d2d.batch_s / nd},
             {"silhouette", sil.batch_s / nd},
             {"render (for comparison)", t_render / nd},
         };
@@ -576,6 +629,8 @@ int bench_cost(int argc, char **argv)
         printf("render then F, as in tracking (median of %d): render %.2f ms, F trilinear "
                "%.3f ms = %.1f%% of the render\n",
                reps, 1e3 * t_render_fresh, 1e3 * t_ft_fresh, 100 * t_ft_fresh / t_render_fresh);
+        printf("FD / F trilinear on the same batch: %.3f (tiles in cache), %.3f (fresh tiles, "
+               "median)\n", per_fd / per_ft, t_fd_fresh / t_ft_fresh);
         printf("per frame: volume %.2f ms (OpenCL), %.2f ms (C); d1/d2 grid %.2f ms\n",
                1e3 * t_vol_cl, 1e3 * t_vol_c, 1e3 * t_cloud);
         printf("cost of the frame's own pose: F_tri %.3f, F_near %.3f, d1 %.3f, d2 %.3f mm, "

@@ -12,8 +12,10 @@ by 20-40% (scheduling, the host's load), so one run's figures are not worth
 quoting. This script runs it N times (default 7) and prints each figure's
 median and min..max, so the README can quote medians with their spread:
 
-  per evaluation: F nearest and trilinear (OpenCL, batched), d2 with the
-  early break and d2 by brute force, their ratios to F trilinear;
+  per evaluation: F nearest and trilinear (OpenCL, batched), the
+  two-sided FD (OpenCL, batched, timed in turn with F), d2 with the early
+  break and d2 by brute force, their ratios to F trilinear; FD / F on the
+  same batch, with tiles in cache and fresh from the renderer;
   the reduction's share of the render time of the same batch, with tiles
   in cache (the same tiles again and again) and fresh from the renderer
   (render then F in turn, as in tracking).
@@ -38,6 +40,9 @@ FIGURES = [
     # key, label, unit
     ("f_nearest_us", "F nearest, OpenCL, per evaluation", "us"),
     ("f_trilinear_us", "F trilinear, OpenCL, per evaluation", "us"),
+    ("fd_us", "FD (two-sided), OpenCL, per evaluation", "us"),
+    ("fd_over_f", "FD / F trilinear, tiles in cache", "x"),
+    ("fd_over_f_fresh", "FD / F trilinear, fresh tiles", "x"),
     ("d2_us", "d2 early break, per evaluation", "us"),
     ("d2_brute_us", "d2 brute force, per evaluation", "us"),
     ("render_us", "render, per pose", "us"),
@@ -59,6 +64,9 @@ def one_run(httrack, seq, reps):
     return {
         "f_nearest_us": 1e6 * pe["f_nearest_cl"],
         "f_trilinear_us": 1e6 * pe["f_trilinear_cl"],
+        "fd_us": 1e6 * pe["fd_cl"],
+        "fd_over_f": j["ratio_to_f_trilinear"]["fd"],
+        "fd_over_f_fresh": j["ratio_to_f_trilinear"]["fd_fresh"],
         "d2_us": 1e6 * pe["d2"],
         "d2_brute_us": 1e6 * pe["d1_d2_bruteforce"],
         "render_us": 1e6 * pe["render"],
@@ -110,12 +118,13 @@ def main():
     print("|---|---|---|")
     for k, label, unit in FIGURES:
         s = stats[k]
-        fmt = "{:.1f}" if unit in ("us", "%") else "{:.0f}"
+        fmt = ("{:.1f}" if unit in ("us", "%") else "{:.2f}" if k.startswith("fd_over")
+               else "{:.0f}")
         print(f"| {label} | {fmt.format(s['median'])} {unit} | "
               f"{fmt.format(s['min'])}..{fmt.format(s['max'])} |")
     print()
     print("targets: F at least 1000x faster than exact d2 (rendering excluded); the "
-          "reduction under 10% of the render time of the same batch")
+          "reduction under 10% of the render time of the same batch; FD at most 1.25x F")
 
 
 if __name__ == "__main__":

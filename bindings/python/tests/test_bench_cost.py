@@ -20,7 +20,8 @@ def test_bench_cost_reports_every_figure_with_its_spread(cli):
     assert j["runs"] == 2 and j["batch"] == 60
     assert j["model_points_per_pose"] > 1000
     figs = j["figures"]
-    for key in ("f_nearest_us", "f_trilinear_us", "d2_us", "d2_brute_us", "render_us",
+    for key in ("f_nearest_us", "f_trilinear_us", "fd_us", "fd_over_f", "fd_over_f_fresh",
+                "d2_us", "d2_brute_us", "render_us",
                 "d2_over_f", "d2_brute_over_f", "d2_brute_over_f_nearest", "share_cached",
                 "share_fresh"):
         f = figs[key]
