@@ -352,10 +352,32 @@ ht_status ht_hand_shape_read_json(const char *path, ht_hand_shape *shape, char *
     return HT_OK;
 }
 
+/* A number as %.17g text: cJSON's own printer keeps 15 digits when they
+ * read back within DBL_EPSILON relative, which can lose the last bit. */
+static cJSON *exact_number(double v)
+{
+    char buf[32];
+    snprintf(buf, sizeof buf, "%.17g", v);
+    return cJSON_CreateRaw(buf);
+}
+
+static int add_number(cJSON *obj, const char *key, double v)
+{
+    cJSON *n = exact_number(v);
+    return n && cJSON_AddItemToObject(obj, key, n);
+}
+
 static int add_array(cJSON *obj, const char *key, const double *v, int n)
 {
-    cJSON *a = cJSON_CreateDoubleArray(v, n);
-    return a && cJSON_AddItemToObject(obj, key, a);
+    cJSON *a = cJSON_CreateArray();
+    if (!a || !cJSON_AddItemToObject(obj, key, a))
+        return 0;
+    for (int i = 0; i < n; i++) {
+        cJSON *x = exact_number(v[i]);
+        if (!x || !cJSON_AddItemToArray(a, x))
+            return 0;
+    }
+    return 1;
 }
 
 ht_status ht_hand_shape_write_json(const char *path, const ht_hand_shape *shape, char *err,
@@ -367,11 +389,11 @@ ht_status ht_hand_shape_write_json(const char *path, const ht_hand_shape *shape,
     if (s != HT_OK)
         return s;
     cJSON *root = cJSON_CreateObject(), *palm = NULL, *fingers = NULL;
-    int ok = root && cJSON_AddNumberToObject(root, "scale", shape->scale) &&
+    int ok = root && add_number(root, "scale", shape->scale) &&
              (palm = cJSON_AddObjectToObject(root, "palm")) &&
-             cJSON_AddNumberToObject(palm, "width_mm", shape->palm_width_mm) &&
-             cJSON_AddNumberToObject(palm, "length_mm", shape->palm_length_mm) &&
-             cJSON_AddNumberToObject(palm, "thickness_mm", shape->palm_thickness_mm) &&
+             add_number(palm, "width_mm", shape->palm_width_mm) &&
+             add_number(palm, "length_mm", shape->palm_length_mm) &&
+             add_number(palm, "thickness_mm", shape->palm_thickness_mm) &&
              (fingers = cJSON_AddObjectToObject(root, "fingers"));
     for (int f = 0; ok && f < HT_NUM_FINGERS; f++) {
         cJSON *fo = cJSON_AddObjectToObject(fingers, finger_keys[f]);
