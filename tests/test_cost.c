@@ -509,18 +509,47 @@ static void test_silhouette_is_disagreement_over_union(void **state)
 
 /* ---- empty renders and misuse --------------------------------------------- */
 
+/* The frame's observed depth as the tracker keeps it: whole mm, 0 = none. */
+static uint16_t *mask_of(const frame *f)
+{
+    const size_t px = (size_t)f->cam.width * f->cam.height;
+    uint16_t *m = calloc(px, sizeof *m);
+    assert_non_null(m);
+    for (size_t i = 0; i < px; i++)
+        m[i] = f->depth[i] > 0 ? (uint16_t)lrintf(f->depth[i]) : 0;
+    return m;
+}
+
+/* The test frame with everything a cost reads: its brute-force volume and
+ * its observed depth. */
+typedef struct obs_frame {
+    frame f;
+    bf_volume bv;
+    uint16_t *mask;
+} obs_frame;
+
+static void obs_frame_make(obs_frame *o)
+{
+    frame_make(&o->f);
+    bf_volume_build(o->f.a, o->f.na, VOXEL_MM, MARGIN_MM, &o->bv);
+    o->mask = mask_of(&o->f);
+}
+
+static void obs_frame_free(obs_frame *o)
+{
+    free(o->mask);
+    free(o->bv.data);
+    frame_free(&o->f);
+}
+
 static void test_empty_render_costs_infinity_under_every_kind(void **state)
 {
     (void)state;
-    frame f;
-    frame_make(&f);
-    bf_volume bv;
-    bf_volume_build(f.a, f.na, VOXEL_MM, MARGIN_MM, &bv);
+    obs_frame o;
+    obs_frame_make(&o);
+    const frame f = o.f;
     cost_cloud *cc = NULL;
     assert_int_equal(HT_OK, cost_cloud_create(f.a, f.na, &cc, NULL, 0));
-    uint16_t *mask = calloc(320 * 240, sizeof *mask);
-    for (int i = 0; i < 320 * 240; i++)
-        mask[i] = f.depth[i] > 0 ? (uint16_t)f.depth[i] : 0;
     cost_ctx *ctx = NULL;
     assert_int_equal(HT_OK, cost_create(NULL, 2, 2 * 320 * 240, &ctx, NULL, 0));
     /* two tiles side by side: tile 0 empty, tile 1 the observation */
@@ -529,8 +558,8 @@ static void test_empty_render_costs_infinity_under_every_kind(void **state)
         memcpy(tiles + (size_t)y * 640 + 320, f.depth + (size_t)y * 320, 320 * sizeof(float));
     cost_batch b = {&f.cam, f.roi, {2, 1, 640, 2 * 320 * 240}, tiles, 2};
     cost_depth dep;
-    assert_int_equal(HT_OK, cost_depth_make(ctx, &f.cam, mask, &dep, NULL, 0));
-    cost_observation obs = {&bv.v, cc, mask, &dep};
+    assert_int_equal(HT_OK, cost_depth_make(ctx, &f.cam, o.mask, &dep, NULL, 0));
+    cost_observation obs = {&o.bv.v, cc, o.mask, &dep};
     for (int kind = HT_COST_F_TRILINEAR; kind <= HT_COST_LAST; kind++) {
         double c[2] = {0, 0};
         assert_int_equal(HT_OK, cost_eval(ctx, (ht_cost)kind, &obs, &b, c, NULL, 0));
@@ -539,11 +568,9 @@ static void test_empty_render_costs_infinity_under_every_kind(void **state)
         assert_true(c[1] < c[0]);
     }
     free(tiles);
-    free(mask);
     cost_cloud_destroy(cc);
-    free(bv.data);
     cost_destroy(ctx);
-    frame_free(&f);
+    obs_frame_free(&o);
 }
 
 /* ---- the paper's direction: observation to model --------------------------- */
@@ -667,27 +694,15 @@ static double bf_fd(double f, const cost_batch *b, size_t k, const uint16_t *obs
     return f + w * dsum / (double)no;
 }
 
-/* The frame's observed depth as the tracker keeps it: whole mm, 0 = none. */
-static uint16_t *mask_of(const frame *f)
-{
-    const size_t px = (size_t)f->cam.width * f->cam.height;
-    uint16_t *m = calloc(px, sizeof *m);
-    assert_non_null(m);
-    for (size_t i = 0; i < px; i++)
-        m[i] = f->depth[i] > 0 ? (uint16_t)lrintf(f->depth[i]) : 0;
-    return m;
-}
-
 /* FD on the C backend equals its definition computed by brute force, for
  * several weights and truncations; with w = 0 it is F to the last bit. */
 static void test_fd_is_f_plus_the_data_term_by_brute_force(void **state)
 {
     (void)state;
-    frame f;
-    frame_make(&f);
-    bf_volume bv;
-    bf_volume_build(f.a, f.na, VOXEL_MM, MARGIN_MM, &bv);
-    uint16_t *mask = mask_of(&f);
+    obs_frame o;
+    obs_frame_make(&o);
+    const frame f = o.f;
+    const uint16_t *mask = o.mask;
     enum { N = 5, TW = 120, TH = 100 };
     const rd_roi roi = {100, 70, TW, TH};
     const rd_layout lay = {N, 1, N * TW, (size_t)N * TW * TH};
@@ -707,7 +722,7 @@ static void test_fd_is_f_plus_the_data_term_by_brute_force(void **state)
     assert_int_equal(HT_OK, cost_depth_make(ctx, &f.cam, mask, &dep, NULL, 0));
     assert_int_equal(cost_mask_count(&f.cam, mask), dep.count);
     assert_null(dep.device);
-    cost_observation obs = {&bv.v, NULL, mask, &dep};
+    cost_observation obs = {&o.bv.v, NULL, mask, &dep};
     double fc[N], fd[N];
     assert_int_equal(HT_OK, cost_eval(ctx, HT_COST_F_TRILINEAR, &obs, &b, fc, NULL, 0));
     const double ws[3] = {1.0, 0.3, 2.0}, taus[3] = {25.0, 10.0, 40.0};
@@ -732,10 +747,8 @@ static void test_fd_is_f_plus_the_data_term_by_brute_force(void **state)
     assert_int_equal(HT_OK, cost_eval(ctx, HT_COST_FD, &obs, &b, fd, NULL, 0));
     assert_true(fd[3] - fc[3] > fd[0] - fc[0] + 2.0);
     free(tiles);
-    free(mask);
-    free(bv.data);
     cost_destroy(ctx);
-    frame_free(&f);
+    obs_frame_free(&o);
 }
 
 /* A model that renders almost nothing cannot win under FD: one model pixel
@@ -745,11 +758,9 @@ static void test_fd_is_f_plus_the_data_term_by_brute_force(void **state)
 static void test_fd_a_pose_that_renders_almost_nothing_cannot_win(void **state)
 {
     (void)state;
-    frame f;
-    frame_make(&f);
-    bf_volume bv;
-    bf_volume_build(f.a, f.na, VOXEL_MM, MARGIN_MM, &bv);
-    uint16_t *mask = mask_of(&f);
+    obs_frame o;
+    obs_frame_make(&o);
+    const frame f = o.f;
     const size_t px = (size_t)f.cam.width * f.cam.height;
     float *tiles = calloc(2 * px, sizeof(float));
     for (int y = 0; y < f.cam.height; y++)
@@ -763,8 +774,8 @@ static void test_fd_a_pose_that_renders_almost_nothing_cannot_win(void **state)
     cost_ctx *ctx = NULL;
     assert_int_equal(HT_OK, cost_create(NULL, 2, 2 * px, &ctx, NULL, 0));
     cost_depth dep;
-    assert_int_equal(HT_OK, cost_depth_make(ctx, &f.cam, mask, &dep, NULL, 0));
-    cost_observation obs = {&bv.v, NULL, mask, &dep};
+    assert_int_equal(HT_OK, cost_depth_make(ctx, &f.cam, o.mask, &dep, NULL, 0));
+    cost_observation obs = {&o.bv.v, NULL, o.mask, &dep};
     double fc[2], fd[2];
     assert_int_equal(HT_OK, cost_eval(ctx, HT_COST_F_NEAREST, &obs, &b, fc, NULL, 0));
     assert_true(fc[1] <= fc[0]); /* F cannot tell them apart */
@@ -772,10 +783,8 @@ static void test_fd_a_pose_that_renders_almost_nothing_cannot_win(void **state)
     assert_true(fd[1] > fd[0]);
     assert_true(fd[1] >= 25.0 * (double)(dep.count - 1) / (double)dep.count);
     free(tiles);
-    free(mask);
-    free(bv.data);
     cost_destroy(ctx);
-    frame_free(&f);
+    obs_frame_free(&o);
 }
 
 static void test_bad_sizes_and_arguments_get_exact_status(void **state)

@@ -230,14 +230,10 @@ int cmd_track(int argc, char **argv)
         default: return cli_usage_error(cmd, "unknown option");
         }
     }
-    if (optind + 1 != argc)
-        return cli_usage_error(cmd, optind >= argc ? "the sequence folder is missing"
-                                                   : "one sequence folder, please");
-    if (!out)
-        return cli_usage_error(cmd, "the output folder is missing (-o DIR)");
+    int arc = track_cli_check_args(cmd, argc, argv, out, "folder (DIR)", &tc);
+    if (arc != CLI_OK)
+        return arc;
     char err[2048];
-    if (ht_options_check(&tc.opt, err, sizeof err) != HT_OK)
-        return cli_usage_error(cmd, "%s", err);
 
     seq_dir seq;
     if (seq_open(&seq, argv[optind], err, sizeof err))

@@ -1,14 +1,17 @@
 #!/usr/bin/env bash
 # The paper's experiment, reproduced: synthesize the 100-frame sequence,
-# track it with F, with the silhouette cost and with d2, and track the
-# harder variants (noise + missing pixels, a 5% larger hand, global palm
-# motion, all three together) with F. Evaluates each run, draws the
-# paper's Figure 4, and writes the table into README.md between the
-# "paper-table" markers.
+# track it with the two-sided cost FD (the default), the paper's F, the
+# silhouette cost and the exact d1 and d2 (the paper's direction, data to
+# model, and d2 the other way), and track the harder variants (noise +
+# missing pixels, a 5% larger hand, global palm motion, all three together)
+# with FD and F, and the larger hands with FD after calibration
+# (--calibrate 10). Evaluates each run, draws the paper's Figure 4, and
+# writes the table into README.md between the "paper-table" markers.
 #
 # usage: tools/paper_experiment.sh [BUILD_DIR] [--no-readme]
-#   D2_FRAMES   frames tracked with d2 (default 100, all; set it lower when its
-#               time per frame makes the full run too long: the table says so)
+#   D2_FRAMES   frames tracked with d1 and d2 (default 100, all; set it lower
+#               when their time per frame makes the full run too long: the
+#               table says so)
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 BUILD=${1:-$ROOT/build}
@@ -38,28 +41,42 @@ synth motion --motion-mm 10 --motion-deg 5
 synth all --noise 2.5 --missing 0.05 --shape "$ROOT/tests/data/shape_large.json" \
           --motion-mm 10 --motion-deg 5
 
+track fd paper --cost fd
 track f paper --cost f
 track silhouette paper --cost silhouette
 track d2 paper --cost d2 --frames "$D2_FRAMES"
-track f-noisy noisy --cost f
-track f-large large --cost f
-track f-motion motion --cost f
-track f-all all --cost f
+track d2-model paper --cost d2-model --frames "$D2_FRAMES"
+track d1 paper --cost d1 --frames "$D2_FRAMES"
+for v in noisy large motion all; do
+    track "fd-$v" "$v" --cost fd
+    track "f-$v" "$v" --cost f
+done
+track fd-large-cal large --cost fd --calibrate 10
+track fd-all-cal all --cost fd --calibrate 10
 
 # The table, from the eval.json and stats.csv files of each run.
 python3 - "$OUT" "$D2_FRAMES" > "$OUT/table.md" <<'EOF'
 import csv, json, sys
 out, d2_frames = sys.argv[1], sys.argv[2]
+d2_seq = ("paper sequence" if int(d2_frames) >= 100 else
+          f"paper sequence, first {d2_frames} frames")
 rows = [
+    ("fd", "paper sequence", "FD (two-sided, default)"),
     ("f", "paper sequence", "F (trilinear)"),
     ("silhouette", "paper sequence", "silhouette"),
-    ("d2", "paper sequence" if int(d2_frames) >= 100 else
-     f"paper sequence, first {d2_frames} frames", "d2 (directed Hausdorff)"),
-    ("f-noisy", "noise 2.5 mm + 5% missing pixels", "F (trilinear)"),
-    ("f-large", "hand 5% larger than the model", "F (trilinear)"),
-    ("f-motion", "palm motion 10 mm + 5 deg / frame", "F (trilinear)"),
-    ("f-all", "all three together", "F (trilinear)"),
+    ("d2", d2_seq, "d2, data to model (the paper's eq. 2)"),
+    ("d2-model", d2_seq, "d2, model to data"),
+    ("d1", d2_seq, "d1, data to model (the paper's eq. 1)"),
 ]
+variants = [("noisy", "noise 2.5 mm + 5% missing pixels"),
+            ("large", "hand 5% larger than the model"),
+            ("motion", "palm motion 10 mm + 5 deg / frame"),
+            ("all", "all three together")]
+for v, name in variants:
+    rows.append((f"fd-{v}", name, "FD"))
+    rows.append((f"f-{v}", name, "F (trilinear)"))
+rows.append(("fd-large-cal", "hand 5% larger than the model", "FD, calibrated on 10 frames"))
+rows.append(("fd-all-cal", "all three together", "FD, calibrated on 10 frames"))
 print("| sequence | cost | middle PIP error (rad) | all 20 finger angles (rad) "
       "| keypoint error mean (mm) | worst frame (mm) | frames < 20 mm | s/frame "
       "| evaluations/frame |")
@@ -74,20 +91,28 @@ for run, seq, cost in rows:
     print(f"| {seq} | {cost} | {ev['middle_pip_error_rad']:.4f} "
           f"| {ev['finger_angle_error_rad']:.4f} | {ev['keypoint_error_mean_mm']:.2f} "
           f"| {ev['keypoint_error_max_mm']:.1f} | {100 * u20:.0f}% | {spf:.3f} | {epf:.0f} |")
-st = list(csv.DictReader(open(f"{out}/run-f/stats.csv")))
-n = len(st)
-parts = {k: sum(float(r[k]) for r in st) / n for k in
-         ("t_render_s", "t_cost_s", "t_volume_s", "t_optimizer_s", "t_segment_s", "t_total_s")}
 print()
-print(f"Time per frame with F, default settings ({n} frames): "
-      f"render {parts['t_render_s']:.3f} s, cost reduction {parts['t_cost_s']:.3f} s, "
-      f"EDT {parts['t_volume_s']:.4f} s, optimizer {parts['t_optimizer_s']:.4f} s, "
-      f"segmentation {parts['t_segment_s']:.4f} s, total {parts['t_total_s']:.3f} s.")
+for run in ("fd-large-cal", "fd-all-cal"):
+    line = [l for l in open(f"{out}/run-{run}.track.txt") if l.startswith("calibrate:")][0]
+    print(f"`{run}`: the s/frame is the second pass's; before it, " +
+          line.strip().replace("calibrate: ", "the calibration (`track --calibrate 10`): "))
+    print()
+for run, label in (("fd", "FD (the default)"), ("f", "F")):
+    st = list(csv.DictReader(open(f"{out}/run-{run}/stats.csv")))
+    n = len(st)
+    parts = {k: sum(float(r[k]) for r in st) / n for k in
+             ("t_render_s", "t_cost_s", "t_volume_s", "t_optimizer_s", "t_segment_s",
+              "t_total_s")}
+    print(f"Time per frame with {label}, default settings ({n} frames): "
+          f"render {parts['t_render_s']:.3f} s, cost reduction {parts['t_cost_s']:.3f} s, "
+          f"EDT {parts['t_volume_s']:.4f} s, optimizer {parts['t_optimizer_s']:.4f} s, "
+          f"segmentation {parts['t_segment_s']:.4f} s, total {parts['t_total_s']:.3f} s.")
+    print()
 EOF
 cat "$OUT/table.md"
 
 if [ -x "$PY" ] && "$PY" -c "import matplotlib" 2>/dev/null; then
-    "$PY" "$ROOT/tools/plot_eval.py" "$OUT/seq-paper" "$OUT/run-f=F" \
+    "$PY" "$ROOT/tools/plot_eval.py" "$OUT/seq-paper" "$OUT/run-fd=FD" "$OUT/run-f=F" \
         "$OUT/run-silhouette=silhouette" "$OUT/run-d2=d2" \
         -o "$OUT/fig4_middle_pip.png" --success "$OUT/success_rate.png"
 fi

@@ -200,6 +200,21 @@ int track_opts_handle(const char *cmd, int c, const char *arg, track_cli *tc)
     return -1;
 }
 
+int track_cli_check_args(const char *cmd, int argc, char **argv, const char *out,
+                         const char *out_what, const track_cli *tc)
+{
+    (void)argv;
+    if (optind + 1 != argc)
+        return cli_usage_error(cmd, optind >= argc ? "the sequence folder is missing"
+                                                   : "one sequence folder, please");
+    if (!out)
+        return cli_usage_error(cmd, "the output %s is missing (-o)", out_what);
+    char err[2048];
+    if (ht_options_check(&tc->opt, err, sizeof err) != HT_OK)
+        return cli_usage_error(cmd, "%s", err);
+    return CLI_OK;
+}
+
 int track_cli_finish(const char *cmd, track_cli *tc, const ht_pose *gt, const char *seq_root,
                      ht_hand_shape *shape, ht_pose *start)
 {

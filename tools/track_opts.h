@@ -30,6 +30,12 @@ int track_opts_handle(const char *cmd, int c, const char *arg, track_cli *tc);
 /* The options' help lines. */
 void track_opts_help(FILE *f);
 
+/* After getopt: exactly one sequence folder left in argv, the output
+ * (-o, named out_what in the message) given, and the options consistent.
+ * CLI_OK, or CLI_USAGE after the message. */
+int track_cli_check_args(const char *cmd, int argc, char **argv, const char *out,
+                         const char *out_what, const track_cli *tc);
+
 /* Checks the options, reads the shape file and the start pose: --init's
  * first row, else the sequence's first ground-truth pose (gt, may be
  * NULL). Returns CLI_OK, or CLI_USAGE / CLI_FAIL after the message. */

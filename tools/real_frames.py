@@ -1,0 +1,242 @@
+#!/usr/bin/env python3
+"""Real depth frames: hadjust_user1 (ICCV 2017, EPFL) tracked and measured.
+
+The frames stay in ../shared/data/real (their licence does not let them into
+the repository); this script turns them into a sequence folder under the
+build tree, tracks it with `httrack track` and measures how well the model
+explains the data both ways. Subcommands:
+
+  prepare   SRC OUT   hadjust_user1 -> a sequence folder OUT: camera.json
+                      (fx = fy = 287.26; the dataset's MATLAB back-projection
+                      uses 1-based pixels about (160, 120), that is (159, 119)
+                      0-based), depth/00000K.png for K = 1..8 (frame k is
+                      000(k-1)) with the dataset's own mask.png applied, as its
+                      MATLAB code does (D(M == 0) = 0): hand segmentation in a
+                      whole scene is a separate issue.
+  start     SEQ OUT   the documented manual start of frame 0 (poses.csv, one
+                      row): the palm frame from the hand cloud's principal
+                      axes (fingers along the longest one, towards the top of
+                      the image; palm normal the shortest, towards the
+                      camera), the palm centre at the cloud's centroid and
+                      10 mm behind it, the fingers straight and spread as the
+                      user spreads them in frame 1 (index +0.15, ring -0.15,
+                      little -0.35 rad of abduction, thumb CMC abduction
+                      0.3).
+  coverage  SEQ RUN   per frame, the share of observed hand points within 5 mm
+                      (--mm) of the model's surface and of the model's points
+                      within 5 mm of the data: the model rendered at the
+                      run's pose (RUN/shape.json if there is one, else
+                      --shape, else the default hand) at the camera's
+                      resolution, its points and the observed ones
+                      back-projected, nearest neighbours by scipy's cKDTree.
+  peer      SRC SHAPE the fitted shape beside the hmodel sphere-mesh that the
+                      published tracker (htrack, calibrated to this user)
+                      fitted: finger lengths (sphere centre to centre), radii
+                      at each joint, the knuckle span (index to little MCP).
+  run       SRC OUT   prepare, start, track frames 1..N (--frames, default 4) in
+                      order with --cost (default fd) and --calibrate N, and
+                      print the coverage table (--readme: into the README
+                      between the "<!-- real-table -->" markers).
+
+usage: real_frames.py SUBCOMMAND ARGS [--httrack PATH] [...]
+Needs numpy, scipy and pillow (build/venv has them).
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+sys.path.insert(0, os.path.join(ROOT, "bindings", "python"))
+import handtrack as ht  # noqa: E402
+
+HADJUST_CAMERA = ht.Camera(320, 240, 287.26, 287.26, 159.0, 119.0)
+FINGERS = ("thumb", "index", "middle", "ring", "little")
+
+
+def default_httrack():
+    cand = os.path.join(ROOT, "build", "tools", "httrack")
+    return cand if os.path.exists(cand) else "httrack"
+
+
+def read_png(path):
+    from PIL import Image
+
+    return np.array(Image.open(path))
+
+
+def prepare(src, out):
+    os.makedirs(os.path.join(out, "depth"), exist_ok=True)
+    HADJUST_CAMERA.write_json(os.path.join(out, "camera.json"))
+    n = 0
+    for k in range(1, 9):
+        d = read_png(os.path.join(src, str(k), "depth.png")).astype(np.uint16)
+        m = read_png(os.path.join(src, str(k), "mask.png")) > 0
+        d = np.where(m, d, 0).astype(np.uint16)
+        ht.write_depth_png(os.path.join(out, "depth", "%06d.png" % (k - 1)), d)
+        n += 1
+    return n
+
+
+def manual_start(depth, camera):
+    """See the module's docstring (start)."""
+    from scipy.spatial.transform import Rotation
+
+    a = camera.depth_to_points(depth, 100.0, 2000.0).astype(np.float64)
+    c = a.mean(axis=0)
+    _, _, vt = np.linalg.svd(a - c, full_matrices=False)
+    along, normal = vt[0], vt[2]
+    if along[1] > 0:   # fingers up the image: -y
+        along = -along
+    if normal[2] > 0:  # the palm faces the camera: its normal towards -z
+        normal = -normal
+    ey, ez = -along, -normal  # palm frame: fingers -y, back of the hand +z
+    ex = np.cross(ey, ez)
+    p = ht.Pose()
+    p.palm_tx, p.palm_ty, p.palm_tz = c[0], c[1], c[2] + 10.0
+    p.palm_rx, p.palm_ry, p.palm_rz = Rotation.from_matrix(np.stack([ex, ey, ez], 1)).as_rotvec()
+    p.index_mcp_abd, p.ring_mcp_abd, p.little_mcp_abd, p.thumb_cmc_abd = 0.15, -0.15, -0.35, 0.3
+    return p
+
+
+def coverage(seq_dir, run_dir, mm=5.0, shape_path=None):
+    from scipy.spatial import cKDTree
+
+    seq = ht.Sequence(seq_dir)
+    if os.path.exists(os.path.join(run_dir, "shape.json")):
+        shape = ht.HandShape.read_json(os.path.join(run_dir, "shape.json"))
+    elif shape_path:
+        shape = ht.HandShape.read_json(shape_path)
+    else:
+        shape = ht.HandShape()
+    poses = ht.read_poses_csv(os.path.join(run_dir, "poses.csv"))
+    rows = []
+    with ht.Tracker(seq.camera, shape=shape, backend="c") as t:
+        for i, p in enumerate(poses):
+            obs = seq[i]
+            a = seq.camera.depth_to_points(obs, 100.0, 2000.0).astype(np.float64)
+            b = seq.camera.depth_to_points(t.render_depth(ht.Pose(p))[0]).astype(np.float64)
+            if len(b) == 0 or len(a) == 0:
+                rows.append((i, 0.0, 0.0, len(a), len(b)))
+                continue
+            da = cKDTree(b).query(a)[0]
+            db = cKDTree(a).query(b)[0]
+            rows.append((i, float(np.mean(da <= mm)), float(np.mean(db <= mm)), len(a), len(b)))
+    return rows
+
+
+def hmodel(src, k):
+    """Frame k's sphere centres (38 x 3) and radii (38) of the hmodel fit."""
+    def nums(name):
+        txt = open(os.path.join(src, str(k), name)).read().replace("\x12", " ")
+        v = np.array(txt.split(), dtype=np.float64)
+        return v[1:1 + int(v[0]) * (3 if name == "C.txt" else 1)]
+    return nums("C.txt").reshape(-1, 3), nums("R.txt")
+
+
+# hmodel's finger chains, as its B.txt lists them (sphere indices, tip to
+# base): the little finger's chain has the leftmost centres in frame 1 (a
+# right hand, palm to the camera, y up), the thumb's the rightmost and the
+# largest base radius.
+HMODEL_CHAINS = {"little": (0, 1, 2, 3), "ring": (4, 5, 6, 7), "middle": (8, 9, 10, 11),
+                 "index": (12, 13, 14, 15), "thumb": (16, 17, 18, 19)}
+
+
+def peer_table(src, shape):
+    c, r = hmodel(src, 1)
+    same = all(np.allclose(hmodel(src, k)[1], r) for k in range(2, 9))
+    s = shape.scale
+    lines = ["| | handtrack (fitted) | hmodel (htrack's calibration) |", "|---|---|---|"]
+    span_ours = s * np.linalg.norm(shape.finger_base_mm[1] - shape.finger_base_mm[4])
+    span_peer = np.linalg.norm(c[15] - c[3])
+    lines.append("| knuckle span, index to little MCP (mm) | %.1f | %.1f |" % (span_ours, span_peer))
+    lines.append("| palm width (ours: the ellipsoid's; peer: span + the two MCP radii) (mm) "
+                 "| %.1f | %.1f |" % (s * shape.palm_width_mm, span_peer + r[15] + r[3]))
+    for f, name in enumerate(FINGERS):
+        ch = HMODEL_CHAINS[name]
+        peer_len = sum(np.linalg.norm(c[ch[i]] - c[ch[i + 1]]) for i in range(3))
+        ours_len = s * shape.finger_length_mm[f].sum()
+        lines.append("| %s length, base joint to tip centre (mm) | %.1f | %.1f |"
+                     % (name, ours_len, peer_len))
+        peer_r = "/".join("%.1f" % r[ch[3 - i]] for i in range(4))
+        ours_r = "/".join("%.1f" % (s * v) for v in shape.finger_radius_mm[f])
+        lines.append("| %s radii, base to tip (mm) | %s | %s |" % (name, ours_r, peer_r))
+    note = ("hmodel's radii are the same in all 8 frames" if same else
+            "hmodel's radii differ between frames; frame 1's are shown")
+    return "\n".join(lines), note
+
+
+def run_cmd(cmd):
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    if r.returncode != 0:
+        sys.exit("real_frames.py: %s failed (%d): %s" % (" ".join(cmd), r.returncode,
+                                                          r.stderr.strip()))
+    return r.stdout
+
+
+def coverage_lines(rows, mm):
+    out = ["| frame | observed points | model points | observed within %g mm of the model "
+           "| model within %g mm of the data |" % (mm, mm), "|---|---|---|---|---|"]
+    for i, da, db, na, nb in rows:
+        out.append("| %d | %d | %d | %.0f%% | %.0f%% |" % (i + 1, na, nb, 100 * da, 100 * db))
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("command", choices=["prepare", "start", "coverage", "peer", "run"])
+    ap.add_argument("a")
+    ap.add_argument("b")
+    ap.add_argument("--httrack", default=os.environ.get("HTTRACK", default_httrack()))
+    ap.add_argument("--mm", type=float, default=5.0)
+    ap.add_argument("--shape")
+    ap.add_argument("--frames", type=int, default=4)
+    ap.add_argument("--cost", default="fd")
+    ap.add_argument("--calibrate", type=int, default=0)
+    ap.add_argument("--track-args", default="", help="more `httrack track` options")
+    ap.add_argument("--readme")
+    a = ap.parse_args()
+    if a.command == "prepare":
+        print("%d frames in %s" % (prepare(a.a, a.b), a.b))
+    elif a.command == "start":
+        seq = ht.Sequence(a.a)
+        ht.write_poses_csv(a.b, [manual_start(seq[0], seq.camera)])
+        print(a.b)
+    elif a.command == "coverage":
+        print("\n".join(coverage_lines(coverage(a.a, a.b, a.mm, a.shape), a.mm)))
+    elif a.command == "peer":
+        table, note = peer_table(a.a, ht.HandShape.read_json(a.b))
+        print(table + "\n\n" + note)
+    else:
+        out = a.b
+        seq = os.path.join(out, "seq")
+        prepare(a.a, seq)
+        start = os.path.join(out, "start.csv")
+        ht.write_poses_csv(start, [manual_start(ht.Sequence(seq)[0], HADJUST_CAMERA)])
+        res = os.path.join(out, "run-%s%s" % (a.cost, "-cal%d" % a.calibrate if a.calibrate else ""))
+        cmd = [a.httrack, "track", "-q", seq, "-o", res, "--init", start, "--frames",
+               str(a.frames), "--cost", a.cost, "--segment-margin", "0"] + a.track_args.split()
+        if a.calibrate:
+            cmd += ["--calibrate", str(a.calibrate)]
+        if a.shape:
+            cmd += ["--shape", a.shape]
+        print(run_cmd(cmd).strip())
+        rows = coverage(seq, res, a.mm, a.shape)
+        lines = coverage_lines(rows, a.mm)
+        text = "\n".join(lines)
+        print(text)
+        with open(res + ".coverage.md", "w") as f:
+            f.write(text + "\n")
+        if a.readme:
+            readme = open(a.readme).read()
+            m0, m1 = "<!-- real-table -->", "<!-- /real-table -->"
+            i, j = readme.index(m0) + len(m0), readme.index(m1)
+            open(a.readme, "w").write(readme[:i] + "\n" + text + "\n" + readme[j:])
+
+
+if __name__ == "__main__":
+    main()
