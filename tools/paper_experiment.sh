@@ -94,8 +94,9 @@ for run, seq, cost in rows:
 print()
 for run in ("fd-large-cal", "fd-all-cal"):
     line = [l for l in open(f"{out}/run-{run}.track.txt") if l.startswith("calibrate:")][0]
+    line = line.strip().rsplit("; ", 1)[0]  # without the shape file's path
     print(f"`{run}`: the s/frame is the second pass's; before it, " +
-          line.strip().replace("calibrate: ", "the calibration (`track --calibrate 10`): "))
+          line.replace("calibrate: ", "the calibration (`track --calibrate 10`): ") + ".")
     print()
 for run, label in (("fd", "FD (the default)"), ("f", "F")):
     st = list(csv.DictReader(open(f"{out}/run-{run}/stats.csv")))

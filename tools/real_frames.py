@@ -32,7 +32,9 @@ explains the data both ways. Subcommands:
   peer      SRC SHAPE the fitted shape beside the hmodel sphere-mesh that the
                       published tracker (htrack, calibrated to this user)
                       fitted: finger lengths (sphere centre to centre), radii
-                      at each joint, the knuckle span (index to little MCP).
+                      at each joint, the knuckle span (index to little MCP);
+                      --readme: into the README between the
+                      "<!-- peer-table -->" markers.
   run       SRC OUT   prepare, start, track frames 1..N (--frames, default 4) in
                       order with --cost (default fd) and --calibrate N, and
                       print the coverage table (--readme: into the README
@@ -178,6 +180,14 @@ def run_cmd(cmd):
     return r.stdout
 
 
+def write_between(readme, name, text):
+    """Replaces what stands between <!-- name --> and <!-- /name -->."""
+    body = open(readme).read()
+    m0, m1 = "<!-- %s -->" % name, "<!-- /%s -->" % name
+    i, j = body.index(m0) + len(m0), body.index(m1)
+    open(readme, "w").write(body[:i] + "\n" + text + "\n" + body[j:])
+
+
 def coverage_lines(rows, mm):
     out = ["| frame | observed points | model points | observed within %g mm of the model "
            "| model within %g mm of the data |" % (mm, mm), "|---|---|---|---|---|"]
@@ -211,6 +221,8 @@ def main():
     elif a.command == "peer":
         table, note = peer_table(a.a, ht.HandShape.read_json(a.b))
         print(table + "\n\n" + note)
+        if a.readme:
+            write_between(a.readme, "peer-table", table + "\n\n" + note + ".")
     else:
         out = a.b
         seq = os.path.join(out, "seq")
@@ -232,10 +244,7 @@ def main():
         with open(res + ".coverage.md", "w") as f:
             f.write(text + "\n")
         if a.readme:
-            readme = open(a.readme).read()
-            m0, m1 = "<!-- real-table -->", "<!-- /real-table -->"
-            i, j = readme.index(m0) + len(m0), readme.index(m1)
-            open(a.readme, "w").write(readme[:i] + "\n" + text + "\n" + readme[j:])
+            write_between(a.readme, "real-table", text)
 
 
 if __name__ == "__main__":
