@@ -619,7 +619,8 @@ HT_API ht_status ht_mds_minimize_simplex(const ht_mds_problem *prob,
 
 /* What one frame cost. Times are wall-clock seconds. */
 typedef struct ht_frame_stats {
-    double cost;                 /* final cost of the returned pose (mm for F, d1, d2) */
+    double cost;                 /* final cost of the returned pose (mm but for
+                                  * the silhouette cost)                     */
     size_t observed_points;      /* |A| after segmentation                   */
     size_t evaluations_palm;     /* poses scored in the palm steps           */
     size_t evaluations_fingers;  /* poses scored in the finger steps         */
@@ -648,10 +649,10 @@ HT_API ht_status ht_track_frame(ht_tracker *t, const uint16_t *depth_mm, ht_pose
 
 /* Scores `count` poses against one observed depth image with the tracker's
  * cost (options.cost): costs[k] for poses[k]. The observation is segmented
- * by the depth range only. F, d1 and d2 are in mm (mean or max distance from
- * the model's rendered points to the observed cloud); the silhouette cost is
- * |model xor observed| / |model or observed|. A pose that renders no pixel
- * costs +INFINITY. HT_ERR_NO_HAND when no observed pixel is in range.
+ * by the depth range only. FD, F, d1 and d2 are in mm (see ht_cost); the
+ * silhouette cost is |model xor observed| / |model or observed|. A pose
+ * that renders no pixel costs +INFINITY. HT_ERR_NO_HAND when no observed
+ * pixel is in range.
  * stats (may be NULL) receives the times and the observed point count. */
 HT_API ht_status ht_evaluate_costs(ht_tracker *t, const uint16_t *observed_depth_mm,
                                    const ht_pose *poses, size_t count, double *costs,
