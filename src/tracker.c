@@ -548,8 +548,10 @@ static ht_status observe(ht_tracker *t, ht_cost kind, const uint16_t *depth,
     const double t0 = ht_now_s();
     memset(fo, 0, sizeof *fo);
     fo->kind = kind;
-    memcpy(fo->lo, lo, sizeof fo->lo);
-    memcpy(fo->hi, hi, sizeof fo->hi);
+    for (int i = 0; i < 3; i++) {
+        fo->lo[i] = lo[i];
+        fo->hi[i] = hi[i];
+    }
     fo->margin = margin;
     const size_t na = segment(t, depth, lo, hi, margin);
     fo->observed = st->observed_points = na;
