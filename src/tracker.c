@@ -508,9 +508,7 @@ static ht_status reserve_frame(ht_tracker *t)
  * with its own copies. */
 struct tk_frame {
     ht_cost kind;
-    size_t observed;     /* |A| */
-    double lo[3], hi[3]; /* the box segmentation kept the pixels in (grown) */
-    double margin;
+    double lo[3], hi[3]; /* the model box the segmentation grew by its margin */
     uint16_t *own_mask;  /* kept frames: a copy of the segmented depth */
     vol_kept kept;       /* kept frames: a copy of the volume */
     cost_volume cv;
@@ -552,9 +550,8 @@ static ht_status observe(ht_tracker *t, ht_cost kind, const uint16_t *depth,
         fo->lo[i] = lo[i];
         fo->hi[i] = hi[i];
     }
-    fo->margin = margin;
     const size_t na = segment(t, depth, lo, hi, margin);
-    fo->observed = st->observed_points = na;
+    st->observed_points = na;
     const double t1 = ht_now_s();
     st->time_segment_s = t1 - t0;
     if (na == 0) {
@@ -964,11 +961,6 @@ void tk_frame_destroy(tk_frame *f)
         return;
     frame_obs_release(f);
     free(f);
-}
-
-size_t tk_frame_points(const tk_frame *f)
-{
-    return f ? f->observed : 0;
 }
 
 ht_status tk_fit_pose(ht_tracker *t, const tk_frame *f, ht_pose *pose, double *cost)

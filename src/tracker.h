@@ -25,7 +25,6 @@ ht_status tk_ready(ht_tracker *t);
 ht_status tk_frame_make(ht_tracker *t, ht_cost kind, const uint16_t *depth,
                         const ht_pose *around, tk_frame **out);
 void tk_frame_destroy(tk_frame *f);
-size_t tk_frame_points(const tk_frame *f);
 
 /* ht_track_frame()'s palm and finger steps from *pose against frame f, with
  * the tracker's current shape and no prediction: *pose receives the pose,
