@@ -16,7 +16,7 @@ static const struct {
     {"eval", cmd_eval, "compare tracked poses with the ground truth"},
     {"volume", cmd_volume, "write the distance volume of a depth image as .npy"},
     {"info", cmd_info, "print the version and the OpenCL platform and device"},
-    {"bench", cmd_bench, "run a benchmark (edt, mds)"},
+    {"bench", cmd_bench, "run a benchmark (edt, cost, mds)"},
 };
 
 static void usage(FILE *f)
