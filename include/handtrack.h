@@ -264,6 +264,60 @@ HT_API ht_status ht_depth_png_read(const char *path, uint16_t *depth_mm,
 HT_API ht_status ht_depth_png_write(const char *path, const uint16_t *depth_mm,
                                     int width, int height, char *err, size_t err_len);
 
+/* Depth as sensors and datasets store it. Every reader below returns whole
+ * millimetres (uint16, 0 = no data), so that the tracker never sees units.
+ * camera.json may say how its sequence stores depth, in optional keys:
+ *   "depth_scale_mm": mm per stored unit (default 1; 0.125 for RealSense
+ *                     SR300/SR305 raw frames, 1000 for .npy in metres),
+ *   "depth_min_mm", "depth_max_mm": the sensor's range (0 = not given),
+ *   "depth_format": "gray16" (default: 16-bit grayscale PNG, or .npy) or
+ *                   "nyu_rgb" (8-bit RGB PNG, value = 256 G + B, as the NYU
+ *                   hand dataset stores it). */
+typedef enum ht_depth_encoding {
+    HT_DEPTH_GRAY16 = 0,
+    HT_DEPTH_NYU_RGB = 1
+} ht_depth_encoding;
+
+typedef struct ht_depth_format {
+    ht_depth_encoding encoding;
+    double scale_mm;        /* mm per stored unit, default 1            */
+    double min_mm, max_mm;  /* the sensor's range; 0 = not given        */
+} ht_depth_format;
+
+HT_API void ht_depth_format_default(ht_depth_format *fmt);
+HT_API ht_status ht_depth_format_check(const ht_depth_format *fmt, char *err, size_t err_len);
+/* The depth keys of a camera.json over *fmt (keys not in the file keep
+ * their values; the camera keys are ht_camera_read_json()'s). */
+HT_API ht_status ht_depth_format_read_json(const char *path, ht_depth_format *fmt, char *err,
+                                           size_t err_len);
+/* "gray16", "nyu_rgb" ("unknown" out of range) and back (HT_ERR_INVALID_ARG
+ * for another name). */
+HT_API const char *ht_depth_encoding_name(ht_depth_encoding e);
+HT_API ht_status ht_depth_encoding_from_name(const char *name, ht_depth_encoding *e);
+
+/* A depth frame as stored, in mm: a .npy file (a 2-D C-order array of
+ * little-endian uint16, float32 or float64, in stored units) or else a PNG
+ * of fmt's encoding; each value v becomes round(v * scale_mm) mm, and 0,
+ * negative, NaN and infinite values, and those under 0.5 mm, become 0 (no
+ * data); values over 65535 mm saturate at 65535. The size must match
+ * (HT_ERR_SIZE); fmt NULL means the defaults. ht_depth_size() reads the
+ * header only. */
+HT_API ht_status ht_depth_read(const char *path, const ht_depth_format *fmt,
+                               uint16_t *depth_mm, int width, int height, char *err,
+                               size_t err_len);
+HT_API ht_status ht_depth_size(const char *path, const ht_depth_format *fmt, int *width,
+                               int *height, char *err, size_t err_len);
+
+/* Intrinsics and depth format of a common sensor, so that nobody types
+ * them in: "kinect1" (the NYU hand dataset's Kinect v1), "sr300", "sr305"
+ * (Intel RealSense, raw units of 0.125 mm), "qvga" (htrack's QVGA mode),
+ * "paper" (ht_camera_default()). The sources are in src/depth_format.c.
+ * cam or fmt may be NULL. ht_camera_preset_name(i) lists the names, NULL
+ * after the last. */
+HT_API ht_status ht_camera_preset(const char *name, ht_camera *cam, ht_depth_format *fmt,
+                                  char *err, size_t err_len);
+HT_API const char *ht_camera_preset_name(int i);
+
 /* Back-projects the pixels with min_mm <= depth <= max_mm (max_mm <= 0: no
  * upper limit) to camera-frame points, xyz interleaved floats. Writes at most
  * `capacity` points; *count receives the number of valid pixels, so a call

@@ -1,5 +1,6 @@
-/* Depth images: 16-bit grayscale PNG in millimetres through libpng, and the
- * atomic file writer that every writer of the io module goes through.
+/* Depth images: 16-bit grayscale PNG in millimetres through libpng (and the
+ * 8-bit RGB PNGs of the NYU hand dataset, depth packed as 256 G + B), and
+ * the atomic file writer that every writer of the io module goes through.
  *
  * libpng reports errors by calling an error function that must not return.
  * Ours stores the message in the per-call png_ctx and longjmps back to the
@@ -161,6 +162,7 @@ typedef struct png_ctx {
     png_bytep *rows;
     png_uint_32 width, height;
     int bit_depth, color_type, interlace;
+    int rgb;        /* reading 8-bit RGB (NYU packing), not 16-bit gray */
     int io_errno;   /* errno of a failed read or write, 0 if none */
     int no_memory;  /* a libpng struct could not be allocated */
     jmp_buf jmp;
@@ -271,11 +273,11 @@ static int trap_read_image(png_ctx *c)
 {
     if (setjmp(c->jmp))
         return 1;
-    if (host_is_little_endian())
+    if (!c->rgb && host_is_little_endian())
         png_set_swap(c->png);
     png_set_interlace_handling(c->png);
     png_read_update_info(c->png, c->info);
-    if (png_get_rowbytes(c->png, c->info) != (size_t)c->width * 2)
+    if (png_get_rowbytes(c->png, c->info) != (size_t)c->width * (c->rgb ? 3 : 2))
         png_error(c->png, "unexpected row size");
     png_read_image(c->png, c->rows);
     /* Reads up to IEND, so a file cut after its pixel data is caught too. */
@@ -343,13 +345,15 @@ static ht_status read_failure(const png_ctx *c, const char *path, char *err,
 }
 
 /* Opens path and reads the PNG header into c; checks that it is a 16-bit
- * grayscale image within HT_MAX_IMAGE_SIDE. The caller calls read_close()
- * whatever this returns. */
-static ht_status read_open(png_ctx *c, const char *path, char *err, size_t err_len)
+ * grayscale image (rgb: an 8-bit RGB one) within HT_MAX_IMAGE_SIDE. The
+ * caller calls read_close() whatever this returns. */
+static ht_status read_open(png_ctx *c, const char *path, int rgb, char *err, size_t err_len)
 {
     char eb[128];
     unsigned char sig[8];
     memset(c, 0, sizeof *c);
+    c->rgb = rgb;
+    const char *want = rgb ? "8-bit RGB PNG (NYU packing)" : "16-bit grayscale PNG";
     c->fp = fopen(path, "rb");
     if (!c->fp)
         return ht_fail(err, err_len, HT_ERR_IO, "cannot open %s: %s", path,
@@ -360,19 +364,25 @@ static ht_status read_open(png_ctx *c, const char *path, char *err, size_t err_l
         return ht_fail(err, err_len, HT_ERR_IO, "cannot read %s: %s", path,
                        ht_strerror(errno ? errno : EIO, eb, sizeof eb));
     if (n == 0)
-        return ht_fail(err, err_len, HT_ERR_FORMAT,
-                       "%s: the file is empty, expected a 16-bit grayscale PNG", path);
+        return ht_fail(err, err_len, HT_ERR_FORMAT, "%s: the file is empty, expected a %s",
+                       path, want);
     if (n < sizeof sig || png_sig_cmp(sig, 0, sizeof sig) != 0)
         return ht_fail(err, err_len, HT_ERR_FORMAT,
-                       "%s: not a PNG file (bad signature), expected a 16-bit "
-                       "grayscale PNG",
-                       path);
+                       "%s: not a PNG file (bad signature), expected a %s", path, want);
     if (trap_read_info(c))
         return read_failure(c, path, err, err_len);
-    if (c->color_type != PNG_COLOR_TYPE_GRAY || c->bit_depth != 16)
+    if (rgb && (c->color_type != PNG_COLOR_TYPE_RGB || c->bit_depth != 8))
+        return ht_fail(err, err_len, HT_ERR_FORMAT, "%s: is %d-bit %s, expected 8-bit RGB",
+                       path, c->bit_depth, color_type_name(c->color_type));
+    if (!rgb && (c->color_type != PNG_COLOR_TYPE_GRAY || c->bit_depth != 16))
         return ht_fail(err, err_len, HT_ERR_FORMAT,
-                       "%s: is %d-bit %s, expected 16-bit grayscale", path, c->bit_depth,
-                       color_type_name(c->color_type));
+                       "%s: is %d-bit %s, expected 16-bit grayscale%s", path, c->bit_depth,
+                       color_type_name(c->color_type),
+                       c->color_type == PNG_COLOR_TYPE_RGB && c->bit_depth == 8
+                           ? " (for depth packed in RGB as the NYU hand dataset does, "
+                             "say \"depth_format\": \"nyu_rgb\" in camera.json or "
+                             "--depth-format nyu_rgb)"
+                           : "");
     if (c->width > HT_MAX_IMAGE_SIDE || c->height > HT_MAX_IMAGE_SIDE)
         return ht_fail(err, err_len, HT_ERR_SIZE,
                        "%s: depth image is %lux%lu, over the limit of %d pixels a side",
@@ -398,7 +408,7 @@ ht_status ht_depth_png_size(const char *path, int *width, int *height, char *err
         return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
                        "width or height output pointer is NULL");
     png_ctx c;
-    ht_status s = read_open(&c, path, err, err_len);
+    ht_status s = read_open(&c, path, 0, err, err_len);
     if (s == HT_OK) {
         *width = (int)c.width;
         *height = (int)c.height;
@@ -407,12 +417,14 @@ ht_status ht_depth_png_size(const char *path, int *width, int *height, char *err
     return s;
 }
 
-ht_status ht_depth_png_read(const char *path, uint16_t *depth_mm, int width, int height,
-                            char *err, size_t err_len)
+/* Reads the PNG at path into out (width * height values): 16-bit gray as
+ * it is, or (rgb) 8-bit RGB unpacked as 256 G + B. */
+static ht_status png_read_values(const char *path, int rgb, uint16_t *out, int width,
+                                 int height, char *err, size_t err_len)
 {
     if (!path)
         return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "depth PNG path is NULL");
-    if (!depth_mm)
+    if (!out)
         return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "depth buffer is NULL");
     if (width <= 0 || height <= 0)
         return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
@@ -424,7 +436,8 @@ ht_status ht_depth_png_read(const char *path, uint16_t *depth_mm, int width, int
                        width, height, HT_MAX_IMAGE_SIDE);
 
     png_ctx c;
-    ht_status s = read_open(&c, path, err, err_len);
+    uint8_t *rgb_px = NULL;
+    ht_status s = read_open(&c, path, rgb, err, err_len);
     if (s != HT_OK)
         goto done;
     if (c.width != (png_uint_32)width || c.height != (png_uint_32)height) {
@@ -433,15 +446,50 @@ ht_status ht_depth_png_read(const char *path, uint16_t *depth_mm, int width, int
         goto done;
     }
     c.rows = malloc((size_t)height * sizeof *c.rows);
-    if (!c.rows) {
+    if (rgb)
+        rgb_px = malloc((size_t)width * (size_t)height * 3);
+    if (!c.rows || (rgb && !rgb_px)) {
         s = ht_fail(err, err_len, HT_ERR_NO_MEMORY, "out of memory reading %s", path);
         goto done;
     }
     for (int y = 0; y < height; y++)
-        c.rows[y] = (png_bytep)(depth_mm + (size_t)y * (size_t)width);
-    if (trap_read_image(&c))
+        c.rows[y] = rgb ? rgb_px + (size_t)y * (size_t)width * 3
+                        : (png_bytep)(out + (size_t)y * (size_t)width);
+    if (trap_read_image(&c)) {
         s = read_failure(&c, path, err, err_len);
+        goto done;
+    }
+    if (rgb) /* the NYU hand dataset: top 8 bits in green, low 8 in blue */
+        for (size_t i = 0; i < (size_t)width * (size_t)height; i++)
+            out[i] = (uint16_t)((rgb_px[3 * i + 1] << 8) | rgb_px[3 * i + 2]);
 done:
+    free(rgb_px);
+    read_close(&c);
+    return s;
+}
+
+ht_status ht_depth_png_read(const char *path, uint16_t *depth_mm, int width, int height,
+                            char *err, size_t err_len)
+{
+    return png_read_values(path, 0, depth_mm, width, height, err, err_len);
+}
+
+ht_status io_png_read_values(const char *path, int rgb, uint16_t *out, int width, int height,
+                             char *err, size_t err_len)
+{
+    return png_read_values(path, rgb, out, width, height, err, err_len);
+}
+
+ht_status io_png_size(const char *path, int rgb, int *width, int *height, char *err,
+                      size_t err_len)
+{
+    png_ctx c;
+    *width = *height = 0;
+    ht_status s = read_open(&c, path, rgb, err, err_len);
+    if (s == HT_OK) {
+        *width = (int)c.width;
+        *height = (int)c.height;
+    }
     read_close(&c);
     return s;
 }

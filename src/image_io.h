@@ -5,6 +5,7 @@
 #define HT_IMAGE_IO_H
 
 #include <stddef.h>
+#include <stdint.h>
 #include <stdio.h>
 
 #include "handtrack.h"
@@ -38,5 +39,14 @@ ht_status io_atomic_commit(io_atomic *f, char *err, size_t err_len);
 /* Closes and removes the temporary file and frees f's memory; the final path
  * is untouched. Safe after a failed open, after commit, and twice. */
 void io_atomic_abort(io_atomic *f);
+
+/* The values of a depth PNG as stored, for depth_format.c: a 16-bit
+ * grayscale PNG's samples, or (rgb) an 8-bit RGB PNG's 256 G + B (the NYU
+ * hand dataset's packing); out holds width * height values. The size
+ * must match the file's (HT_ERR_SIZE). io_png_size() reads the header. */
+ht_status io_png_read_values(const char *path, int rgb, uint16_t *out, int width, int height,
+                             char *err, size_t err_len);
+ht_status io_png_size(const char *path, int rgb, int *width, int *height, char *err,
+                      size_t err_len);
 
 #endif

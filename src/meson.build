@@ -15,7 +15,7 @@ util_dep = declare_dependency(link_with: lib_util, include_directories: inc,
   sources: version_h, dependencies: m_dep)
 
 # depth images, point clouds and sequences on disk
-lib_io = static_library('ht_io', 'image_io.c', 'sequence.c', 'pointcloud.c',
+lib_io = static_library('ht_io', 'image_io.c', 'depth_format.c', 'sequence.c', 'pointcloud.c',
   dependencies: [util_dep, png_dep, cjson_dep], kwargs: mod_kw)
 io_dep = declare_dependency(link_with: lib_io, dependencies: util_dep)
 

@@ -1124,12 +1124,279 @@ static void test_sequence_layout_and_frame_count(void **state)
     assert_int_equal(io_sequence_create(NULL, err, sizeof err), HT_ERR_INVALID_ARG);
 }
 
+/* ---- depth formats (src/depth_format.c) ---------------------------------- */
+
+/* A .npy file: version `major`, a dict header as numpy writes it (padded
+ * with spaces, ending in a newline), then `nbytes` of data. */
+static void write_npy(const char *path, int major, const char *descr, const char *fortran,
+                      const char *shape, const void *data, size_t nbytes)
+{
+    char dict[256];
+    snprintf(dict, sizeof dict, "{'descr': '%s', 'fortran_order': %s, 'shape': %s, }", descr,
+             fortran, shape);
+    const size_t pre = major == 1 ? 10 : 12;
+    size_t hlen = strlen(dict) + 1;
+    while ((pre + hlen) % 64)
+        hlen++;
+    unsigned char *buf = calloc(1, pre + hlen + nbytes);
+    assert_non_null(buf);
+    memcpy(buf, "\x93NUMPY", 6);
+    buf[6] = (unsigned char)major;
+    buf[7] = 0;
+    buf[8] = (unsigned char)(hlen & 0xff);
+    buf[9] = (unsigned char)(hlen >> 8);
+    memset(buf + pre, ' ', hlen);
+    memcpy(buf + pre, dict, strlen(dict));
+    buf[pre + hlen - 1] = '\n';
+    if (nbytes)
+        memcpy(buf + pre + hlen, data, nbytes);
+    write_all(path, buf, pre + hlen + nbytes);
+    free(buf);
+}
+
+/* Stored units times depth_scale_mm, to the nearest mm (ties to even, as
+ * lrint in the default rounding mode); under 0.5 mm is no data; over 65535
+ * saturates. */
+static void test_depth_png_units_scale_to_mm(void **state)
+{
+    fixture *f = *state;
+    char err[512];
+    const uint16_t units[8] = {0, 8, 4000, 4004, 65535, 3, 4, 12};
+    const char *path = in_dir(f, "units.png");
+    assert_int_equal(HT_OK, ht_depth_png_write(path, units, 8, 1, err, sizeof err));
+    ht_depth_format fmt;
+    ht_depth_format_default(&fmt);
+    assert_int_equal(HT_DEPTH_GRAY16, fmt.encoding);
+    assert_true(fmt.scale_mm == 1.0 && fmt.min_mm == 0 && fmt.max_mm == 0);
+    uint16_t mm[8];
+    assert_int_equal(HT_OK, ht_depth_read(path, &fmt, mm, 8, 1, err, sizeof err));
+    assert_memory_equal(mm, units, sizeof mm); /* mm stays mm */
+    assert_int_equal(HT_OK, ht_depth_read(path, NULL, mm, 8, 1, err, sizeof err));
+    assert_memory_equal(mm, units, sizeof mm);
+    fmt.scale_mm = 0.125; /* RealSense raw: 8 units a mm */
+    assert_int_equal(HT_OK, ht_depth_read(path, &fmt, mm, 8, 1, err, sizeof err));
+    assert_int_equal(mm[0], 0);
+    assert_int_equal(mm[1], 1);
+    assert_int_equal(mm[2], 500);
+    assert_int_equal(mm[3], 500);  /* 500.5: ties to even */
+    assert_int_equal(mm[4], 8192); /* 8191.875 */
+    assert_int_equal(mm[5], 0);    /* 0.375 mm: no data */
+    assert_int_equal(mm[6], 0);    /* 0.5 mm rounds to 0 (even): no data */
+    assert_int_equal(mm[7], 2);    /* 1.5 -> 2 (even) */
+    fmt.scale_mm = 2.0;
+    assert_int_equal(HT_OK, ht_depth_read(path, &fmt, mm, 8, 1, err, sizeof err));
+    assert_int_equal(mm[2], 8000);
+    assert_int_equal(mm[4], 65535); /* 131070 mm saturates */
+    int w = 0, h = 0;
+    assert_int_equal(HT_OK, ht_depth_size(path, &fmt, &w, &h, err, sizeof err));
+    assert_true(w == 8 && h == 1);
+}
+
+/* The NYU hand dataset's PNGs: 8-bit RGB, depth = 256 G + B, R ignored. */
+static void test_depth_nyu_rgb_png_unpacks_green_and_blue(void **state)
+{
+    fixture *f = *state;
+    char err[512];
+    const unsigned char rgb[2 * 3 * 2] = {7, 0x12, 0x34, 200, 0x00, 0x01, /* row 0 */
+                                          0, 0xff, 0xff, 9, 0x03, 0xe8}; /* row 1 */
+    const char *path = in_dir(f, "nyu.png");
+    write_raw_png(path, 2, 2, 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE, rgb, 6);
+    ht_depth_format fmt;
+    ht_depth_format_default(&fmt);
+    fmt.encoding = HT_DEPTH_NYU_RGB;
+    uint16_t mm[4];
+    assert_int_equal(HT_OK, ht_depth_read(path, &fmt, mm, 2, 2, err, sizeof err));
+    assert_int_equal(mm[0], 0x1234);
+    assert_int_equal(mm[1], 1);
+    assert_int_equal(mm[2], 65535);
+    assert_int_equal(mm[3], 1000);
+    /* read as gray16 it is refused, and the message says what to set */
+    fmt.encoding = HT_DEPTH_GRAY16;
+    assert_int_equal(HT_ERR_FORMAT, ht_depth_read(path, &fmt, mm, 2, 2, err, sizeof err));
+    assert_non_null(strstr(err, "nyu_rgb"));
+    /* and a gray16 PNG read as NYU RGB */
+    const uint16_t g[4] = {1, 2, 3, 4};
+    const char *gpath = in_dir(f, "gray.png");
+    assert_int_equal(HT_OK, ht_depth_png_write(gpath, g, 2, 2, err, sizeof err));
+    fmt.encoding = HT_DEPTH_NYU_RGB;
+    assert_int_equal(HT_ERR_FORMAT, ht_depth_read(gpath, &fmt, mm, 2, 2, err, sizeof err));
+    assert_non_null(strstr(err, "expected 8-bit RGB"));
+    assert_int_equal(HT_ERR_SIZE, ht_depth_read(path, &fmt, mm, 1, 4, err, sizeof err));
+    int w = 0, h = 0;
+    assert_int_equal(HT_OK, ht_depth_size(path, &fmt, &w, &h, err, sizeof err));
+    assert_true(w == 2 && h == 2);
+}
+
+/* .npy frames: uint16 units and float32/float64 values (here metres, with
+ * depth_scale_mm 1000), NaN, infinities and negatives as no data; headers
+ * of format 1.0 and 2.0; what numpy can write that is not a depth frame is
+ * refused by name. */
+static void test_depth_npy_frames_read_exactly(void **state)
+{
+    fixture *f = *state;
+    char err[512];
+    uint16_t mm[6];
+    ht_depth_format fmt;
+    ht_depth_format_default(&fmt);
+    const char *path = in_dir(f, "d.npy");
+    const uint16_t u[6] = {0, 1, 450, 65535, 1000, 7};
+    write_npy(path, 1, "<u2", "False", "(2, 3)", u, sizeof u);
+    assert_int_equal(HT_OK, ht_depth_read(path, &fmt, mm, 3, 2, err, sizeof err));
+    assert_memory_equal(mm, u, sizeof mm);
+    int w = 0, h = 0;
+    assert_int_equal(HT_OK, ht_depth_size(path, &fmt, &w, &h, err, sizeof err));
+    assert_true(w == 3 && h == 2);
+    const float m4[6] = {0.5f, NAN, -1.0f, INFINITY, 0.25f, 0.0004f};
+    write_npy(path, 1, "<f4", "False", "(2, 3)", m4, sizeof m4);
+    fmt.scale_mm = 1000.0;
+    assert_int_equal(HT_OK, ht_depth_read(path, &fmt, mm, 3, 2, err, sizeof err));
+    const uint16_t want4[6] = {500, 0, 0, 0, 250, 0}; /* 0.4 mm: no data */
+    assert_memory_equal(mm, want4, sizeof mm);
+    const double m8[6] = {1.0, 0.75, 70.0, -INFINITY, 0.0, 0.1234};
+    write_npy(path, 2, "<f8", "False", "(2, 3)", m8, sizeof m8);
+    assert_int_equal(HT_OK, ht_depth_read(path, &fmt, mm, 3, 2, err, sizeof err));
+    const uint16_t want8[6] = {1000, 750, 65535, 0, 0, 123};
+    assert_memory_equal(mm, want8, sizeof mm);
+    /* refused */
+    fmt.scale_mm = 1.0;
+    const struct {
+        const char *descr, *fortran, *shape;
+        size_t bytes;
+        ht_status s;
+        const char *needle;
+    } bad[] = {
+        {">u2", "False", "(2, 3)", 12, HT_ERR_FORMAT, "little-endian"},
+        {"<i4", "False", "(2, 3)", 24, HT_ERR_FORMAT, "uint16, float32 or float64"},
+        {"<u2", "True", "(2, 3)", 12, HT_ERR_FORMAT, "Fortran"},
+        {"<u2", "False", "(2, 3, 1)", 12, HT_ERR_FORMAT, "2-D"},
+        {"<u2", "False", "(6,)", 12, HT_ERR_FORMAT, "2-D"},
+        {"<u2", "False", "(3, 2)", 12, HT_ERR_SIZE, "caller expects 3x2"},
+        {"<u2", "False", "(2, 3)", 11, HT_ERR_FORMAT, "truncated"},
+        {"<u2", "False", "(2, 3)", 14, HT_ERR_FORMAT, "data after"},
+    };
+    unsigned char zeros[32] = {0};
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        write_npy(path, 1, bad[i].descr, bad[i].fortran, bad[i].shape, zeros, bad[i].bytes);
+        ht_status s = ht_depth_read(path, &fmt, mm, 3, 2, err, sizeof err);
+        if (s != bad[i].s || !strstr(err, bad[i].needle))
+            fail_msg("case %zu: %s '%s', expected %s '%s'", i, ht_status_name(s), err,
+                     ht_status_name(bad[i].s), bad[i].needle);
+    }
+    write_all(path, "\x93NUMPX....", 10);
+    assert_int_equal(HT_ERR_FORMAT, ht_depth_read(path, &fmt, mm, 3, 2, err, sizeof err));
+    assert_non_null(strstr(err, "not a NumPy"));
+    fmt.encoding = HT_DEPTH_NYU_RGB;
+    assert_int_equal(HT_ERR_INVALID_ARG, ht_depth_read(path, &fmt, mm, 3, 2, err, sizeof err));
+    assert_int_equal(HT_ERR_IO, ht_depth_read(in_dir(f, "none.npy"), NULL, mm, 3, 2, err,
+                                              sizeof err));
+}
+
+/* camera.json's depth keys, and the format's own check. */
+static void test_depth_format_json_keys_and_checks(void **state)
+{
+    fixture *f = *state;
+    char err[512];
+    const char *path = in_dir(f, "camera.json");
+    ht_depth_format fmt;
+    ht_depth_format_default(&fmt);
+    write_text(path, "{\"width\":640,\"height\":480,\"fx\":476,\"fy\":476,\"cx\":313,\"cy\":242,"
+                     "\"depth_scale_mm\":0.125,\"depth_min_mm\":200,\"depth_max_mm\":1500}");
+    assert_int_equal(HT_OK, ht_depth_format_read_json(path, &fmt, err, sizeof err));
+    assert_true(fmt.scale_mm == 0.125 && fmt.min_mm == 200 && fmt.max_mm == 1500);
+    assert_int_equal(HT_DEPTH_GRAY16, fmt.encoding);
+    write_text(path, "{\"width\":640,\"depth_format\":\"nyu_rgb\"}");
+    assert_int_equal(HT_OK, ht_depth_format_read_json(path, &fmt, err, sizeof err));
+    assert_int_equal(HT_DEPTH_NYU_RGB, fmt.encoding);
+    assert_true(fmt.scale_mm == 0.125); /* absent keys keep their values */
+    const struct {
+        const char *text, *needle;
+    } bad[] = {
+        {"{\"depth_scale_mm\":\"0.125\"}", "must be a number"},
+        {"{\"depth_scale_mm\":0}", "depth_scale_mm is 0"},
+        {"{\"depth_scale_mm\":-8}", "depth_scale_mm"},
+        {"{\"depth_scale_mm\":1e9}", "depth_scale_mm"},
+        {"{\"depth_min_mm\":900,\"depth_max_mm\":100}", "not a range"},
+        {"{\"depth_min_mm\":-1}", "not a range"},
+        {"{\"depth_format\":\"rgb\"}", "gray16"},
+        {"{\"depth_format\":3}", "gray16"},
+        {"[1, 2]", "not a JSON object"},
+        {"{", "not a JSON object"},
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        ht_depth_format_default(&fmt);
+        write_text(path, bad[i].text);
+        ht_status s = ht_depth_format_read_json(path, &fmt, err, sizeof err);
+        if (s != HT_ERR_FORMAT || !strstr(err, bad[i].needle))
+            fail_msg("'%s': %s '%s'", bad[i].text, ht_status_name(s), err);
+        assert_true(fmt.scale_mm == 1.0); /* untouched on failure */
+    }
+    assert_int_equal(HT_ERR_IO,
+                     ht_depth_format_read_json(in_dir(f, "no.json"), &fmt, err, sizeof err));
+    assert_int_equal(HT_ERR_INVALID_ARG, ht_depth_format_read_json(NULL, &fmt, err, sizeof err));
+    ht_depth_format_default(&fmt);
+    fmt.scale_mm = NAN;
+    assert_int_equal(HT_ERR_INVALID_ARG, ht_depth_format_check(&fmt, err, sizeof err));
+    ht_depth_format_default(&fmt);
+    fmt.encoding = (ht_depth_encoding)7;
+    assert_int_equal(HT_ERR_INVALID_ARG, ht_depth_format_check(&fmt, err, sizeof err));
+    assert_int_equal(HT_ERR_INVALID_ARG, ht_depth_format_check(NULL, err, sizeof err));
+    uint16_t d[4];
+    assert_int_equal(HT_ERR_INVALID_ARG, ht_depth_read(path, &fmt, d, 2, 2, err, sizeof err));
+    ht_depth_encoding e;
+    assert_int_equal(HT_OK, ht_depth_encoding_from_name("nyu_rgb", &e));
+    assert_int_equal(HT_DEPTH_NYU_RGB, e);
+    assert_int_equal(HT_ERR_INVALID_ARG, ht_depth_encoding_from_name("NYU", &e));
+    assert_string_equal("gray16", ht_depth_encoding_name(HT_DEPTH_GRAY16));
+    assert_string_equal("unknown", ht_depth_encoding_name((ht_depth_encoding)9));
+}
+
+/* The presets: valid cameras, the numbers of their sources, an unknown name
+ * refused. */
+static void test_camera_presets(void **state)
+{
+    (void)state;
+    char err[256];
+    int n = 0;
+    for (; ht_camera_preset_name(n); n++) {
+        ht_camera c;
+        ht_depth_format fmt;
+        assert_int_equal(HT_OK, ht_camera_preset(ht_camera_preset_name(n), &c, &fmt, err,
+                                                 sizeof err));
+        assert_int_equal(HT_OK, ht_camera_check(&c, err, sizeof err));
+        assert_int_equal(HT_OK, ht_depth_format_check(&fmt, err, sizeof err));
+        assert_true(fmt.min_mm > 0 && fmt.max_mm > fmt.min_mm);
+    }
+    assert_int_equal(5, n);
+    assert_null(ht_camera_preset_name(-1));
+    ht_camera c;
+    ht_depth_format fmt;
+    assert_int_equal(HT_OK, ht_camera_preset("sr305", &c, &fmt, err, sizeof err));
+    assert_true(c.width == 640 && c.height == 480 && c.fx == 476.0068054199219 &&
+                c.cx == 313.6830139 && c.cy == 242.7547302);
+    assert_true(fmt.scale_mm == 0.12498664727900177 && fmt.encoding == HT_DEPTH_GRAY16);
+    assert_int_equal(HT_OK, ht_camera_preset("kinect1", &c, &fmt, err, sizeof err));
+    assert_true(c.fx == 588.03 && c.fy == 587.07 && c.cx == 320 && c.cy == 240);
+    assert_int_equal(HT_DEPTH_NYU_RGB, fmt.encoding);
+    assert_int_equal(HT_OK, ht_camera_preset("paper", &c, NULL, err, sizeof err));
+    ht_camera d;
+    ht_camera_default(&d);
+    assert_memory_equal(&c, &d, sizeof c);
+    assert_int_equal(HT_ERR_INVALID_ARG, ht_camera_preset("d415", &c, &fmt, err, sizeof err));
+    assert_non_null(strstr(err, "sr305"));
+    assert_int_equal(HT_ERR_INVALID_ARG, ht_camera_preset(NULL, &c, &fmt, err, sizeof err));
+}
+
 #define T(fn) cmocka_unit_test_setup_teardown(fn, setup, teardown)
 
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         T(test_png_roundtrip_is_exact_at_odd_sizes),
+        T(test_depth_png_units_scale_to_mm),
+        T(test_depth_nyu_rgb_png_unpacks_green_and_blue),
+        T(test_depth_npy_frames_read_exactly),
+        T(test_depth_format_json_keys_and_checks),
+        T(test_camera_presets),
         T(test_png_samples_are_big_endian_in_the_file),
         T(test_png_interlaced_16bit_gray_reads),
         T(test_png_missing_file_is_io_error_with_reason),
