@@ -149,8 +149,8 @@ static int observe(bench *b, const char *cmd)
         free(b->obs);
         b->obs = calloc((size_t)b->cam.width * (size_t)b->cam.height, sizeof *b->obs);
         if (!b->obs ||
-            ht_depth_png_read(seq_depth_path(&s, (size_t)b->o.frame, path, sizeof path), b->obs,
-                              b->cam.width, b->cam.height, b->err, sizeof b->err) != HT_OK) {
+            seq_read_depth(&s, (size_t)b->o.frame, b->obs, path, sizeof path, b->err,
+                           sizeof b->err) != HT_OK) {
             seq_close(&s);
             return cli_error(cmd, "%s", b->obs ? b->err : "out of memory");
         }

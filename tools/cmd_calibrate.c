@@ -168,7 +168,7 @@ int cmd_calibrate(int argc, char **argv)
         return arc;
     char err[2048], path[4200];
     seq_dir seq;
-    if (seq_open(&seq, argv[optind], err, sizeof err))
+    if (seq_open_source(&seq, argv[optind], &tc.src, err, sizeof err))
         return cli_error(cmd, "%s", err);
     int rc = CLI_FAIL;
     ht_tracker *t = NULL;
@@ -190,7 +190,7 @@ int cmd_calibrate(int argc, char **argv)
         }
         gt = given;
     }
-    if ((rc = track_cli_finish(cmd, &tc, gt, seq.root, &start_shape, &pose)) != CLI_OK)
+    if ((rc = track_cli_finish(cmd, &tc, &seq, gt, &start_shape, &pose)) != CLI_OK)
         goto done;
     rc = CLI_FAIL;
     const size_t npix = (size_t)seq.cam.width * seq.cam.height;
@@ -206,13 +206,11 @@ int cmd_calibrate(int argc, char **argv)
     }
     /* the frames and their poses: given, or tracked with the start shape */
     for (size_t i = 0; i < n; i++) {
-        seq_depth_path(&seq, i, path, sizeof path);
         if (!depth[m] && !(depth[m] = malloc(npix * sizeof **depth))) {
             cli_error(cmd, "out of memory");
             goto done;
         }
-        if (ht_depth_png_read(path, depth[m], seq.cam.width, seq.cam.height, err, sizeof err) !=
-            HT_OK) {
+        if (seq_read_depth(&seq, i, depth[m], path, sizeof path, err, sizeof err) != HT_OK) {
             fprintf(stderr, "httrack calibrate: frame %zu skipped: %s\n", i, err);
             continue;
         }

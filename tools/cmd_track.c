@@ -94,9 +94,7 @@ static int track_frames(track_run *r, size_t n, ht_pose pose, int write, const c
     r->failed = r->lost = 0;
     const double t0 = ht_now_s();
     for (size_t i = 0; i < n; i++) {
-        seq_depth_path(r->seq, i, path, sizeof path);
-        ht_status s = ht_depth_png_read(path, r->depth, r->seq->cam.width, r->seq->cam.height,
-                                        err, sizeof err);
+        ht_status s = seq_read_depth(r->seq, i, r->depth, path, sizeof path, err, sizeof err);
         memset(&r->rows[i].st, 0, sizeof r->rows[i].st);
         if (s != HT_OK) {
             fprintf(stderr, "%shttrack track: frame %zu (%s) skipped: %s\n", r->tty ? "\n" : "",
@@ -150,13 +148,11 @@ static int calibrate_on(track_run *r, size_t n, const char *out)
     for (size_t i = 0; i < n; i++) {
         if (r->rows[i].status != HT_OK)
             continue;
-        seq_depth_path(r->seq, i, path, sizeof path);
         if (!(frames[m] = malloc(npix * sizeof **frames))) {
             cli_error(r->cmd, "out of memory");
             goto done;
         }
-        if (ht_depth_png_read(path, frames[m], r->seq->cam.width, r->seq->cam.height, err,
-                              sizeof err) != HT_OK) {
+        if (seq_read_depth(r->seq, i, frames[m], path, sizeof path, err, sizeof err) != HT_OK) {
             cli_error(r->cmd, "%s", err);
             m++;
             goto done;
@@ -236,7 +232,7 @@ int cmd_track(int argc, char **argv)
     char err[2048];
 
     seq_dir seq;
-    if (seq_open(&seq, argv[optind], err, sizeof err))
+    if (seq_open_source(&seq, argv[optind], &tc.src, err, sizeof err))
         return cli_error(cmd, "%s", err);
     int rc = CLI_FAIL;
     track_run r;
@@ -248,8 +244,8 @@ int cmd_track(int argc, char **argv)
     size_t n = seq.frames;
     if (max_frames > 0 && (size_t)max_frames < n)
         n = (size_t)max_frames;
-    rc = track_cli_finish(cmd, &tc, seq.gt_poses && seq.gt_count > 0 ? seq.gt_poses : NULL,
-                          seq.root, &shape, &pose);
+    rc = track_cli_finish(cmd, &tc, &seq, seq.gt_poses && seq.gt_count > 0 ? seq.gt_poses : NULL,
+                          &shape, &pose);
     if (rc != CLI_OK)
         goto done;
     rc = CLI_FAIL;

@@ -16,9 +16,10 @@
 static void usage(FILE *f)
 {
     fprintf(f,
-        "usage: httrack volume DEPTH.png -o VOL.npy [OPTIONS]\n"
+        "usage: httrack volume DEPTH -o VOL.npy [OPTIONS]\n"
         "\n"
-        "Back-projects the pixels of a 16-bit depth PNG (mm) within the depth range,\n"
+        "Back-projects the pixels of a depth frame (a .png or .npy, in the camera's\n"
+        "depth format, converted to mm) within the depth range,\n"
         "voxelizes them in a box with a margin and writes the exact Euclidean\n"
         "distance (mm) of every voxel centre to the nearest feature voxel as a\n"
         "float32 NumPy array indexed [z][y][x]. VOL.json beside it gives origin_mm\n"
@@ -29,13 +30,17 @@ static void usage(FILE *f)
         "Options:\n"
         "  -o, --output FILE      the .npy to write (FILE minus .npy, plus .json,\n"
         "                         gets the geometry)\n"
-        "      --camera JSON      camera.json (default: camera.json in the PNG's\n"
-        "                         folder or its parent, else 320x240, fx = fy = 285)\n"
+        "      --camera JSON|NAME camera.json, or a preset (kinect1, sr300, sr305,\n"
+        "                         qvga, paper: intrinsics and depth format); default:\n"
+        "                         camera.json in the frame's folder or its parent,\n"
+        "                         else 320x240, fx = fy = 285, mm\n"
+        "      --depth-scale MM   mm per stored depth unit (default: the camera's)\n"
+        "      --depth-format F   gray16 or nyu_rgb (default: the camera's)\n"
         "      --voxel MM         voxel side (default 2)\n"
         "      --margin MM        margin around the cloud (default 30)\n"
         "      --max-voxels N     refuse boxes of more voxels (default 67108864)\n"
-        "      --depth-min MM     nearest depth kept (default 100)\n"
-        "      --depth-max MM     farthest depth kept, 0 = no limit (default 2000)\n"
+        "      --depth-min MM     nearest depth kept (default: the camera's range,\n"
+        "      --depth-max MM     else 100 and 2000; 0 = no limit)\n"
         "      --backend B        auto (OpenCL if a device can be had, else C with a\n"
         "                         warning), opencl or c (default auto)\n"
         "      --device SEL       OpenCL device: P:D or a name substring (default:\n"
@@ -127,6 +132,7 @@ int cmd_volume(int argc, char **argv)
         {"max-voxels", required_argument, 0, 'X'}, {"depth-min", required_argument, 0, 'n'},
         {"depth-max", required_argument, 0, 'x'}, {"backend", required_argument, 0, 'b'},
         {"device", required_argument, 0, 'd'},    {"help", no_argument, 0, 'h'},
+        {"depth-scale", required_argument, 0, 's'}, {"depth-format", required_argument, 0, 'F'},
         {0, 0, 0, 0}};
     const char *cmd = "volume", *out = NULL, *cam_path = NULL, *backend = "auto";
     const char *device = NULL;
@@ -134,8 +140,8 @@ int cmd_volume(int argc, char **argv)
     ht_options_default(&defaults);
     vol_params p;
     vol_params_default(&p);
-    double dmin = defaults.depth_min_mm, dmax = defaults.depth_max_mm;
-    int c;
+    double dmin = defaults.depth_min_mm, dmax = defaults.depth_max_mm, scale = 0;
+    int c, range_given = 0, encoding = -1;
     optind = 1;
     while ((c = getopt_long(argc, argv, "o:h", longopts, NULL)) != -1) {
         switch (c) {
@@ -156,12 +162,27 @@ int cmd_volume(int argc, char **argv)
                 return cli_usage_error(cmd, "--max-voxels wants an integer > 0, not '%s'",
                                        optarg);
             break;
+        case 's':
+            if (cli_parse_double(optarg, &scale) || !(scale >= 1e-6 && scale <= 1e6))
+                return cli_usage_error(cmd, "--depth-scale wants mm per stored unit in "
+                                       "1e-6..1e6, not '%s'", optarg);
+            break;
+        case 'F': {
+            ht_depth_encoding e;
+            if (ht_depth_encoding_from_name(optarg, &e) != HT_OK)
+                return cli_usage_error(cmd, "--depth-format is gray16 or nyu_rgb, not '%s'",
+                                       optarg);
+            encoding = (int)e;
+            break;
+        }
         case 'n':
+            range_given = 1;
             if (cli_parse_double(optarg, &dmin) || dmin < 0)
                 return cli_usage_error(cmd, "--depth-min wants a number of mm >= 0, not '%s'",
                                        optarg);
             break;
         case 'x':
+            range_given = 1;
             if (cli_parse_double(optarg, &dmax) || dmax < 0)
                 return cli_usage_error(cmd, "--depth-max wants a number of mm >= 0, not '%s'",
                                        optarg);
@@ -201,13 +222,26 @@ int cmd_volume(int argc, char **argv)
         if (found_cam[0])
             cam_path = found_cam;
     }
-    if (cam_path) {
-        if (ht_camera_read_json(cam_path, &cam, err, sizeof err) != HT_OK)
+    ht_depth_format fmt;
+    ht_depth_format_default(&fmt);
+    if (cam_path && ht_camera_preset(cam_path, &cam, &fmt, NULL, 0) == HT_OK) {
+        /* a preset's name */
+    } else if (cam_path) {
+        if (ht_camera_read_json(cam_path, &cam, err, sizeof err) != HT_OK ||
+            ht_depth_format_read_json(cam_path, &fmt, err, sizeof err) != HT_OK)
             return cli_error(cmd, "%s", err);
     } else {
         ht_camera_default(&cam);
     }
-    if (ht_depth_png_size(png, &w, &h, err, sizeof err) != HT_OK)
+    if (scale > 0)
+        fmt.scale_mm = scale;
+    if (encoding >= 0)
+        fmt.encoding = (ht_depth_encoding)encoding;
+    if (!range_given && fmt.max_mm > 0) {
+        dmin = fmt.min_mm;
+        dmax = fmt.max_mm;
+    }
+    if (ht_depth_size(png, &fmt, &w, &h, err, sizeof err) != HT_OK)
         return cli_error(cmd, "%s", err);
     if (w != cam.width || h != cam.height)
         return cli_error(cmd, "depth image %s is %dx%d, the camera (%s) says %dx%d", png, w, h,
@@ -219,7 +253,7 @@ int cmd_volume(int argc, char **argv)
         cli_error(cmd, "out of memory");
         goto done;
     }
-    if (ht_depth_png_read(png, depth, w, h, err, sizeof err) != HT_OK) {
+    if (ht_depth_read(png, &fmt, depth, w, h, err, sizeof err) != HT_OK) {
         cli_error(cmd, "%s", err);
         goto done;
     }

@@ -8,10 +8,17 @@
 #include <string.h>
 #include <sys/stat.h>
 
-static int is_png_name(const char *n)
+/* A frame file's extension: ".png" or ".npy", else NULL. */
+static const char *frame_ext(const char *n)
 {
     size_t l = strlen(n);
-    return l > 4 && n[0] != '.' && !strcmp(n + l - 4, ".png");
+    if (l <= 4 || n[0] == '.')
+        return NULL;
+    if (!strcmp(n + l - 4, ".png"))
+        return ".png";
+    if (!strcmp(n + l - 4, ".npy"))
+        return ".npy";
+    return NULL;
 }
 
 int seq_read_poses(const char *path, ht_pose **out, size_t *count, char *err, size_t len)
@@ -56,7 +63,8 @@ int seq_read_keypoints(const char *path, double **out, size_t *count, char *err,
     return 0;
 }
 
-int seq_open(seq_dir *s, const char *root, char *err, size_t err_len)
+int seq_open_source(seq_dir *s, const char *root, const seq_source *src, char *err,
+                    size_t err_len)
 {
     char path[4200];
     struct stat st;
@@ -66,8 +74,20 @@ int seq_open(seq_dir *s, const char *root, char *err, size_t err_len)
         return -1;
     }
     snprintf(s->root, sizeof s->root, "%s", root);
+    ht_depth_format_default(&s->fmt);
     snprintf(path, sizeof path, "%s/camera.json", root);
-    if (ht_camera_read_json(path, &s->cam, err, err_len) != HT_OK)
+    if (src && src->preset) {
+        if (ht_camera_preset(src->preset, &s->cam, &s->fmt, err, err_len) != HT_OK)
+            return -1;
+    } else if (ht_camera_read_json(path, &s->cam, err, err_len) != HT_OK ||
+               ht_depth_format_read_json(path, &s->fmt, err, err_len) != HT_OK) {
+        return -1;
+    }
+    if (src && src->scale_mm > 0)
+        s->fmt.scale_mm = src->scale_mm;
+    if (src && src->encoding >= 0)
+        s->fmt.encoding = (ht_depth_encoding)src->encoding;
+    if (ht_depth_format_check(&s->fmt, err, err_len) != HT_OK)
         return -1;
 
     snprintf(path, sizeof path, "%s/depth", root);
@@ -76,24 +96,27 @@ int seq_open(seq_dir *s, const char *root, char *err, size_t err_len)
         snprintf(err, err_len, "cannot open %s: %s", path, strerror(errno));
         return -1;
     }
-    /* Frames are numbered by their file names, 000000.png on: the count is
-     * the largest number + 1, so a missing file in the middle is a missing
-     * frame (reported when it is read), not a shift of the ones after it. */
+    /* Frames are numbered by their file names, 000000.png (or .npy) on: the
+     * count is the largest number + 1, so a missing file in the middle is a
+     * missing frame (reported when it is read), not a shift of the ones
+     * after it. */
     long last = -1;
     struct dirent *de;
     while ((de = readdir(d))) {
         char *end;
-        if (!is_png_name(de->d_name))
+        const char *ext = frame_ext(de->d_name);
+        if (!ext)
             continue;
         long k = strtol(de->d_name, &end, 10);
-        if (end == de->d_name || strcmp(end, ".png") != 0 || k < 0 || k > 9999999)
+        if (end == de->d_name || strcmp(end, ext) != 0 || k < 0 || k > 9999999)
             continue;
         if (k > last)
             last = k;
     }
     closedir(d);
     if (last < 0) {
-        snprintf(err, err_len, "%s has no numbered .png depth frames (000000.png, ...)", path);
+        snprintf(err, err_len, "%s has no numbered depth frames (000000.png or .npy, ...)",
+                 path);
         seq_close(s);
         return -1;
     }
@@ -104,12 +127,40 @@ int seq_open(seq_dir *s, const char *root, char *err, size_t err_len)
         s->frames = 0;
         return -1;
     }
+    size_t first = s->frames;
     for (size_t i = 0; i < s->frames; i++) {
-        char name[32];
-        snprintf(name, sizeof name, "%06zu.png", i);
-        if (!(s->names[i] = strdup(name))) {
+        char png[32], npy[32], p2[4300];
+        snprintf(png, sizeof png, "%06zu.png", i);
+        snprintf(npy, sizeof npy, "%06zu.npy", i);
+        snprintf(p2, sizeof p2, "%s/depth/%s", root, npy);
+        const int has_npy = stat(p2, &st) == 0;
+        snprintf(p2, sizeof p2, "%s/depth/%s", root, png);
+        const int has_png = stat(p2, &st) == 0;
+        if (has_png && has_npy) {
+            snprintf(err, err_len, "%s/depth holds both %s and %s: one file a frame, please",
+                     root, png, npy);
+            seq_close(s);
+            return -1;
+        }
+        if ((has_png || has_npy) && first == s->frames)
+            first = i;
+        /* a missing frame keeps the .png name, for the message */
+        if (!(s->names[i] = strdup(has_npy ? npy : png))) {
             seq_close(s);
             snprintf(err, err_len, "out of memory");
+            return -1;
+        }
+    }
+    /* a camera that does not fit the frames is one error, before frame 0 */
+    if (first < s->frames) {
+        int w = 0, h = 0;
+        seq_depth_path(s, first, path, sizeof path);
+        if (ht_depth_size(path, &s->fmt, &w, &h, err, err_len) == HT_OK &&
+            (w != s->cam.width || h != s->cam.height)) {
+            snprintf(err, err_len, "%s is %dx%d, the camera says %dx%d%s", path, w, h,
+                     s->cam.width, s->cam.height,
+                     src && src->preset ? " (the --camera preset's size)" : "");
+            seq_close(s);
             return -1;
         }
     }
@@ -127,6 +178,18 @@ int seq_open(seq_dir *s, const char *root, char *err, size_t err_len)
         return -1;
     }
     return 0;
+}
+
+int seq_open(seq_dir *s, const char *root, char *err, size_t err_len)
+{
+    return seq_open_source(s, root, NULL, err, err_len);
+}
+
+ht_status seq_read_depth(const seq_dir *s, size_t i, uint16_t *depth_mm, char *path,
+                         size_t path_len, char *err, size_t err_len)
+{
+    seq_depth_path(s, i, path, path_len);
+    return ht_depth_read(path, &s->fmt, depth_mm, s->cam.width, s->cam.height, err, err_len);
 }
 
 void seq_close(seq_dir *s)

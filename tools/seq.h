@@ -4,12 +4,14 @@
 #define HT_CLI_SEQ_H
 
 #include <stddef.h>
+#include <stdint.h>
 
 #include "handtrack.h"
 
 typedef struct seq_dir {
     char root[2048];
     ht_camera cam;
+    ht_depth_format fmt; /* how depth/ stores depth (camera.json's depth keys) */
     size_t frames;      /* largest frame number + 1 */
     char **names;       /* depth file names, "000000.png" ... (some may be missing) */
     ht_pose *gt_poses;  /* NULL when poses.csv is absent */
@@ -18,9 +20,26 @@ typedef struct seq_dir {
     size_t gt_kp_count;
 } seq_dir;
 
-/* Opens a sequence folder: reads camera.json (required), lists the .png files in depth/,
- * reads the ground truth when present. Returns 0, or -1 with err filled. */
+/* What the command line says about a sequence's camera and depth, over
+ * its camera.json: a preset (camera and depth format, and camera.json not
+ * needed), then the depth scale and encoding when given. */
+typedef struct seq_source {
+    const char *preset;  /* NULL: camera.json's camera and depth keys */
+    double scale_mm;     /* <= 0: not given */
+    int encoding;        /* < 0: not given, else an ht_depth_encoding */
+} seq_source;
+
+/* Opens a sequence folder: reads camera.json (required unless src names a
+ * preset) with its depth keys, lists the numbered .png and .npy files in
+ * depth/ (one file a number), checks that the first frame has the
+ * camera's size, reads the ground truth when present. src may be NULL.
+ * Returns 0, or -1 with err filled. */
+int seq_open_source(seq_dir *s, const char *root, const seq_source *src, char *err,
+                    size_t err_len);
 int seq_open(seq_dir *s, const char *root, char *err, size_t err_len);
+/* Frame i in mm (s->cam's size), through the sequence's depth format. */
+ht_status seq_read_depth(const seq_dir *s, size_t i, uint16_t *depth_mm, char *path,
+                         size_t path_len, char *err, size_t err_len);
 void seq_close(seq_dir *s);
 
 /* Full path of frame i's depth file into buf. */

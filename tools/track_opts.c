@@ -32,7 +32,8 @@ const char *track_cost_name(ht_cost c)
 enum {
     O_INIT = 256, O_COST, O_VOXEL, O_ALTS, O_ALT_TOL, O_SHRINK, O_EV_PALM, O_EV_FING,
     O_SIZE_TOL, O_SPEC, O_RESTARTS, O_NO_PREDICT, O_PALM_FIRST, O_SHAPE, O_BACKEND,
-    O_DEVICE, O_FD_W, O_FD_TAU, O_SEG, O_DMIN, O_DMAX, O_PALM_MM, O_PALM_RAD, O_FING_RAD
+    O_DEVICE, O_FD_W, O_FD_TAU, O_SEG, O_DMIN, O_DMAX, O_PALM_MM, O_PALM_RAD, O_FING_RAD,
+    O_CAMERA, O_DSCALE, O_DFORMAT
 };
 
 const struct option track_opts[TRACK_OPTS_COUNT] = {
@@ -60,17 +61,35 @@ const struct option track_opts[TRACK_OPTS_COUNT] = {
     {"palm-step-mm", required_argument, 0, O_PALM_MM},
     {"palm-step-rad", required_argument, 0, O_PALM_RAD},
     {"finger-step-rad", required_argument, 0, O_FING_RAD},
+    {"camera", required_argument, 0, O_CAMERA},
+    {"depth-scale", required_argument, 0, O_DSCALE},
+    {"depth-format", required_argument, 0, O_DFORMAT},
 };
 
 void track_cli_default(track_cli *tc)
 {
     memset(tc, 0, sizeof *tc);
     ht_options_default(&tc->opt);
+    tc->src.encoding = -1;
 }
 
 void track_opts_help(FILE *f)
 {
     fprintf(f,
+        "Camera and depth (over the sequence's camera.json):\n"
+        "      --camera NAME       a sensor's intrinsics and depth format: kinect1 (the\n"
+        "                          NYU hand dataset's Kinect v1), sr300, sr305 (Intel\n"
+        "                          RealSense, raw units of 0.125 mm), qvga (htrack's\n"
+        "                          QVGA mode), paper; camera.json is then not needed\n"
+        "      --depth-scale MM    mm per stored depth unit (camera.json's\n"
+        "                          depth_scale_mm; default 1; 0.125 for RealSense raw\n"
+        "                          frames, 1000 for .npy frames in metres)\n"
+        "      --depth-format NAME gray16 (16-bit grayscale PNG or .npy; default) or\n"
+        "                          nyu_rgb (8-bit RGB PNG, depth = 256 G + B)\n"
+        "      --depth-min MM      observed depth range kept (default: camera.json's\n"
+        "      --depth-max MM      depth_min_mm/depth_max_mm or the preset's, else 100\n"
+        "                          and 2000)\n"
+        "\n"
         "Tracking options:\n"
         "      --init CSV          start pose: the first row of this poses.csv\n"
         "                          (default: the sequence's own poses.csv)\n"
@@ -87,8 +106,7 @@ void track_opts_help(FILE *f)
         "      --segment-margin MM keep observed pixels within MM of the previous pose's\n"
         "                          model box (default 40; 0: the depth range only, for\n"
         "                          frames that are already masked to the hand)\n"
-        "      --depth-min MM      observed depth range kept (default 100 and 2000)\n"
-        "      --depth-max MM\n"
+
         "      --voxel MM          distance volume voxel side (default 2)\n"
         "      --alternations N    at most N rounds of palm step + finger step per\n"
         "                          frame (default 6); a round that lowers the cost by\n"
@@ -134,6 +152,28 @@ int track_opts_handle(const char *cmd, int c, const char *arg, track_cli *tc)
     case O_INIT: tc->init = arg; return 0;
     case O_SHAPE: tc->shape_path = arg; return 0;
     case O_DEVICE: o->opencl_device = arg; return 0;
+    case O_CAMERA:
+        if (ht_camera_preset(arg, NULL, NULL, NULL, 0) != HT_OK)
+            return cli_usage_error(cmd, "unknown --camera '%s' (kinect1, sr300, sr305, qvga, "
+                                   "paper)", arg);
+        tc->src.preset = arg;
+        return 0;
+    case O_DSCALE: {
+        ht_depth_format f;
+        ht_depth_format_default(&f);
+        if (cli_parse_double(arg, &v) || !((f.scale_mm = v), ht_depth_format_check(&f, NULL, 0) == HT_OK))
+            return cli_usage_error(cmd, "--depth-scale wants mm per stored unit in 1e-6..1e6 "
+                                   "(1 for mm, 0.125 for RealSense raw), not '%s'", arg);
+        tc->src.scale_mm = v;
+        return 0;
+    }
+    case O_DFORMAT: {
+        ht_depth_encoding e;
+        if (ht_depth_encoding_from_name(arg, &e) != HT_OK)
+            return cli_usage_error(cmd, "--depth-format is gray16 or nyu_rgb, not '%s'", arg);
+        tc->src.encoding = (int)e;
+        return 0;
+    }
     case O_SPEC: o->speculative = 1; return 0;
     case O_NO_PREDICT: o->predict = 0; return 0;
     case O_PALM_FIRST: o->both_orders = 0; return 0;
@@ -179,6 +219,7 @@ int track_opts_handle(const char *cmd, int c, const char *arg, track_cli *tc)
         if (c == O_SEG) o->segment_margin_mm = v;
         if (c == O_DMIN) o->depth_min_mm = v;
         if (c == O_DMAX) o->depth_max_mm = v;
+        if (c == O_DMIN || c == O_DMAX) tc->range_given = 1;
         return 0;
     case O_ALT_TOL:
         if (cli_parse_double(arg, &v) || v < 0 || v >= 1)
@@ -215,10 +256,14 @@ int track_cli_check_args(const char *cmd, int argc, char **argv, const char *out
     return CLI_OK;
 }
 
-int track_cli_finish(const char *cmd, track_cli *tc, const ht_pose *gt, const char *seq_root,
+int track_cli_finish(const char *cmd, track_cli *tc, const seq_dir *seq, const ht_pose *gt,
                      ht_hand_shape *shape, ht_pose *start)
 {
     char err[2048];
+    if (!tc->range_given && seq->fmt.max_mm > 0) {
+        tc->opt.depth_min_mm = seq->fmt.min_mm;
+        tc->opt.depth_max_mm = seq->fmt.max_mm;
+    }
     if (ht_options_check(&tc->opt, err, sizeof err) != HT_OK)
         return cli_usage_error(cmd, "%s", err);
     ht_hand_shape_default(shape);
@@ -240,7 +285,7 @@ int track_cli_finish(const char *cmd, track_cli *tc, const ht_pose *gt, const ch
         *start = *gt;
     } else {
         return cli_usage_error(cmd, "%s has no poses.csv: give the initial pose with --init",
-                               seq_root);
+                               seq->root);
     }
     return CLI_OK;
 }

@@ -8,18 +8,21 @@
 #include <stdio.h>
 
 #include "handtrack.h"
+#include "seq.h"
 
 typedef struct track_cli {
     ht_options opt;
     const char *init;       /* --init CSV */
     const char *shape_path; /* --shape JSON */
+    seq_source src;         /* --camera, --depth-scale, --depth-format */
+    int range_given;        /* --depth-min or --depth-max: over the sequence's range */
 } track_cli;
 
 void track_cli_default(track_cli *tc);
 
 /* The long options (each with a code >= 256), to be copied into a
  * subcommand's own table; TRACK_OPTS_COUNT entries, no terminator. */
-#define TRACK_OPTS_COUNT 24
+#define TRACK_OPTS_COUNT 27
 extern const struct option track_opts[TRACK_OPTS_COUNT];
 
 /* Handles getopt_long's code c (with optarg): 0 when it was one of
@@ -36,10 +39,12 @@ void track_opts_help(FILE *f);
 int track_cli_check_args(const char *cmd, int argc, char **argv, const char *out,
                          const char *out_what, const track_cli *tc);
 
-/* Checks the options, reads the shape file and the start pose: --init's
- * first row, else the sequence's first ground-truth pose (gt, may be
- * NULL). Returns CLI_OK, or CLI_USAGE / CLI_FAIL after the message. */
-int track_cli_finish(const char *cmd, track_cli *tc, const ht_pose *gt, const char *seq_root,
+/* Checks the options, takes the sequence's depth range (camera.json's or
+ * the preset's) unless --depth-min/--depth-max gave one, reads the shape
+ * file and the start pose: --init's first row, else the sequence's first
+ * ground-truth pose (gt, may be NULL). Returns CLI_OK, or CLI_USAGE /
+ * CLI_FAIL after the message. */
+int track_cli_finish(const char *cmd, track_cli *tc, const seq_dir *seq, const ht_pose *gt,
                      ht_hand_shape *shape, ht_pose *start);
 
 /* A cost's name as --cost spells it ("fd", "d2-model", ...). */

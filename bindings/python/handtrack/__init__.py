@@ -43,7 +43,12 @@ from ._types import KEYPOINT_NAMES, PARAM_NAMES, Camera, HandShape, Pose, keypoi
 from ._tracker import DistanceVolume, Tracker, default_options, distance_volume  # noqa: E402
 from ._mds import MdsResult, minimize_mds, minimize_mds_simplex  # noqa: E402
 from ._io import (  # noqa: E402
+    CAMERA_PRESETS,
+    DepthFormat,
     Sequence,
+    camera_preset,
+    depth_size,
+    read_depth,
     depth_png_size,
     read_camera_json,
     read_depth_png,
@@ -64,6 +69,7 @@ __all__ = [
     "HandtrackError", "InvalidArgumentError", "NoHandError", "LibraryNotFoundError",
     "keypoints", "distance_volume", "minimize_mds", "minimize_mds_simplex", "default_options",
     "read_depth_png", "write_depth_png", "depth_png_size", "read_camera_json",
+    "DepthFormat", "CAMERA_PRESETS", "camera_preset", "depth_size", "read_depth",
     "write_camera_json", "read_poses_csv", "write_poses_csv", "read_keypoints_csv",
     "write_keypoints_csv", "write_results", "status_name", "status_string",
     "library_version", "library_path", "PARAM_NAMES", "KEYPOINT_NAMES", "POSE_DOF",

@@ -194,6 +194,19 @@ class MdsResult_c(Structure):
     ]
 
 
+class DepthFormat_c(Structure):
+    _fields_ = [
+        ("encoding", c_int),
+        ("scale_mm", c_double),
+        ("min_mm", c_double),
+        ("max_mm", c_double),
+    ]
+
+
+# enum ht_depth_encoding
+DEPTH_ENCODINGS = {"gray16": 0, "nyu_rgb": 1}
+
+
 class CalibrateOptions_c(Structure):
     _fields_ = [
         ("params", c_uint),
@@ -278,6 +291,18 @@ _SIGNATURES = {
         [POINTER(Camera_c), _u16, c_double, c_double, _f32_or_null, c_size_t, POINTER(c_size_t)],
     ),
     "ht_camera_read_json": (_status, [_path, POINTER(Camera_c), _err, c_size_t]),
+    "ht_depth_format_default": (None, [POINTER(DepthFormat_c)]),
+    "ht_depth_format_check": (_status, [POINTER(DepthFormat_c), _err, c_size_t]),
+    "ht_depth_format_read_json": (_status, [_path, POINTER(DepthFormat_c), _err, c_size_t]),
+    "ht_depth_read": (_status, [_path, POINTER(DepthFormat_c), _u16, c_int, c_int, _err,
+                                c_size_t]),
+    "ht_depth_size": (_status, [_path, POINTER(DepthFormat_c), POINTER(c_int), POINTER(c_int),
+                                _err, c_size_t]),
+    "ht_camera_preset": (_status, [c_char_p, POINTER(Camera_c), POINTER(DepthFormat_c), _err,
+                                   c_size_t]),
+    "ht_camera_preset_name": (c_char_p, [c_int]),
+    "ht_depth_encoding_name": (c_char_p, [c_int]),
+    "ht_depth_encoding_from_name": (_status, [c_char_p, POINTER(c_int)]),
     "ht_camera_write_json": (_status, [_path, POINTER(Camera_c), _err, c_size_t]),
     "ht_poses_csv_read": (
         _status,
@@ -358,6 +383,10 @@ _SIGNATURES = {
 # Entry points a library of the expected major version may lack (added
 # during 0.x); the wrappers that need them say so when called.
 OPTIONAL = frozenset(["ht_evaluate_costs", "ht_hand_shape_write_json", "ht_tracker_get_shape",
+                      "ht_depth_format_default", "ht_depth_format_check",
+                      "ht_depth_format_read_json", "ht_depth_read", "ht_depth_size",
+                      "ht_camera_preset", "ht_camera_preset_name", "ht_depth_encoding_name",
+                      "ht_depth_encoding_from_name",
                       "ht_tracker_set_shape", "ht_calibrate_options_default",
                       "ht_calibrate_shape"])
 

@@ -1,7 +1,9 @@
 """The sequence format on disk.
 
 A sequence folder holds camera.json, depth/000000.png ... (16-bit PNG, mm,
-0 = no data) and, optionally, the ground truth poses.csv (a header
+0 = no data; or .npy frames, or another unit or encoding that camera.json's
+depth keys name: see DepthFormat) and, optionally, the ground truth
+poses.csv (a header
 "frame,palm_tx,...", one row of 26 values per frame) and keypoints.csv
 ("frame,wrist_x,...", 63 values per frame). A tracking result folder holds
 poses.csv and keypoints.csv in the same format.
@@ -37,6 +39,98 @@ def read_depth_png(path, camera=None):
     err = _ffi.err_buffer()
     check(_ffi.lib.ht_depth_png_read(fspath(path), out, w, h, err, len(err)), err,
           "ht_depth_png_read")
+    return out
+
+
+class DepthFormat:
+    """How depth is stored (ht_depth_format): ``encoding`` ("gray16": 16-bit
+    grayscale PNG or .npy; "nyu_rgb": 8-bit RGB PNG, depth = 256 G + B),
+    ``scale_mm`` (mm per stored unit; 0.125 for RealSense SR300/SR305 raw
+    frames, 1000 for .npy in metres), ``min_mm``/``max_mm`` (the sensor's
+    range, 0 = not given). ``DepthFormat.read_json(camera_json)`` reads
+    camera.json's optional depth keys."""
+
+    def __init__(self, encoding="gray16", scale_mm=1.0, min_mm=0.0, max_mm=0.0):
+        if encoding not in _ffi.DEPTH_ENCODINGS:
+            raise ValueError("encoding is one of %s, not %r" % (sorted(_ffi.DEPTH_ENCODINGS),
+                                                                 encoding))
+        self.encoding = encoding
+        self.scale_mm = float(scale_mm)
+        self.min_mm = float(min_mm)
+        self.max_mm = float(max_mm)
+
+    def _to_c(self):
+        c = _ffi.DepthFormat_c()
+        c.encoding = _ffi.DEPTH_ENCODINGS[self.encoding]
+        c.scale_mm, c.min_mm, c.max_mm = self.scale_mm, self.min_mm, self.max_mm
+        return c
+
+    @classmethod
+    def _from_c(cls, c):
+        names = {v: k for k, v in _ffi.DEPTH_ENCODINGS.items()}
+        return cls(names[c.encoding], c.scale_mm, c.min_mm, c.max_mm)
+
+    def check(self):
+        err = _ffi.err_buffer()
+        check(_ffi.lib.ht_depth_format_check(ctypes.byref(self._to_c()), err, len(err)), err,
+              "ht_depth_format_check")
+        return self
+
+    @classmethod
+    def read_json(cls, path):
+        c = cls()._to_c()
+        err = _ffi.err_buffer()
+        check(_ffi.lib.ht_depth_format_read_json(fspath(path), ctypes.byref(c), err, len(err)),
+              err, "ht_depth_format_read_json")
+        return cls._from_c(c)
+
+    def __eq__(self, other):
+        return isinstance(other, DepthFormat) and vars(self) == vars(other)
+
+    def __repr__(self):
+        return "DepthFormat(%r, scale_mm=%g, min_mm=%g, max_mm=%g)" % (
+            self.encoding, self.scale_mm, self.min_mm, self.max_mm)
+
+
+CAMERA_PRESETS = tuple(
+    _ffi.text(_ffi.lib.ht_camera_preset_name(i)) for i in range(64)
+    if _ffi.has("ht_camera_preset_name") and _ffi.lib.ht_camera_preset_name(i))
+
+
+def camera_preset(name):
+    """A sensor's (Camera, DepthFormat): one of CAMERA_PRESETS (kinect1,
+    sr300, sr305, qvga, paper; sources in src/depth_format.c)."""
+    cam, fmt = _ffi.Camera_c(), _ffi.DepthFormat_c()
+    err = _ffi.err_buffer()
+    check(_ffi.lib.ht_camera_preset(str(name).encode(), ctypes.byref(cam), ctypes.byref(fmt),
+                                    err, len(err)), err, "ht_camera_preset")
+    return Camera._from_c(cam), DepthFormat._from_c(fmt)
+
+
+def depth_size(path, depth_format=None):
+    """(width, height) of a depth frame (.png or .npy) from its header."""
+    fmt = (depth_format or DepthFormat())._to_c()
+    w, h = ctypes.c_int(0), ctypes.c_int(0)
+    err = _ffi.err_buffer()
+    check(_ffi.lib.ht_depth_size(fspath(path), ctypes.byref(fmt), ctypes.byref(w),
+                                 ctypes.byref(h), err, len(err)), err, "ht_depth_size")
+    return w.value, h.value
+
+
+def read_depth(path, camera=None, depth_format=None):
+    """A depth frame as stored (.npy, else a PNG of the format's encoding),
+    as a (height, width) uint16 array in mm: each value times scale_mm,
+    rounded; 0, negative, NaN and infinite values are 0 (no data). With a
+    camera, the frame's size must match it."""
+    fmt = depth_format or DepthFormat()
+    if camera is not None:
+        w, h = camera.width, camera.height
+    else:
+        w, h = depth_size(path, fmt)
+    out = np.empty((h, w), dtype=np.uint16)
+    err = _ffi.err_buffer()
+    check(_ffi.lib.ht_depth_read(fspath(path), ctypes.byref(fmt._to_c()), out, w, h, err,
+                                 len(err)), err, "ht_depth_read")
     return out
 
 
@@ -97,31 +191,50 @@ def write_keypoints_csv(path, keypoints_mm):
           "ht_keypoints_csv_write")
 
 
-_FRAME_NAME = re.compile(r"^([0-9]+)\.png$")
+_FRAME_NAME = re.compile(r"^([0-9]+)\.(png|npy)$")
 
 
 class Sequence:
     """A sequence folder: ``len(seq)`` frames, ``seq[i]`` the depth image of
-    frame i (uint16, (height, width)), ``seq.camera``, and the ground truth
-    ``seq.poses`` ((n, 26) or None) and ``seq.keypoints`` ((n, 21, 3) or
-    None). Frame i is depth/{i:06d}.png, read on access; the frame count is
-    the largest number present + 1, as for `httrack track`."""
+    frame i (uint16 mm, (height, width)), ``seq.camera``, ``seq.depth_format``
+    (camera.json's depth keys), and the ground truth ``seq.poses`` ((n, 26)
+    or None) and ``seq.keypoints`` ((n, 21, 3) or None). Frame i is
+    depth/{i:06d}.png or .npy, read on access; the frame count is the
+    largest number present + 1, as for `httrack track`. ``camera``: a
+    preset's name (then camera.json is not needed) or a Camera over the
+    folder's; ``depth_format``: a DepthFormat over camera.json's."""
 
-    def __init__(self, folder):
+    def __init__(self, folder, camera=None, depth_format=None):
         self.folder = os.fspath(folder)
-        self.camera = Camera.read_json(os.path.join(self.folder, "camera.json"))
+        cam_json = os.path.join(self.folder, "camera.json")
+        if isinstance(camera, str):
+            self.camera, self.depth_format = camera_preset(camera)
+        else:
+            self.camera = camera if camera is not None else Camera.read_json(cam_json)
+            self.depth_format = (DepthFormat.read_json(cam_json) if os.path.exists(cam_json)
+                                 else DepthFormat())
+        if depth_format is not None:
+            self.depth_format = depth_format
+        self.depth_format.check()
         ddir = os.path.join(self.folder, "depth")
         if not os.path.isdir(ddir):
             raise FileNotFoundError("%s has no depth/ folder" % self.folder)
         # As `httrack track` numbers them: by file name, 000000.png on; the
         # count is the largest number + 1, so a file missing in the middle
         # is a missing frame (an error when read), not a shift of the rest.
-        numbers = [int(m.group(1)) for m in map(_FRAME_NAME.match, os.listdir(ddir))
-                   if m and int(m.group(1)) <= 9999999]
-        if not numbers:
-            raise FileNotFoundError("%s has no numbered .png depth frames (000000.png, ...)"
+        found = {}
+        for m in map(_FRAME_NAME.match, os.listdir(ddir)):
+            if m and int(m.group(1)) <= 9999999:
+                k = int(m.group(1))
+                if k in found and found[k] != m.group(2):
+                    raise ValueError("%s holds both %06d.png and %06d.npy: one file a frame"
+                                     % (ddir, k, k))
+                found[k] = m.group(2)
+        if not found:
+            raise FileNotFoundError("%s has no numbered depth frames (000000.png or .npy, ...)"
                                     % ddir)
-        self.frame_names = ["%06d.png" % i for i in range(max(numbers) + 1)]
+        self.frame_names = ["%06d.%s" % (i, found.get(i, "png"))
+                            for i in range(max(found) + 1)]
         p = os.path.join(self.folder, "poses.csv")
         k = os.path.join(self.folder, "keypoints.csv")
         self.poses = read_poses_csv(p) if os.path.exists(p) else None
@@ -136,7 +249,7 @@ class Sequence:
     def __getitem__(self, i):
         if not -len(self) <= i < len(self):
             raise IndexError("frame %d of a %d-frame sequence" % (i, len(self)))
-        return read_depth_png(self.depth_path(i % len(self)), self.camera)
+        return read_depth(self.depth_path(i % len(self)), self.camera, self.depth_format)
 
     def __iter__(self):
         for i in range(len(self)):
