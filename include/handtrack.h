@@ -318,6 +318,56 @@ HT_API ht_status ht_camera_preset(const char *name, ht_camera *cam, ht_depth_for
                                   char *err, size_t err_len);
 HT_API const char *ht_camera_preset_name(int i);
 
+/* ------------------------------------------------------------------------ */
+/* Hand segmentation in a whole scene                                       */
+/* ------------------------------------------------------------------------ */
+/* ht_segment_hand() finds the hand in a frame that also shows the arm, the
+ * body and other objects, without a prior pose:
+ *   1. blobs: 4-connected pixels in the depth range whose neighbours'
+ *      depths differ by less than step_mm;
+ *   2. the hand's blob: the nearest (10th percentile of depth) blob of at
+ *      least min_area_mm2 of surface; one larger than max_area_mm2 or
+ *      longer than max_extent_mm (the arm joins the body) is cut to its
+ *      piece within near_mm of its nearest points;
+ *   3. pieces of the hand that a depth step cut off (a finger crossing in
+ *      front of the others): smaller blobs beside it within merge_mm;
+ *   4. the forearm cut: along the blob's principal axis, the hand's end is
+ *      the nearer one (when the ends differ by more than 30 mm), else the
+ *      one farther from the image border; from the tip, the blob's width in
+ *      10 mm slices; the wrist is the first slice past 100 mm as narrow as
+ *      1.25 times the forearm (the median width from 230 mm on), and
+ *      forearm_keep_mm of forearm beyond it is kept (htrack's wristband
+ *      masks keep about that much).
+ * The defaults were chosen on the hadjust_user1 and sr305_ondris frames
+ * (README, "Segmentation"). */
+typedef struct ht_segment_options {
+    double depth_min_mm, depth_max_mm; /* default 100 and 2000; max 0: none   */
+    double step_mm;          /* depth step that still connects, default 20   */
+    double min_area_mm2;     /* smallest hand blob, default 3000             */
+    double max_area_mm2;     /* larger: cut to its nearest part, 60000       */
+    double max_extent_mm;    /* longer: the same, default 500                */
+    double near_mm;          /* that part's depth span, default 150          */
+    double merge_mm;         /* pieces beside the hand, default 30           */
+    double forearm_keep_mm;  /* forearm kept beyond the wrist, default 45    */
+} ht_segment_options;
+
+typedef struct ht_segment_info {
+    size_t pixels;           /* hand pixels kept                             */
+    double centroid_mm[3];   /* their centroid                               */
+    double axis[3];          /* the principal axis, from the wrist to the tip */
+    double normal[3];        /* the blob's smallest axis (sign arbitrary)    */
+    double length_mm;        /* from the tip to the farthest pixel kept      */
+    double wrist_mm;         /* from the tip to the wrist; NaN: not found    */
+} ht_segment_info;
+
+HT_API void ht_segment_options_default(ht_segment_options *opt);
+/* hand_mm (camera size) receives depth_mm where the hand is, 0 elsewhere;
+ * opt NULL: defaults; info may be NULL. HT_ERR_NO_HAND when no blob is
+ * large enough. */
+HT_API ht_status ht_segment_hand(const ht_camera *cam, const uint16_t *depth_mm,
+                                 const ht_segment_options *opt, uint16_t *hand_mm,
+                                 ht_segment_info *info, char *err, size_t err_len);
+
 /* Back-projects the pixels with min_mm <= depth <= max_mm (max_mm <= 0: no
  * upper limit) to camera-frame points, xyz interleaved floats. Writes at most
  * `capacity` points; *count receives the number of valid pixels, so a call

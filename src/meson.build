@@ -19,6 +19,10 @@ lib_io = static_library('ht_io', 'image_io.c', 'depth_format.c', 'sequence.c', '
   dependencies: [util_dep, png_dep, cjson_dep], kwargs: mod_kw)
 io_dep = declare_dependency(link_with: lib_io, dependencies: util_dep)
 
+# hand segmentation in a whole scene (blobs, the forearm cut)
+lib_segment = static_library('ht_segment', 'segment.c', dependencies: util_dep, kwargs: mod_kw)
+segment_dep = declare_dependency(link_with: lib_segment, dependencies: util_dep)
+
 # H-Anim hand model: shape, kinematics, quadric geometry
 lib_model = static_library('ht_model', 'hand_model.c', 'hand_shape.c',
   dependencies: [io_dep, cjson_dep], kwargs: mod_kw)
@@ -61,7 +65,7 @@ lib_tracker = static_library('ht_tracker', 'tracker.c',
 lib_calibrate = static_library('ht_calibrate', 'calibrate.c',
   dependencies: [model_dep, mds_dep], kwargs: mod_kw)
 
-modules = [lib_util, lib_io, lib_model, lib_render, lib_clctx, lib_volume,
+modules = [lib_util, lib_io, lib_segment, lib_model, lib_render, lib_clctx, lib_volume,
            lib_cost, lib_mds, lib_tracker, lib_calibrate]
 ext_deps = [m_dep, thread_dep, osmesa_dep, opencl_dep, png_dep, cjson_dep]
 

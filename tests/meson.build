@@ -11,6 +11,7 @@ unit_tests = {
   'test_api_misuse': ['test_api_misuse.c', [handtrack_dep, m_dep]],
   'test_tracker': ['test_tracker.c', [handtrack_dep, m_dep]],
   'test_calibrate': ['test_calibrate.c', [handtrack_dep, m_dep]],
+  'test_segment': ['test_segment.c', [handtrack_dep, m_dep]],
   'test_hand_model': ['test_hand_model.c', model_dep],
   'test_volume': ['test_volume.c', [volume_dep, render_dep, io_dep]],
   'test_clctx': ['test_clctx.c', clctx_dep],

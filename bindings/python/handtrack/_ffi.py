@@ -207,6 +207,31 @@ class DepthFormat_c(Structure):
 DEPTH_ENCODINGS = {"gray16": 0, "nyu_rgb": 1}
 
 
+class SegmentOptions_c(Structure):
+    _fields_ = [
+        ("depth_min_mm", c_double),
+        ("depth_max_mm", c_double),
+        ("step_mm", c_double),
+        ("min_area_mm2", c_double),
+        ("max_area_mm2", c_double),
+        ("max_extent_mm", c_double),
+        ("near_mm", c_double),
+        ("merge_mm", c_double),
+        ("forearm_keep_mm", c_double),
+    ]
+
+
+class SegmentInfo_c(Structure):
+    _fields_ = [
+        ("pixels", c_size_t),
+        ("centroid_mm", c_double * 3),
+        ("axis", c_double * 3),
+        ("normal", c_double * 3),
+        ("length_mm", c_double),
+        ("wrist_mm", c_double),
+    ]
+
+
 class CalibrateOptions_c(Structure):
     _fields_ = [
         ("params", c_uint),
@@ -302,6 +327,9 @@ _SIGNATURES = {
                                    c_size_t]),
     "ht_camera_preset_name": (c_char_p, [c_int]),
     "ht_depth_encoding_name": (c_char_p, [c_int]),
+    "ht_segment_options_default": (None, [POINTER(SegmentOptions_c)]),
+    "ht_segment_hand": (_status, [POINTER(Camera_c), _u16, POINTER(SegmentOptions_c), _u16,
+                                  POINTER(SegmentInfo_c), _err, c_size_t]),
     "ht_depth_encoding_from_name": (_status, [c_char_p, POINTER(c_int)]),
     "ht_camera_write_json": (_status, [_path, POINTER(Camera_c), _err, c_size_t]),
     "ht_poses_csv_read": (
@@ -386,7 +414,8 @@ OPTIONAL = frozenset(["ht_evaluate_costs", "ht_hand_shape_write_json", "ht_track
                       "ht_depth_format_default", "ht_depth_format_check",
                       "ht_depth_format_read_json", "ht_depth_read", "ht_depth_size",
                       "ht_camera_preset", "ht_camera_preset_name", "ht_depth_encoding_name",
-                      "ht_depth_encoding_from_name",
+                      "ht_depth_encoding_from_name", "ht_segment_options_default",
+                      "ht_segment_hand",
                       "ht_tracker_set_shape", "ht_calibrate_options_default",
                       "ht_calibrate_shape"])
 

@@ -134,6 +134,31 @@ def read_depth(path, camera=None, depth_format=None):
     return out
 
 
+def segment_hand(camera, depth_mm, **options):
+    """The hand in a whole frame (ht_segment_hand()): returns (hand depth,
+    (height, width) uint16 mm, 0 off the hand; info dict: pixels,
+    centroid_mm, axis (wrist to tip), normal, length_mm, wrist_mm).
+    options: ht_segment_options' fields by name (depth_min_mm=, ...)."""
+    from ._types import check_depth
+
+    depth = check_depth(depth_mm, camera, "depth_mm")
+    o = _ffi.SegmentOptions_c()
+    _ffi.lib.ht_segment_options_default(ctypes.byref(o))
+    for k, v in options.items():
+        if k not in dict(_ffi.SegmentOptions_c._fields_):
+            raise TypeError("segment_hand() has no option %r" % k)
+        setattr(o, k, float(v))
+    out = np.zeros_like(depth)
+    info = _ffi.SegmentInfo_c()
+    err = _ffi.err_buffer()
+    check(_ffi.lib.ht_segment_hand(ctypes.byref(camera._to_c()), depth, ctypes.byref(o), out,
+                                   ctypes.byref(info), err, len(err)), err, "ht_segment_hand")
+    d = {"pixels": int(info.pixels), "length_mm": info.length_mm, "wrist_mm": info.wrist_mm}
+    for k in ("centroid_mm", "axis", "normal"):
+        d[k] = np.array(getattr(info, k)[:])
+    return out, d
+
+
 def write_depth_png(path, depth_mm):
     depth = check_depth_any(depth_mm, "depth_mm")
     h, w = depth.shape
