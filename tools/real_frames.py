@@ -35,6 +35,13 @@ explains the data both ways. Subcommands:
                       at each joint, the knuckle span (index to little MCP);
                       --readme: into the README between the
                       "<!-- peer-table -->" markers.
+  segment   SRC OUT   ht_segment_hand() on every raw frame, no mask and no pose
+                      given: for hadjust_user1 (SRC) the IoU with the dataset's
+                      own mask.png; for sr305_ondris (--sr305 DIR) the point
+                      counts and depth ranges, and a picture of all 19 frames
+                      with the segmented hand in red (OUT, a PNG; the frames
+                      are MIT-licensed); --readme: the tables into the README
+                      between the "<!-- segment-table -->" markers.
   run       SRC OUT   prepare, start, track frames 1..N (--frames, default 4) in
                       order with --cost (default fd) and --calibrate N, and
                       print the coverage table (--readme: into the README
@@ -172,6 +179,60 @@ def peer_table(src, shape):
     return "\n".join(lines), note
 
 
+def segmentation(src, sr305, picture):
+    """The segment subcommand; returns the README's tables."""
+    lines = ["| hadjust_user1 frame | hand pixels (ours) | mask.png pixels | IoU |",
+             "|---|---|---|---|"]
+    ious = []
+    for k in range(1, 9):
+        d = read_png(os.path.join(src, str(k), "depth.png")).astype(np.uint16)
+        m = read_png(os.path.join(src, str(k), "mask.png")) > 0
+        hand, info = ht.segment_hand(HADJUST_CAMERA, d)
+        ours = hand > 0
+        iou = np.count_nonzero(ours & m) / np.count_nonzero(ours | m)
+        ious.append(iou)
+        lines.append("| %d | %d | %d | %.3f |" % (k, info["pixels"], np.count_nonzero(m), iou))
+    lines += ["", "Lowest IoU %.3f." % min(ious)]
+    if sr305:
+        import glob
+
+        cam, fmt = ht.camera_preset("sr305")
+        files = sorted(glob.glob(os.path.join(sr305, "*", "*.png")),
+                       key=lambda p: (os.path.basename(os.path.dirname(p)),
+                                      int(os.path.basename(p)[:-4])))
+        lines += ["", "| sr305_ondris frame | hand points | depth of the hand (mm) | wrist, "
+                  "from the tip (mm) |", "|---|---|---|---|"]
+        shown = []
+        for p in files:
+            d = ht.read_depth(p, cam, fmt)
+            hand, info = ht.segment_hand(cam, d, depth_min_mm=fmt.min_mm, depth_max_mm=fmt.max_mm)
+            z = hand[hand > 0]
+            name = "%s/%s" % (os.path.basename(os.path.dirname(p)), os.path.basename(p))
+            lines.append("| %s | %d | %d..%d | %.0f |" % (name, info["pixels"], z.min(), z.max(),
+                                                          info["wrist_mm"]))
+            shown.append((name, d, hand))
+        if picture:
+            import matplotlib
+
+            matplotlib.use("Agg")
+            import matplotlib.pyplot as plt
+
+            fig, axes = plt.subplots(4, 5, figsize=(15, 9))
+            for a in axes.ravel():
+                a.axis("off")
+            for a, (name, d, hand) in zip(axes.ravel(), shown):
+                g = np.where(d > 0, np.clip((d.astype(float) - 300) / 1200, 0, 1), 1.0)
+                rgb = np.stack([g, g, g], -1)
+                rgb[hand > 0] = (0.95, 0.2, 0.2)
+                a.imshow(rgb)
+                a.set_title(name, fontsize=8)
+            fig.suptitle("ht_segment_hand() on raw SR305 frames (no mask, no pose): the hand "
+                         "in red. Depth: L. Ondris, hand-recognition (MIT)", fontsize=10)
+            plt.tight_layout()
+            plt.savefig(picture, dpi=50)
+    return "\n".join(lines)
+
+
 def run_cmd(cmd):
     r = subprocess.run(cmd, capture_output=True, text=True)
     if r.returncode != 0:
@@ -198,7 +259,7 @@ def coverage_lines(rows, mm):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("command", choices=["prepare", "start", "coverage", "peer", "run"])
+    ap.add_argument("command", choices=["prepare", "start", "coverage", "peer", "segment", "run"])
     ap.add_argument("a")
     ap.add_argument("b")
     ap.add_argument("--httrack", default=os.environ.get("HTTRACK", default_httrack()))
@@ -209,6 +270,7 @@ def main():
     ap.add_argument("--calibrate", type=int, default=0)
     ap.add_argument("--track-args", default="", help="more `httrack track` options")
     ap.add_argument("--readme")
+    ap.add_argument("--sr305", help="the sr305_ondris folder (segment)")
     a = ap.parse_args()
     if a.command == "prepare":
         print("%d frames in %s" % (prepare(a.a, a.b), a.b))
@@ -218,6 +280,11 @@ def main():
         print(a.b)
     elif a.command == "coverage":
         print("\n".join(coverage_lines(coverage(a.a, a.b, a.mm, a.shape), a.mm)))
+    elif a.command == "segment":
+        text = segmentation(a.a, a.sr305, a.b)
+        print(text)
+        if a.readme:
+            write_between(a.readme, "segment-table", text)
     elif a.command == "peer":
         table, note = peer_table(a.a, ht.HandShape.read_json(a.b))
         print(table + "\n\n" + note)
