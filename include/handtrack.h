@@ -358,6 +358,7 @@ typedef struct ht_segment_info {
     double normal[3];        /* the blob's smallest axis (sign arbitrary)    */
     double length_mm;        /* from the tip to the farthest pixel kept      */
     double wrist_mm;         /* from the tip to the wrist; NaN: not found    */
+    double tip_mm[3];        /* the axis's point level with the tip          */
 } ht_segment_info;
 
 HT_API void ht_segment_options_default(ht_segment_options *opt);
@@ -824,6 +825,36 @@ HT_API ht_status ht_calibrate_shape(ht_tracker *t, const uint16_t *const *depth_
                                     size_t count, ht_pose *poses,
                                     const ht_calibrate_options *opt, ht_hand_shape *shape,
                                     ht_calibrate_stats *stats);
+
+/* ------------------------------------------------------------------------ */
+/* Initialisation from one frame                                            */
+/* ------------------------------------------------------------------------ */
+/* ht_initialize() finds the hand's pose in one frame with no prior pose:
+ *   1. the hand is segmented in the whole frame (ht_segment_hand(), with the
+ *      tracker's depth range);
+ *   2. 144 hypotheses are made from the hand's principal axes: the palm's y
+ *      axis along the hand's axis (fingers to the tip, from either end of
+ *      the segmented hand), the back of the hand
+ *      either way along the blob's normal and turned by -0.4, 0 or 0.4 rad
+ *      about the axis, the palm's centre 110, 135 or 160 mm from the tip,
+ *      and four finger sets (straight, spread, relaxed, a fist); they are
+ *      scored in batches by the two-sided cost;
+ *   3. the three best are refined by ht_track_frame()'s palm and finger
+ *      steps (twice each), and the one that ends lowest is returned.
+ * The cost is always HT_COST_FD: a pose that renders almost nothing cannot
+ * win it. HT_ERR_NO_HAND when no hand-sized blob is in range. */
+typedef struct ht_init_stats {
+    size_t hand_pixels;  /* the segmented hand's pixels                  */
+    size_t hypotheses;   /* scored                                      */
+    size_t refined;      /* refined by the palm and finger steps        */
+    double cost;         /* the returned pose's two-sided cost (mm)     */
+    double time_s;
+} ht_init_stats;
+
+/* *pose receives the pose; stats may be NULL. The prediction's history is
+ * left alone: pass the pose to ht_track_frame() for the next frame. */
+HT_API ht_status ht_initialize(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
+                               ht_init_stats *stats);
 
 #ifdef __cplusplus
 }

@@ -65,8 +65,12 @@ lib_tracker = static_library('ht_tracker', 'tracker.c',
 lib_calibrate = static_library('ht_calibrate', 'calibrate.c',
   dependencies: [model_dep, mds_dep], kwargs: mod_kw)
 
+# initialisation from one frame: segmentation, hypotheses, refinement
+lib_init = static_library('ht_init', 'init.c',
+  dependencies: [segment_dep, model_dep], kwargs: mod_kw)
+
 modules = [lib_util, lib_io, lib_segment, lib_model, lib_render, lib_clctx, lib_volume,
-           lib_cost, lib_mds, lib_tracker, lib_calibrate]
+           lib_cost, lib_mds, lib_tracker, lib_calibrate, lib_init]
 ext_deps = [m_dep, thread_dep, osmesa_dep, opencl_dep, png_dep, cjson_dep]
 
 libhandtrack = both_libraries('handtrack',

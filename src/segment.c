@@ -494,6 +494,8 @@ ht_status ht_segment_hand(const ht_camera *cam, const uint16_t *depth_mm,
         }
         info->length_mm = length;
         info->wrist_mm = wrist;
+        for (int k = 0; k < 3; k++)
+            info->tip_mm[k] = c[k] + sign * ax[k][0] * tip;
     }
     st = HT_OK;
 done:

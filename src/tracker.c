@@ -927,6 +927,16 @@ ht_status ht_evaluate_costs(ht_tracker *t, const uint16_t *observed_depth_mm,
 /* What the calibration drives (tracker.h)                                  */
 /* ------------------------------------------------------------------------ */
 
+void tk_camera(const ht_tracker *t, ht_camera *cam)
+{
+    *cam = t->cam;
+}
+
+void tk_options(const ht_tracker *t, ht_options *opt)
+{
+    *opt = t->opt;
+}
+
 ht_status tk_ready(ht_tracker *t)
 {
     return ensure_frame(t);
@@ -937,17 +947,21 @@ ht_status tk_frame_make(ht_tracker *t, ht_cost kind, const uint16_t *depth,
 {
     ht_status s;
     *out = NULL;
-    if ((s = check_pose(t, "tk_frame_make", around)) != HT_OK || (s = ensure_frame(t)) != HT_OK)
+    if ((s = ensure_frame(t)) != HT_OK)
         return s;
-    double lo[3], hi[3];
-    if ((s = pose_box(t, "tk_frame_make", around, lo, hi)) != HT_OK)
-        return s;
+    double lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0}, margin = 0;
+    if (around) {
+        if ((s = check_pose(t, "tk_frame_make", around)) != HT_OK ||
+            (s = pose_box(t, "tk_frame_make", around, lo, hi)) != HT_OK)
+            return s;
+        margin = t->opt.segment_margin_mm;
+    }
     tk_frame *f = malloc(sizeof *f);
     if (!f)
         return set_error(t, HT_ERR_NO_MEMORY, "cannot allocate a frame");
     ht_frame_stats st;
     memset(&st, 0, sizeof st);
-    if ((s = observe(t, kind, depth, lo, hi, t->opt.segment_margin_mm, 1, f, &st)) != HT_OK) {
+    if ((s = observe(t, kind, depth, lo, hi, margin, 1, f, &st)) != HT_OK) {
         free(f);
         return s;
     }

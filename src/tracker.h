@@ -20,8 +20,9 @@ typedef struct tk_frame tk_frame;
 ht_status tk_ready(ht_tracker *t);
 
 /* Segments depth (camera size) around the model's box at `around` grown by
- * options.segment_margin_mm, as ht_track_frame() does, and builds what
- * `kind` needs. HT_ERR_NO_HAND when no pixel is kept. */
+ * options.segment_margin_mm, as ht_track_frame() does (around NULL: by the
+ * depth range only), and builds what `kind` needs. HT_ERR_NO_HAND when no
+ * pixel is kept. */
 ht_status tk_frame_make(ht_tracker *t, ht_cost kind, const uint16_t *depth,
                         const ht_pose *around, tk_frame **out);
 void tk_frame_destroy(tk_frame *f);
@@ -35,6 +36,10 @@ ht_status tk_fit_pose(ht_tracker *t, const tk_frame *f, ht_pose *pose, double *c
  * options.max_batch. */
 ht_status tk_score(ht_tracker *t, const tk_frame *f, const hm_geometry *geoms, size_t n,
                    double *costs);
+
+/* The tracker's camera and options (copies). */
+void tk_camera(const ht_tracker *t, ht_camera *cam);
+void tk_options(const ht_tracker *t, ht_options *opt);
 
 /* The tracker's last-error text, formatted; returns s. */
 ht_status tk_fail(ht_tracker *t, ht_status s, const char *fmt, ...) HT_PRINTF(3, 4);

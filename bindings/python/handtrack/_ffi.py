@@ -229,6 +229,17 @@ class SegmentInfo_c(Structure):
         ("normal", c_double * 3),
         ("length_mm", c_double),
         ("wrist_mm", c_double),
+        ("tip_mm", c_double * 3),
+    ]
+
+
+class InitStats_c(Structure):
+    _fields_ = [
+        ("hand_pixels", c_size_t),
+        ("hypotheses", c_size_t),
+        ("refined", c_size_t),
+        ("cost", c_double),
+        ("time_s", c_double),
     ]
 
 
@@ -399,6 +410,7 @@ _SIGNATURES = {
         _status,
         [TrackerPtr, _u16, _f64, c_size_t, _f64, POINTER(FrameStats_c)],
     ),
+    "ht_initialize": (_status, [TrackerPtr, _u16, POINTER(Pose_c), POINTER(InitStats_c)]),
     # hand-size calibration
     "ht_calibrate_options_default": (None, [POINTER(CalibrateOptions_c)]),
     "ht_calibrate_shape": (
@@ -415,7 +427,7 @@ OPTIONAL = frozenset(["ht_evaluate_costs", "ht_hand_shape_write_json", "ht_track
                       "ht_depth_format_read_json", "ht_depth_read", "ht_depth_size",
                       "ht_camera_preset", "ht_camera_preset_name", "ht_depth_encoding_name",
                       "ht_depth_encoding_from_name", "ht_segment_options_default",
-                      "ht_segment_hand",
+                      "ht_segment_hand", "ht_initialize",
                       "ht_tracker_set_shape", "ht_calibrate_options_default",
                       "ht_calibrate_shape"])
 

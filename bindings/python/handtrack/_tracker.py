@@ -227,6 +227,19 @@ class Tracker:
         self.pose = Pose._from_c(pc)
         return self.pose.copy(), self.last_stats
 
+    def initialize(self, depth_mm):
+        """The hand's pose in one whole frame with no prior pose
+        (ht_initialize()): returns (Pose, stats dict) and stores the pose in
+        ``self.pose``. NoHandError when no hand-sized blob is in range."""
+        h = self._handle()
+        depth = check_depth(depth_mm, self.camera, "depth_mm")
+        pc = _ffi.Pose_c()
+        st = _ffi.InitStats_c()
+        self._check(_ffi.lib.ht_initialize(h, depth, ctypes.byref(pc), ctypes.byref(st)),
+                    "ht_initialize")
+        self.pose = Pose._from_c(pc)
+        return self.pose.copy(), {name: getattr(st, name) for name, _ in st._fields_}
+
     def track_sequence(self, sequence, init=None, frames=None):
         """Tracks the frames of a Sequence (or folder) in order, as
         `httrack track` does: the first frame starts from `init`, else the

@@ -1,0 +1,109 @@
+/* ht_initialize() through the public API: frames rendered here at poses the
+ * initialisation is not told, found from the frame alone. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "handtrack.h"
+
+static double max_keypoint_error_mm(const ht_pose *a, const ht_pose *b)
+{
+    double ka[HT_NUM_KEYPOINTS * 3], kb[HT_NUM_KEYPOINTS * 3], worst = 0;
+    ht_pose_keypoints(NULL, a, ka);
+    ht_pose_keypoints(NULL, b, kb);
+    for (int k = 0; k < HT_NUM_KEYPOINTS; k++) {
+        const double dx = ka[3 * k] - kb[3 * k], dy = ka[3 * k + 1] - kb[3 * k + 1],
+                     dz = ka[3 * k + 2] - kb[3 * k + 2];
+        worst = fmax(worst, sqrt(dx * dx + dy * dy + dz * dz));
+    }
+    return worst;
+}
+
+/* Three hands: spread and facing the camera; moved, turned in the image
+ * plane and with two fingers bent; turned 0.5 rad away about the vertical.
+ * Measured: largest keypoint errors of 0.29, 0.55 and 2.04 mm. */
+static void test_initialisation_finds_the_pose_alone(void **state)
+{
+    (void)state;
+    ht_camera cam;
+    ht_camera_default(&cam);
+    ht_pose truth[3];
+    for (int i = 0; i < 3; i++)
+        ht_pose_default(&truth[i]);
+    truth[0].p[HT_PALM_TZ] = 480;
+    truth[0].p[HT_INDEX_MCP_ABD] = 0.15;
+    truth[0].p[HT_LITTLE_MCP_ABD] = -0.3;
+    truth[0].p[HT_THUMB_CMC_ABD] = 0.3;
+    truth[1].p[HT_PALM_TZ] = 520;
+    truth[1].p[HT_PALM_TX] = 20;
+    truth[1].p[HT_PALM_RZ] = 0.4;
+    truth[1].p[HT_MIDDLE_PIP_FLEX] = 0.5;
+    truth[1].p[HT_RING_PIP_FLEX] = 0.5;
+    truth[2].p[HT_PALM_TZ] = 450;
+    truth[2].p[HT_PALM_RY] = 0.5;
+    truth[2].p[HT_PALM_RZ] = -0.3;
+    ht_tracker *t = NULL;
+    assert_int_equal(HT_OK, ht_tracker_create(&cam, NULL, NULL, &t));
+    const size_t npix = (size_t)cam.width * cam.height;
+    uint16_t *depth = malloc(3 * npix * sizeof *depth);
+    assert_int_equal(HT_OK, ht_render_depth(t, truth, 3, depth));
+    for (int i = 0; i < 3; i++) {
+        ht_pose found;
+        ht_pose_default(&found);
+        ht_init_stats st;
+        ht_status s = ht_initialize(t, depth + (size_t)i * npix, &found, &st);
+        if (s != HT_OK)
+            fail_msg("%s", ht_tracker_last_error(t));
+        const double e = max_keypoint_error_mm(&found, &truth[i]);
+        print_message("hand %d: largest keypoint error %.2f mm; %zu hypotheses, %zu refined, "
+                      "cost %.2f, %.1f s\n", i, e, st.hypotheses, st.refined, st.cost, st.time_s);
+        assert_true(e < 5.0);
+        assert_true(st.hypotheses == 144 && st.refined == 3);
+        assert_true(st.hand_pixels > 3000 && isfinite(st.cost) && st.cost < 2.0);
+        /* tracking goes on from it */
+        assert_int_equal(HT_OK, ht_track_frame(t, depth + (size_t)i * npix, &found, NULL));
+        assert_true(max_keypoint_error_mm(&found, &truth[i]) < 5.0);
+    }
+    free(depth);
+    ht_tracker_destroy(t);
+}
+
+static void test_initialisation_without_a_hand_and_misuse(void **state)
+{
+    (void)state;
+    ht_camera cam;
+    ht_camera_default(&cam);
+    ht_tracker *t = NULL;
+    assert_int_equal(HT_OK, ht_tracker_create(&cam, NULL, NULL, &t));
+    const size_t npix = (size_t)cam.width * cam.height;
+    uint16_t *depth = calloc(npix, sizeof *depth);
+    ht_pose p, before;
+    ht_pose_default(&p);
+    before = p;
+    assert_int_equal(HT_ERR_NO_HAND, ht_initialize(t, depth, &p, NULL));
+    assert_non_null(strstr(ht_tracker_last_error(t), "no hand"));
+    assert_memory_equal(&p, &before, sizeof p);
+    for (size_t i = 0; i < npix; i++)
+        depth[i] = 3000; /* a wall beyond the range */
+    assert_int_equal(HT_ERR_NO_HAND, ht_initialize(t, depth, &p, NULL));
+    assert_int_equal(HT_ERR_INVALID_ARG, ht_initialize(NULL, depth, &p, NULL));
+    assert_int_equal(HT_ERR_INVALID_ARG, ht_initialize(t, NULL, &p, NULL));
+    assert_int_equal(HT_ERR_INVALID_ARG, ht_initialize(t, depth, NULL, NULL));
+    free(depth);
+    ht_tracker_destroy(t);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_initialisation_finds_the_pose_alone),
+        cmocka_unit_test(test_initialisation_without_a_hand_and_misuse),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
