@@ -77,7 +77,8 @@ typedef struct track_run {
     const char *cmd;
     seq_dir *seq;
     ht_tracker *t;
-    uint16_t *depth;
+    const track_cli *tc;
+    uint16_t *depth, *hand; /* the frame, and its hand when --segment */
     ht_pose *poses;
     double *kp;
     frame_row *rows;
@@ -93,6 +94,7 @@ static int track_frames(track_run *r, size_t n, ht_pose pose, int write, const c
     ht_tracker_get_shape(r->t, &shape);
     r->failed = r->lost = 0;
     const double t0 = ht_now_s();
+    int need_init = r->tc->auto_init;
     for (size_t i = 0; i < n; i++) {
         ht_status s = seq_read_depth(r->seq, i, r->depth, path, sizeof path, err, sizeof err);
         memset(&r->rows[i].st, 0, sizeof r->rows[i].st);
@@ -100,16 +102,48 @@ static int track_frames(track_run *r, size_t n, ht_pose pose, int write, const c
             fprintf(stderr, "%shttrack track: frame %zu (%s) skipped: %s\n", r->tty ? "\n" : "",
                     i, path, err);
             r->failed++;
-        } else {
-            s = ht_track_frame(r->t, r->depth, &pose, &r->rows[i].st);
+            goto row;
+        }
+        const uint16_t *frame = r->depth;
+        if (r->tc->segment) {
+            /* the hand in the whole frame; none found: a frame without hand */
+            ht_segment_options so;
+            ht_segment_options_default(&so);
+            so.depth_min_mm = r->tc->opt.depth_min_mm;
+            so.depth_max_mm = r->tc->opt.depth_max_mm;
+            if (ht_segment_hand(&r->seq->cam, r->depth, &so, r->hand, NULL, NULL, 0) != HT_OK)
+                memset(r->hand, 0,
+                       (size_t)r->seq->cam.width * r->seq->cam.height * sizeof *r->hand);
+            frame = r->hand;
+        }
+        if (need_init) {
+            /* no start pose: the first frame with a hand gives it */
+            ht_init_stats is;
+            s = ht_initialize(r->t, r->depth, &pose, &is);
             if (s == HT_ERR_NO_HAND) {
                 r->lost++;
-            } else if (s != HT_OK) {
+                goto row;
+            }
+            if (s != HT_OK) {
                 fprintf(stderr, "%shttrack track: frame %zu (%s): %s\n", r->tty ? "\n" : "", i,
                         path, ht_tracker_last_error(r->t));
                 r->failed++;
+                goto row;
             }
+            need_init = 0;
+            fprintf(stderr, "%shttrack track: frame %zu: start pose found from the frame alone "
+                    "(%zu hand pixels, cost %.2f mm, %.1f s)\n", r->tty ? "\n" : "", i,
+                    is.hand_pixels, is.cost, is.time_s);
         }
+        s = ht_track_frame(r->t, frame, &pose, &r->rows[i].st);
+        if (s == HT_ERR_NO_HAND) {
+            r->lost++;
+        } else if (s != HT_OK) {
+            fprintf(stderr, "%shttrack track: frame %zu (%s): %s\n", r->tty ? "\n" : "", i, path,
+                    ht_tracker_last_error(r->t));
+            r->failed++;
+        }
+    row:
         r->rows[i].status = s;
         r->poses[i] = pose;
         ht_pose_keypoints(&shape, &pose, r->kp + i * HT_NUM_KEYPOINTS * 3);
@@ -258,7 +292,9 @@ int cmd_track(int argc, char **argv)
     r.kp = calloc(n * HT_NUM_KEYPOINTS * 3, sizeof *r.kp);
     r.rows = calloc(n, sizeof *r.rows);
     r.depth = malloc(npix * sizeof *r.depth);
-    if (!r.poses || !r.kp || !r.rows || !r.depth) {
+    r.hand = malloc(npix * sizeof *r.hand);
+    r.tc = &tc;
+    if (!r.poses || !r.kp || !r.rows || !r.depth || !r.hand) {
         cli_error(cmd, "out of memory");
         goto done;
     }
@@ -304,5 +340,6 @@ done:
     free(r.kp);
     free(r.rows);
     free(r.depth);
+    free(r.hand);
     return rc;
 }

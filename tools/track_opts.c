@@ -33,7 +33,7 @@ enum {
     O_INIT = 256, O_COST, O_VOXEL, O_ALTS, O_ALT_TOL, O_SHRINK, O_EV_PALM, O_EV_FING,
     O_SIZE_TOL, O_SPEC, O_RESTARTS, O_NO_PREDICT, O_PALM_FIRST, O_SHAPE, O_BACKEND,
     O_DEVICE, O_FD_W, O_FD_TAU, O_SEG, O_DMIN, O_DMAX, O_PALM_MM, O_PALM_RAD, O_FING_RAD,
-    O_CAMERA, O_DSCALE, O_DFORMAT
+    O_CAMERA, O_DSCALE, O_DFORMAT, O_SEGMENT
 };
 
 const struct option track_opts[TRACK_OPTS_COUNT] = {
@@ -64,6 +64,7 @@ const struct option track_opts[TRACK_OPTS_COUNT] = {
     {"camera", required_argument, 0, O_CAMERA},
     {"depth-scale", required_argument, 0, O_DSCALE},
     {"depth-format", required_argument, 0, O_DFORMAT},
+    {"segment", required_argument, 0, O_SEGMENT},
 };
 
 void track_cli_default(track_cli *tc)
@@ -71,6 +72,7 @@ void track_cli_default(track_cli *tc)
     memset(tc, 0, sizeof *tc);
     ht_options_default(&tc->opt);
     tc->src.encoding = -1;
+    tc->segment = -1;
 }
 
 void track_opts_help(FILE *f)
@@ -89,10 +91,17 @@ void track_opts_help(FILE *f)
         "      --depth-min MM      observed depth range kept (default: camera.json's\n"
         "      --depth-max MM      depth_min_mm/depth_max_mm or the preset's, else 100\n"
         "                          and 2000)\n"
-        "\n"
+        "\n");
+    fprintf(f,
         "Tracking options:\n"
         "      --init CSV          start pose: the first row of this poses.csv\n"
-        "                          (default: the sequence's own poses.csv)\n"
+        "                          (default: the sequence's own poses.csv, else\n"
+        "                          found in the first frame alone: ht_initialize())\n"
+        "      --segment WHEN      find the hand in each whole frame first\n"
+        "                          (ht_segment_hand(): the nearest hand-sized blob,\n"
+        "                          the forearm cut past the wrist): on, off, or auto\n"
+        "                          (default: on when the start pose is found, for a\n"
+        "                          camera's raw frames; off for a given start)\n"
         "      --cost NAME         fd (default: F plus the data-to-model term, both\n"
         "                          ways), f (the paper's F, model to data, trilinear\n"
         "                          lookups), f-nearest (F, nearest voxel), d1, d2 (the\n"
@@ -167,6 +176,12 @@ int track_opts_handle(const char *cmd, int c, const char *arg, track_cli *tc)
         tc->src.scale_mm = v;
         return 0;
     }
+    case O_SEGMENT:
+        if (!strcmp(arg, "on")) tc->segment = 1;
+        else if (!strcmp(arg, "off")) tc->segment = 0;
+        else if (!strcmp(arg, "auto")) tc->segment = -1;
+        else return cli_usage_error(cmd, "--segment is on, off or auto, not '%s'", arg);
+        return 0;
     case O_DFORMAT: {
         ht_depth_encoding e;
         if (ht_depth_encoding_from_name(arg, &e) != HT_OK)
@@ -284,8 +299,10 @@ int track_cli_finish(const char *cmd, track_cli *tc, const seq_dir *seq, const h
     } else if (gt) {
         *start = *gt;
     } else {
-        return cli_usage_error(cmd, "%s has no poses.csv: give the initial pose with --init",
-                               seq->root);
+        ht_pose_default(start); /* replaced by ht_initialize() on the first frame */
+        tc->auto_init = 1;
     }
+    if (tc->segment < 0)
+        tc->segment = tc->auto_init;
     return CLI_OK;
 }

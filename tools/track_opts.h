@@ -16,13 +16,15 @@ typedef struct track_cli {
     const char *shape_path; /* --shape JSON */
     seq_source src;         /* --camera, --depth-scale, --depth-format */
     int range_given;        /* --depth-min or --depth-max: over the sequence's range */
+    int segment;            /* --segment: -1 auto, 0 off, 1 on */
+    int auto_init;          /* no start pose: ht_initialize() on the first frame */
 } track_cli;
 
 void track_cli_default(track_cli *tc);
 
 /* The long options (each with a code >= 256), to be copied into a
  * subcommand's own table; TRACK_OPTS_COUNT entries, no terminator. */
-#define TRACK_OPTS_COUNT 27
+#define TRACK_OPTS_COUNT 28
 extern const struct option track_opts[TRACK_OPTS_COUNT];
 
 /* Handles getopt_long's code c (with optarg): 0 when it was one of
@@ -42,8 +44,9 @@ int track_cli_check_args(const char *cmd, int argc, char **argv, const char *out
 /* Checks the options, takes the sequence's depth range (camera.json's or
  * the preset's) unless --depth-min/--depth-max gave one, reads the shape
  * file and the start pose: --init's first row, else the sequence's first
- * ground-truth pose (gt, may be NULL). Returns CLI_OK, or CLI_USAGE /
- * CLI_FAIL after the message. */
+ * ground-truth pose (gt, may be NULL), else none: tc->auto_init is set
+ * (and --segment auto becomes on). Returns CLI_OK, or CLI_USAGE / CLI_FAIL
+ * after the message. */
 int track_cli_finish(const char *cmd, track_cli *tc, const seq_dir *seq, const ht_pose *gt,
                      ht_hand_shape *shape, ht_pose *start);
 

@@ -151,6 +151,7 @@ def test_cli_tracks_frames_in_sensor_units(cli, raw_seq, tmp_path):
     (["--depth-scale", "0"], "--depth-scale"),
     (["--depth-scale", "nan"], "--depth-scale"),
     (["--depth-format", "rgb"], "--depth-format"),
+    (["--segment", "yes"], "--segment"),
 ])
 def test_cli_depth_options_misuse_exits_2(cli, raw_seq, tmp_path, args, needle):
     seq, _ = raw_seq
@@ -166,3 +167,34 @@ def test_cli_camera_that_does_not_fit_the_frames_is_one_error(cli, raw_seq, tmp_
     assert r.returncode == 1
     assert r.stderr.count("\n") == 1 and "320x240, the camera says 640x480" in r.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_cli_tracks_without_a_start_pose(cli, tmp_path):
+    """No --init and no poses.csv: the first frame gives the start pose
+    (ht_initialize()), and --segment auto turns the whole-frame
+    segmentation on."""
+    cam = ht.Camera.default()
+    truth = [ht.Pose(palm_tz=480.0 + 3 * i, palm_tx=2.0 * i, index_mcp_abd=0.15,
+                     little_mcp_abd=-0.3, thumb_cmc_abd=0.3) for i in range(3)]
+    with ht.Tracker(cam, backend="c") as t:
+        depths = t.render_depth(truth)
+        kp_truth = np.stack([t.keypoints(p) for p in truth])
+    # a wall far behind, in range: segmentation leaves it out
+    depths = np.where(depths > 0, depths, 1500).astype(np.uint16)
+    seq = ht.Sequence.write(tmp_path / "s", cam, depths)
+    r = subprocess.run([cli, "track", seq.folder, "-o", str(tmp_path / "out"), "-q"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "frame 0: start pose found from the frame alone" in r.stderr
+    kp = ht.read_keypoints_csv(tmp_path / "out" / "keypoints.csv")
+    err = np.linalg.norm(kp - kp_truth, axis=2)
+    print("keypoint error per frame (mm): max", np.round(err.max(axis=1), 2))
+    assert np.all(err.max(axis=1) < 5.0)
+    # a frame with nothing in range first: the start comes from the next one
+    empty = np.zeros_like(depths[:1])
+    seq2 = ht.Sequence.write(tmp_path / "s2", cam, np.concatenate([empty, depths]))
+    r = subprocess.run([cli, "track", seq2.folder, "-o", str(tmp_path / "out2"), "-q"],
+                       capture_output=True, text=True)
+    assert "frame 1: start pose found" in r.stderr and "1 without hand" in r.stdout
+    kp = ht.read_keypoints_csv(tmp_path / "out2" / "keypoints.csv")
+    assert np.linalg.norm(kp[1] - kp_truth[0], axis=1).max() < 5.0
