@@ -42,6 +42,14 @@ explains the data both ways. Subcommands:
                       with the segmented hand in red (OUT, a PNG; the frames
                       are MIT-licensed); --readme: the tables into the README
                       between the "<!-- segment-table -->" markers.
+  init      SRC OUT   no pose given: each hadjust_user1 frame (raw depth, no mask)
+                      initialised on its own (ht_initialize()), the share of
+                      the segmented hand within 10 mm of the model and of the
+                      model within 10 mm of the data, and the time; then the
+                      two sr305_ondris sequences (--sr305 DIR) turned into
+                      sequence folders under OUT and tracked with `httrack
+                      track` and no pose given; --readme: the tables into the
+                      README between the "<!-- init-table -->" markers.
   run       SRC OUT   prepare, start, track frames 1..N (--frames, default 4) in
                       order with --cost (default fd) and --calibrate N, and
                       print the coverage table (--readme: into the README
@@ -233,6 +241,64 @@ def segmentation(src, sr305, picture):
     return "\n".join(lines)
 
 
+def model_coverage(t, cam, data_points, hand_points, pose, mm):
+    from scipy.spatial import cKDTree
+
+    b = cam.depth_to_points(t.render_depth(pose)[0]).astype(np.float64)
+    if len(b) == 0:
+        return 0.0, 0.0, 0
+    return (float(np.mean(cKDTree(b).query(hand_points)[0] <= mm)),
+            float(np.mean(cKDTree(data_points).query(b)[0] <= mm)), len(b))
+
+
+def initialisation(src, sr305, out, httrack, mm=10.0):
+    """The init subcommand; returns the README's tables."""
+    import glob
+
+    lines = ["| hadjust_user1 frame, alone | segmented hand within %g mm of the model | model "
+             "within %g mm of the data | model pixels | time (s) |" % (mm, mm),
+             "|---|---|---|---|---|"]
+    with ht.Tracker(HADJUST_CAMERA) as t:
+        for k in range(1, 9):
+            d = read_png(os.path.join(src, str(k), "depth.png")).astype(np.uint16)
+            pose, st = t.initialize(d)
+            hand, _ = ht.segment_hand(HADJUST_CAMERA, d)
+            h = HADJUST_CAMERA.depth_to_points(hand).astype(np.float64)
+            da, db, nb = model_coverage(t, HADJUST_CAMERA, h, h, pose, mm)
+            lines.append("| %d | %.0f%% | %.0f%% | %d | %.1f |" % (k, 100 * da, 100 * db, nb,
+                                                                  st["time_s"]))
+    if not sr305:
+        return "\n".join(lines)
+    cam, fmt = ht.camera_preset("sr305")
+    lines += ["", "| sr305_ondris, tracked with no pose given | frame | model within %g mm of "
+              "the data | segmented hand within %g mm of the model | model pixels |" % (mm, mm),
+              "|---|---|---|---|---|"]
+    for folder in sorted(glob.glob(os.path.join(sr305, "2021*"))):
+        name = os.path.basename(folder)
+        seq_dir = os.path.join(out, name)
+        os.makedirs(os.path.join(seq_dir, "depth"), exist_ok=True)
+        frames = sorted(glob.glob(os.path.join(folder, "*.png")),
+                        key=lambda p: int(os.path.basename(p)[:-4]))
+        for i, p in enumerate(frames):
+            dst = os.path.join(seq_dir, "depth", "%06d.png" % i)
+            if not os.path.exists(dst):
+                os.symlink(os.path.abspath(p), dst)
+        res = os.path.join(out, name + "-run")
+        run_cmd([httrack, "track", "-q", seq_dir, "-o", res, "--camera", "sr305"])
+        seq = ht.Sequence(seq_dir, camera="sr305")
+        poses = ht.read_poses_csv(os.path.join(res, "poses.csv"))
+        with ht.Tracker(cam) as t:
+            for i, p in enumerate(poses):
+                d = seq[i]
+                hand, _ = ht.segment_hand(cam, d, depth_min_mm=fmt.min_mm, depth_max_mm=fmt.max_mm)
+                a = cam.depth_to_points(d, fmt.min_mm, fmt.max_mm).astype(np.float64)
+                h = cam.depth_to_points(hand).astype(np.float64)
+                da, db, nb = model_coverage(t, cam, a, h, ht.Pose(p), mm)
+                lines.append("| %s | %s | %.0f%% | %.0f%% | %d |" % (
+                    name, os.path.basename(frames[i]), 100 * db, 100 * da, nb))
+    return "\n".join(lines)
+
+
 def run_cmd(cmd):
     r = subprocess.run(cmd, capture_output=True, text=True)
     if r.returncode != 0:
@@ -259,7 +325,8 @@ def coverage_lines(rows, mm):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("command", choices=["prepare", "start", "coverage", "peer", "segment", "run"])
+    ap.add_argument("command", choices=["prepare", "start", "coverage", "peer", "segment", "init",
+                                        "run"])
     ap.add_argument("a")
     ap.add_argument("b")
     ap.add_argument("--httrack", default=os.environ.get("HTTRACK", default_httrack()))
@@ -280,6 +347,11 @@ def main():
         print(a.b)
     elif a.command == "coverage":
         print("\n".join(coverage_lines(coverage(a.a, a.b, a.mm, a.shape), a.mm)))
+    elif a.command == "init":
+        text = initialisation(a.a, a.sr305, a.b, a.httrack)
+        print(text)
+        if a.readme:
+            write_between(a.readme, "init-table", text)
     elif a.command == "segment":
         text = segmentation(a.a, a.sr305, a.b)
         print(text)
