@@ -14,6 +14,7 @@
 #include <cJSON.h>
 
 #include "image_io.h"
+#include "sequence.h"
 #include "util.h"
 
 void ht_depth_format_default(ht_depth_format *f)
@@ -52,8 +53,6 @@ ht_status ht_depth_format_check(const ht_depth_format *f, char *err, size_t err_
 /* camera.json's depth keys                                                 */
 /* ------------------------------------------------------------------------ */
 
-#define FORMAT_JSON_MAX_BYTES (1u << 20)
-
 static ht_status number_key(const cJSON *root, const char *path, const char *key, double *out,
                             char *err, size_t err_len)
 {
@@ -69,33 +68,12 @@ static ht_status number_key(const cJSON *root, const char *path, const char *key
 ht_status ht_depth_format_read_json(const char *path, ht_depth_format *fmt, char *err,
                                     size_t err_len)
 {
-    char eb[128];
     if (!path || !fmt)
         return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "camera.json path or format is NULL");
-    FILE *fp = fopen(path, "rb");
-    if (!fp)
-        return ht_fail(err, err_len, HT_ERR_IO, "cannot open %s: %s", path,
-                       ht_strerror(errno, eb, sizeof eb));
-    char *text = malloc(FORMAT_JSON_MAX_BYTES + 1);
-    if (!text) {
-        fclose(fp);
-        return ht_fail(err, err_len, HT_ERR_NO_MEMORY, "out of memory reading %s", path);
-    }
-    size_t n = fread(text, 1, FORMAT_JSON_MAX_BYTES + 1, fp);
-    const int failed = ferror(fp);
-    fclose(fp);
-    ht_status s = HT_OK;
     cJSON *root = NULL;
-    if (failed || n > FORMAT_JSON_MAX_BYTES) {
-        s = ht_fail(err, err_len, failed ? HT_ERR_IO : HT_ERR_FORMAT, "%s: %s", path,
-                    failed ? "read error" : "too large for a camera file");
-        goto done;
-    }
-    root = cJSON_ParseWithLength(text, n);
-    if (!root || !cJSON_IsObject(root)) {
-        s = ht_fail(err, err_len, HT_ERR_FORMAT, "%s: not a JSON object", path);
-        goto done;
-    }
+    ht_status s = io_json_load(path, "camera file", &root, err, err_len);
+    if (s != HT_OK)
+        return s;
     ht_depth_format f = *fmt;
     if ((s = number_key(root, path, "depth_scale_mm", &f.scale_mm, err, err_len)) != HT_OK ||
         (s = number_key(root, path, "depth_min_mm", &f.min_mm, err, err_len)) != HT_OK ||
@@ -118,7 +96,6 @@ ht_status ht_depth_format_read_json(const char *path, ht_depth_format *fmt, char
     *fmt = f;
 done:
     cJSON_Delete(root);
-    free(text);
     return s;
 }
 

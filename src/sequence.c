@@ -116,15 +116,11 @@ ht_status io_sequence_count_frames(const char *dir, size_t *count, char *err,
 /* camera.json is a handful of bytes; anything this big is not one. */
 #define CAMERA_JSON_MAX_BYTES (1u << 20)
 
-ht_status ht_camera_read_json(const char *path, ht_camera *cam, char *err, size_t err_len)
+ht_status io_json_load(const char *path, const char *what, cJSON **out, char *err,
+                       size_t err_len)
 {
-    static const char *const keys[6] = {"width", "height", "fx", "fy", "cx", "cy"};
     char eb[128];
-    if (!path)
-        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "camera.json path is NULL");
-    if (!cam)
-        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "camera is NULL");
-
+    *out = NULL;
     FILE *fp = fopen(path, "rb");
     if (!fp)
         return ht_fail(err, err_len, HT_ERR_IO, "cannot open %s: %s", path,
@@ -146,8 +142,8 @@ ht_status ht_camera_read_json(const char *path, ht_camera *cam, char *err, size_
         goto done;
     }
     if (n > CAMERA_JSON_MAX_BYTES) {
-        s = ht_fail(err, err_len, HT_ERR_FORMAT, "%s: larger than %u bytes, not a camera file",
-                    path, CAMERA_JSON_MAX_BYTES);
+        s = ht_fail(err, err_len, HT_ERR_FORMAT, "%s: larger than %u bytes, not a %s",
+                    path, CAMERA_JSON_MAX_BYTES, what);
         goto done;
     }
     if (n == 0) {
@@ -176,10 +172,28 @@ ht_status ht_camera_read_json(const char *path, ht_camera *cam, char *err, size_
         goto done;
     }
     if (!cJSON_IsObject(root)) {
-        s = ht_fail(err, err_len, HT_ERR_FORMAT,
-                    "%s: expected a JSON object with width, height, fx, fy, cx, cy", path);
-        goto done;
+        s = ht_fail(err, err_len, HT_ERR_FORMAT, "%s: expected a JSON object (a %s)", path, what);
+        cJSON_Delete(root);
+        root = NULL;
     }
+done:
+    free(text);
+    *out = root;
+    return s;
+}
+
+ht_status ht_camera_read_json(const char *path, ht_camera *cam, char *err, size_t err_len)
+{
+    static const char *const keys[6] = {"width", "height", "fx", "fy", "cx", "cy"};
+    if (!path)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "camera.json path is NULL");
+    if (!cam)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "camera is NULL");
+    cJSON *root = NULL;
+    ht_status s = io_json_load(path, "camera file with width, height, fx, fy, cx, cy", &root,
+                               err, err_len);
+    if (s != HT_OK)
+        return s;
     double v[6];
     for (int i = 0; i < 6; i++) {
         const cJSON *item = cJSON_GetObjectItemCaseSensitive(root, keys[i]);
@@ -211,7 +225,6 @@ ht_status ht_camera_read_json(const char *path, ht_camera *cam, char *err, size_
     *cam = c;
 done:
     cJSON_Delete(root);
-    free(text);
     return s;
 }
 

@@ -36,6 +36,14 @@ ht_status io_sequence_frame_path(char *buf, size_t len, const char *dir, size_t 
 ht_status io_sequence_create(const char *dir, char *err, size_t err_len);
 /* Number of frames: depth/000000.png, 000001.png, ... up to the first that
  * does not exist. HT_ERR_IO when dir/depth is not a readable folder. */
+/* A small JSON object file (camera.json and its like, at most 1 MiB) parsed
+ * whole: *out receives the root object (cJSON_Delete() it). HT_ERR_IO and
+ * HT_ERR_FORMAT name the file, and the line and column of a syntax error;
+ * `what` says what the file should be, for the messages. */
+typedef struct cJSON cJSON;
+ht_status io_json_load(const char *path, const char *what, cJSON **out, char *err,
+                       size_t err_len);
+
 ht_status io_sequence_count_frames(const char *dir, size_t *count, char *err,
                                    size_t err_len);
 

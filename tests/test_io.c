@@ -1319,8 +1319,8 @@ static void test_depth_format_json_keys_and_checks(void **state)
         {"{\"depth_min_mm\":-1}", "not a range"},
         {"{\"depth_format\":\"rgb\"}", "gray16"},
         {"{\"depth_format\":3}", "gray16"},
-        {"[1, 2]", "not a JSON object"},
-        {"{", "not a JSON object"},
+        {"[1, 2]", "expected a JSON object"},
+        {"{", "not valid JSON (line 1"},
     };
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
         ht_depth_format_default(&fmt);
