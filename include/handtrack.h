@@ -499,6 +499,15 @@ typedef struct ht_options {
      * fd_weight 0 gives F's bits. */
     double fd_weight;
     double fd_tau_mm;
+    /* Loss detection (ht_track_frame()): the frame's coverage (see
+     * ht_frame_stats) is measured within coverage_mm (default 10); when
+     * the lesser of its two shares is under reinit_below (default 0.75:
+     * no frame of the paper table's sequences falls under 0.87; 0: never),
+     * or no observed pixel is near the previous pose, the tracker
+     * re-initialises from the frame alone (ht_initialize()) and keeps the
+     * pose that covers the frame better. */
+    double coverage_mm;
+    double reinit_below;
 } ht_options;
 
 HT_API void ht_options_default(ht_options *opt);
@@ -738,6 +747,16 @@ typedef struct ht_frame_stats {
     double time_cost_s;          /* cost reduction                           */
     double time_optimizer_s;     /* Torczon's own bookkeeping                */
     double time_total_s;
+    /* How well the returned pose explains the frame, pixel by pixel: the
+     * share of the observed hand pixels where the model renders within
+     * options.coverage_mm of their depth, and the share of the model's
+     * pixels where the frame holds depth within coverage_mm. 1 is all. */
+    double coverage_data;
+    double coverage_model;
+    /* 1 when the pose came from ht_initialize() on this frame: the
+     * coverage fell under options.reinit_below, or the hand was not near
+     * the previous pose, and the frame alone explained it better. */
+    int reinitialized;
 } ht_frame_stats;
 
 /* Tracks one frame: depth_mm is the frame's depth image (camera size, mm,

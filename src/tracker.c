@@ -82,6 +82,8 @@ void ht_options_default(ht_options *opt)
     opt->predict = 1;
     opt->fd_weight = 1.0;
     opt->fd_tau_mm = 25.0;
+    opt->coverage_mm = 10.0;
+    opt->reinit_below = 0.75;
 }
 
 ht_status ht_options_check(const ht_options *o, char *err, size_t len)
@@ -144,6 +146,11 @@ ht_status ht_options_check(const ht_options *o, char *err, size_t len)
         return ht_fail(err, len, HT_ERR_INVALID_ARG,
                        "options.fd_weight %g must be finite and >= 0, options.fd_tau_mm %g "
                        "finite and > 0", o->fd_weight, o->fd_tau_mm);
+    if (!isfinite(o->coverage_mm) || !(o->coverage_mm > 0) || !isfinite(o->reinit_below) ||
+        o->reinit_below < 0 || o->reinit_below > 1)
+        return ht_fail(err, len, HT_ERR_INVALID_ARG,
+                       "options.coverage_mm %g must be finite and > 0, options.reinit_below "
+                       "%g within [0, 1]", o->coverage_mm, o->reinit_below);
     if (o->opencl_device && strlen(o->opencl_device) >= 256)
         return ht_fail(err, len, HT_ERR_INVALID_ARG,
                        "options.opencl_device is longer than 255 characters");
@@ -819,6 +826,74 @@ static ht_status pose_box(ht_tracker *t, const char *fn, const ht_pose *pose, do
     return HT_OK;
 }
 
+/* The pose's coverage of the segmented frame mask (camera size), pixel by
+ * pixel (see ht_frame_stats): the model rendered once over the region that
+ * covers it. */
+static ht_status coverage_of(ht_tracker *t, const ht_pose *pose, const uint16_t *mask,
+                             double *cov_data, double *cov_model)
+{
+    hm_geometry g;
+    rd_roi roi;
+    rd_layout lay;
+    float *tiles = NULL;
+    ht_status s;
+    *cov_data = *cov_model = 0;
+    if ((s = hm_geometry_of(&t->shape, pose, &g)) != HT_OK)
+        return set_error(t, s, "ht_track_frame: the pose has no geometry");
+    rd_roi_covering(&t->cam, &g, 1, &roi);
+    if ((s = cost_tiles_acquire(t->cost, &tiles, t->err, sizeof t->err)) != HT_OK ||
+        (s = rd_layout_for(t->rd, &roi, 1, &lay, t->err, sizeof t->err)) != HT_OK ||
+        (s = rd_render(t->rd, &t->cam, &roi, &g, 1, tiles, t->err, sizeof t->err)) != HT_OK)
+        return s;
+    const double mm = t->opt.coverage_mm;
+    size_t observed = 0, model = 0, both = 0;
+    const size_t npix = (size_t)t->cam.width * t->cam.height;
+    for (size_t i = 0; i < npix; i++)
+        observed += mask[i] > 0;
+    for (int y = 0; y < roi.h; y++)
+        for (int x = 0; x < roi.w; x++) {
+            const float z = tiles[(size_t)y * (size_t)lay.pitch + (size_t)x];
+            if (!(z > 0.0f) || !isfinite(z))
+                continue;
+            model++;
+            const uint16_t o = mask[(size_t)(roi.v0 + y) * t->cam.width + (size_t)(roi.u0 + x)];
+            both += o > 0 && fabs((double)o - (double)z) <= mm;
+        }
+    *cov_data = observed ? (double)both / (double)observed : 0;
+    *cov_model = model ? (double)both / (double)model : 0;
+    return HT_OK;
+}
+
+/* Re-initialisation from the frame alone: ht_initialize(), whose
+ * segmentation of the whole frame becomes the tracker's mask; the pose that
+ * covers that mask better (the lesser of its two shares) is kept in *cur.
+ * have_cur: *cur is a tracked pose to compare with. Returns 1 when the new
+ * pose was taken. */
+static int reinitialize(ht_tracker *t, const uint16_t *depth_mm, ht_pose *cur, int have_cur,
+                        ht_frame_stats *st)
+{
+    ht_pose p;
+    ht_init_stats is;
+    char keep[sizeof t->err];
+    memcpy(keep, t->err, sizeof keep);
+    if (ht_initialize(t, depth_mm, &p, &is) != HT_OK) {
+        memcpy(t->err, keep, sizeof keep); /* the tracker's own message stands */
+        return 0;
+    }
+    double cd_new, cm_new, cd_old = 0, cm_old = 0;
+    if (coverage_of(t, &p, t->mask, &cd_new, &cm_new) != HT_OK ||
+        (have_cur && coverage_of(t, cur, t->mask, &cd_old, &cm_old) != HT_OK))
+        return 0;
+    if (have_cur && fmin(cd_new, cm_new) <= fmin(cd_old, cm_old))
+        return 0;
+    *cur = p;
+    st->coverage_data = cd_new;
+    st->coverage_model = cm_new;
+    st->reinitialized = 1;
+    st->cost = is.cost;
+    return 1;
+}
+
 ht_status ht_track_frame(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
                          ht_frame_stats *stats)
 {
@@ -844,33 +919,47 @@ ht_status ht_track_frame(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
     /* 2. the observation: distance volume (F, FD), observed depth (FD) or
      * exact index (d1, d2) */
     frame_obs fo;
-    if ((s = observe(t, t->opt.cost, depth_mm, lo, hi, t->opt.segment_margin_mm, 0, &fo,
-                     st)) != HT_OK)
+    ht_pose cur = *pose;
+    double f = HUGE_VAL;
+    s = observe(t, t->opt.cost, depth_mm, lo, hi, t->opt.segment_margin_mm, 0, &fo, st);
+    if (s == HT_ERR_NO_HAND) {
+        /* nothing near the previous pose: the hand may be elsewhere */
+        if (!(t->opt.reinit_below > 0) || !reinitialize(t, depth_mm, &cur, 0, st))
+            return s;
+        goto done;
+    }
+    if (s != HT_OK)
         return s;
 
     /* 3.-4. palm step and finger step, alternated, from the prediction */
     eval_ctx e;
     eval_init(&e, t, &fo, st, lo, hi, t->opt.roi_margin_mm);
-    ht_pose lim_lo, lim_hi, cur = *pose;
+    ht_pose lim_lo, lim_hi;
     ht_pose_limits(&lim_lo, &lim_hi);
     if (t->opt.predict && t->history == 2 && !memcmp(pose, &t->last_out, sizeof *pose))
         for (int i = 0; i < HT_POSE_DOF; i++)
             cur.p[i] = fmin(fmax(pose->p[i] + (t->last_out.p[i] - t->prev_out.p[i]),
                                  lim_lo.p[i]), lim_hi.p[i]);
-    double f = HUGE_VAL;
     s = fit_pose(t, &e, &cur, &f);
+    if (s == HT_OK)
+        s = coverage_of(t, &cur, t->mask, &st->coverage_data, &st->coverage_model);
     frame_obs_release(&fo);
     if (s != HT_OK)
         return s;
-    if (t->history > 0 && !memcmp(pose, &t->last_out, sizeof *pose)) {
+    st->cost = f;
+    /* 5. loss detection: a frame the pose does not explain */
+    if (t->opt.reinit_below > 0 &&
+        fmin(st->coverage_data, st->coverage_model) < t->opt.reinit_below)
+        reinitialize(t, depth_mm, &cur, 1, st);
+done:
+    if (!st->reinitialized && t->history > 0 && !memcmp(pose, &t->last_out, sizeof *pose)) {
         t->prev_out = t->last_out;
         t->history = 2;
     } else {
-        t->history = 1;
+        t->history = 1; /* a re-initialised pose predicts nothing */
     }
     t->last_out = cur;
     *pose = cur;
-    st->cost = f;
     st->time_total_s = ht_now_s() - t_start;
     return HT_OK;
 }

@@ -211,6 +211,8 @@ static void set_finger_rad(ht_options *o, double v) { o->finger_step_rad = v; }
 static void set_size_tol(ht_options *o, double v) { o->size_tol = v; }
 static void set_fd_weight(ht_options *o, double v) { o->fd_weight = v; }
 static void set_fd_tau(ht_options *o, double v) { o->fd_tau_mm = v; }
+static void set_cov_mm(ht_options *o, double v) { o->coverage_mm = v; }
+static void set_reinit(ht_options *o, double v) { o->reinit_below = v; }
 
 static void test_options_check_rejects_nonfinite_fields(void **state)
 {
@@ -225,6 +227,7 @@ static void test_options_check_rejects_nonfinite_fields(void **state)
         {"palm_step_mm", set_palm_mm},  {"palm_step_rad", set_palm_rad},
         {"finger_step_rad", set_finger_rad}, {"size_tol", set_size_tol},
         {"fd_weight", set_fd_weight},   {"fd_tau_mm", set_fd_tau},
+        {"coverage_mm", set_cov_mm},    {"reinit_below", set_reinit},
     };
     const double bad[] = {NAN, INFINITY, -INFINITY};
     for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
@@ -257,6 +260,9 @@ static void test_options_check_rejects_out_of_range_counts(void **state)
     OPT_BAD(fd_weight, -0.5, "fd_weight");
     OPT_BAD(fd_tau_mm, 0.0, "fd_tau_mm");
     OPT_BAD(fd_tau_mm, -1.0, "fd_tau_mm");
+    OPT_BAD(coverage_mm, 0.0, "coverage_mm");
+    OPT_BAD(reinit_below, -0.1, "reinit_below");
+    OPT_BAD(reinit_below, 1.5, "reinit_below");
     OPT_BAD(voxel_mm, 0.0, "voxel_mm");
     OPT_BAD(voxel_mm, -2.0, "voxel_mm");
     OPT_BAD(margin_mm, -1.0, "margin_mm");

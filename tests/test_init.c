@@ -74,6 +74,69 @@ static void test_initialisation_finds_the_pose_alone(void **state)
     ht_tracker_destroy(t);
 }
 
+/* A hand that leaves the view for 10 frames and comes back 150 mm away is
+ * re-acquired on the first frame it is back (nothing is near the last
+ * pose: the tracker re-initialises), and a frame without hand keeps the
+ * pose as before. */
+static void test_a_hand_that_leaves_and_comes_back_elsewhere(void **state)
+{
+    (void)state;
+    ht_camera cam;
+    ht_camera_default(&cam);
+    ht_pose before, after;
+    ht_pose_default(&before);
+    before.p[HT_PALM_TZ] = 480;
+    before.p[HT_PALM_TX] = -60;
+    before.p[HT_INDEX_MCP_ABD] = 0.15;
+    before.p[HT_LITTLE_MCP_ABD] = -0.3;
+    after = before;
+    after.p[HT_PALM_TX] += 150;
+    after.p[HT_PALM_RZ] = 0.3;
+    ht_tracker *t = NULL;
+    assert_int_equal(HT_OK, ht_tracker_create(&cam, NULL, NULL, &t));
+    const size_t npix = (size_t)cam.width * cam.height;
+    uint16_t *a = malloc(npix * sizeof *a), *b = malloc(npix * sizeof *b);
+    uint16_t *none = calloc(npix, sizeof *none);
+    assert_int_equal(HT_OK, ht_render_depth(t, &before, 1, a));
+    assert_int_equal(HT_OK, ht_render_depth(t, &after, 1, b));
+    ht_pose pose = before;
+    ht_frame_stats st;
+    for (int i = 0; i < 3; i++) {
+        assert_int_equal(HT_OK, ht_track_frame(t, a, &pose, &st));
+        assert_int_equal(0, st.reinitialized);
+        assert_true(st.coverage_data > 0.95 && st.coverage_model > 0.95);
+    }
+    for (int i = 0; i < 10; i++) {
+        const ht_pose kept = pose;
+        assert_int_equal(HT_ERR_NO_HAND, ht_track_frame(t, none, &pose, &st));
+        assert_memory_equal(&pose, &kept, sizeof pose);
+    }
+    assert_int_equal(HT_OK, ht_track_frame(t, b, &pose, &st));
+    const double e = max_keypoint_error_mm(&pose, &after);
+    print_message("back 150 mm away: re-initialised %d, largest keypoint error %.2f mm, "
+                  "coverage %.3f / %.3f\n", st.reinitialized, e, st.coverage_data,
+                  st.coverage_model);
+    assert_int_equal(1, st.reinitialized);
+    assert_true(e < 5.0);
+    /* with re-initialisation off, the same return is not found */
+    ht_options o;
+    ht_options_default(&o);
+    o.reinit_below = 0;
+    ht_tracker *t2 = NULL;
+    assert_int_equal(HT_OK, ht_tracker_create(&cam, NULL, &o, &t2));
+    pose = before;
+    assert_int_equal(HT_OK, ht_track_frame(t2, a, &pose, &st));
+    const ht_status s2 = ht_track_frame(t2, b, &pose, &st);
+    print_message("without re-initialisation: %s, largest keypoint error %.1f mm\n",
+                  ht_status_name(s2), max_keypoint_error_mm(&pose, &after));
+    assert_true(s2 == HT_ERR_NO_HAND || max_keypoint_error_mm(&pose, &after) > 20.0);
+    ht_tracker_destroy(t2);
+    free(a);
+    free(b);
+    free(none);
+    ht_tracker_destroy(t);
+}
+
 static void test_initialisation_without_a_hand_and_misuse(void **state)
 {
     (void)state;
@@ -103,6 +166,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_initialisation_finds_the_pose_alone),
+        cmocka_unit_test(test_a_hand_that_leaves_and_comes_back_elsewhere),
         cmocka_unit_test(test_initialisation_without_a_hand_and_misuse),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -58,14 +58,15 @@ static ht_status write_stats(const char *path, const frame_row *rows, size_t n, 
         return s;
     fprintf(f.fp, "frame,status,points,cost,evals_palm,evals_fingers,iters_palm,"
                   "iters_fingers,batches,t_segment_s,t_volume_s,t_render_s,t_cost_s,"
-                  "t_optimizer_s,t_total_s\n");
+                  "t_optimizer_s,t_total_s,coverage_data,coverage_model,reinitialized\n");
     for (size_t i = 0; i < n; i++) {
         const ht_frame_stats *st = &rows[i].st;
-        fprintf(f.fp, "%zu,%s,%zu,%.6g,%zu,%zu,%zu,%zu,%zu,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f\n", i,
+        fprintf(f.fp, "%zu,%s,%zu,%.6g,%zu,%zu,%zu,%zu,%zu,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.4f,%.4f,%d\n", i,
                 ht_status_name(rows[i].status), st->observed_points, st->cost,
                 st->evaluations_palm, st->evaluations_fingers, st->iterations_palm,
                 st->iterations_fingers, st->batches, st->time_segment_s, st->time_volume_s,
-                st->time_render_s, st->time_cost_s, st->time_optimizer_s, st->time_total_s);
+                st->time_render_s, st->time_cost_s, st->time_optimizer_s, st->time_total_s,
+                st->coverage_data, st->coverage_model, st->reinitialized);
     }
     return io_atomic_commit(&f, err, len);
 }
@@ -320,6 +321,7 @@ int cmd_track(int argc, char **argv)
     if (track_frames(&r, n, pose, 1, "") != CLI_OK)
         goto done;
     double ev = 0, tr = 0, tcs = 0, tv = 0, to = 0, time_sum = 0;
+    size_t reinit = 0;
     for (size_t i = 0; i < n; i++) {
         ev += (double)(r.rows[i].st.evaluations_palm + r.rows[i].st.evaluations_fingers);
         tr += r.rows[i].st.time_render_s;
@@ -327,10 +329,12 @@ int cmd_track(int argc, char **argv)
         tv += r.rows[i].st.time_volume_s;
         to += r.rows[i].st.time_optimizer_s;
         time_sum += r.rows[i].st.time_total_s;
+        reinit += (size_t)r.rows[i].st.reinitialized;
     }
     printf("track: %zu frames, %.3f s/frame (render %.3f, cost %.3f, volume %.3f, "
-           "optimizer %.3f), %.0f evaluations/frame, %zu without hand, %zu failed; cost %s; %s\n",
-           n, time_sum / n, tr / n, tcs / n, tv / n, to / n, ev / n, r.lost, r.failed,
+           "optimizer %.3f), %.0f evaluations/frame, %zu without hand, %zu failed, %zu "
+           "re-initialised; cost %s; %s\n",
+           n, time_sum / n, tr / n, tcs / n, tv / n, to / n, ev / n, r.lost, r.failed, reinit,
            track_cost_name(tc.opt.cost), device);
     rc = r.failed ? CLI_FAIL : CLI_OK;
 done:

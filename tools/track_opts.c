@@ -33,7 +33,7 @@ enum {
     O_INIT = 256, O_COST, O_VOXEL, O_ALTS, O_ALT_TOL, O_SHRINK, O_EV_PALM, O_EV_FING,
     O_SIZE_TOL, O_SPEC, O_RESTARTS, O_NO_PREDICT, O_PALM_FIRST, O_SHAPE, O_BACKEND,
     O_DEVICE, O_FD_W, O_FD_TAU, O_SEG, O_DMIN, O_DMAX, O_PALM_MM, O_PALM_RAD, O_FING_RAD,
-    O_CAMERA, O_DSCALE, O_DFORMAT, O_SEGMENT
+    O_CAMERA, O_DSCALE, O_DFORMAT, O_SEGMENT, O_REINIT
 };
 
 const struct option track_opts[TRACK_OPTS_COUNT] = {
@@ -65,6 +65,7 @@ const struct option track_opts[TRACK_OPTS_COUNT] = {
     {"depth-scale", required_argument, 0, O_DSCALE},
     {"depth-format", required_argument, 0, O_DFORMAT},
     {"segment", required_argument, 0, O_SEGMENT},
+    {"reinit-below", required_argument, 0, O_REINIT},
 };
 
 void track_cli_default(track_cli *tc)
@@ -102,6 +103,11 @@ void track_opts_help(FILE *f)
         "                          the forearm cut past the wrist): on, off, or auto\n"
         "                          (default: on when the start pose is found, for a\n"
         "                          camera's raw frames; off for a given start)\n"
+        "      --reinit-below X    loss detection: when under X of the observed hand\n"
+        "                          pixels, or of the model's, lie within 10 mm of\n"
+        "                          each other, or no hand pixel is near the last\n"
+        "                          pose, find the pose from the frame alone and keep\n"
+        "                          the better (default 0.75; 0: never)\n"
         "      --cost NAME         fd (default: F plus the data-to-model term, both\n"
         "                          ways), f (the paper's F, model to data, trilinear\n"
         "                          lookups), f-nearest (F, nearest voxel), d1, d2 (the\n"
@@ -176,6 +182,12 @@ int track_opts_handle(const char *cmd, int c, const char *arg, track_cli *tc)
         tc->src.scale_mm = v;
         return 0;
     }
+    case O_REINIT:
+        if (cli_parse_double(arg, &v) || v < 0 || v > 1)
+            return cli_usage_error(cmd, "--reinit-below wants a number in [0, 1], not '%s'",
+                                   arg);
+        o->reinit_below = v;
+        return 0;
     case O_SEGMENT:
         if (!strcmp(arg, "on")) tc->segment = 1;
         else if (!strcmp(arg, "off")) tc->segment = 0;

@@ -120,6 +120,8 @@ class Options_c(Structure):
         ("predict", c_int),
         ("fd_weight", c_double),
         ("fd_tau_mm", c_double),
+        ("coverage_mm", c_double),
+        ("reinit_below", c_double),
     ]
 
 
@@ -148,6 +150,9 @@ class FrameStats_c(Structure):
         ("time_cost_s", c_double),
         ("time_optimizer_s", c_double),
         ("time_total_s", c_double),
+        ("coverage_data", c_double),
+        ("coverage_model", c_double),
+        ("reinitialized", c_int),
     ]
 
 
