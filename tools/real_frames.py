@@ -45,7 +45,8 @@ explains the data both ways. Subcommands:
   init      SRC OUT   no pose given: each hadjust_user1 frame (raw depth, no mask)
                       initialised on its own (ht_initialize()), the share of
                       the segmented hand within 10 mm of the model and of the
-                      model within 10 mm of the data, and the time; then the
+                      model within 10 mm of the data, and the time; the same
+                      8 raw frames tracked in order by `httrack track`; then the
                       two sr305_ondris sequences (--sr305 DIR) turned into
                       sequence folders under OUT and tracked with `httrack
                       track` and no pose given; --readme: the tables into the
@@ -267,6 +268,29 @@ def initialisation(src, sr305, out, httrack, mm=10.0):
             da, db, nb = model_coverage(t, HADJUST_CAMERA, h, h, pose, mm)
             lines.append("| %d | %.0f%% | %.0f%% | %d | %.1f |" % (k, 100 * da, 100 * db, nb,
                                                                   st["time_s"]))
+    # the same frames, raw and in order, tracked with no pose given
+    raw = os.path.join(out, "hadjust_user1-raw")
+    os.makedirs(os.path.join(raw, "depth"), exist_ok=True)
+    HADJUST_CAMERA.write_json(os.path.join(raw, "camera.json"))
+    for k in range(1, 9):
+        dst = os.path.join(raw, "depth", "%06d.png" % (k - 1))
+        if not os.path.exists(dst):
+            os.symlink(os.path.abspath(os.path.join(src, str(k), "depth.png")), dst)
+    res = raw + "-run"
+    run_cmd([httrack, "track", "-q", raw, "-o", res])
+    poses = ht.read_poses_csv(os.path.join(res, "poses.csv"))
+    stats = open(os.path.join(res, "stats.csv")).read().splitlines()[1:]
+    lines += ["", "| hadjust_user1, raw, tracked in order with no pose given | segmented hand "
+              "within %g mm of the model | model within %g mm of the data | re-initialised |"
+              % (mm, mm), "|---|---|---|---|"]
+    seq = ht.Sequence(raw)
+    with ht.Tracker(HADJUST_CAMERA) as t:
+        for i, p in enumerate(poses):
+            hand, _ = ht.segment_hand(HADJUST_CAMERA, seq[i])
+            h = HADJUST_CAMERA.depth_to_points(hand).astype(np.float64)
+            da, db, _ = model_coverage(t, HADJUST_CAMERA, h, h, ht.Pose(p), mm)
+            lines.append("| %d | %.0f%% | %.0f%% | %s |" % (
+                i + 1, 100 * da, 100 * db, "yes" if stats[i].split(",")[-1] == "1" else "no"))
     if not sr305:
         return "\n".join(lines)
     cam, fmt = ht.camera_preset("sr305")
