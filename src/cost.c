@@ -529,8 +529,9 @@ ht_status cost_eval(cost_ctx *c, ht_cost kind, const cost_observation *obs,
                     return s;
                 const float *a = cost_cloud_points(obs->cloud);
                 const size_t na = cost_cloud_size(obs->cloud);
-                costs[k] = kind == HT_COST_D1_DATA ? cost_d1_data_ref(bc, a, na)
-                                                   : cost_d2_data_ref(bc, a, na);
+                costs[k] = !bc                     ? INFINITY
+                           : kind == HT_COST_D1_DATA ? cost_d1_ref(bc, a, na)
+                                                     : cost_d2_data_ref(bc, a, na);
                 cost_cloud_destroy(bc);
             }
         }

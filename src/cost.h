@@ -259,11 +259,11 @@ double cost_d1_ref(const cost_cloud *a, const float *b_xyz, size_t nb);
 double cost_d2_ref(const cost_cloud *a, const float *b_xyz, size_t nb);
 /* Squared distance (double) from x to the nearest point of A, exact. */
 double cost_cloud_nearest_sq(const cost_cloud *a, const float x[3]);
-/* The paper's direction for one model cloud B (xyz, nb points) given as a
- * grid of its own (cost_cloud_create() over B): mean (d1) and max (d2)
- * over the points of A (xyz, na) of the distance to the nearest point of
- * B, double. +INFINITY when B is NULL (no model pixel). */
-double cost_d1_data_ref(const cost_cloud *b, const float *a_xyz, size_t na);
+/* The paper's direction for one model cloud B given as a grid of its own
+ * (cost_cloud_create() over B): max over the points of A (xyz, na) of the
+ * distance to the nearest point of B, double; +INFINITY when B is NULL (no
+ * model pixel). The mean (d1) is cost_d1_ref() with the roles swapped:
+ * cost_d1_ref(B's grid, A's points, na). */
 double cost_d2_data_ref(const cost_cloud *b, const float *a_xyz, size_t na);
 /* A's finite points in the fixed order of the cloud (n = cost_cloud_size()). */
 const float *cost_cloud_points(const cost_cloud *c);

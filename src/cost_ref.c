@@ -447,16 +447,6 @@ const float *cost_cloud_points(const cost_cloud *c)
     return c ? c->pts : NULL;
 }
 
-double cost_d1_data_ref(const cost_cloud *b, const float *a, size_t na)
-{
-    if (!b || na == 0)
-        return INFINITY;
-    double s = 0;
-    for (size_t i = 0; i < na; i++)
-        s += sqrt(cost_cloud_nearest_sq(b, a + 3 * i));
-    return s / (double)na;
-}
-
 double cost_d2_data_ref(const cost_cloud *b, const float *a, size_t na)
 {
     if (!b || na == 0)

@@ -11,19 +11,8 @@
 #include <cmocka.h>
 
 #include "handtrack.h"
+#include "track_seq.h"
 
-static double max_keypoint_error_mm(const ht_pose *a, const ht_pose *b)
-{
-    double ka[HT_NUM_KEYPOINTS * 3], kb[HT_NUM_KEYPOINTS * 3], worst = 0;
-    ht_pose_keypoints(NULL, a, ka);
-    ht_pose_keypoints(NULL, b, kb);
-    for (int k = 0; k < HT_NUM_KEYPOINTS; k++) {
-        const double dx = ka[3 * k] - kb[3 * k], dy = ka[3 * k + 1] - kb[3 * k + 1],
-                     dz = ka[3 * k + 2] - kb[3 * k + 2];
-        worst = fmax(worst, sqrt(dx * dx + dy * dy + dz * dz));
-    }
-    return worst;
-}
 
 /* Three hands: spread and facing the camera; moved, turned in the image
  * plane and with two fingers bent; turned 0.5 rad away about the vertical.
@@ -60,7 +49,7 @@ static void test_initialisation_finds_the_pose_alone(void **state)
         ht_status s = ht_initialize(t, depth + (size_t)i * npix, &found, &st);
         if (s != HT_OK)
             fail_msg("%s", ht_tracker_last_error(t));
-        const double e = max_keypoint_error_mm(&found, &truth[i]);
+        const double e = ts_max_keypoint_error_mm(&found, &truth[i]);
         print_message("hand %d: largest keypoint error %.2f mm; %zu hypotheses, %zu refined, "
                       "cost %.2f, %.1f s\n", i, e, st.hypotheses, st.refined, st.cost, st.time_s);
         assert_true(e < 5.0);
@@ -68,7 +57,7 @@ static void test_initialisation_finds_the_pose_alone(void **state)
         assert_true(st.hand_pixels > 3000 && isfinite(st.cost) && st.cost < 2.0);
         /* tracking goes on from it */
         assert_int_equal(HT_OK, ht_track_frame(t, depth + (size_t)i * npix, &found, NULL));
-        assert_true(max_keypoint_error_mm(&found, &truth[i]) < 5.0);
+        assert_true(ts_max_keypoint_error_mm(&found, &truth[i]) < 5.0);
     }
     free(depth);
     ht_tracker_destroy(t);
@@ -112,7 +101,7 @@ static void test_a_hand_that_leaves_and_comes_back_elsewhere(void **state)
         assert_memory_equal(&pose, &kept, sizeof pose);
     }
     assert_int_equal(HT_OK, ht_track_frame(t, b, &pose, &st));
-    const double e = max_keypoint_error_mm(&pose, &after);
+    const double e = ts_max_keypoint_error_mm(&pose, &after);
     print_message("back 150 mm away: re-initialised %d, largest keypoint error %.2f mm, "
                   "coverage %.3f / %.3f\n", st.reinitialized, e, st.coverage_data,
                   st.coverage_model);
@@ -128,8 +117,8 @@ static void test_a_hand_that_leaves_and_comes_back_elsewhere(void **state)
     assert_int_equal(HT_OK, ht_track_frame(t2, a, &pose, &st));
     const ht_status s2 = ht_track_frame(t2, b, &pose, &st);
     print_message("without re-initialisation: %s, largest keypoint error %.1f mm\n",
-                  ht_status_name(s2), max_keypoint_error_mm(&pose, &after));
-    assert_true(s2 == HT_ERR_NO_HAND || max_keypoint_error_mm(&pose, &after) > 20.0);
+                  ht_status_name(s2), ts_max_keypoint_error_mm(&pose, &after));
+    assert_true(s2 == HT_ERR_NO_HAND || ts_max_keypoint_error_mm(&pose, &after) > 20.0);
     ht_tracker_destroy(t2);
     free(a);
     free(b);

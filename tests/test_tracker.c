@@ -12,6 +12,7 @@
 #include <cmocka.h>
 
 #include "handtrack.h"
+#include "track_seq.h"
 
 enum { FRAMES = 10 };
 
@@ -67,18 +68,6 @@ static int teardown(void **state)
     return 0;
 }
 
-static double max_keypoint_error_mm(const ht_pose *a, const ht_pose *b)
-{
-    double ka[HT_NUM_KEYPOINTS * 3], kb[HT_NUM_KEYPOINTS * 3], worst = 0;
-    ht_pose_keypoints(NULL, a, ka);
-    ht_pose_keypoints(NULL, b, kb);
-    for (int k = 0; k < HT_NUM_KEYPOINTS; k++) {
-        const double dx = ka[3 * k] - kb[3 * k], dy = ka[3 * k + 1] - kb[3 * k + 1],
-                     dz = ka[3 * k + 2] - kb[3 * k + 2];
-        worst = fmax(worst, sqrt(dx * dx + dy * dy + dz * dz));
-    }
-    return worst;
-}
 
 /* Tracking from the true first pose follows the truth. The bounds are what a
  * working tracker keeps with room to spare; a broken cost, renderer or
@@ -104,7 +93,7 @@ static void run_sequence(const fixture *fx, ht_backend backend, ht_cost cost, do
         assert_true(st.observed_points > 1000);
         assert_true(st.evaluations_palm >= 7 && st.evaluations_fingers >= 21);
         assert_true(st.batches > 0 && isfinite(st.cost) && st.cost >= 0);
-        const double kp = max_keypoint_error_mm(&pose, &fx->truth[i]);
+        const double kp = ts_max_keypoint_error_mm(&pose, &fx->truth[i]);
         assert_true(kp < kp_mm);
         for (int j = HT_THUMB_CMC_FLEX; j < HT_POSE_DOF; j++)
             assert_true(fabs(pose.p[j] - fx->truth[i].p[j]) < angle_rad);
@@ -161,10 +150,10 @@ static void test_two_sided_cost_undoes_a_finger_swap(void **state)
         assert_int_equal(ht_tracker_create(&fx->cam, NULL, &o, &t), HT_OK);
         assert_int_equal(ht_render_depth(t, &truth, 1, depth), HT_OK);
         ht_pose pose = start;
-        assert_true(max_keypoint_error_mm(&pose, &truth) > 25.0);
+        assert_true(ts_max_keypoint_error_mm(&pose, &truth) > 25.0);
         for (int i = 0; i < 3; i++)
             assert_int_equal(ht_track_frame(t, depth, &pose, NULL), HT_OK);
-        err[c] = max_keypoint_error_mm(&pose, &truth);
+        err[c] = ts_max_keypoint_error_mm(&pose, &truth);
         ht_tracker_destroy(t);
     }
     print_message("largest keypoint error after a finger-swap start: FD %.2f mm, F %.2f mm\n",
@@ -197,7 +186,7 @@ static void test_frame_without_hand_keeps_the_pose(void **state)
     assert_int_equal(ht_track_frame(t, empty, &pose, NULL), HT_ERR_NO_HAND);
     assert_memory_equal(&pose, &before, sizeof pose);
     assert_int_equal(ht_track_frame(t, fx->depth + npix, &pose, NULL), HT_OK);
-    assert_true(max_keypoint_error_mm(&pose, &fx->truth[1]) < 10.0);
+    assert_true(ts_max_keypoint_error_mm(&pose, &fx->truth[1]) < 10.0);
     free(empty);
     ht_tracker_destroy(t);
 }

@@ -1,18 +1,36 @@
 /* Short synthetic sequences for the tracker-level tests (test_threads,
  * test_noplatform): ground-truth poses rendered with ht_render_depth(), and
- * a helper that tracks them with a fresh tracker. Budgets are small so that
+ * a helper that tracks them with a fresh tracker; and the largest keypoint
+ * distance between two poses (test_tracker, test_init). Budgets are small so that
  * the sanitized suite stays quick; the tests compare runs with each other,
  * bit for bit, not with the ground truth. */
 #ifndef HT_TEST_TRACK_SEQ_H
 #define HT_TEST_TRACK_SEQ_H
 
+#include <math.h>
 #include <stdint.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "handtrack.h"
 
 enum { TS_MAX_FRAMES = 8 };
+
+/* The largest distance (mm) between the 21 keypoints of two poses of the
+ * default hand. */
+static inline double ts_max_keypoint_error_mm(const ht_pose *a, const ht_pose *b)
+{
+    double ka[HT_NUM_KEYPOINTS * 3], kb[HT_NUM_KEYPOINTS * 3], worst = 0;
+    ht_pose_keypoints(NULL, a, ka);
+    ht_pose_keypoints(NULL, b, kb);
+    for (int k = 0; k < HT_NUM_KEYPOINTS; k++) {
+        const double dx = ka[3 * k] - kb[3 * k], dy = ka[3 * k + 1] - kb[3 * k + 1],
+                     dz = ka[3 * k + 2] - kb[3 * k + 2];
+        worst = fmax(worst, sqrt(dx * dx + dy * dy + dz * dz));
+    }
+    return worst;
+}
 
 typedef struct ts_seq {
     ht_camera cam;

@@ -122,8 +122,6 @@ def manual_start(depth, camera):
 
 
 def coverage(seq_dir, run_dir, mm=5.0, shape_path=None):
-    from scipy.spatial import cKDTree
-
     seq = ht.Sequence(seq_dir)
     if os.path.exists(os.path.join(run_dir, "shape.json")):
         shape = ht.HandShape.read_json(os.path.join(run_dir, "shape.json"))
@@ -137,13 +135,11 @@ def coverage(seq_dir, run_dir, mm=5.0, shape_path=None):
         for i, p in enumerate(poses):
             obs = seq[i]
             a = seq.camera.depth_to_points(obs, 100.0, 2000.0).astype(np.float64)
-            b = seq.camera.depth_to_points(t.render_depth(ht.Pose(p))[0]).astype(np.float64)
-            if len(b) == 0 or len(a) == 0:
-                rows.append((i, 0.0, 0.0, len(a), len(b)))
+            if len(a) == 0:
+                rows.append((i, 0.0, 0.0, 0, 0))
                 continue
-            da = cKDTree(b).query(a)[0]
-            db = cKDTree(a).query(b)[0]
-            rows.append((i, float(np.mean(da <= mm)), float(np.mean(db <= mm)), len(a), len(b)))
+            da, db, nb = model_coverage(t, seq.camera, a, a, ht.Pose(p), mm)
+            rows.append((i, da, db, len(a), nb))
     return rows
 
 
