@@ -449,13 +449,9 @@ static ht_status eval_volume_costs(cost_ctx *c, ht_cost kind, const cost_volume 
                        "cost_eval(%s): the volume is on an OpenCL device and this "
                        "cost context has none (C backend): pass its host data",
                        kind_name(kind));
-    for (size_t k = 0; k < b->n; k++) {
-        if (depth)
-            cost_fd_tile_ref(b, k, &v->grid, v->host, lk, depth->host, (float)c->fd_tau_mm,
-                             &c->sums[k], &c->counts[k], &c->data_sums[k]);
-        else
-            cost_f_tile_ref(b, k, &v->grid, v->host, lk, &c->sums[k], &c->counts[k]);
-    }
+    for (size_t k = 0; k < b->n; k++)
+        cost_fd_tile_ref(b, k, &v->grid, v->host, lk, depth ? depth->host : NULL,
+                         (float)c->fd_tau_mm, &c->sums[k], &c->counts[k], &c->data_sums[k]);
     return HT_OK;
 }
 

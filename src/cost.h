@@ -237,14 +237,15 @@ float cost_lookup_ref(const vol_grid *g, const float *data, cost_lookup lk,
  * and returns the number of model pixels. */
 size_t cost_tile_points(const cost_batch *b, size_t k, float *xyz);
 
-/* F's sum and count for tile k, one pose, in C (double accumulation). */
+/* F's sum and count for tile k, one pose, in C (double accumulation):
+ * cost_fd_tile_ref() without the depth image. */
 void cost_f_tile_ref(const cost_batch *b, size_t k, const vol_grid *g,
                      const float *data, cost_lookup lk, double *sum, long *count);
 
 /* FD's three sums for tile k, one pose, in C (double accumulation): F's
- * sum and count as cost_f_tile_ref() gives them, and the data sum S over
- * the model pixels where `depth` (the whole camera image) is > 0 of
- * max(tau - |z_O - z_B|, 0), each term in float as the kernel has it. */
+ * sum and count, and the data sum S over the model pixels where `depth`
+ * (the whole camera image) is > 0 of max(tau - |z_O - z_B|, 0), each term
+ * in float as the kernel has it. depth NULL: F alone, S = 0. */
 void cost_fd_tile_ref(const cost_batch *b, size_t k, const vol_grid *g, const float *data,
                       cost_lookup lk, const uint16_t *depth, float tau_mm, double *sum,
                       long *count, double *data_sum);

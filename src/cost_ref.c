@@ -136,24 +136,8 @@ size_t cost_tile_points(const cost_batch *b, size_t k, float *xyz)
 void cost_f_tile_ref(const cost_batch *b, size_t k, const vol_grid *g, const float *data,
                      cost_lookup lk, double *sum, long *count)
 {
-    tile_view t;
-    cost_vparams p;
-    tile_view_of(b, k, &t);
-    cost_vparams_of(g, &p);
-    double s = 0;
-    long c = 0;
-    for (int y = 0; y < t.h; y++) {
-        const float *r = t.px + (size_t)y * (size_t)t.pitch;
-        for (int x = 0; x < t.w; x++)
-            if (is_model(r[x])) {
-                float q[3];
-                back_project(&t, x, y, r[x], q);
-                s += lookup_p(&p, data, lk, q);
-                c++;
-            }
-    }
-    *sum = s;
-    *count = c;
+    double unused;
+    cost_fd_tile_ref(b, k, g, data, lk, NULL, 0.0f, sum, count, &unused);
 }
 
 float cost_data_term_ref(float zo, float zb, float tau_mm)
@@ -175,14 +159,14 @@ void cost_fd_tile_ref(const cost_batch *b, size_t k, const vol_grid *g, const fl
     long c = 0;
     for (int y = 0; y < t.h; y++) {
         const float *r = t.px + (size_t)y * (size_t)t.pitch;
-        const uint16_t *o = depth + (size_t)(t.v0 + y) * W + (size_t)t.u0;
+        const uint16_t *o = depth ? depth + (size_t)(t.v0 + y) * W + (size_t)t.u0 : NULL;
         for (int x = 0; x < t.w; x++)
             if (is_model(r[x])) {
                 float q[3];
                 back_project(&t, x, y, r[x], q);
                 s += lookup_p(&p, data, lk, q);
                 c++;
-                if (o[x] > 0)
+                if (o && o[x] > 0)
                     ds += cost_data_term_ref((float)o[x], r[x], tau_mm);
             }
     }
