@@ -210,7 +210,8 @@ static size_t npy_item_size(npy_type t)
 
 /* The header of a NumPy .npy file (format 1.0, 2.0 or 3.0): a 2-D array of
  * little-endian uint16, float32 or float64 in C order. */
-static ht_status npy_open(FILE *fp, const char *path, npy_info *info, char *err, size_t err_len)
+static ht_status npy_read_header(FILE *fp, const char *path, npy_info *info, char *err,
+                                 size_t err_len)
 {
     unsigned char pre[12];
     if (fread(pre, 1, 10, fp) != 10 || memcmp(pre, "\x93NUMPY", 6) != 0)
@@ -316,6 +317,25 @@ done:
     return s;
 }
 
+/* Opens the .npy file at path and reads its header; on failure *fpo is NULL
+ * and nothing is left open. */
+static ht_status npy_open(const char *path, FILE **fpo, npy_info *info, char *err,
+                          size_t err_len)
+{
+    char eb[128];
+    *fpo = NULL;
+    FILE *fp = fopen(path, "rb");
+    if (!fp)
+        return ht_fail(err, err_len, HT_ERR_IO, "cannot open %s: %s", path,
+                       ht_strerror(errno, eb, sizeof eb));
+    ht_status s = npy_read_header(fp, path, info, err, err_len);
+    if (s != HT_OK)
+        fclose(fp);
+    else
+        *fpo = fp;
+    return s;
+}
+
 static double le_value(const unsigned char *b, npy_type t)
 {
     if (t == NPY_U2)
@@ -367,19 +387,15 @@ ht_status ht_depth_size(const char *path, const ht_depth_format *fmt, int *width
         fmt = &def;
     if (!ends_with(path, ".npy"))
         return io_png_size(path, fmt->encoding == HT_DEPTH_NYU_RGB, width, height, err, err_len);
-    char eb[128];
-    FILE *fp = fopen(path, "rb");
-    if (!fp)
-        return ht_fail(err, err_len, HT_ERR_IO, "cannot open %s: %s", path,
-                       ht_strerror(errno, eb, sizeof eb));
+    FILE *fp;
     npy_info info;
-    ht_status s = npy_open(fp, path, &info, err, err_len);
+    ht_status s = npy_open(path, &fp, &info, err, err_len);
+    if (s != HT_OK)
+        return s;
     fclose(fp);
-    if (s == HT_OK) {
-        *width = info.width;
-        *height = info.height;
-    }
-    return s;
+    *width = info.width;
+    *height = info.height;
+    return HT_OK;
 }
 
 ht_status ht_depth_read(const char *path, const ht_depth_format *fmt, uint16_t *depth_mm,
@@ -411,15 +427,11 @@ ht_status ht_depth_read(const char *path, const ht_depth_format *fmt, uint16_t *
         return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
                        "%s: a .npy frame holds depth values, not %s-packed pixels", path,
                        ht_depth_encoding_name(fmt->encoding));
-    char eb[128];
-    FILE *fp = fopen(path, "rb");
-    if (!fp)
-        return ht_fail(err, err_len, HT_ERR_IO, "cannot open %s: %s", path,
-                       ht_strerror(errno, eb, sizeof eb));
+    FILE *fp;
     npy_info info;
+    if ((s = npy_open(path, &fp, &info, err, err_len)) != HT_OK)
+        return s;
     unsigned char *row = NULL;
-    if ((s = npy_open(fp, path, &info, err, err_len)) != HT_OK)
-        goto done;
     if (info.width != width || info.height != height) {
         s = ht_fail(err, err_len, HT_ERR_SIZE, "%s: depth image is %dx%d, caller expects %dx%d",
                     path, info.width, info.height, width, height);
