@@ -29,11 +29,7 @@ import statistics
 import subprocess
 import sys
 
-
-def default_httrack():
-    here = os.path.dirname(os.path.abspath(__file__))
-    cand = os.path.normpath(os.path.join(here, "..", "build", "tools", "httrack"))
-    return cand if os.path.exists(cand) else "httrack"
+from tool_common import default_httrack
 
 
 FIGURES = [

@@ -62,23 +62,17 @@ Needs numpy, scipy and pillow (build/venv has them).
 import argparse
 import json
 import os
-import subprocess
 import sys
 
 import numpy as np
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-ROOT = os.path.dirname(HERE)
+from tool_common import ROOT, default_httrack, run_checked
+
 sys.path.insert(0, os.path.join(ROOT, "bindings", "python"))
 import handtrack as ht  # noqa: E402
 
 HADJUST_CAMERA = ht.Camera(320, 240, 287.26, 287.26, 159.0, 119.0)
 FINGERS = ("thumb", "index", "middle", "ring", "little")
-
-
-def default_httrack():
-    cand = os.path.join(ROOT, "build", "tools", "httrack")
-    return cand if os.path.exists(cand) else "httrack"
 
 
 def read_png(path):
@@ -273,7 +267,7 @@ def initialisation(src, sr305, out, httrack, mm=10.0):
         if not os.path.exists(dst):
             os.symlink(os.path.abspath(os.path.join(src, str(k), "depth.png")), dst)
     res = raw + "-run"
-    run_cmd([httrack, "track", "-q", raw, "-o", res])
+    run_checked([httrack, "track", "-q", raw, "-o", res])
     poses = ht.read_poses_csv(os.path.join(res, "poses.csv"))
     stats = open(os.path.join(res, "stats.csv")).read().splitlines()[1:]
     lines += ["", "| hadjust_user1, raw, tracked in order with no pose given | segmented hand "
@@ -304,7 +298,7 @@ def initialisation(src, sr305, out, httrack, mm=10.0):
             if not os.path.exists(dst):
                 os.symlink(os.path.abspath(p), dst)
         res = os.path.join(out, name + "-run")
-        run_cmd([httrack, "track", "-q", seq_dir, "-o", res, "--camera", "sr305"])
+        run_checked([httrack, "track", "-q", seq_dir, "-o", res, "--camera", "sr305"])
         seq = ht.Sequence(seq_dir, camera="sr305")
         poses = ht.read_poses_csv(os.path.join(res, "poses.csv"))
         with ht.Tracker(cam) as t:
@@ -317,14 +311,6 @@ def initialisation(src, sr305, out, httrack, mm=10.0):
                 lines.append("| %s | %s | %.0f%% | %.0f%% | %d |" % (
                     name, os.path.basename(frames[i]), 100 * db, 100 * da, nb))
     return "\n".join(lines)
-
-
-def run_cmd(cmd):
-    r = subprocess.run(cmd, capture_output=True, text=True)
-    if r.returncode != 0:
-        sys.exit("real_frames.py: %s failed (%d): %s" % (" ".join(cmd), r.returncode,
-                                                          r.stderr.strip()))
-    return r.stdout
 
 
 def write_between(readme, name, text):
@@ -395,7 +381,7 @@ def main():
             cmd += ["--calibrate", str(a.calibrate)]
         if a.shape:
             cmd += ["--shape", a.shape]
-        print(run_cmd(cmd).strip())
+        print(run_checked(cmd).strip())
         rows = coverage(seq, res, a.mm, a.shape)
         lines = coverage_lines(rows, a.mm)
         text = "\n".join(lines)

@@ -22,20 +22,14 @@ With --readme, the table replaces the one between the README's
 import argparse
 import json
 import os
-import subprocess
 import sys
 import time
 
 import numpy as np
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-ROOT = os.path.dirname(HERE)
+from tool_common import ROOT, default_httrack, run_checked
+
 sys.path.insert(0, os.path.join(ROOT, "bindings", "python"))
-
-
-def default_httrack():
-    cand = os.path.join(ROOT, "build", "tools", "httrack")
-    return cand if os.path.exists(cand) else "httrack"
 
 
 def mismatched_shape(ht):
@@ -68,14 +62,6 @@ def perturbed(ht, pose, seed):
     return ht.Pose(p)
 
 
-def run(cmd):
-    r = subprocess.run(cmd, capture_output=True, text=True)
-    if r.returncode != 0:
-        sys.exit("shape_experiment.py: %s failed (%d): %s" % (" ".join(cmd), r.returncode,
-                                                               r.stderr.strip()))
-    return r.stdout
-
-
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--httrack", default=os.environ.get("HTTRACK", default_httrack()))
@@ -92,8 +78,8 @@ def main():
     shape_path = os.path.join(a.out, "shape_mismatched.json")
     mismatched_shape(ht).write_json(shape_path)
     seq = os.path.join(a.out, "seq")
-    run([a.httrack, "synth", "-q", "-o", seq, "-n", str(a.frames), "--shape", shape_path,
-         "--noise", "2", "--missing", "0.1"])
+    run_checked([a.httrack, "synth", "-q", "-o", seq, "-n", str(a.frames), "--shape", shape_path,
+                 "--noise", "2", "--missing", "0.1"])
     truth0 = ht.Pose(ht.read_poses_csv(os.path.join(seq, "poses.csv"))[0])
     configs = [("F", ["--cost", "f"]), ("FD", ["--cost", "fd"]),
                ("F + calibration", ["--cost", "f", "--calibrate", str(a.calibrate)]),
@@ -105,8 +91,8 @@ def main():
         ht.write_poses_csv(init, [perturbed(ht, truth0, seed)])
         for name, flags in configs:
             res = os.path.join(a.out, "run-%02d-%s" % (seed, name.replace(" + ", "-").lower()))
-            run([a.httrack, "track", "-q", seq, "-o", res, "--init", init] + flags)
-            ev = json.loads(run([a.httrack, "eval", res, seq, "--json"]))
+            run_checked([a.httrack, "track", "-q", seq, "-o", res, "--init", init] + flags)
+            ev = json.loads(run_checked([a.httrack, "eval", res, seq, "--json"]))
             errors[name].append(ev["summary"]["keypoint_error_mean_mm"])
         print("start %2d: %s  (%.0f s)" % (seed, "  ".join(
             "%s %.2f" % (n, errors[n][-1]) for n, _ in configs), time.time() - t0), flush=True)

@@ -1,0 +1,24 @@
+"""What the Python scripts under tools/ share: where the project and its
+httrack binary are, and running a command that must succeed. Needs only the
+Python standard library."""
+import os
+import subprocess
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def default_httrack():
+    """build/tools/httrack of this checkout, else httrack on the PATH."""
+    cand = os.path.join(ROOT, "build", "tools", "httrack")
+    return cand if os.path.exists(cand) else "httrack"
+
+
+def run_checked(cmd):
+    """Runs cmd and returns its stdout; when it fails, exits with the
+    script's name, the command, its exit status and its stderr."""
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    if r.returncode != 0:
+        sys.exit("%s: %s failed (%d): %s" % (os.path.basename(sys.argv[0]), " ".join(cmd),
+                                             r.returncode, r.stderr.strip()))
+    return r.stdout
