@@ -285,13 +285,9 @@ static int trap_read_image(png_ctx *c)
     return 0;
 }
 
-static void write_rows(png_ctx *c, const uint16_t *depth_mm, int width, int height)
-{
-    for (int y = 0; y < height; y++)
-        png_write_row(c->png, (png_const_bytep)(depth_mm + (size_t)y * (size_t)width));
-}
-
-static int trap_write(png_ctx *c, const uint16_t *depth_mm, int width, int height)
+/* Writes a PNG of width x height pixels from px: 16-bit grayscale
+ * (uint16_t values) or, with rgb, 8-bit RGB (3 bytes a pixel). */
+static int trap_write(png_ctx *c, const void *px, int rgb, int width, int height)
 {
     if (setjmp(c->jmp))
         return 1;
@@ -307,15 +303,17 @@ static int trap_write(png_ctx *c, const uint16_t *depth_mm, int width, int heigh
         return 1;
     }
     png_set_write_fn(c->png, c, png_on_write, png_on_flush);
-    png_set_IHDR(c->png, c->info, (png_uint_32)width, (png_uint_32)height, 16,
-                 PNG_COLOR_TYPE_GRAY, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
-                 PNG_FILTER_TYPE_DEFAULT);
+    png_set_IHDR(c->png, c->info, (png_uint_32)width, (png_uint_32)height, rgb ? 8 : 16,
+                 rgb ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_GRAY, PNG_INTERLACE_NONE,
+                 PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     png_write_info(c->png, c->info);
     /* PNG stores 16-bit samples big-endian; libpng swaps its copy of each
      * row, never the caller's buffer. */
-    if (host_is_little_endian())
+    if (!rgb && host_is_little_endian())
         png_set_swap(c->png);
-    write_rows(c, depth_mm, width, height);
+    const size_t row_bytes = (size_t)width * (rgb ? 3 : 2);
+    for (int y = 0; y < height; y++)
+        png_write_row(c->png, (png_const_bytep)px + (size_t)y * row_bytes);
     png_write_end(c->png, NULL);
     return 0;
 }
@@ -494,21 +492,23 @@ ht_status io_png_size(const char *path, int rgb, int *width, int *height, char *
     return s;
 }
 
-ht_status ht_depth_png_write(const char *path, const uint16_t *depth_mm, int width,
-                             int height, char *err, size_t err_len)
+/* Writes px (16-bit gray, or rgb: 8-bit RGB) to path through io_atomic. */
+static ht_status png_write_px(const char *path, const void *px, int rgb, int width,
+                              int height, char *err, size_t err_len)
 {
     char eb[128];
+    const char *what = rgb ? "image" : "depth image";
     if (!path)
-        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "depth PNG path is NULL");
-    if (!depth_mm)
-        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "depth buffer is NULL");
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "PNG path is NULL");
+    if (!px)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "%s buffer is NULL", what);
     if (width <= 0 || height <= 0)
-        return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
-                       "depth image size %dx%d is not positive", width, height);
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "%s size %dx%d is not positive",
+                       what, width, height);
     if (width > HT_MAX_IMAGE_SIDE || height > HT_MAX_IMAGE_SIDE)
         return ht_fail(err, err_len, HT_ERR_SIZE,
-                       "depth image size %dx%d is over the limit of %d pixels a side",
-                       width, height, HT_MAX_IMAGE_SIDE);
+                       "%s size %dx%d is over the limit of %d pixels a side", what, width,
+                       height, HT_MAX_IMAGE_SIDE);
 
     io_atomic f;
     ht_status s = io_atomic_open(&f, path, err, err_len);
@@ -517,7 +517,7 @@ ht_status ht_depth_png_write(const char *path, const uint16_t *depth_mm, int wid
     png_ctx c;
     memset(&c, 0, sizeof c);
     c.fp = f.fp;
-    int failed = trap_write(&c, depth_mm, width, height);
+    int failed = trap_write(&c, px, rgb, width, height);
     if (c.png)
         png_destroy_write_struct(&c.png, c.info ? &c.info : NULL);
     if (failed) {
@@ -532,4 +532,20 @@ ht_status ht_depth_png_write(const char *path, const uint16_t *depth_mm, int wid
                        c.msg);
     }
     return io_atomic_commit(&f, err, err_len);
+}
+
+ht_status ht_depth_png_write(const char *path, const uint16_t *depth_mm, int width,
+                             int height, char *err, size_t err_len)
+{
+    if (!path)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "depth PNG path is NULL");
+    if (!depth_mm)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "depth buffer is NULL");
+    return png_write_px(path, depth_mm, 0, width, height, err, err_len);
+}
+
+ht_status io_png_write_rgb8(const char *path, const uint8_t *rgb, int width, int height,
+                            char *err, size_t err_len)
+{
+    return png_write_px(path, rgb, 1, width, height, err, err_len);
 }

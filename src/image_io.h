@@ -49,4 +49,9 @@ ht_status io_png_read_values(const char *path, int rgb, uint16_t *out, int width
 ht_status io_png_size(const char *path, int rgb, int *width, int *height, char *err,
                       size_t err_len);
 
+/* An 8-bit RGB PNG (3 bytes a pixel, rows top to bottom), written through
+ * io_atomic; for pictures such as httrack overlay's. */
+ht_status io_png_write_rgb8(const char *path, const uint8_t *rgb, int width, int height,
+                            char *err, size_t err_len);
+
 #endif

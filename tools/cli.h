@@ -19,6 +19,7 @@ int cmd_bench(int argc, char **argv);
 int cmd_track(int argc, char **argv);
 int cmd_eval(int argc, char **argv);
 int cmd_calibrate(int argc, char **argv);
+int cmd_overlay(int argc, char **argv);
 
 /* bench subcommands, dispatched by cmd_bench(): argv[0] is "edt", ... */
 int bench_edt(int argc, char **argv);

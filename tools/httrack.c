@@ -14,6 +14,7 @@ static const struct {
     {"track", cmd_track, "track a sequence folder, writing poses and keypoints"},
     {"calibrate", cmd_calibrate, "fit the hand model's size to a sequence's first frames"},
     {"eval", cmd_eval, "compare tracked poses with the ground truth"},
+    {"overlay", cmd_overlay, "draw the tracked model on its frames, one PNG a frame"},
     {"volume", cmd_volume, "write the distance volume of a depth image as .npy"},
     {"info", cmd_info, "print the version and the OpenCL platform and device"},
     {"bench", cmd_bench, "run a benchmark (edt, cost, mds)"},

@@ -1,6 +1,8 @@
 #define _GNU_SOURCE
 #include "seq.h"
 
+#include "cli.h"
+
 #include <dirent.h>
 #include <errno.h>
 #include <stdio.h>
@@ -61,6 +63,36 @@ int seq_read_keypoints(const char *path, double **out, size_t *count, char *err,
     *out = k;
     *count = n;
     return 0;
+}
+
+int seq_source_option(const char *cmd, const char *opt, const char *arg, seq_source *src)
+{
+    if (!strcmp(opt, "camera")) {
+        if (ht_camera_preset(arg, NULL, NULL, NULL, 0) != HT_OK)
+            return cli_usage_error(cmd, "unknown --camera '%s' (kinect1, sr300, sr305, qvga, "
+                                   "paper)", arg);
+        src->preset = arg;
+        return 0;
+    }
+    if (!strcmp(opt, "depth-scale")) {
+        ht_depth_format f;
+        ht_depth_format_default(&f);
+        double v = 0;
+        if (cli_parse_double(arg, &v) ||
+            !((f.scale_mm = v), ht_depth_format_check(&f, NULL, 0) == HT_OK))
+            return cli_usage_error(cmd, "--depth-scale wants mm per stored unit in 1e-6..1e6 "
+                                   "(1 for mm, 0.125 for RealSense raw), not '%s'", arg);
+        src->scale_mm = v;
+        return 0;
+    }
+    if (!strcmp(opt, "depth-format")) {
+        ht_depth_encoding e;
+        if (ht_depth_encoding_from_name(arg, &e) != HT_OK)
+            return cli_usage_error(cmd, "--depth-format is gray16 or nyu_rgb, not '%s'", arg);
+        src->encoding = (int)e;
+        return 0;
+    }
+    return -1;
 }
 
 int seq_open_source(seq_dir *s, const char *root, const seq_source *src, char *err,

@@ -29,6 +29,11 @@ typedef struct seq_source {
     int encoding;        /* < 0: not given, else an ht_depth_encoding */
 } seq_source;
 
+/* Parses --camera (a preset's name), --depth-scale or --depth-format (opt,
+ * without the dashes) into src: 0, or CLI_USAGE after the message, -1 when
+ * opt is none of them. */
+int seq_source_option(const char *cmd, const char *opt, const char *arg, seq_source *src);
+
 /* Opens a sequence folder: reads camera.json (required unless src names a
  * preset) with its depth keys, lists the numbered .png and .npy files in
  * depth/ (one file a number), checks that the first frame has the

@@ -167,21 +167,8 @@ int track_opts_handle(const char *cmd, int c, const char *arg, track_cli *tc)
     case O_INIT: tc->init = arg; return 0;
     case O_SHAPE: tc->shape_path = arg; return 0;
     case O_DEVICE: o->opencl_device = arg; return 0;
-    case O_CAMERA:
-        if (ht_camera_preset(arg, NULL, NULL, NULL, 0) != HT_OK)
-            return cli_usage_error(cmd, "unknown --camera '%s' (kinect1, sr300, sr305, qvga, "
-                                   "paper)", arg);
-        tc->src.preset = arg;
-        return 0;
-    case O_DSCALE: {
-        ht_depth_format f;
-        ht_depth_format_default(&f);
-        if (cli_parse_double(arg, &v) || !((f.scale_mm = v), ht_depth_format_check(&f, NULL, 0) == HT_OK))
-            return cli_usage_error(cmd, "--depth-scale wants mm per stored unit in 1e-6..1e6 "
-                                   "(1 for mm, 0.125 for RealSense raw), not '%s'", arg);
-        tc->src.scale_mm = v;
-        return 0;
-    }
+    case O_CAMERA: case O_DSCALE: case O_DFORMAT:
+        return seq_source_option(cmd, name, arg, &tc->src);
     case O_REINIT:
         if (cli_parse_double(arg, &v) || v < 0 || v > 1)
             return cli_usage_error(cmd, "--reinit-below wants a number in [0, 1], not '%s'",
@@ -194,13 +181,6 @@ int track_opts_handle(const char *cmd, int c, const char *arg, track_cli *tc)
         else if (!strcmp(arg, "auto")) tc->segment = -1;
         else return cli_usage_error(cmd, "--segment is on, off or auto, not '%s'", arg);
         return 0;
-    case O_DFORMAT: {
-        ht_depth_encoding e;
-        if (ht_depth_encoding_from_name(arg, &e) != HT_OK)
-            return cli_usage_error(cmd, "--depth-format is gray16 or nyu_rgb, not '%s'", arg);
-        tc->src.encoding = (int)e;
-        return 0;
-    }
     case O_SPEC: o->speculative = 1; return 0;
     case O_NO_PREDICT: o->predict = 0; return 0;
     case O_PALM_FIRST: o->both_orders = 0; return 0;
