@@ -771,6 +771,15 @@ typedef struct ht_frame_stats {
 HT_API ht_status ht_track_frame(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
                                 ht_frame_stats *stats);
 
+/* The poses the tracker predicts from: ht_track_frame() remembers the last
+ * two poses it returned (a re-initialised frame starts that over with one),
+ * and when the pose passed in is the last of them it starts from it plus
+ * their difference (options.predict). This sets them as if the last
+ * `count` calls (0, 1 or 2) had returned poses[0..count-1], oldest first,
+ * so that a run stopped after a frame continues bit for bit as if it had
+ * not stopped (httrack track --resume). count 0 forgets them. */
+HT_API ht_status ht_tracker_set_history(ht_tracker *t, const ht_pose *poses, size_t count);
+
 /* Scores `count` poses against one observed depth image with the tracker's
  * cost (options.cost): costs[k] for poses[k]. The observation is segmented
  * by the depth range only. FD, F, d1 and d2 are in mm (see ht_cost); the

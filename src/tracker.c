@@ -964,6 +964,28 @@ done:
     return HT_OK;
 }
 
+ht_status ht_tracker_set_history(ht_tracker *t, const ht_pose *poses, size_t count)
+{
+    if (!t)
+        return HT_ERR_INVALID_ARG;
+    if (count > 2)
+        return set_error(t, HT_ERR_INVALID_ARG, "ht_tracker_set_history: count is %zu, at most "
+                         "2", count);
+    if (count > 0 && !poses)
+        return set_error(t, HT_ERR_INVALID_ARG, "ht_tracker_set_history: poses is NULL");
+    for (size_t k = 0; k < count; k++) {
+        ht_status s = check_pose(t, "ht_tracker_set_history", &poses[k]);
+        if (s != HT_OK)
+            return s;
+    }
+    t->history = (int)count;
+    if (count == 2)
+        t->prev_out = poses[0];
+    if (count > 0)
+        t->last_out = poses[count - 1];
+    return HT_OK;
+}
+
 ht_status ht_evaluate_costs(ht_tracker *t, const uint16_t *observed_depth_mm,
                             const ht_pose *poses, size_t count, double *costs,
                             ht_frame_stats *stats)

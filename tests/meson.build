@@ -70,6 +70,13 @@ test('test_cli_robust', find_program('bash'),
   args: [files('test_cli_robust.sh'), httrack_exe],
   suite: 'unit', timeout: 300)
 
+# httrack track's results: nothing overwritten, interrupts (SIGINT, SIGTERM,
+# SIGKILL) leave the three files alike, --resume is bit for bit, a full
+# disk is named, a stray frame file gives one line.
+test('test_cli_results', find_program('bash'),
+  args: [files('test_cli_results.sh'), httrack_exe],
+  suite: 'unit', timeout: 300)
+
 # The public header as C++ (lead).
 if add_languages('cpp', required: false, native: false)
   test('test_header_cxx',

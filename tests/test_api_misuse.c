@@ -585,6 +585,7 @@ static void test_tracker_calls_reject_null_handle(void **state)
     assert_int_equal(HT_ERR_INVALID_ARG, ht_track_frame(NULL, d, &p, NULL));
     assert_int_equal(HT_ERR_INVALID_ARG, ht_evaluate_costs(NULL, d, &p, 1, &cost, NULL));
     assert_int_equal(HT_ERR_INVALID_ARG, ht_distance_volume(NULL, pts, 1, &info, NULL, 0));
+    assert_int_equal(HT_ERR_INVALID_ARG, ht_tracker_set_history(NULL, &p, 1));
 }
 
 static void test_tracker_calls_reject_null_pointers_and_zero_counts(void **state)
@@ -604,6 +605,14 @@ static void test_tracker_calls_reject_null_pointers_and_zero_counts(void **state
 
     EXPECT_TFAIL(t, HT_ERR_INVALID_ARG, "depth_mm", ht_track_frame(t, NULL, &p, &st));
     EXPECT_TFAIL(t, HT_ERR_INVALID_ARG, "pose", ht_track_frame(t, d, NULL, &st));
+
+    ht_pose two[3] = {p, p, p};
+    EXPECT_TFAIL(t, HT_ERR_INVALID_ARG, "at most 2", ht_tracker_set_history(t, two, 3));
+    EXPECT_TFAIL(t, HT_ERR_INVALID_ARG, "poses is NULL", ht_tracker_set_history(t, NULL, 1));
+    two[1].p[HT_PALM_RX] = NAN;
+    EXPECT_TFAIL(t, HT_ERR_INVALID_ARG, "not finite", ht_tracker_set_history(t, two, 2));
+    assert_int_equal(HT_OK, ht_tracker_set_history(t, NULL, 0));
+    assert_int_equal(HT_OK, ht_tracker_set_history(t, two, 1));
 
     EXPECT_TFAIL(t, HT_ERR_INVALID_ARG, "observed_depth_mm",
                  ht_evaluate_costs(t, NULL, &p, 1, &cost, &st));

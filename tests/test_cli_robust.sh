@@ -40,5 +40,5 @@ for k in 2 4; do [ "$(status $k)" != HT_OK ] || fail "frame $k has status HT_OK"
 row() { awk -v k="$1" 'NR == k + 2' "$tmp/out/poses.csv" | cut -d, -f2-; }
 [ "$(row 2)" = "$(row 1)" ] || fail "frame 2 does not carry frame 1's pose"
 [ "$(row 3)" != "$(row 2)" ] || fail "frame 3 was not tracked"
-[ -z "$(find "$tmp/out" -type f ! -name '*.csv')" ] || fail "temporary files left: $(ls -a "$tmp/out")"
+[ -z "$(find "$tmp/out" -type f ! -name '*.csv' ! -name run.json)" ] || fail "temporary files left: $(ls -a "$tmp/out")"
 echo "ok: frames 2 and 4 reported by name, 0 1 3 5 tracked, 6 rows, exit 1"

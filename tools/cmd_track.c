@@ -1,7 +1,9 @@
 /* httrack track: track a sequence folder, frame after frame. */
 #define _GNU_SOURCE
+#include <cjson/cJSON.h>
 #include <getopt.h>
 #include <math.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -9,6 +11,7 @@
 
 #include "cli.h"
 #include "image_io.h"
+#include "results.h"
 #include "seq.h"
 #include "track_opts.h"
 #include "util.h"
@@ -20,13 +23,32 @@ static void usage(FILE *f)
         "\n"
         "Tracks the hand through the depth frames of SEQ_DIR (the sequence format\n"
         "of the README) and writes OUT_DIR/poses.csv, OUT_DIR/keypoints.csv and\n"
-        "OUT_DIR/stats.csv (per frame: status, cost, evaluations, times). Results\n"
-        "are rewritten after every frame, so a stopped run keeps what it tracked.\n"
+        "OUT_DIR/stats.csv (per frame: status, cost, evaluations, times), one row\n"
+        "a frame appended as it is tracked, and OUT_DIR/run.json (what made them).\n"
         "Each frame starts from the previous frame's pose; the first starts from\n"
-        "the ground truth's first pose (SEQ_DIR/poses.csv) or from --init.\n"
+        "--init, else the ground truth's first pose (SEQ_DIR/poses.csv), else the\n"
+        "pose found in the first frame with a hand (no pose given).\n"
+        "\n"
+        "Nothing is lost or overwritten:\n"
+        "  - OUT_DIR may not be SEQ_DIR or inside it (its poses.csv and keypoints.csv\n"
+        "    are the ground truth), and an OUT_DIR that holds results is refused\n"
+        "    unless --force (they and eval's files are removed first) or --resume;\n"
+        "  - the three files always hold the same frames: on SIGINT or SIGTERM the\n"
+        "    run stops at once, says how many frames it kept and exits 130 or 143;\n"
+        "    on a full disk the frame being written is taken back from all three\n"
+        "    and the run exits 1 naming the file; a run killed outright leaves at\n"
+        "    most that frame's rows unequal, and --resume cuts them back;\n"
+        "  - --resume checks run.json (the same sequence, frames, camera, shape\n"
+        "    and options) and continues after the last frame kept, with the same\n"
+        "    poses, bit for bit, as a run that was never stopped.\n"
+        "A missing or broken depth file is a failed frame (exit status 1): its\n"
+        "row carries the previous pose; missing files are reported in one line,\n"
+        "not one each.\n"
         "\n"
         "Options:\n"
         "  -o, --output DIR        output folder (created)\n"
+        "      --force             replace the results OUT_DIR holds\n"
+        "      --resume            continue the run whose results OUT_DIR holds\n"
         "      --frames N          track only the first N frames\n"
         "      --calibrate N       first fit the hand's size: track frames 0..N-1,\n"
         "                          fit the shape to them (as `httrack calibrate`),\n"
@@ -40,42 +62,52 @@ static void usage(FILE *f)
         "\n"
         "Example:\n"
         "  httrack synth -o seq && httrack track seq -o out && httrack eval out seq\n"
-        "  httrack track seq -o out --calibrate 10     # a hand of unknown size\n");
+        "  httrack track seq -o out --calibrate 10     # a hand of unknown size\n"
+        "  httrack track long -o out   # ^C after a while, then:\n"
+        "  httrack track long -o out --resume\n");
 }
 
-/* One stats row per frame. */
-typedef struct frame_row {
-    ht_status status;
-    ht_frame_stats st;
-} frame_row;
+/* SIGINT and SIGTERM: the run stops at once, unless a frame's rows are
+ * being appended, in which case it stops right after them. The message is
+ * made after every frame, so that the handler only has to write it. */
+static volatile sig_atomic_t g_writing, g_pending;
+static char g_stop_msg[4600];
+static volatile size_t g_stop_len;
 
-static ht_status write_stats(const char *path, const frame_row *rows, size_t n, char *err,
-                             size_t len)
+static void stop_now(int sig)
 {
-    io_atomic f;
-    ht_status s = io_atomic_open(&f, path, err, len);
-    if (s != HT_OK)
-        return s;
-    fprintf(f.fp, "frame,status,points,cost,evals_palm,evals_fingers,iters_palm,"
-                  "iters_fingers,batches,t_segment_s,t_volume_s,t_render_s,t_cost_s,"
-                  "t_optimizer_s,t_total_s,coverage_data,coverage_model,reinitialized\n");
-    for (size_t i = 0; i < n; i++) {
-        const ht_frame_stats *st = &rows[i].st;
-        fprintf(f.fp, "%zu,%s,%zu,%.6g,%zu,%zu,%zu,%zu,%zu,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.4f,%.4f,%d\n", i,
-                ht_status_name(rows[i].status), st->observed_points, st->cost,
-                st->evaluations_palm, st->evaluations_fingers, st->iterations_palm,
-                st->iterations_fingers, st->batches, st->time_segment_s, st->time_volume_s,
-                st->time_render_s, st->time_cost_s, st->time_optimizer_s, st->time_total_s,
-                st->coverage_data, st->coverage_model, st->reinitialized);
-    }
-    return io_atomic_commit(&f, err, len);
+    static const char intr[] = "httrack track: interrupted (SIGINT): ",
+                      term[] = "httrack track: terminated (SIGTERM): ";
+    const char *head = sig == SIGINT ? intr : term;
+    ssize_t w = write(2, head, (sig == SIGINT ? sizeof intr : sizeof term) - 1);
+    w = write(2, g_stop_msg, g_stop_len);
+    (void)w;
+    _exit(128 + sig);
 }
 
-/* Tracks frames [0, n) from *pose with the tracker's shape. Results go to
- * rows/poses/kp (n entries) and, when write is set, to the output files
- * after every frame. Counts the failed and lost frames. */
+static void on_signal(int sig)
+{
+    if (g_writing)
+        g_pending = sig;
+    else
+        stop_now(sig);
+}
+
+static void set_stop_msg(int tty, size_t kept, const char *out)
+{
+    const int n = snprintf(g_stop_msg, sizeof g_stop_msg,
+                           "%s%zu frame%s kept in %s (poses.csv, keypoints.csv and stats.csv "
+                           "alike)%s\n", tty ? "\n" : "", kept, kept == 1 ? "" : "s", out,
+                           kept ? "; continue with --resume" : "");
+    g_stop_len = n < 0 ? 0 : (size_t)n < sizeof g_stop_msg ? (size_t)n : sizeof g_stop_msg - 1;
+}
+
+/* Tracks frames [from, n) from *pose with the tracker's shape. Results go to
+ * rows/poses/kp (n entries) and, when res is not NULL, are appended to the
+ * result files frame by frame. Counts the failed and lost frames.
+ * need_init: no start pose yet (the first frame with a hand gives it). */
 typedef struct track_run {
-    const char *cmd;
+    const char *cmd, *out;
     seq_dir *seq;
     ht_tracker *t;
     const track_cli *tc;
@@ -84,21 +116,30 @@ typedef struct track_run {
     double *kp;
     frame_row *rows;
     int tty;
-    char pose_path[4200], kp_path[4200], stats_path[4200];
-    size_t failed, lost;
+    size_t failed, lost, missing;
 } track_run;
 
-static int track_frames(track_run *r, size_t n, ht_pose pose, int write, const char *label)
+static int track_frames(track_run *r, size_t from, size_t n, ht_pose pose, int need_init,
+                        results *res, const char *label)
 {
     char path[4200], err[2048];
     ht_hand_shape shape;
     ht_tracker_get_shape(r->t, &shape);
-    r->failed = r->lost = 0;
+    r->failed = r->lost = r->missing = 0;
     const double t0 = ht_now_s();
-    int need_init = r->tc->auto_init;
-    for (size_t i = 0; i < n; i++) {
-        ht_status s = seq_read_depth(r->seq, i, r->depth, path, sizeof path, err, sizeof err);
+    if (res)
+        set_stop_msg(r->tty, res->rows, r->out);
+    for (size_t i = from; i < n; i++) {
+        ht_status s;
+        int initialized = 0;
         memset(&r->rows[i].st, 0, sizeof r->rows[i].st);
+        if (!r->seq->present[i]) { /* reported once for all before the run */
+            s = HT_ERR_IO;
+            r->missing++;
+            r->failed++;
+            goto row;
+        }
+        s = seq_read_depth(r->seq, i, r->depth, path, sizeof path, err, sizeof err);
         if (s != HT_OK) {
             fprintf(stderr, "%shttrack track: frame %zu (%s) skipped: %s\n", r->tty ? "\n" : "",
                     i, path, err);
@@ -132,6 +173,7 @@ static int track_frames(track_run *r, size_t n, ht_pose pose, int write, const c
                 goto row;
             }
             need_init = 0;
+            initialized = 1;
             fprintf(stderr, "%shttrack track: frame %zu: start pose found from the frame alone "
                     "(%zu hand pixels, cost %.2f mm, %.1f s)\n", r->tty ? "\n" : "", i,
                     is.hand_pixels, is.cost, is.time_s);
@@ -144,25 +186,130 @@ static int track_frames(track_run *r, size_t n, ht_pose pose, int write, const c
                     ht_tracker_last_error(r->t));
             r->failed++;
         }
+        /* the start pose came from this frame alone (--resume replays it) */
+        r->rows[i].st.reinitialized |= initialized;
     row:
         r->rows[i].status = s;
         r->poses[i] = pose;
         ht_pose_keypoints(&shape, &pose, r->kp + i * HT_NUM_KEYPOINTS * 3);
-        if (write && (ht_poses_csv_write(r->pose_path, r->poses, i + 1, err, sizeof err) != HT_OK ||
-                      ht_keypoints_csv_write(r->kp_path, r->kp, i + 1, err, sizeof err) != HT_OK ||
-                      write_stats(r->stats_path, r->rows, i + 1, err, sizeof err) != HT_OK))
-            return cli_error(r->cmd, "%s", err);
+        if (res) {
+            g_writing = 1;
+            const int wrc = results_append(res, &pose, r->kp + i * HT_NUM_KEYPOINTS * 3,
+                                           &r->rows[i], err, sizeof err);
+            set_stop_msg(r->tty, res->rows, r->out);
+            g_writing = 0;
+            if (g_pending)
+                stop_now(g_pending);
+            if (wrc)
+                return cli_error(r->cmd, "%s%s; %zu frames kept, alike in all three files",
+                                 r->tty ? "\n" : "", err, res->rows);
+        }
         if (r->tty) {
             const double el = ht_now_s() - t0;
             const int width = 30, filled = (int)((i + 1) * width / n);
             fprintf(stderr, "\r%s[%.*s%*s] %zu/%zu  %.2f frames/s  cost %.2f ", label, filled,
                     "##############################", width - filled, "", i + 1, n,
-                    (double)(i + 1) / el, r->rows[i].st.cost);
+                    (double)(i + 1 - from) / el, r->rows[i].st.cost);
         }
     }
     if (r->tty)
         fputc('\n', stderr);
     return CLI_OK;
+}
+
+/* Where a resumed run stands after rows [0, kept): the tracker's
+ * prediction history and whether a start pose is still to be found,
+ * replayed from the rows as track_frames() made them. */
+static int need_init_after(const frame_row *rows, const ht_pose *poses, size_t kept,
+                           int auto_init, ht_tracker *t)
+{
+    ht_pose hist[2];
+    size_t nh = 0;
+    int need = auto_init;
+    for (size_t k = 0; k < kept; k++) {
+        if (rows[k].st.reinitialized)
+            need = 0; /* a start pose was found here, even if tracking then failed */
+        if (rows[k].status != HT_OK)
+            continue; /* the tracker's history did not move */
+        need = 0;
+        if (rows[k].st.reinitialized || nh == 0) {
+            hist[0] = poses[k];
+            nh = 1;
+        } else {
+            hist[0] = hist[nh - 1];
+            hist[1] = poses[k];
+            nh = 2;
+        }
+    }
+    ht_tracker_set_history(t, hist, nh);
+    return need;
+}
+
+/* run.json: what made the results, for --resume to compare. */
+static char *run_manifest(const track_cli *tc, const seq_dir *seq, size_t n, int calib,
+                          const ht_hand_shape *shape, const ht_pose *start)
+{
+    char rs[4096];
+    cJSON *o = cJSON_CreateObject();
+    if (!o)
+        return NULL;
+    char *real = realpath(seq->root, NULL);
+    snprintf(rs, sizeof rs, "%s", real ? real : seq->root);
+    free(real);
+    const ht_options *p = &tc->opt;
+    const double cam[6] = {seq->cam.width, seq->cam.height, seq->cam.fx, seq->cam.fy,
+                           seq->cam.cx, seq->cam.cy};
+    const double depth[4] = {seq->fmt.encoding, seq->fmt.scale_mm, p->depth_min_mm,
+                             p->depth_max_mm};
+    const double opts[] = {p->backend, p->cost, p->voxel_mm, p->margin_mm, (double)p->max_voxels,
+                           p->max_batch, p->segment_margin_mm, p->roi_margin_mm, p->alternations,
+                           p->alternation_tol, p->step_shrink, p->both_orders, p->palm_step_mm,
+                           p->palm_step_rad, p->finger_step_rad, p->size_tol, p->max_evals_palm,
+                           p->max_evals_fingers, p->speculative, p->restarts, p->predict,
+                           p->fd_weight, p->fd_tau_mm, p->coverage_mm, p->reinit_below,
+                           tc->segment, calib};
+    cJSON_AddStringToObject(o, "httrack", ht_version_string());
+    cJSON_AddStringToObject(o, "sequence", rs);
+    cJSON_AddNumberToObject(o, "frames", (double)n);
+    cJSON_AddItemToObject(o, "camera", cJSON_CreateDoubleArray(cam, 6));
+    cJSON_AddItemToObject(o, "depth", cJSON_CreateDoubleArray(depth, 4));
+    cJSON_AddItemToObject(o, "options", cJSON_CreateDoubleArray(opts, sizeof opts / sizeof *opts));
+    cJSON_AddStringToObject(o, "device", p->opencl_device ? p->opencl_device : "");
+    cJSON_AddItemToObject(o, "shape", cJSON_CreateDoubleArray(&shape->scale,
+                                                              sizeof *shape / sizeof(double)));
+    if (start)
+        cJSON_AddItemToObject(o, "start", cJSON_CreateDoubleArray(start->p, HT_POSE_DOF));
+    else
+        cJSON_AddNullToObject(o, "start");
+    char *text = cJSON_Print(o);
+    cJSON_Delete(o);
+    return text;
+}
+
+/* --resume: the names of run.json's entries that differ from now's. */
+static int manifest_differs(const char *was, const char *now, char *what, size_t len)
+{
+    cJSON *a = cJSON_Parse(was), *b = cJSON_Parse(now);
+    int differ = 0;
+    what[0] = 0;
+    if (!a || !b) {
+        snprintf(what, len, "run.json is not valid JSON");
+        differ = 1;
+    } else {
+        for (cJSON *it = b->child; it; it = it->next) {
+            cJSON *old = cJSON_GetObjectItemCaseSensitive(a, it->string);
+            if (!strcmp(it->string, "httrack"))
+                continue; /* a newer httrack may continue an older run's files */
+            if (!old || !cJSON_Compare(old, it, 1)) {
+                size_t l = strlen(what);
+                snprintf(what + l, len - l, "%s%s", l ? ", " : "", it->string);
+                differ = 1;
+            }
+        }
+    }
+    cJSON_Delete(a);
+    cJSON_Delete(b);
+    return differ;
 }
 
 /* --calibrate N: the shape fitted to frames [0, n) as the first pass
@@ -224,17 +371,19 @@ done:
 
 int cmd_track(int argc, char **argv)
 {
-    enum { O_FRAMES = 1, O_CALIBRATE };
-    struct option longopts[TRACK_OPTS_COUNT + 6] = {
+    enum { O_FRAMES = 1, O_CALIBRATE, O_FORCE, O_RESUME };
+    struct option longopts[TRACK_OPTS_COUNT + 8] = {
         {"output", required_argument, 0, 'o'},
         {"frames", required_argument, 0, O_FRAMES},
         {"calibrate", required_argument, 0, O_CALIBRATE},
+        {"force", no_argument, 0, O_FORCE},
+        {"resume", no_argument, 0, O_RESUME},
         {"quiet", no_argument, 0, 'q'},
         {"help", no_argument, 0, 'h'},
     };
-    memcpy(longopts + 5, track_opts, sizeof track_opts);
+    memcpy(longopts + 7, track_opts, sizeof track_opts);
     const char *cmd = "track", *out = NULL;
-    int max_frames = -1, calib = 0, quiet = 0, c;
+    int max_frames = -1, calib = 0, quiet = 0, force = 0, resume = 0, c;
     track_cli tc;
     track_cli_default(&tc);
     optind = 1;
@@ -256,6 +405,8 @@ int cmd_track(int argc, char **argv)
                 return cli_usage_error(cmd, "--calibrate wants an integer >= 1, not '%s'",
                                        optarg);
             break;
+        case O_FORCE: force = 1; break;
+        case O_RESUME: resume = 1; break;
         case 'q': quiet = 1; break;
         case 'h': usage(stdout); return CLI_OK;
         default: return cli_usage_error(cmd, "unknown option");
@@ -264,16 +415,26 @@ int cmd_track(int argc, char **argv)
     int arc = track_cli_check_args(cmd, argc, argv, out, "folder (DIR)", &tc);
     if (arc != CLI_OK)
         return arc;
-    char err[2048];
+    if (force && resume)
+        return cli_usage_error(cmd, "--force and --resume exclude each other");
+    char err[2048], path[4300];
 
     seq_dir seq;
     if (seq_open_source(&seq, argv[optind], &tc.src, err, sizeof err))
         return cli_error(cmd, "%s", err);
-    int rc = CLI_FAIL;
+    int rc = CLI_FAIL, had = 0;
     track_run r;
     memset(&r, 0, sizeof r);
     r.cmd = cmd;
+    r.out = out;
     r.seq = &seq;
+    results res;
+    memset(&res, 0, sizeof res);
+    for (int i = 0; i < RES_FILES; i++)
+        res.fd[i] = -1;
+    ht_pose *kept_poses = NULL;
+    frame_row *kept_rows = NULL;
+    char *manifest = NULL, *was = NULL;
     ht_hand_shape shape;
     ht_pose pose;
     size_t n = seq.frames;
@@ -283,11 +444,24 @@ int cmd_track(int argc, char **argv)
                           &shape, &pose);
     if (rc != CLI_OK)
         goto done;
-    rc = CLI_FAIL;
-    if (cli_mkdir_p(out)) {
-        cli_error(cmd, "cannot create folder '%s'", out);
+    rc = results_prepare(cmd, argv[optind], out, force, resume, &had);
+    if (rc != CLI_OK)
         goto done;
-    }
+    rc = CLI_FAIL;
+    size_t missing = 0, first_missing = 0, last_missing = 0;
+    for (size_t i = 0; i < n; i++)
+        if (!seq.present[i]) {
+            first_missing = missing++ ? first_missing : i;
+            last_missing = i;
+        }
+    /* one line, not one a frame; they are failed frames (exit status 1) */
+    if (missing == 1)
+        fprintf(stderr, "httrack track: frame %zu (%s/depth/%s) skipped: no such file\n",
+                first_missing, seq.root, seq.names[first_missing]);
+    else if (missing > 1)
+        fprintf(stderr, "httrack track: %zu of the %zu frames have no depth file in %s/depth "
+                "(%s to %s): skipped, each row carrying the pose before\n", missing, n,
+                seq.root, seq.names[first_missing], seq.names[last_missing]);
     const size_t npix = (size_t)seq.cam.width * seq.cam.height;
     r.poses = calloc(n, sizeof *r.poses);
     r.kp = calloc(n * HT_NUM_KEYPOINTS * 3, sizeof *r.kp);
@@ -295,7 +469,8 @@ int cmd_track(int argc, char **argv)
     r.depth = malloc(npix * sizeof *r.depth);
     r.hand = malloc(npix * sizeof *r.hand);
     r.tc = &tc;
-    if (!r.poses || !r.kp || !r.rows || !r.depth || !r.hand) {
+    manifest = run_manifest(&tc, &seq, n, calib, &shape, tc.auto_init ? NULL : &pose);
+    if (!r.poses || !r.kp || !r.rows || !r.depth || !r.hand || !manifest) {
         cli_error(cmd, "out of memory");
         goto done;
     }
@@ -309,37 +484,132 @@ int cmd_track(int argc, char **argv)
         fprintf(stderr, "httrack track: warning: %s; using the plain-C fallback\n", device);
 
     r.tty = !quiet && isatty(2);
-    snprintf(r.pose_path, sizeof r.pose_path, "%s/poses.csv", out);
-    snprintf(r.kp_path, sizeof r.kp_path, "%s/keypoints.csv", out);
-    snprintf(r.stats_path, sizeof r.stats_path, "%s/stats.csv", out);
+    g_writing = g_pending = 0;
+    set_stop_msg(r.tty, 0, out);
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+
+    size_t from = 0;
+    int need_init = tc.auto_init;
+    snprintf(path, sizeof path, "%s/run.json", out);
+    if (resume && had) {
+        /* the same run? then where it stopped */
+        size_t wn = 0;
+        char what[512];
+        FILE *f = fopen(path, "rb");
+        if (f) {
+            was = calloc(1, 1 << 20);
+            wn = was ? fread(was, 1, (1 << 20) - 1, f) : 0;
+            fclose(f);
+        }
+        if (!was || wn == 0) {
+            cli_error(cmd, "--resume: %s is missing or empty, so it cannot be told that the "
+                      "results there come from this run; --force starts over", path);
+            goto done;
+        }
+        if (manifest_differs(was, manifest, what, sizeof what)) {
+            cli_error(cmd, "--resume: %s was made from another run: %s differ%s; --force "
+                      "starts over", path, what, strchr(what, ',') ? "" : "s");
+            goto done;
+        }
+        if (results_reopen(&res, out, &kept_poses, &kept_rows, err, sizeof err)) {
+            cli_error(cmd, "--resume: %s", err);
+            goto done;
+        }
+        from = res.rows;
+        if (from > n) {
+            cli_error(cmd, "--resume: %s holds %zu frames, more than the %zu of this run", out,
+                      from, n);
+            goto done;
+        }
+        if (calib > 0 && from > 0) { /* the calibration is done: its shape */
+            snprintf(path, sizeof path, "%s/shape.json", out);
+            if (ht_hand_shape_read_json(path, &shape, err, sizeof err) != HT_OK ||
+                ht_tracker_set_shape(r.t, &shape) != HT_OK) {
+                cli_error(cmd, "--resume: %s", err);
+                goto done;
+            }
+            calib = 0;
+        }
+        for (size_t k = 0; k < from; k++) {
+            r.poses[k] = kept_poses[k];
+            r.rows[k] = kept_rows[k];
+        }
+        if (from > 0) {
+            pose = kept_poses[from - 1];
+            need_init = need_init_after(kept_rows, kept_poses, from, tc.auto_init, r.t);
+        }
+        fprintf(stderr, "httrack track: --resume: %zu of %zu frames were done; going on from "
+                "frame %zu\n", from, n, from);
+    } else {
+        if (resume)
+            fprintf(stderr, "httrack track: --resume: %s holds no results; starting from "
+                    "frame 0\n", out);
+        io_atomic f;
+        if (io_atomic_open(&f, path, err, sizeof err) != HT_OK) {
+            cli_error(cmd, "%s", err);
+            goto done;
+        }
+        fputs(manifest, f.fp);
+        fputc('\n', f.fp);
+        if (io_atomic_commit(&f, err, sizeof err) != HT_OK ||
+            results_create(&res, out, err, sizeof err)) {
+            cli_error(cmd, "%s", err);
+            goto done;
+        }
+    }
     if (calib > 0) {
         const size_t nc = (size_t)calib < n ? (size_t)calib : n;
-        if (track_frames(&r, nc, pose, 0, "calibration frames ") != CLI_OK ||
+        if (track_frames(&r, 0, nc, pose, need_init, NULL, "calibration frames ") != CLI_OK ||
             calibrate_on(&r, nc, out) != CLI_OK)
             goto done;
     }
-    if (track_frames(&r, n, pose, 1, "") != CLI_OK)
+    if (track_frames(&r, from, n, pose, need_init, &res, "") != CLI_OK)
         goto done;
+    if (results_sync(&res, err, sizeof err)) {
+        cli_error(cmd, "%s", err);
+        goto done;
+    }
+    /* times over the frames this run tracked; the counts over all */
     double ev = 0, tr = 0, tcs = 0, tv = 0, to = 0, time_sum = 0;
-    size_t reinit = 0;
+    size_t reinit = 0, lost = 0, failed = 0;
     for (size_t i = 0; i < n; i++) {
+        reinit += (size_t)r.rows[i].st.reinitialized;
+        lost += r.rows[i].status == HT_ERR_NO_HAND;
+        failed += r.rows[i].status != HT_OK && r.rows[i].status != HT_ERR_NO_HAND;
+        if (i < from)
+            continue;
         ev += (double)(r.rows[i].st.evaluations_palm + r.rows[i].st.evaluations_fingers);
         tr += r.rows[i].st.time_render_s;
         tcs += r.rows[i].st.time_cost_s;
         tv += r.rows[i].st.time_volume_s;
         to += r.rows[i].st.time_optimizer_s;
         time_sum += r.rows[i].st.time_total_s;
-        reinit += (size_t)r.rows[i].st.reinitialized;
     }
-    printf("track: %zu frames, %.3f s/frame (render %.3f, cost %.3f, volume %.3f, "
+    const double nt = n > from ? (double)(n - from) : 1.0;
+    char resumed[64] = "";
+    if (from)
+        snprintf(resumed, sizeof resumed, " (%zu resumed, %zu tracked now)", from, n - from);
+    printf("track: %zu frames%s, %.3f s/frame (render %.3f, cost %.3f, volume %.3f, "
            "optimizer %.3f), %.0f evaluations/frame, %zu without hand, %zu failed, %zu "
            "re-initialised; cost %s; %s\n",
-           n, time_sum / n, tr / n, tcs / n, tv / n, to / n, ev / n, r.lost, r.failed, reinit,
-           track_cost_name(tc.opt.cost), device);
-    rc = r.failed ? CLI_FAIL : CLI_OK;
+           n, resumed, time_sum / nt, tr / nt, tcs / nt, tv / nt, to / nt, ev / nt, lost, failed,
+           reinit, track_cost_name(tc.opt.cost), device);
+    rc = failed ? CLI_FAIL : CLI_OK;
 done:
+    signal(SIGINT, SIG_DFL);
+    signal(SIGTERM, SIG_DFL);
+    results_close(&res);
     ht_tracker_destroy(r.t);
     seq_close(&seq);
+    free(manifest);
+    free(was);
+    free(kept_poses);
+    free(kept_rows);
     free(r.poses);
     free(r.kp);
     free(r.rows);

@@ -18,7 +18,7 @@ RUN="$BUILD_DIR/paper/run-main"
 echo "== synthesizing the paper's sequence into $SEQ"
 "$HTTRACK" synth -q -o "$SEQ"
 echo "== tracking it with the default settings (the two-sided cost FD)"
-"$HTTRACK" track "$SEQ" -o "$RUN"
+"$HTTRACK" track "$SEQ" -o "$RUN" --force
 echo "== error against the ground truth"
 "$HTTRACK" eval "$RUN" "$SEQ"
 echo "== Figure 4 and the model drawn on frames 0, 50 and 99"

@@ -30,7 +30,7 @@ synth() { # name, options...
 track() { # run name, sequence name, options...
     local run=$1 seq=$2; shift 2
     echo "== track $run"
-    "$HT" track -q "$OUT/seq-$seq" -o "$OUT/run-$run" "$@" | tee "$OUT/run-$run.track.txt"
+    "$HT" track -q --force "$OUT/seq-$seq" -o "$OUT/run-$run" "$@" | tee "$OUT/run-$run.track.txt"
     "$HT" eval "$OUT/run-$run" "$OUT/seq-$seq" | tee "$OUT/run-$run.eval.txt"
 }
 

@@ -154,9 +154,11 @@ int seq_open_source(seq_dir *s, const char *root, const seq_source *src, char *e
     }
     s->frames = (size_t)last + 1;
     s->names = calloc(s->frames, sizeof *s->names);
-    if (!s->names) {
+    s->present = calloc(s->frames, 1);
+    if (!s->names || !s->present) {
         snprintf(err, err_len, "out of memory");
         s->frames = 0;
+        seq_close(s);
         return -1;
     }
     size_t first = s->frames;
@@ -176,6 +178,8 @@ int seq_open_source(seq_dir *s, const char *root, const seq_source *src, char *e
         }
         if ((has_png || has_npy) && first == s->frames)
             first = i;
+        s->present[i] = (unsigned char)(has_png || has_npy);
+        s->missing += !s->present[i];
         /* a missing frame keeps the .png name, for the message */
         if (!(s->names[i] = strdup(has_npy ? npy : png))) {
             seq_close(s);
@@ -229,6 +233,7 @@ void seq_close(seq_dir *s)
     for (size_t i = 0; i < s->frames; i++)
         free(s->names[i]);
     free(s->names);
+    free(s->present);
     free(s->gt_poses);
     free(s->gt_kp);
     memset(s, 0, sizeof *s);

@@ -14,6 +14,8 @@ typedef struct seq_dir {
     ht_depth_format fmt; /* how depth/ stores depth (camera.json's depth keys) */
     size_t frames;      /* largest frame number + 1 */
     char **names;       /* depth file names, "000000.png" ... (some may be missing) */
+    unsigned char *present; /* 1 where depth/ holds frame i's file */
+    size_t missing;     /* frames without a file, below the last one */
     ht_pose *gt_poses;  /* NULL when poses.csv is absent */
     size_t gt_count;
     double *gt_kp;      /* 63 per frame; NULL when keypoints.csv is absent */

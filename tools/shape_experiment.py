@@ -91,7 +91,7 @@ def main():
         ht.write_poses_csv(init, [perturbed(ht, truth0, seed)])
         for name, flags in configs:
             res = os.path.join(a.out, "run-%02d-%s" % (seed, name.replace(" + ", "-").lower()))
-            run_checked([a.httrack, "track", "-q", seq, "-o", res, "--init", init] + flags)
+            run_checked([a.httrack, "track", "-q", "--force", seq, "-o", res, "--init", init] + flags)
             ev = json.loads(run_checked([a.httrack, "eval", res, seq, "--json"]))
             errors[name].append(ev["summary"]["keypoint_error_mean_mm"])
         print("start %2d: %s  (%.0f s)" % (seed, "  ".join(

@@ -371,6 +371,7 @@ _SIGNATURES = {
     "ht_render_depth": (_status, [TrackerPtr, _f64, c_size_t, _u16]),
     "ht_tracker_get_shape": (_status, [TrackerPtr, POINTER(HandShape_c)]),
     "ht_tracker_set_shape": (_status, [TrackerPtr, POINTER(HandShape_c)]),
+    "ht_tracker_set_history": (_status, [TrackerPtr, POINTER(Pose_c), c_size_t]),
     # distance volume
     "ht_distance_volume": (
         _status,
@@ -433,7 +434,8 @@ OPTIONAL = frozenset(["ht_evaluate_costs", "ht_hand_shape_write_json", "ht_track
                       "ht_camera_preset", "ht_camera_preset_name", "ht_depth_encoding_name",
                       "ht_depth_encoding_from_name", "ht_segment_options_default",
                       "ht_segment_hand", "ht_initialize",
-                      "ht_tracker_set_shape", "ht_calibrate_options_default",
+                      "ht_tracker_set_shape", "ht_tracker_set_history",
+                      "ht_calibrate_options_default",
                       "ht_calibrate_shape"])
 
 

@@ -1,0 +1,164 @@
+#!/usr/bin/env bash
+# httrack track's result folder loses nothing and overwrites nothing:
+#  1. -o the sequence itself, or a folder inside it, is refused (exit 2) and
+#     the ground truth is untouched;
+#  2. a folder that holds results is refused without --force; --force
+#     removes the old results and eval's stale files;
+#  3. SIGINT, SIGTERM and SIGKILL at a random moment leave the three files
+#     with the same frames and no temporary file; SIGINT/SIGTERM exit
+#     130/143 and say how many frames were kept; --resume then gives the
+#     same poses and keypoints, bit for bit, as a run never stopped;
+#  4. --resume with other options, or without run.json, is refused;
+#  5. a full disk (a 200 kB tmpfs; root only, else that part is skipped)
+#     exits 1 naming the file and "No space left on device", with the three
+#     files holding the same frames;
+#  6. one stray depth/000999.png beside 6 frames gives one line about the
+#     993 missing frames, not one line each, and a row for every frame.
+#   test_cli_results.sh HTTRACK
+set -euo pipefail
+httrack=$1
+tmp=$(mktemp -d)
+cleanup() { mountpoint -q "$tmp/full-disk" 2>/dev/null && umount "$tmp/full-disk"; rm -rf "$tmp"; }
+trap cleanup EXIT
+fail() { echo "FAIL: $*" >&2; exit 1; }
+fast=(--backend c --alternations 1 --max-evals-palm 60 --max-evals-fingers 120)
+rows() { echo $(($(wc -l < "$1") - 1)); }
+same_rows() { # folder: the three files hold the same frames 0..n-1
+    local n; n=$(rows "$1/poses.csv")
+    for f in keypoints.csv stats.csv; do
+        [ "$(rows "$1/$f")" = "$n" ] || fail "$1: poses.csv has $n rows, $f $(rows "$1/$f")"
+        [ "$(tail -n +2 "$1/$f" | cut -d, -f1 | tr '\n' ' ')" = \
+          "$(tail -n +2 "$1/poses.csv" | cut -d, -f1 | tr '\n' ' ')" ] || fail "$1/$f: other frames"
+    done
+    [ -z "$(find "$1" -name '.*.tmp-*')" ] || fail "$1: temporary files left: $(ls -a "$1")"
+    echo "$n"
+}
+
+"$httrack" synth -q -o "$tmp/seq" -n 24 >/dev/null
+cp "$tmp/seq/poses.csv" "$tmp/gt_poses.csv"
+cp "$tmp/seq/keypoints.csv" "$tmp/gt_keypoints.csv"
+
+# 1. the sequence's own folder, or one inside it
+for o in "$tmp/seq" "$tmp/seq/out" "$tmp/seq/./depth/.."; do
+    set +e
+    "$httrack" track "$tmp/seq" -o "$o" -q "${fast[@]}" 2>"$tmp/err"
+    rc=$?
+    set -e
+    [ "$rc" = 2 ] || fail "-o $o: exit $rc, want 2"
+    grep -q "ground truth" "$tmp/err" || fail "-o $o: $(cat "$tmp/err")"
+done
+cmp -s "$tmp/seq/poses.csv" "$tmp/gt_poses.csv" || fail "the ground truth poses.csv changed"
+cmp -s "$tmp/seq/keypoints.csv" "$tmp/gt_keypoints.csv" || fail "keypoints.csv changed"
+[ ! -e "$tmp/seq/out" ] || fail "$tmp/seq/out was created"
+
+# the uninterrupted run, the reference for 3.
+"$httrack" track "$tmp/seq" -o "$tmp/full" -q "${fast[@]}" >/dev/null
+[ "$(same_rows "$tmp/full")" = 24 ] || fail "the full run does not hold 24 frames"
+[ -f "$tmp/full/run.json" ] || fail "no run.json"
+
+# 2. results are not replaced without --force
+"$httrack" eval "$tmp/full" "$tmp/seq" >/dev/null
+set +e
+"$httrack" track "$tmp/seq" -o "$tmp/full" -q "${fast[@]}" 2>"$tmp/err"
+rc=$?
+set -e
+[ "$rc" = 2 ] || fail "a folder with results: exit $rc, want 2"
+grep -q "already holds results" "$tmp/err" || fail "$(cat "$tmp/err")"
+[ "$(rows "$tmp/full/poses.csv")" = 24 ] || fail "refused run changed poses.csv"
+cp -r "$tmp/full" "$tmp/forced"
+"$httrack" track "$tmp/seq" -o "$tmp/forced" -q --force --frames 5 "${fast[@]}" >/dev/null \
+    2>"$tmp/err"
+grep -q "removed .*eval.json" "$tmp/err" || fail "--force did not say what it removed"
+[ "$(same_rows "$tmp/forced")" = 5 ] || fail "--force --frames 5 did not leave 5 frames"
+for f in eval.json eval_angles.csv eval_keypoints.csv; do
+    [ ! -e "$tmp/forced/$f" ] || fail "--force left the stale $f"
+done
+
+# 3. interrupts at a random moment, then --resume
+for sig in INT TERM KILL; do
+    part="$tmp/part-$sig"
+    "$httrack" track "$tmp/seq" -o "$part" -q "${fast[@]}" >/dev/null 2>"$tmp/err-$sig" &
+    pid=$!
+    # a random moment within the first two thirds of the run
+    sleep "$(awk -v s="$RANDOM" 'BEGIN { srand(s); printf "%.2f", 0.3 + 2.5 * rand() }')"
+    kill -s "$sig" "$pid" 2>/dev/null || true
+    set +e
+    wait "$pid"
+    rc=$?
+    set -e
+    kept=$(same_rows "$part")
+    case "$sig" in
+    INT) want=130 ;;
+    TERM) want=143 ;;
+    KILL) want=137 ;;
+    esac
+    if [ "$kept" = 24 ] && [ "$rc" = 0 ]; then
+        echo "note: the run ended before SIG$sig" >&2
+    else
+        [ "$rc" = "$want" ] || fail "SIG$sig: exit $rc, want $want"
+        if [ "$sig" != KILL ]; then
+            grep -q ": $kept frames\? kept in $part" "$tmp/err-$sig" ||
+                fail "SIG$sig: no 'N frames kept' line: $(cat "$tmp/err-$sig")"
+        fi
+    fi
+    echo "SIG$sig: $kept frames kept" >&2
+    "$httrack" track "$tmp/seq" -o "$part" -q --resume "${fast[@]}" >/dev/null 2>"$tmp/err"
+    grep -q "$kept of 24 frames were done" "$tmp/err" || fail "resume: $(cat "$tmp/err")"
+    [ "$(same_rows "$part")" = 24 ] || fail "SIG$sig: the resumed run does not hold 24 frames"
+    cmp -s "$part/poses.csv" "$tmp/full/poses.csv" ||
+        fail "SIG$sig: resumed poses differ from the uninterrupted run's"
+    cmp -s "$part/keypoints.csv" "$tmp/full/keypoints.csv" ||
+        fail "SIG$sig: resumed keypoints differ"
+done
+
+# a run killed between two of its files' writes: --resume cuts back
+cp -r "$tmp/full" "$tmp/cut"
+head -n 11 "$tmp/full/poses.csv" > "$tmp/cut/poses.csv"   # 10 frames
+head -n 10 "$tmp/full/stats.csv" > "$tmp/cut/stats.csv"   # 9 frames
+"$httrack" track "$tmp/seq" -o "$tmp/cut" -q --resume "${fast[@]}" >/dev/null 2>"$tmp/err"
+grep -q "cut from 10 to 9 rows" "$tmp/err" || fail "no cut-back message: $(cat "$tmp/err")"
+cmp -s "$tmp/cut/poses.csv" "$tmp/full/poses.csv" || fail "cut-back resume: poses differ"
+
+# 4. --resume refuses another run's results
+set +e
+"$httrack" track "$tmp/seq" -o "$tmp/full" -q --resume --fd-weight 0.5 "${fast[@]}" 2>"$tmp/err"
+rc=$?
+set -e
+[ "$rc" = 1 ] && grep -q "made from another run: options differ" "$tmp/err" ||
+    fail "resume with other options: exit $rc: $(cat "$tmp/err")"
+rm "$tmp/forced/run.json"
+set +e
+"$httrack" track "$tmp/seq" -o "$tmp/forced" -q --resume "${fast[@]}" 2>"$tmp/err"
+rc=$?
+set -e
+[ "$rc" = 1 ] && grep -q "run.json is missing" "$tmp/err" || fail "resume without run.json: $rc"
+
+# 5. a full disk
+mkdir "$tmp/full-disk"
+if [ "$(id -u)" = 0 ] && mount -t tmpfs -o size=200k tmpfs "$tmp/full-disk" 2>/dev/null; then
+    "$httrack" synth -q -o "$tmp/long" -n 200 >/dev/null
+    set +e
+    "$httrack" track "$tmp/long" -o "$tmp/full-disk/out" -q --backend c --alternations 1 \
+        --max-evals-palm 8 --max-evals-fingers 22 >/dev/null 2>"$tmp/err"
+    rc=$?
+    set -e
+    [ "$rc" = 1 ] || fail "full disk: exit $rc, want 1"
+    grep -q "cannot write $tmp/full-disk/out/[a-z]*\.csv: No space left on device" "$tmp/err" ||
+        fail "full disk message: $(cat "$tmp/err")"
+    kept=$(same_rows "$tmp/full-disk/out")
+    [ "$kept" -gt 0 ] && [ "$kept" -lt 200 ] || fail "full disk: $kept frames kept"
+    echo "full disk: $kept frames kept, alike in the three files" >&2
+    umount "$tmp/full-disk"
+else
+    echo "note: not root or no tmpfs mount: the full-disk part is skipped" >&2
+fi
+
+# 6. one stray frame file
+"$httrack" synth -q -o "$tmp/stray" -n 6 >/dev/null
+cp "$tmp/stray/depth/000005.png" "$tmp/stray/depth/000999.png"
+"$httrack" track "$tmp/stray" -o "$tmp/stray-out" -q "${fast[@]}" >/dev/null 2>"$tmp/err" || true
+grep -q "993 of the 1000 frames have no depth file in .* (000006.png to 000998.png)" "$tmp/err" ||
+    fail "no summary of the missing frames: $(head -c 300 "$tmp/err")"
+[ "$(wc -l < "$tmp/err")" -le 3 ] || fail "$(wc -l < "$tmp/err") lines on stderr, want a summary"
+[ "$(same_rows "$tmp/stray-out")" = 1000 ] || fail "not a row for each of the 1000 frames"
+echo "ok"
