@@ -162,7 +162,8 @@ typedef struct png_ctx {
     png_bytep *rows;
     png_uint_32 width, height;
     int bit_depth, color_type, interlace;
-    int rgb;        /* reading 8-bit RGB (NYU packing), not 16-bit gray */
+    int rgb;        /* what is read: 0 16-bit gray, 1 8-bit RGB (NYU packing),
+                     * 2 a mask (gray of any bit depth, read as 8 bits) */
     int io_errno;   /* errno of a failed read or write, 0 if none */
     int no_memory;  /* a libpng struct could not be allocated */
     jmp_buf jmp;
@@ -275,9 +276,12 @@ static int trap_read_image(png_ctx *c)
         return 1;
     if (!c->rgb && host_is_little_endian())
         png_set_swap(c->png);
+    if (c->rgb == 2 && c->bit_depth < 8)
+        png_set_expand_gray_1_2_4_to_8(c->png);
     png_set_interlace_handling(c->png);
     png_read_update_info(c->png, c->info);
-    if (png_get_rowbytes(c->png, c->info) != (size_t)c->width * (c->rgb ? 3 : 2))
+    if (png_get_rowbytes(c->png, c->info) !=
+        (size_t)c->width * (c->rgb == 1 ? 3 : c->rgb == 2 && c->bit_depth < 16 ? 1 : 2))
         png_error(c->png, "unexpected row size");
     png_read_image(c->png, c->rows);
     /* Reads up to IEND, so a file cut after its pixel data is caught too. */
@@ -351,7 +355,9 @@ static ht_status read_open(png_ctx *c, const char *path, int rgb, char *err, siz
     unsigned char sig[8];
     memset(c, 0, sizeof *c);
     c->rgb = rgb;
-    const char *want = rgb ? "8-bit RGB PNG (NYU packing)" : "16-bit grayscale PNG";
+    const char *want = rgb == 1   ? "8-bit RGB PNG (NYU packing)"
+                       : rgb == 2 ? "grayscale mask PNG (0: not the hand)"
+                                  : "16-bit grayscale PNG";
     c->fp = fopen(path, "rb");
     if (!c->fp)
         return ht_fail(err, err_len, HT_ERR_IO, "cannot open %s: %s", path,
@@ -369,10 +375,13 @@ static ht_status read_open(png_ctx *c, const char *path, int rgb, char *err, siz
                        "%s: not a PNG file (bad signature), expected a %s", path, want);
     if (trap_read_info(c))
         return read_failure(c, path, err, err_len);
-    if (rgb && (c->color_type != PNG_COLOR_TYPE_RGB || c->bit_depth != 8))
+    if (rgb == 2 && c->color_type != PNG_COLOR_TYPE_GRAY)
+        return ht_fail(err, err_len, HT_ERR_FORMAT, "%s: is %d-bit %s, expected a %s", path,
+                       c->bit_depth, color_type_name(c->color_type), want);
+    if (rgb == 1 && (c->color_type != PNG_COLOR_TYPE_RGB || c->bit_depth != 8))
         return ht_fail(err, err_len, HT_ERR_FORMAT, "%s: is %d-bit %s, expected 8-bit RGB",
                        path, c->bit_depth, color_type_name(c->color_type));
-    if (!rgb && (c->color_type != PNG_COLOR_TYPE_GRAY || c->bit_depth != 16))
+    if (rgb == 0 && (c->color_type != PNG_COLOR_TYPE_GRAY || c->bit_depth != 16))
         return ht_fail(err, err_len, HT_ERR_FORMAT,
                        "%s: is %d-bit %s, expected 16-bit grayscale%s", path, c->bit_depth,
                        color_type_name(c->color_type),
@@ -476,6 +485,42 @@ ht_status io_png_read_values(const char *path, int rgb, uint16_t *out, int width
                              char *err, size_t err_len)
 {
     return png_read_values(path, rgb, out, width, height, err, err_len);
+}
+
+ht_status io_png_read_mask(const char *path, uint8_t *out, int width, int height, char *err,
+                           size_t err_len)
+{
+    png_ctx c;
+    uint8_t *px16 = NULL;
+    ht_status s = read_open(&c, path, 2, err, err_len);
+    if (s != HT_OK)
+        goto done;
+    if (c.width != (png_uint_32)width || c.height != (png_uint_32)height) {
+        s = ht_fail(err, err_len, HT_ERR_SIZE, "%s: mask is %lux%lu, the camera says %dx%d",
+                    path, (unsigned long)c.width, (unsigned long)c.height, width, height);
+        goto done;
+    }
+    const int wide = c.bit_depth == 16; /* two bytes a pixel, either nonzero */
+    c.rows = malloc((size_t)height * sizeof *c.rows);
+    if (wide)
+        px16 = malloc((size_t)width * (size_t)height * 2);
+    if (!c.rows || (wide && !px16)) {
+        s = ht_fail(err, err_len, HT_ERR_NO_MEMORY, "out of memory reading %s", path);
+        goto done;
+    }
+    for (int y = 0; y < height; y++)
+        c.rows[y] = wide ? px16 + (size_t)y * (size_t)width * 2 : out + (size_t)y * (size_t)width;
+    if (trap_read_image(&c)) {
+        s = read_failure(&c, path, err, err_len);
+        goto done;
+    }
+    if (wide)
+        for (size_t i = 0; i < (size_t)width * (size_t)height; i++)
+            out[i] = (px16[2 * i] | px16[2 * i + 1]) ? 255 : 0;
+done:
+    free(px16);
+    read_close(&c);
+    return s;
 }
 
 ht_status io_png_size(const char *path, int rgb, int *width, int *height, char *err,

@@ -47,7 +47,13 @@ void io_atomic_abort(io_atomic *f);
 ht_status io_png_read_values(const char *path, int rgb, uint16_t *out, int width, int height,
                              char *err, size_t err_len);
 ht_status io_png_size(const char *path, int rgb, int *width, int *height, char *err,
-                      size_t err_len);
+                      size_t err_len); /* rgb as png_ctx: 0, 1, or 2 for a mask */
+
+/* A hand mask: a grayscale PNG of any bit depth (1 to 16), the camera's
+ * size (HT_ERR_SIZE otherwise), into one byte a pixel: 0 where the file
+ * has 0 (not the hand), nonzero elsewhere. */
+ht_status io_png_read_mask(const char *path, uint8_t *out, int width, int height, char *err,
+                           size_t err_len);
 
 /* An 8-bit RGB PNG (3 bytes a pixel, rows top to bottom), written through
  * io_atomic; for pictures such as httrack overlay's. */

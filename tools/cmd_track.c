@@ -41,6 +41,9 @@ static void usage(FILE *f)
         "  - --resume checks run.json (the same sequence, frames, camera, shape\n"
         "    and options) and continues after the last frame kept, with the same\n"
         "    poses, bit for bit, as a run that was never stopped.\n"
+        "Where SEQ_DIR/mask/NNNNNN.png is there (a grayscale PNG, 0 = not the\n"
+        "hand, the camera's size), only its pixels of frame NNNNNN are observed,\n"
+        "in place of --segment's whole-frame segmentation.\n"
         "A missing or broken depth file is a failed frame (exit status 1): its\n"
         "row carries the previous pose; missing files are reported in one line,\n"
         "not one each.\n"
@@ -112,11 +115,12 @@ typedef struct track_run {
     ht_tracker *t;
     const track_cli *tc;
     uint16_t *depth, *hand; /* the frame, and its hand when --segment */
+    uint8_t *mask;          /* the frame's mask/NNNNNN.png, where there is one */
     ht_pose *poses;
     double *kp;
     frame_row *rows;
     int tty;
-    size_t failed, lost, missing;
+    size_t failed, lost, missing, masked;
 } track_run;
 
 static int track_frames(track_run *r, size_t from, size_t n, ht_pose pose, int need_init,
@@ -125,7 +129,7 @@ static int track_frames(track_run *r, size_t from, size_t n, ht_pose pose, int n
     char path[4200], err[2048];
     ht_hand_shape shape;
     ht_tracker_get_shape(r->t, &shape);
-    r->failed = r->lost = r->missing = 0;
+    r->failed = r->lost = r->missing = r->masked = 0;
     const double t0 = ht_now_s();
     if (res)
         set_stop_msg(r->tty, res->rows, r->out);
@@ -147,7 +151,19 @@ static int track_frames(track_run *r, size_t from, size_t n, ht_pose pose, int n
             goto row;
         }
         const uint16_t *frame = r->depth;
-        if (r->tc->segment) {
+        s = seq_read_mask(r->seq, i, r->mask, path, sizeof path, err, sizeof err);
+        if (s == HT_OK) {
+            /* the sequence's own mask: the hand, whatever --segment says */
+            const size_t np = (size_t)r->seq->cam.width * r->seq->cam.height;
+            for (size_t j = 0; j < np; j++)
+                r->depth[j] = r->mask[j] ? r->depth[j] : 0;
+            r->masked++;
+        } else if (s != HT_ERR_EMPTY) {
+            fprintf(stderr, "%shttrack track: frame %zu skipped: %s\n", r->tty ? "\n" : "", i,
+                    err);
+            r->failed++;
+            goto row;
+        } else if (r->tc->segment) {
             /* the hand in the whole frame; none found: a frame without hand */
             ht_segment_options so;
             ht_segment_options_default(&so);
@@ -468,9 +484,10 @@ int cmd_track(int argc, char **argv)
     r.rows = calloc(n, sizeof *r.rows);
     r.depth = malloc(npix * sizeof *r.depth);
     r.hand = malloc(npix * sizeof *r.hand);
+    r.mask = malloc(npix);
     r.tc = &tc;
     manifest = run_manifest(&tc, &seq, n, calib, &shape, tc.auto_init ? NULL : &pose);
-    if (!r.poses || !r.kp || !r.rows || !r.depth || !r.hand || !manifest) {
+    if (!r.poses || !r.kp || !r.rows || !r.depth || !r.hand || !r.mask || !manifest) {
         cli_error(cmd, "out of memory");
         goto done;
     }
@@ -615,5 +632,6 @@ done:
     free(r.rows);
     free(r.depth);
     free(r.hand);
+    free(r.mask);
     return rc;
 }

@@ -2,6 +2,7 @@
 #include "seq.h"
 
 #include "cli.h"
+#include "image_io.h"
 
 #include <dirent.h>
 #include <errno.h>
@@ -201,6 +202,25 @@ int seq_open_source(seq_dir *s, const char *root, const seq_source *src, char *e
         }
     }
 
+    /* hand masks: the first one's size is checked here, before frame 0 */
+    snprintf(path, sizeof path, "%s/mask", root);
+    s->has_masks = stat(path, &st) == 0 && S_ISDIR(st.st_mode);
+    for (size_t i = 0; s->has_masks && i < s->frames; i++) {
+        int w = 0, h = 0;
+        snprintf(path, sizeof path, "%s/mask/%06zu.png", root, i);
+        if (stat(path, &st) != 0)
+            continue;
+        if (io_png_size(path, 2, &w, &h, err, err_len) != HT_OK ||
+            w != s->cam.width || h != s->cam.height) {
+            if (w > 0)
+                snprintf(err, err_len, "%s: mask is %dx%d, the camera says %dx%d", path, w, h,
+                         s->cam.width, s->cam.height);
+            seq_close(s);
+            return -1;
+        }
+        break;
+    }
+
     snprintf(path, sizeof path, "%s/poses.csv", root);
     if (stat(path, &st) == 0 &&
         seq_read_poses(path, &s->gt_poses, &s->gt_count, err, err_len) != 0) {
@@ -226,6 +246,16 @@ ht_status seq_read_depth(const seq_dir *s, size_t i, uint16_t *depth_mm, char *p
 {
     seq_depth_path(s, i, path, path_len);
     return ht_depth_read(path, &s->fmt, depth_mm, s->cam.width, s->cam.height, err, err_len);
+}
+
+ht_status seq_read_mask(const seq_dir *s, size_t i, uint8_t *mask, char *path, size_t path_len,
+                        char *err, size_t err_len)
+{
+    struct stat st;
+    snprintf(path, path_len, "%s/mask/%06zu.png", s->root, i);
+    if (!s->has_masks || stat(path, &st) != 0)
+        return HT_ERR_EMPTY;
+    return io_png_read_mask(path, mask, s->cam.width, s->cam.height, err, err_len);
 }
 
 void seq_close(seq_dir *s)

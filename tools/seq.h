@@ -16,6 +16,7 @@ typedef struct seq_dir {
     char **names;       /* depth file names, "000000.png" ... (some may be missing) */
     unsigned char *present; /* 1 where depth/ holds frame i's file */
     size_t missing;     /* frames without a file, below the last one */
+    int has_masks;      /* SEQ/mask/ exists: mask/NNNNNN.png, where there, is the hand */
     ht_pose *gt_poses;  /* NULL when poses.csv is absent */
     size_t gt_count;
     double *gt_kp;      /* 63 per frame; NULL when keypoints.csv is absent */
@@ -47,6 +48,11 @@ int seq_open(seq_dir *s, const char *root, char *err, size_t err_len);
 /* Frame i in mm (s->cam's size), through the sequence's depth format. */
 ht_status seq_read_depth(const seq_dir *s, size_t i, uint16_t *depth_mm, char *path,
                          size_t path_len, char *err, size_t err_len);
+/* Frame i's hand mask from mask/NNNNNN.png (camera size, nonzero = hand):
+ * HT_OK, HT_ERR_EMPTY when the sequence has no mask for frame i, or the
+ * reader's error. */
+ht_status seq_read_mask(const seq_dir *s, size_t i, uint8_t *mask, char *path, size_t path_len,
+                        char *err, size_t err_len);
 void seq_close(seq_dir *s);
 
 /* Full path of frame i's depth file into buf. */
