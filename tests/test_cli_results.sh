@@ -13,7 +13,11 @@
 #     exits 1 naming the file and "No space left on device", with the three
 #     files holding the same frames;
 #  6. one stray depth/000999.png beside 6 frames gives one line about the
-#     993 missing frames, not one line each, and a row for every frame.
+#     993 missing frames, not one line each, and a row for every frame;
+#  7. eval refuses results that do not cover the ground truth (unless
+#     --partial) and counts the frames that were not tracked apart;
+#  8. synth -n 10 over a 24-frame sequence is refused, and with --force
+#     leaves exactly the 10 new frames.
 #   test_cli_results.sh HTTRACK
 set -euo pipefail
 httrack=$1
@@ -161,4 +165,38 @@ grep -q "993 of the 1000 frames have no depth file in .* (000006.png to 000998.p
     fail "no summary of the missing frames: $(head -c 300 "$tmp/err")"
 [ "$(wc -l < "$tmp/err")" -le 3 ] || fail "$(wc -l < "$tmp/err") lines on stderr, want a summary"
 [ "$(same_rows "$tmp/stray-out")" = 1000 ] || fail "not a row for each of the 1000 frames"
+
+# 7. eval: results that do not cover the ground truth, and untracked frames
+cp -r "$tmp/full" "$tmp/short"
+head -n 11 "$tmp/full/keypoints.csv" > "$tmp/short/keypoints.csv"
+set +e
+"$httrack" eval "$tmp/short" "$tmp/seq" >"$tmp/out" 2>"$tmp/err"
+rc=$?
+set -e
+[ "$rc" = 1 ] && grep -q "24 poses and 10 keypoint rows, the ground truth 24 and 24" "$tmp/err" ||
+    fail "eval of mismatched files: exit $rc: $(cat "$tmp/err")"
+"$httrack" eval "$tmp/short" "$tmp/seq" --partial >"$tmp/out" 2>"$tmp/err"
+grep -q "^eval: 10 frames" "$tmp/out" && grep -q "warning" "$tmp/err" || fail "eval --partial"
+set +e
+"$httrack" eval "$tmp/forced" "$tmp/seq" >"$tmp/out" 2>"$tmp/err"   # 5 frames of 24
+rc=$?
+set -e
+[ "$rc" = 1 ] || fail "eval of 5 frames against 24: exit $rc"
+cp -r "$tmp/full" "$tmp/untracked"
+sed -i '4s/,HT_OK,/,HT_ERR_NO_HAND,/; 7s/,HT_OK,/,HT_ERR_IO,/' "$tmp/untracked/stats.csv"
+"$httrack" eval "$tmp/untracked" "$tmp/seq" >"$tmp/out"
+grep -q "2 of the 24 frames were not tracked" "$tmp/out" || fail "eval: $(cat "$tmp/out")"
+grep -q '"frames_not_tracked":	2' "$tmp/untracked/eval.json" || fail "eval.json: no count"
+[ "$(grep -c '"tracked":	false' "$tmp/untracked/eval.json")" = 2 ] || fail "eval.json: flags"
+
+# 8. synth over a longer sequence: refused, or with --force exactly the new one
+set +e
+"$httrack" synth -q -o "$tmp/seq" -n 10 2>"$tmp/err"
+rc=$?
+set -e
+[ "$rc" = 2 ] && grep -q "is not empty: --force" "$tmp/err" || fail "synth over a sequence: $rc"
+[ "$(ls "$tmp/seq/depth" | wc -l)" = 24 ] || fail "the refused synth changed depth/"
+"$httrack" synth -q -o "$tmp/seq" -n 10 --force >/dev/null 2>"$tmp/err"
+[ "$(ls "$tmp/seq/depth" | wc -l)" = 10 ] || fail "synth --force left $(ls "$tmp/seq/depth" | wc -l) frames"
+[ "$(rows "$tmp/seq/poses.csv")" = 10 ] || fail "synth --force: poses.csv rows"
 echo "ok"

@@ -14,7 +14,7 @@
 static void usage(FILE *f)
 {
     fprintf(f,
-        "usage: httrack eval RESULT_DIR SEQ_DIR [--json]\n"
+        "usage: httrack eval RESULT_DIR SEQ_DIR [--json] [--partial]\n"
         "\n"
         "Compares RESULT_DIR/poses.csv and keypoints.csv (from httrack track) with\n"
         "the ground truth of SEQ_DIR. Writes, in RESULT_DIR:\n"
@@ -26,9 +26,14 @@ static void usage(FILE *f)
         "and prints a summary: the mean middle-PIP error (the paper's Figure 4), the\n"
         "mean error over all finger angles, the mean keypoint error, and the\n"
         "fraction of frames whose largest keypoint error is under 10, 20, 40, 80 mm.\n"
+        "Frames that httrack track did not track (RESULT_DIR/stats.csv: a status\n"
+        "other than HT_OK; their rows carry the pose before) are scored as they\n"
+        "are and counted apart. Results and ground truth must cover the same\n"
+        "frames: files of different lengths are an error unless --partial.\n"
         "\n"
         "Options:\n"
         "      --json     print the whole evaluation as JSON instead\n"
+        "      --partial  compare the frames that all four files hold, with a warning\n"
         "  -h, --help     this text\n");
 }
 
@@ -37,13 +42,15 @@ static const double thresholds_mm[4] = {10, 20, 40, 80};
 int cmd_eval(int argc, char **argv)
 {
     static const struct option longopts[] = {
-        {"json", no_argument, 0, 'j'}, {"help", no_argument, 0, 'h'}, {0, 0, 0, 0}};
+        {"json", no_argument, 0, 'j'}, {"partial", no_argument, 0, 'p'},
+        {"help", no_argument, 0, 'h'}, {0, 0, 0, 0}};
     const char *cmd = "eval";
-    int json = 0, c;
+    int json = 0, partial = 0, c;
     optind = 1;
     while ((c = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
         switch (c) {
         case 'j': json = 1; break;
+        case 'p': partial = 1; break;
         case 'h': usage(stdout); return CLI_OK;
         default: return cli_usage_error(cmd, "unknown option");
         }
@@ -58,6 +65,7 @@ int cmd_eval(int argc, char **argv)
     int rc = CLI_FAIL;
     cJSON *root = NULL;
     char *text = NULL;
+    unsigned char *untracked = NULL; /* 1 where stats.csv says the frame was not tracked */
     io_atomic fa = {0}, fk = {0};
 
     snprintf(path, sizeof path, "%s/poses.csv", seq_dir_path);
@@ -88,9 +96,41 @@ int cmd_eval(int argc, char **argv)
         cli_error(cmd, "no frame to compare");
         goto done;
     }
-    if (ntr > ngt)
-        fprintf(stderr, "httrack eval: warning: %zu tracked frames, %zu in the ground truth; "
-                        "comparing the first %zu\n", ntr, ngt, n);
+    if (ntr != ntk || ngt != ngk || ntr != ngt) {
+        char what[512];
+        snprintf(what, sizeof what, "%s holds %zu poses and %zu keypoint rows, the ground "
+                 "truth %zu and %zu", res_dir, ntr, ntk, ngt, ngk);
+        if (!partial) {
+            cli_error(cmd, "%s: --partial compares the first %zu frames", what, n);
+            goto done;
+        }
+        fprintf(stderr, "httrack eval: warning: %s; comparing the first %zu (--partial)\n",
+                what, n);
+    }
+    /* the frames track did not track, from stats.csv's status column */
+    untracked = calloc(n, 1);
+    if (!untracked) {
+        cli_error(cmd, "out of memory");
+        goto done;
+    }
+    size_t n_untracked = 0;
+    snprintf(path, sizeof path, "%s/stats.csv", res_dir);
+    FILE *sf = fopen(path, "r");
+    if (sf) {
+        char line[1024];
+        size_t row = 0;
+        while (fgets(line, sizeof line, sf)) {
+            if (row++ == 0)
+                continue; /* the header */
+            char *comma = strchr(line, ',');
+            const size_t f = (size_t)strtoul(line, NULL, 10);
+            if (comma && f < n && strncmp(comma + 1, "HT_OK,", 6) != 0) {
+                n_untracked += !untracked[f];
+                untracked[f] = 1;
+            }
+        }
+        fclose(sf);
+    }
 
     snprintf(path, sizeof path, "%s/eval_angles.csv", res_dir);
     if (io_atomic_open(&fa, path, err, sizeof err) != HT_OK) {
@@ -155,6 +195,7 @@ int cmd_eval(int argc, char **argv)
         cJSON_AddNumberToObject(fr, "finger_angle_error_rad", fa_sum / 20);
         cJSON_AddNumberToObject(fr, "keypoint_error_mean_mm", kmean);
         cJSON_AddNumberToObject(fr, "keypoint_error_max_mm", kmax);
+        cJSON_AddBoolToObject(fr, "tracked", !untracked[f]);
         cJSON_AddItemToArray(frames, fr);
     }
     if (io_atomic_commit(&fa, err, sizeof err) != HT_OK ||
@@ -164,6 +205,7 @@ int cmd_eval(int argc, char **argv)
     }
     cJSON *sum = cJSON_AddObjectToObject(root, "summary");
     cJSON_AddNumberToObject(sum, "frames", (double)n);
+    cJSON_AddNumberToObject(sum, "frames_not_tracked", (double)n_untracked);
     cJSON_AddNumberToObject(sum, "middle_pip_error_rad", sum_pip / n);
     cJSON_AddNumberToObject(sum, "finger_angle_error_rad", sum_angles / n);
     cJSON_AddNumberToObject(sum, "keypoint_error_mean_mm", sum_kp / n);
@@ -201,6 +243,9 @@ int cmd_eval(int argc, char **argv)
                "%.0f%% %.0f%% %.0f%% %.0f%%\n",
                n, sum_pip / n, sum_angles / n, sum_kp / n, worst_kp, 100.0 * under[0] / n,
                100.0 * under[1] / n, 100.0 * under[2] / n, 100.0 * under[3] / n);
+        if (n_untracked)
+            printf("eval: %zu of the %zu frames were not tracked (stats.csv), scored with the "
+                   "pose carried over\n", n_untracked, n);
     }
     rc = CLI_OK;
 done:
@@ -212,5 +257,6 @@ done:
     free(tr);
     free(gk);
     free(tk);
+    free(untracked);
     return rc;
 }

@@ -2,6 +2,9 @@
  * what real data has (noise, quantization, missing pixels, global motion, a
  * different hand shape). */
 #define _GNU_SOURCE
+#include <dirent.h>
+#include <errno.h>
+#include <unistd.h>
 #include <getopt.h>
 #include <math.h>
 #include <stdint.h>
@@ -25,7 +28,12 @@ static void usage(FILE *f)
         "truth poses.csv and keypoints.csv (see the README for the format).\n"
         "\n"
         "Options:\n"
-        "  -o, --output DIR     output folder (created; existing files are replaced)\n"
+        "  -o, --output DIR     output folder (created); one that holds anything is\n"
+        "                       refused unless --force\n"
+        "      --force          write into a folder that is not empty: its camera.json,\n"
+        "                       poses.csv, keypoints.csv and numbered frames in depth/\n"
+        "                       and mask/ are removed first, so that it holds exactly\n"
+        "                       the new sequence\n"
         "  -n, --frames N       number of frames (default 100)\n"
         "      --distance MM    palm centre distance from the camera (default 600)\n"
         "      --noise MM       Gaussian depth noise, standard deviation (default 0)\n"
@@ -150,6 +158,68 @@ static void degrade(const synth_opts *o, int w, int h, uint16_t *d, uint64_t *rn
     }
 }
 
+/* A numbered frame file of depth/ or mask/: NNNNNN.png or .npy. */
+static int is_frame_file(const char *n)
+{
+    size_t l = strlen(n), k = 0;
+    while (k < l && n[k] >= '0' && n[k] <= '9')
+        k++;
+    return k > 0 && (!strcmp(n + k, ".png") || !strcmp(n + k, ".npy"));
+}
+
+/* The output folder: refused when it holds anything, unless force; then
+ * what a sequence is made of is removed, so that only the new one is left
+ * (a 10-frame sequence over a 100-frame one must not keep frames 10..99). */
+static int clear_output(const char *cmd, const char *out, int force)
+{
+    static const char *const files[] = {"camera.json", "poses.csv", "keypoints.csv"};
+    static const char *const dirs[] = {"depth", "mask"};
+    char path[4300];
+    DIR *d = opendir(out);
+    if (!d)
+        return errno == ENOENT ? CLI_OK : cli_error(cmd, "cannot open %s: %s", out,
+                                                    strerror(errno));
+    int empty = 1;
+    struct dirent *de;
+    while ((de = readdir(d)))
+        if (strcmp(de->d_name, ".") && strcmp(de->d_name, ".."))
+            empty = 0;
+    closedir(d);
+    if (empty)
+        return CLI_OK;
+    if (!force)
+        return cli_usage_error(cmd, "%s is not empty: --force replaces the sequence in it", out);
+    size_t removed = 0;
+    for (size_t i = 0; i < sizeof files / sizeof *files; i++) {
+        snprintf(path, sizeof path, "%s/%s", out, files[i]);
+        if (unlink(path) == 0)
+            removed++;
+        else if (errno != ENOENT)
+            return cli_error(cmd, "cannot remove %s: %s", path, strerror(errno));
+    }
+    for (size_t i = 0; i < sizeof dirs / sizeof *dirs; i++) {
+        snprintf(path, sizeof path, "%s/%s", out, dirs[i]);
+        if (!(d = opendir(path)))
+            continue;
+        while ((de = readdir(d))) {
+            if (!is_frame_file(de->d_name))
+                continue;
+            snprintf(path, sizeof path, "%s/%s/%s", out, dirs[i], de->d_name);
+            if (unlink(path) != 0) {
+                const int e = errno;
+                closedir(d);
+                return cli_error(cmd, "cannot remove %s: %s", path, strerror(e));
+            }
+            removed++;
+        }
+        closedir(d);
+    }
+    if (removed)
+        fprintf(stderr, "httrack synth: --force: removed %zu files of the sequence in %s\n",
+                removed, out);
+    return CLI_OK;
+}
+
 int cmd_synth(int argc, char **argv)
 {
     static const struct option longopts[] = {
@@ -159,8 +229,9 @@ int cmd_synth(int argc, char **argv)
         {"motion-mm", required_argument, 0, 'T'}, {"motion-deg", required_argument, 0, 'R'},
         {"shape", required_argument, 0, 'S'},    {"seed", required_argument, 0, 's'},
         {"quiet", no_argument, 0, 'q'},          {"help", no_argument, 0, 'h'},
-        {0, 0, 0, 0}};
+        {"force", no_argument, 0, 'F'},          {0, 0, 0, 0}};
     const char *cmd = "synth", *out = NULL, *shape_path = NULL;
+    int force = 0;
     synth_opts o = {100, 600.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1};
     int quiet = 0, c, seed = 1;
     optind = 1;
@@ -191,12 +262,18 @@ int cmd_synth(int argc, char **argv)
             o.seed = (uint64_t)(int64_t)seed;
             break;
         case 'q': quiet = 1; break;
+        case 'F': force = 1; break;
         case 'h': usage(stdout); return CLI_OK;
         default: return cli_usage_error(cmd, "unknown option");
         }
     }
     if (optind < argc)
         return cli_usage_error(cmd, "unexpected argument '%s'", argv[optind]);
+    if (out) {
+        const int r = clear_output(cmd, out, force);
+        if (r != CLI_OK)
+            return r;
+    }
     if (!out)
         return cli_usage_error(cmd, "the output folder is missing (-o DIR)");
     if (o.missing >= 1)

@@ -16,7 +16,7 @@ SEQ="$BUILD_DIR/paper/seq-paper"
 RUN="$BUILD_DIR/paper/run-main"
 "$HTTRACK" info | tail -n 1
 echo "== synthesizing the paper's sequence into $SEQ"
-"$HTTRACK" synth -q -o "$SEQ"
+"$HTTRACK" synth -q --force -o "$SEQ"
 echo "== tracking it with the default settings (the two-sided cost FD)"
 "$HTTRACK" track "$SEQ" -o "$RUN" --force
 echo "== error against the ground truth"

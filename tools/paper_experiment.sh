@@ -25,13 +25,14 @@ mkdir -p "$OUT"
 
 synth() { # name, options...
     local name=$1; shift
-    "$HT" synth -q -o "$OUT/seq-$name" "$@"
+    "$HT" synth -q --force -o "$OUT/seq-$name" "$@"
 }
 track() { # run name, sequence name, options...
     local run=$1 seq=$2; shift 2
     echo "== track $run"
     "$HT" track -q --force "$OUT/seq-$seq" -o "$OUT/run-$run" "$@" | tee "$OUT/run-$run.track.txt"
-    "$HT" eval "$OUT/run-$run" "$OUT/seq-$seq" | tee "$OUT/run-$run.eval.txt"
+    # --partial: the d1/d2 runs may track only D2_FRAMES of them
+    "$HT" eval --partial "$OUT/run-$run" "$OUT/seq-$seq" | tee "$OUT/run-$run.eval.txt"
 }
 
 synth paper

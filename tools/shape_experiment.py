@@ -78,7 +78,7 @@ def main():
     shape_path = os.path.join(a.out, "shape_mismatched.json")
     mismatched_shape(ht).write_json(shape_path)
     seq = os.path.join(a.out, "seq")
-    run_checked([a.httrack, "synth", "-q", "-o", seq, "-n", str(a.frames), "--shape", shape_path,
+    run_checked([a.httrack, "synth", "-q", "--force", "-o", seq, "-n", str(a.frames), "--shape", shape_path,
                  "--noise", "2", "--missing", "0.1"])
     truth0 = ht.Pose(ht.read_poses_csv(os.path.join(seq, "poses.csv"))[0])
     configs = [("F", ["--cost", "f"]), ("FD", ["--cost", "fd"]),
