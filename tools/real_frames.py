@@ -49,7 +49,9 @@ explains the data both ways. Subcommands:
                       8 raw frames tracked in order by `httrack track`; then the
                       two sr305_ondris sequences (--sr305 DIR) turned into
                       sequence folders under OUT and tracked with `httrack
-                      track` and no pose given; --readme: the tables into the
+                      track` and no pose given, and drawn by `httrack overlay`
+                      (--picture PNG: the best two and worst two frames by
+                      coverage in one picture); --readme: the tables into the
                       README between the "<!-- init-table -->" markers.
   run       SRC OUT   prepare, start, track frames 1..N (--frames, default 4) in
                       order with --cost (default fd) and --calibrate N, and
@@ -242,7 +244,7 @@ def model_coverage(t, cam, data_points, hand_points, pose, mm):
             float(np.mean(cKDTree(data_points).query(b)[0] <= mm)), len(b))
 
 
-def initialisation(src, sr305, out, httrack, mm=10.0):
+def initialisation(src, sr305, out, httrack, mm=10.0, picture=None):
     """The init subcommand; returns the README's tables."""
     import glob
 
@@ -267,7 +269,7 @@ def initialisation(src, sr305, out, httrack, mm=10.0):
         if not os.path.exists(dst):
             os.symlink(os.path.abspath(os.path.join(src, str(k), "depth.png")), dst)
     res = raw + "-run"
-    run_checked([httrack, "track", "-q", raw, "-o", res])
+    run_checked([httrack, "track", "-q", "--force", raw, "-o", res])
     poses = ht.read_poses_csv(os.path.join(res, "poses.csv"))
     stats = open(os.path.join(res, "stats.csv")).read().splitlines()[1:]
     lines += ["", "| hadjust_user1, raw, tracked in order with no pose given | segmented hand "
@@ -287,6 +289,7 @@ def initialisation(src, sr305, out, httrack, mm=10.0):
     lines += ["", "| sr305_ondris, tracked with no pose given | frame | model within %g mm of "
               "the data | segmented hand within %g mm of the model | model pixels |" % (mm, mm),
               "|---|---|---|---|---|"]
+    scored = []  # (lesser coverage, overlay PNG, caption) per SR305 frame
     for folder in sorted(glob.glob(os.path.join(sr305, "2021*"))):
         name = os.path.basename(folder)
         seq_dir = os.path.join(out, name)
@@ -298,7 +301,9 @@ def initialisation(src, sr305, out, httrack, mm=10.0):
             if not os.path.exists(dst):
                 os.symlink(os.path.abspath(p), dst)
         res = os.path.join(out, name + "-run")
-        run_checked([httrack, "track", "-q", seq_dir, "-o", res, "--camera", "sr305"])
+        run_checked([httrack, "track", "-q", "--force", seq_dir, "-o", res, "--camera", "sr305"])
+        run_checked([httrack, "overlay", "-q", seq_dir, res, "-o", res + "/overlay",
+                     "--camera", "sr305"])
         seq = ht.Sequence(seq_dir, camera="sr305")
         poses = ht.read_poses_csv(os.path.join(res, "poses.csv"))
         with ht.Tracker(cam) as t:
@@ -310,7 +315,38 @@ def initialisation(src, sr305, out, httrack, mm=10.0):
                 da, db, nb = model_coverage(t, cam, a, h, ht.Pose(p), mm)
                 lines.append("| %s | %s | %.0f%% | %.0f%% | %d |" % (
                     name, os.path.basename(frames[i]), 100 * db, 100 * da, nb))
+                scored.append((min(da, db), os.path.join(res, "overlay", "%06d.png" % i),
+                               "%s/%s" % (name, os.path.basename(frames[i])),
+                               "model within 10 mm of the data %.0f%%, hand within 10 mm of "
+                               "the model %.0f%%" % (100 * db, 100 * da)))
+    if picture:
+        overlay_montage(scored, picture)
     return "\n".join(lines)
+
+
+def overlay_montage(scored, picture):
+    """The two frames the model covers best both ways and the two it covers
+    worst (their `httrack overlay` pictures), in one PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from PIL import Image
+
+    scored = sorted(scored)
+    pick = scored[-2:][::-1] + scored[:2]
+    fig, axes = plt.subplots(2, 2, figsize=(13, 8.6))
+    for a, (_, png, name, cover), kind in zip(axes.ravel(), pick,
+                                              ("best", "second best", "worst", "second worst")):
+        a.imshow(np.asarray(Image.open(png)))
+        a.set_title("%s, the %s of 19\n%s" % (name, kind, cover), fontsize=9)
+        a.axis("off")
+    fig.suptitle("httrack track --camera sr305 with no pose given, drawn by httrack overlay: left "
+                 "the depth, right the model's depth minus the data (blue in front, red behind, "
+                 "+-25 mm; yellow: model over no data).\nDepth frames: L. Ondris, "
+                 "hand-recognition (MIT licence)", fontsize=9)
+    plt.tight_layout()
+    plt.savefig(picture, dpi=80)
 
 
 def write_between(readme, name, text):
@@ -343,7 +379,8 @@ def main():
     ap.add_argument("--calibrate", type=int, default=0)
     ap.add_argument("--track-args", default="", help="more `httrack track` options")
     ap.add_argument("--readme")
-    ap.add_argument("--sr305", help="the sr305_ondris folder (segment)")
+    ap.add_argument("--sr305", help="the sr305_ondris folder (segment, init)")
+    ap.add_argument("--picture", help="init: the SR305 overlay montage PNG to write")
     a = ap.parse_args()
     if a.command == "prepare":
         print("%d frames in %s" % (prepare(a.a, a.b), a.b))
@@ -354,7 +391,7 @@ def main():
     elif a.command == "coverage":
         print("\n".join(coverage_lines(coverage(a.a, a.b, a.mm, a.shape), a.mm)))
     elif a.command == "init":
-        text = initialisation(a.a, a.sr305, a.b, a.httrack)
+        text = initialisation(a.a, a.sr305, a.b, a.httrack, picture=a.picture)
         print(text)
         if a.readme:
             write_between(a.readme, "init-table", text)
@@ -375,7 +412,7 @@ def main():
         start = os.path.join(out, "start.csv")
         ht.write_poses_csv(start, [manual_start(ht.Sequence(seq)[0], HADJUST_CAMERA)])
         res = os.path.join(out, "run-%s%s" % (a.cost, "-cal%d" % a.calibrate if a.calibrate else ""))
-        cmd = [a.httrack, "track", "-q", seq, "-o", res, "--init", start, "--frames",
+        cmd = [a.httrack, "track", "-q", "--force", seq, "-o", res, "--init", start, "--frames",
                str(a.frames), "--cost", a.cost, "--segment-margin", "0"] + a.track_args.split()
         if a.calibrate:
             cmd += ["--calibrate", str(a.calibrate)]

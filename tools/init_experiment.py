@@ -1,0 +1,119 @@
+#!/usr/bin/env python3
+"""Initialisation alone on synthetic frames: how often ht_initialize() finds the pose.
+
+Each of N frames (default 50) is one random pose of the default hand rendered
+by the library (320x240, the paper's camera) and handed to ht_initialize()
+with no prior pose; the result is scored by its mean keypoint error (mm, the
+21 keypoints) against the pose that made the frame.
+
+The random poses (seeded, --seed):
+  - global orientation: the default pose (palm facing the camera, fingers up
+    the image) turned about a uniformly random axis by an angle drawn
+    uniformly in [0, --max-deg] (default 60 degrees);
+  - palm centre: 400..600 mm from the camera, within +-40 mm of the optical
+    axis sideways;
+  - fingers: each flexion uniform in [0, 0.6 x its upper limit], each
+    abduction uniform in 0.6 x its limits (the model's ht_pose_limits()).
+
+Prints one line per frame and a summary: the share of frames within 10 mm
+(--within), the median and the time a frame; --readme writes the summary
+table into the README between the "<!-- init-synth-table -->" markers;
+--csv keeps the per-frame rows.
+
+usage: init_experiment.py [--frames N] [--seed S] [--max-deg D] [--readme README.md]
+Needs numpy and scipy (build/venv has them).
+"""
+import argparse
+import os
+import sys
+import time
+
+import numpy as np
+
+from tool_common import ROOT
+
+sys.path.insert(0, os.path.join(ROOT, "bindings", "python"))
+import handtrack as ht  # noqa: E402
+
+
+def random_pose(rng, max_deg):
+    from scipy.spatial.transform import Rotation
+
+    lo, hi = ht.Pose.limits()
+    p = ht.Pose().as_array()
+    axis = rng.normal(size=3)
+    axis /= np.linalg.norm(axis)
+    angle = np.radians(rng.uniform(0, max_deg))
+    p[3:6] = Rotation.from_rotvec(axis * angle).as_rotvec()
+    p[0:2] = rng.uniform(-40, 40, size=2)
+    p[2] = rng.uniform(400, 600)
+    for i in range(6, 26):
+        name = ht.PARAM_NAMES[i]
+        if name.endswith("_abd"):
+            p[i] = rng.uniform(0.6 * lo[i], 0.6 * hi[i])
+        else:
+            p[i] = rng.uniform(0, 0.6 * hi[i])
+    return p
+
+
+def write_between(readme, name, text):
+    body = open(readme).read()
+    m0, m1 = "<!-- %s -->" % name, "<!-- /%s -->" % name
+    i, j = body.index(m0) + len(m0), body.index(m1)
+    open(readme, "w").write(body[:i] + "\n" + text + "\n" + body[j:])
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--frames", type=int, default=50)
+    ap.add_argument("--seed", type=int, default=13)
+    ap.add_argument("--max-deg", type=float, default=60.0)
+    ap.add_argument("--within", type=float, default=10.0, help="mm (default 10)")
+    ap.add_argument("--csv", help="per-frame rows to this CSV")
+    ap.add_argument("--readme")
+    a = ap.parse_args()
+    rng = np.random.default_rng(a.seed)
+    cam = ht.Camera.default()
+    rows = []
+    with ht.Tracker(cam) as t:
+        for k in range(a.frames):
+            truth = random_pose(rng, a.max_deg)
+            depth = t.render_depth([ht.Pose(truth)])[0]
+            t0 = time.perf_counter()
+            try:
+                pose, st = t.initialize(depth)
+                err = float(np.linalg.norm(ht.keypoints(pose) - ht.keypoints(ht.Pose(truth)),
+                                           axis=1).mean())
+            except ht.HandtrackError as e:
+                err, st = float("inf"), {"hand_pixels": 0}
+                print("frame %d: %s" % (k, e), file=sys.stderr)
+            dt = time.perf_counter() - t0
+            deg = np.degrees(np.linalg.norm(truth[3:6]))
+            rows.append((k, deg, err, dt, int(st.get("hand_pixels", 0))))
+            print("frame %2d: turned %4.1f deg, %5d hand pixels, mean keypoint error %6.1f mm, "
+                  "%.1f s" % (k, deg, rows[-1][4], err, dt), flush=True)
+    errs = np.array([r[2] for r in rows])
+    degs = np.array([r[1] for r in rows])
+    times = np.array([r[3] for r in rows])
+    if a.csv:
+        with open(a.csv, "w") as f:
+            f.write("frame,turned_deg,mean_keypoint_error_mm,time_s,hand_pixels\n")
+            for r in rows:
+                f.write("%d,%.2f,%.3f,%.3f,%d\n" % (r[0], r[1], r[2], r[3], r[4]))
+    lines = ["| frames turned by | frames | within %g mm | median error (mm) | mean time (s) |"
+             % a.within, "|---|---|---|---|---|"]
+    for lo_deg, hi_deg in ((0, 30), (30, a.max_deg), (0, a.max_deg)):
+        sel = (degs >= lo_deg) & (degs <= hi_deg)
+        if not sel.any():
+            continue
+        lines.append("| %g..%g deg | %d | %.0f%% | %.1f | %.1f |" % (
+            lo_deg, hi_deg, sel.sum(), 100 * np.mean(errs[sel] <= a.within),
+            np.median(errs[sel]), times[sel].mean()))
+    text = "\n".join(lines)
+    print(text)
+    if a.readme:
+        write_between(a.readme, "init-synth-table", text)
+
+
+if __name__ == "__main__":
+    main()
