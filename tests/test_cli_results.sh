@@ -17,7 +17,8 @@
 #  7. eval refuses results that do not cover the ground truth (unless
 #     --partial) and counts the frames that were not tracked apart;
 #  8. synth -n 10 over a 24-frame sequence is refused, and with --force
-#     leaves exactly the 10 new frames.
+#     leaves exactly the 10 new frames;
+#  9. a bad option gives one line, and a folder that cannot be made says why.
 #   test_cli_results.sh HTTRACK
 set -euo pipefail
 httrack=$1
@@ -199,4 +200,19 @@ set -e
 "$httrack" synth -q -o "$tmp/seq" -n 10 --force >/dev/null 2>"$tmp/err"
 [ "$(ls "$tmp/seq/depth" | wc -l)" = 10 ] || fail "synth --force left $(ls "$tmp/seq/depth" | wc -l) frames"
 [ "$(rows "$tmp/seq/poses.csv")" = 10 ] || fail "synth --force: poses.csv rows"
+
+# 9. one line for a bad option, and the reason a folder cannot be made
+for c in track overlay eval synth; do
+    set +e
+    "$httrack" "$c" --bogus 2>"$tmp/err"
+    rc=$?
+    set -e
+    [ "$rc" = 2 ] && [ "$(grep -c bogus "$tmp/err")" = 1 ] &&
+        grep -q "unknown option '--bogus'" "$tmp/err" || fail "$c --bogus: $(cat "$tmp/err")"
+done
+touch "$tmp/a-file"
+set +e
+"$httrack" synth -q -o "$tmp/a-file/sub" 2>"$tmp/err"
+set -e
+grep -q "cannot create folder .*: Not a directory" "$tmp/err" || fail "mkdir: $(cat "$tmp/err")"
 echo "ok"

@@ -203,7 +203,7 @@ int bench_edt(int argc, char **argv)
         case 'd': device = optarg; break;
         case 'D': dump_dir = optarg; break;
         case 'h': usage(stdout); return CLI_OK;
-        default: return cli_usage_error(cmd, "unknown option");
+        default: return cli_bad_option(cmd, argv);
         }
     }
     if (optind < argc)

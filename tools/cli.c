@@ -4,6 +4,7 @@
 #include <errno.h>
 #include <limits.h>
 #include <math.h>
+#include <getopt.h>
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
@@ -29,6 +30,16 @@ int cli_usage_error(const char *cmd, const char *fmt, ...)
     va_end(ap);
     fprintf(stderr, "\nTry 'httrack %s --help'.\n", cmd);
     return CLI_USAGE;
+}
+
+int cli_bad_option(const char *cmd, char **argv)
+{
+    /* getopt's own message is off (opterr = 0 in main), so this is the
+     * only line: the word getopt stopped at */
+    const char *word = optind > 0 ? argv[optind - 1] : "?";
+    if (optopt > 0 && optopt < 256 && word[0] == '-' && word[1] != '-')
+        return cli_usage_error(cmd, "unknown option '-%c', or it wants a value", optopt);
+    return cli_usage_error(cmd, "unknown option '%s', or it wants a value", word);
 }
 
 int cli_parse_double(const char *s, double *out)
@@ -61,8 +72,10 @@ int cli_mkdir_p(const char *path)
 {
     char buf[4096];
     size_t n = strlen(path);
-    if (n == 0 || n >= sizeof buf)
+    if (n == 0 || n >= sizeof buf) {
+        errno = n ? ENAMETOOLONG : ENOENT;
         return -1;
+    }
     memcpy(buf, path, n + 1);
     for (char *p = buf + 1; *p; p++) {
         if (*p != '/')
@@ -75,7 +88,10 @@ int cli_mkdir_p(const char *path)
     if (mkdir(buf, 0777) != 0 && errno != EEXIST)
         return -1;
     struct stat st;
-    return (stat(buf, &st) == 0 && S_ISDIR(st.st_mode)) ? 0 : -1;
+    if (stat(buf, &st) == 0 && S_ISDIR(st.st_mode))
+        return 0;
+    errno = ENOTDIR; /* a file is in the way */
+    return -1;
 }
 
 uint64_t cli_rng_next(uint64_t *s)

@@ -39,12 +39,16 @@ int cli_usage_error(const char *cmd, const char *fmt, ...)
 #endif
     ;
 
+/* After getopt_long returned '?': "unknown option '--x', or it wants a
+ * value" (the word it stopped at, argv[optind - 1]); returns CLI_USAGE. */
+int cli_bad_option(const char *cmd, char **argv);
+
 /* Strict number parsing: the whole string must be a finite number.
  * Return 0 on success, -1 otherwise. */
 int cli_parse_double(const char *s, double *out);
 int cli_parse_int(const char *s, int *out);
 
-/* mkdir -p; returns 0 on success. */
+/* mkdir -p; returns 0 on success, else -1 with errno set. */
 int cli_mkdir_p(const char *path);
 
 /* splitmix64 on the state *s: small, deterministic, good enough for noise

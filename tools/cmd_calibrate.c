@@ -160,7 +160,7 @@ int cmd_calibrate(int argc, char **argv)
             break;
         case 'q': quiet = 1; break;
         case 'h': usage(stdout); return CLI_OK;
-        default: return cli_usage_error(cmd, "unknown option");
+        default: return cli_bad_option(cmd, argv);
         }
     }
     int arc = track_cli_check_args(cmd, argc, argv, out, "file (SHAPE_JSON)", &tc);

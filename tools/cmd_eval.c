@@ -52,7 +52,7 @@ int cmd_eval(int argc, char **argv)
         case 'j': json = 1; break;
         case 'p': partial = 1; break;
         case 'h': usage(stdout); return CLI_OK;
-        default: return cli_usage_error(cmd, "unknown option");
+        default: return cli_bad_option(cmd, argv);
         }
     }
     if (optind + 2 != argc)

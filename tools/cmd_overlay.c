@@ -1,6 +1,7 @@
 /* httrack overlay: the fitted model drawn on the frames it was fitted to,
  * so that a user can see whether tracking worked. */
 #define _GNU_SOURCE
+#include <errno.h>
 #include <getopt.h>
 #include <math.h>
 #include <stdio.h>
@@ -437,7 +438,7 @@ int cmd_overlay(int argc, char **argv)
         }
         case 'q': quiet = 1; break;
         case 'h': usage(stdout); return CLI_OK;
-        default: return cli_usage_error(cmd, "unknown option");
+        default: return cli_bad_option(cmd, argv);
         }
         idx = 0;
     }
@@ -484,7 +485,7 @@ int cmd_overlay(int argc, char **argv)
         goto done;
     }
     if (cli_mkdir_p(out)) {
-        cli_error(cmd, "cannot create folder '%s'", out);
+        cli_error(cmd, "cannot create folder '%s': %s", out, strerror(errno));
         goto done;
     }
     const size_t npix = (size_t)seq.cam.width * seq.cam.height;

@@ -79,7 +79,7 @@ int cmd_render(int argc, char **argv)
                 printf("%2d %s\n", i, ht_pose_param_name(i));
             return CLI_OK;
         case 'h': usage(stdout); return CLI_OK;
-        default: return cli_usage_error(cmd, "unknown option");
+        default: return cli_bad_option(cmd, argv);
         }
     }
     if (optind < argc)

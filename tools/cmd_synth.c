@@ -177,8 +177,9 @@ static int clear_output(const char *cmd, const char *out, int force)
     char path[4300];
     DIR *d = opendir(out);
     if (!d)
-        return errno == ENOENT ? CLI_OK : cli_error(cmd, "cannot open %s: %s", out,
-                                                    strerror(errno));
+        return errno == ENOENT || errno == ENOTDIR
+                   ? CLI_OK /* not there: cli_mkdir_p() makes it, or says why not */
+                   : cli_error(cmd, "cannot open %s: %s", out, strerror(errno));
     int empty = 1;
     struct dirent *de;
     while ((de = readdir(d)))
@@ -264,7 +265,7 @@ int cmd_synth(int argc, char **argv)
         case 'q': quiet = 1; break;
         case 'F': force = 1; break;
         case 'h': usage(stdout); return CLI_OK;
-        default: return cli_usage_error(cmd, "unknown option");
+        default: return cli_bad_option(cmd, argv);
         }
     }
     if (optind < argc)
@@ -292,7 +293,7 @@ int cmd_synth(int argc, char **argv)
 
     snprintf(path, sizeof path, "%s/depth", out);
     if (cli_mkdir_p(path))
-        return cli_error(cmd, "cannot create folder '%s'", path);
+        return cli_error(cmd, "cannot create folder '%s': %s", path, strerror(errno));
 
     const size_t npix = (size_t)cam.width * cam.height;
     ht_pose *poses = malloc((size_t)o.frames * sizeof *poses);

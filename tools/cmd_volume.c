@@ -195,7 +195,7 @@ int cmd_volume(int argc, char **argv)
             break;
         case 'd': device = optarg; break;
         case 'h': usage(stdout); return CLI_OK;
-        default: return cli_usage_error(cmd, "unknown option");
+        default: return cli_bad_option(cmd, argv);
         }
     }
     if (optind >= argc)

@@ -1,4 +1,5 @@
 /* httrack: the command-line face of libhandtrack. */
+#include <getopt.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -34,6 +35,7 @@ static void usage(FILE *f)
 
 int main(int argc, char **argv)
 {
+    opterr = 0; /* the subcommands report a bad option themselves, once */
     if (argc < 2) {
         usage(stderr);
         return CLI_USAGE;
