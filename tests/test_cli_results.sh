@@ -18,7 +18,9 @@
 #     --partial) and counts the frames that were not tracked apart;
 #  8. synth -n 10 over a 24-frame sequence is refused, and with --force
 #     leaves exactly the 10 new frames;
-#  9. a bad option gives one line, and a folder that cannot be made says why.
+#  9. a bad option gives one line, and a folder that cannot be made says why;
+# 10. a named OpenCL device that is not there, and a voxel size no hand fits,
+#     are one error before frame 0, with no output folder made.
 #   test_cli_results.sh HTTRACK
 set -euo pipefail
 httrack=$1
@@ -215,4 +217,15 @@ set +e
 "$httrack" synth -q -o "$tmp/a-file/sub" 2>"$tmp/err"
 set -e
 grep -q "cannot create folder .*: Not a directory" "$tmp/err" || fail "mkdir: $(cat "$tmp/err")"
+
+# 10. misuse that would fail every frame is one error before frame 0
+for o in "--device 7:7" "--backend opencl --device 9:9" "--voxel 0.01"; do
+    set +e
+    # shellcheck disable=SC2086
+    "$httrack" track "$tmp/seq" -o "$tmp/misuse" -q $o --alternations 1 2>"$tmp/err"
+    rc=$?
+    set -e
+    [ "$rc" = 1 ] && [ "$(wc -l < "$tmp/err")" = 1 ] && [ ! -e "$tmp/misuse" ] ||
+        fail "track $o: exit $rc, $(wc -l < "$tmp/err") lines: $(cat "$tmp/err")"
+done
 echo "ok"

@@ -14,6 +14,7 @@
 #include "results.h"
 #include "seq.h"
 #include "track_opts.h"
+#include "volume.h"
 #include "util.h"
 
 static void usage(FILE *f)
@@ -151,7 +152,8 @@ static int track_frames(track_run *r, size_t from, size_t n, ht_pose pose, int n
             goto row;
         }
         const uint16_t *frame = r->depth;
-        s = seq_read_mask(r->seq, i, r->mask, path, sizeof path, err, sizeof err);
+        char mpath[4200];
+        s = seq_read_mask(r->seq, i, r->mask, mpath, sizeof mpath, err, sizeof err);
         if (s == HT_OK) {
             /* the sequence's own mask: the hand, whatever --segment says */
             const size_t np = (size_t)r->seq->cam.width * r->seq->cam.height;
@@ -259,6 +261,44 @@ static int need_init_after(const frame_row *rows, const ht_pose *poses, size_t k
     }
     ht_tracker_set_history(t, hist, nh);
     return need;
+}
+
+/* Misuse that would fail every frame, found before frame 0 with one
+ * message: an OpenCL device that was asked for (--device, HT_OPENCL_DEVICE
+ * or --backend opencl) and is not what the tracker got, unless --backend
+ * c says not to use one; and a volume that no hand fits
+ * (its box is at least the start pose's keypoints' box and the margin). */
+static int misuse_before_frame0(const char *cmd, const ht_options *o, const char *device,
+                                const ht_hand_shape *shape, const ht_pose *start)
+{
+    const int got_opencl = !strncmp(device, "OpenCL:", 7);
+    const char *env = getenv("HT_OPENCL_DEVICE");
+    if (!got_opencl && o->backend != HT_BACKEND_C) {
+        if (o->opencl_device && o->opencl_device[0])
+            return cli_error(cmd, "--device %s: %s", o->opencl_device, device);
+        if (env && env[0])
+            return cli_error(cmd, "HT_OPENCL_DEVICE=%s: %s", env, device);
+        if (o->backend == HT_BACKEND_OPENCL)
+            return cli_error(cmd, "--backend opencl: %s", device);
+    }
+    double kp[HT_NUM_KEYPOINTS * 3];
+    float pts[HT_NUM_KEYPOINTS * 3];
+    ht_pose_keypoints(shape, start, kp);
+    for (int i = 0; i < HT_NUM_KEYPOINTS * 3; i++)
+        pts[i] = (float)kp[i];
+    vol_params vp;
+    vol_params_default(&vp);
+    vp.voxel_mm = o->voxel_mm;
+    vp.margin_mm = o->margin_mm;
+    vp.max_voxels = o->max_voxels;
+    vol_grid g;
+    size_t nf = 0;
+    char err[512];
+    if (vol_layout(pts, HT_NUM_KEYPOINTS, &vp, &g, &nf, err, sizeof err) != HT_OK)
+        return cli_error(cmd, "no hand fits the distance volume (--voxel %g, margin %g mm): "
+                         "even the start pose's keypoints give %s", o->voxel_mm, o->margin_mm,
+                         err);
+    return CLI_OK;
 }
 
 /* run.json: what made the results, for --resume to compare. */
@@ -460,8 +500,18 @@ int cmd_track(int argc, char **argv)
                           &shape, &pose);
     if (rc != CLI_OK)
         goto done;
-    rc = results_prepare(cmd, argv[optind], out, force, resume, &had);
-    if (rc != CLI_OK)
+    rc = CLI_FAIL;
+    ht_status s = ht_tracker_create(&seq.cam, &shape, &tc.opt, &r.t);
+    if (s != HT_OK) {
+        cli_error(cmd, "cannot create the tracker: %s", ht_status_string(s));
+        goto done;
+    }
+    const char *device = ht_tracker_device(r.t);
+    if (misuse_before_frame0(cmd, &tc.opt, device, &shape, &pose) != CLI_OK)
+        goto done;
+    if (!strncmp(device, "C (no OpenCL", 12))
+        fprintf(stderr, "httrack track: warning: %s; using the plain-C fallback\n", device);
+    if ((rc = results_prepare(cmd, argv[optind], out, force, resume, &had)) != CLI_OK)
         goto done;
     rc = CLI_FAIL;
     size_t missing = 0, first_missing = 0, last_missing = 0;
@@ -491,14 +541,6 @@ int cmd_track(int argc, char **argv)
         cli_error(cmd, "out of memory");
         goto done;
     }
-    ht_status s = ht_tracker_create(&seq.cam, &shape, &tc.opt, &r.t);
-    if (s != HT_OK) {
-        cli_error(cmd, "cannot create the tracker: %s", ht_status_string(s));
-        goto done;
-    }
-    const char *device = ht_tracker_device(r.t);
-    if (!strncmp(device, "C (no OpenCL", 12))
-        fprintf(stderr, "httrack track: warning: %s; using the plain-C fallback\n", device);
 
     r.tty = !quiet && isatty(2);
     g_writing = g_pending = 0;
