@@ -16,8 +16,11 @@ class HandtrackError(Exception):
         self.name = status_name(status)
         self.message = message or status_string(status)
         self.function = function
-        where = "%s: " % function if function else ""
-        super().__init__("%s%s: %s" % (where, self.name, self.message))
+        # the library's own text often starts with the function's name already
+        prefix = "%s: " % function if function else ""
+        body = self.message[len(prefix):] if prefix and self.message.startswith(prefix) else \
+            self.message
+        super().__init__("%s%s: %s" % (prefix, self.name, body))
 
 
 class InvalidArgumentError(HandtrackError, ValueError):

@@ -240,13 +240,16 @@ class Tracker:
         self.pose = Pose._from_c(pc)
         return self.pose.copy(), {name: getattr(st, name) for name, _ in st._fields_}
 
-    def track_sequence(self, sequence, init=None, frames=None):
+    def track_sequence(self, sequence, init=None, frames=None, strict=False):
         """Tracks the frames of a Sequence (or folder) in order, as
         `httrack track` does: the first frame starts from `init`, else the
         ground truth's first pose, else ``self.pose``; a frame without hand,
-        or one that cannot be read (its stats say why), keeps the previous
-        pose. Returns (poses (n, 26), keypoints (n, 21, 3),
-        list of stats dicts, each with a "status" name)."""
+        or one that cannot be read, keeps the previous pose. A frame that
+        cannot be read gives a RuntimeWarning (its stats say why), or with
+        ``strict=True`` raises the HandtrackError. Returns (poses (n, 26),
+        keypoints (n, 21, 3), list of stats dicts, each with a "status"
+        name)."""
+        import warnings
         from ._io import Sequence
 
         seq = sequence if isinstance(sequence, Sequence) else Sequence(sequence)
@@ -265,6 +268,9 @@ class Tracker:
             try:
                 depth = seq[i]
             except HandtrackError as e:  # a missing or damaged frame: skipped
+                if strict:
+                    raise
+                warnings.warn("frame %d skipped: %s" % (i, e), RuntimeWarning, stacklevel=2)
                 p, s = self.pose.copy(), dict(_stats_dict(_ffi.FrameStats_c()), status=e.name,
                                               error=e.message)
             else:

@@ -81,3 +81,27 @@ def test_a_frame_without_hand_raises_and_keeps_the_pose(camera):
             t.track(np.zeros(camera.shape, np.uint16))
         assert ei.value.name == "HT_ERR_NO_HAND"
         assert t.pose.palm_tx == 7.0
+
+
+def test_track_sequence_warns_on_a_broken_frame_or_raises_with_strict(camera, tmp_path):
+    truth = [ht.Pose(palm_tx=2.0 * i) for i in range(3)]
+    with ht.Tracker(camera, backend="c", **FAST) as t:
+        depths = t.render_depth(truth)
+        seq = ht.Sequence.write(tmp_path / "seq", camera, depths, truth)
+        (tmp_path / "seq" / "depth" / "000001.png").write_bytes(b"not a png")
+        with pytest.warns(RuntimeWarning, match="frame 1 skipped: .*000001.png"):
+            poses, _, stats = t.track_sequence(seq)
+        assert [s["status"] for s in stats] == ["HT_OK", "HT_ERR_FORMAT", "HT_OK"]
+        assert np.array_equal(poses[1], poses[0])
+        with pytest.raises(ht.HandtrackError, match="000001.png"):
+            t.track_sequence(seq, init=truth[0], strict=True)
+
+
+def test_an_error_message_names_its_function_once(camera):
+    with ht.Tracker(camera, backend="c") as t:
+        bad = ht.Pose(palm_tz=float("nan"))
+        with pytest.raises(ht.HandtrackError) as e:
+            t.track(np.zeros((camera.height, camera.width), np.uint16), bad)
+    text = str(e.value)
+    assert text.startswith("ht_track_frame: HT_ERR_INVALID_ARG: ")
+    assert text.count("ht_track_frame") == 1, text
