@@ -56,7 +56,12 @@ class Run:
     def __init__(self, folder, label=None):
         self.folder = folder
         self.label = label or os.path.basename(os.path.normpath(folder))
-        self.pose_frames, self.poses = read_csv(os.path.join(folder, "poses.csv"))
+        path = os.path.join(folder, "poses.csv")
+        if not os.path.exists(path):
+            raise SystemExit("plot_eval.py: %s has no poses.csv (%s)" % (
+                folder, "no such folder" if not os.path.isdir(folder) else "not a result or "
+                "a sequence with ground truth"))
+        self.pose_frames, self.poses = read_csv(path)
         kp_path = os.path.join(folder, "keypoints.csv")
         if os.path.exists(kp_path):
             self.kp_frames, kp_cols = read_csv(kp_path)

@@ -284,6 +284,10 @@ class Sequence:
         """Ground-truth Pose of frame i (poses.csv required)."""
         if self.poses is None:
             raise LookupError("%s has no poses.csv" % self.folder)
+        if not -len(self.poses) <= i < len(self.poses):
+            raise LookupError("%s/poses.csv has %d poses%s: none for frame %d" % (
+                self.folder, len(self.poses), " (a header only)" if not len(self.poses) else "",
+                i))
         return Pose(self.poses[i])
 
     @staticmethod

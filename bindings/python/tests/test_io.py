@@ -65,3 +65,13 @@ def test_sequence_numbers_frames_by_file_name(tmp_path, camera):
     with pytest.raises(ht.HandtrackError) as ei:
         seq[1]
     assert ei.value.name == "HT_ERR_IO" and "000001.png" in ei.value.message
+
+
+def test_sequence_pose_of_a_header_only_poses_csv_says_so(tmp_path, camera):
+    seq = ht.Sequence.write(tmp_path / "seq", camera, np.zeros((2, camera.height, camera.width),
+                                                              np.uint16))
+    with open(tmp_path / "seq" / "poses.csv", "w") as f:  # the header alone
+        f.write("frame," + ",".join(ht.PARAM_NAMES) + "\n")
+    s = ht.Sequence(tmp_path / "seq")
+    with pytest.raises(LookupError, match=r"has 0 poses \(a header only\): none for frame 0"):
+        s.pose(0)

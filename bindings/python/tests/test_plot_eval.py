@@ -36,3 +36,12 @@ def test_plot_eval_draws_both_figures_and_measures_the_errors(tmp_path):
     assert "largest keypoint error mean 15.00 mm, frames under 20 mm 50%" in out
     for name in ("fig4.png", "success.png"):
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.skipif(not SCRIPT.exists(), reason="tools/plot_eval.py not in this tree")
+def test_plot_eval_names_a_missing_folder_without_a_traceback(tmp_path):
+    r = subprocess.run([sys.executable, str(SCRIPT), str(tmp_path / "nope"), str(tmp_path),
+                        "-o", str(tmp_path / "f.png")], capture_output=True, text=True)
+    assert r.returncode == 1
+    assert "nope has no poses.csv (no such folder)" in r.stderr
+    assert "Traceback" not in r.stderr
