@@ -86,8 +86,14 @@ libhandtrack = both_libraries('handtrack',
 handtrack_dep = declare_dependency(link_with: libhandtrack.get_shared_lib(),
   include_directories: inc, sources: version_h)
 
+# A user of the shared library needs none of its dependencies' -dev
+# packages, so the .pc file names no Requires.private (pkg-config would
+# demand their .pc files even for --cflags): static linking gets their -l
+# flags in Libs.private instead.
 pkg = import('pkgconfig')
-pkg.generate(libhandtrack.get_shared_lib(),
+pkg.generate(
   name: 'handtrack',
   filebase: 'handtrack',
-  description: 'Model-based 26-DOF hand tracking in depth images (OpenCL, OSMesa)')
+  description: 'Model-based 26-DOF hand tracking in depth images (OpenCL, OSMesa)',
+  libraries: ['-L${libdir}', '-lhandtrack'],
+  libraries_private: ['-lOSMesa', '-lOpenCL', '-lpng16', '-lcjson', '-lm', '-pthread'])

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs the build into a temporary prefix, then compiles and runs
 # tests/external/client.c with nothing but `pkg-config --cflags --libs
-# handtrack` -- no source tree include paths.
+# handtrack` -- no source tree include paths, and no other .pc file.
 set -euo pipefail
 build=$1
 src=$2
@@ -14,7 +14,10 @@ libdir=$(meson introspect "$build" --buildoptions |
          python3 -c 'import json,sys; print([o["value"] for o in json.load(sys.stdin) if o["name"]=="libdir"][0])')
 root="$tmp$prefix"
 case "$libdir" in /*) lib="$tmp$libdir" ;; *) lib="$root/$libdir" ;; esac
-export PKG_CONFIG_PATH="$lib/pkgconfig"
+# Only handtrack.pc is visible, as on a machine with the runtime packages of
+# OSMesa, OpenCL, libpng and cJSON but none of their -dev packages (.pc files).
+export PKG_CONFIG_LIBDIR="$lib/pkgconfig"
+unset PKG_CONFIG_PATH
 # The .pc file names the real prefix; point pkg-config at the staged copy.
 flags=$(pkg-config --define-variable=prefix="$root" --cflags --libs handtrack)
 cc -std=c11 -Wall -Wextra -Werror "$src/external/client.c" -o "$tmp/client" $flags
