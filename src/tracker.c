@@ -348,20 +348,28 @@ ht_status ht_render_depth(ht_tracker *t, const ht_pose *poses, size_t count,
         return set_error(t, HT_ERR_INVALID_ARG, "ht_render_depth: count is 0");
 
     const int w = t->cam.width, h = t->cam.height;
-    const rd_roi roi = {0, 0, w, h};
     rd_layout lay;
     ht_status s;
     if ((s = ensure_renderer(t)) != HT_OK)
         return s;
-    /* The largest batch of full frames that the framebuffer holds. */
+    /* The image in blocks that the framebuffer holds (one block, the whole
+     * image, for cameras up to its size): each block is an ROI with the
+     * camera's own intrinsics, so the blocks' pixels are the image's. */
+    int fb_w = 0, fb_h = 0;
+    rd_framebuffer_size(t->rd, &fb_w, &fb_h);
+    const rd_roi full = {0, 0, w < fb_w ? w : fb_w, h < fb_h ? h : fb_h};
+    /* The largest batch of full blocks that the framebuffer holds. */
     size_t per_pass = count < (size_t)t->opt.max_batch ? count : (size_t)t->opt.max_batch;
-    per_pass = tiles_that_fit(t, &roi, per_pass);
-    if ((s = rd_layout_for(t->rd, &roi, per_pass, &lay, t->err, sizeof t->err)) != HT_OK)
+    per_pass = tiles_that_fit(t, &full, per_pass);
+    if ((s = rd_layout_for(t->rd, &full, per_pass, &lay, t->err, sizeof t->err)) != HT_OK)
         return s;
     hm_geometry *geoms = malloc(per_pass * sizeof *geoms);
     if (!geoms)
         return set_error(t, HT_ERR_NO_MEMORY, "cannot allocate %zu geometries", per_pass);
-    if ((s = reserve_tiles(t, lay.floats)) != HT_OK)
+    /* an edge block's grid may differ from a full block's: room for the
+     * whole framebuffer then */
+    const size_t need = w > fb_w || h > fb_h ? (size_t)fb_w * (size_t)fb_h : lay.floats;
+    if ((s = reserve_tiles(t, need)) != HT_OK)
         goto done;
 
     for (size_t first = 0; first < count; first += per_pass) {
@@ -373,26 +381,34 @@ ht_status ht_render_depth(ht_tracker *t, const ht_pose *poses, size_t count,
                 goto done;
             }
         }
-        if ((s = rd_layout_for(t->rd, &roi, n, &lay, t->err, sizeof t->err)) != HT_OK ||
-            (s = rd_render(t->rd, &t->cam, &roi, geoms, n, t->tiles, t->err,
-                           sizeof t->err)) != HT_OK)
-            goto done;
-        for (size_t k = 0; k < n; k++) {
-            const int col = (int)(k % (size_t)lay.cols), row = (int)(k / (size_t)lay.cols);
-            uint16_t *dst = depth_mm + (first + k) * (size_t)w * (size_t)h;
-            for (int y = 0; y < h; y++) {
-                const float *src = t->tiles + ((size_t)row * h + y) * lay.pitch + (size_t)col * w;
-                for (int x = 0; x < w; x++) {
-                    float z = src[x];
-                    /* Round to the nearest mm; a visible surface never
-                     * becomes "no data" (0) and depth saturates at 65535. */
-                    dst[(size_t)y * w + x] = z <= 0.0f       ? 0
-                                             : z >= 65534.5f ? 65535
-                                             : z < 1.0f      ? 1
-                                                             : (uint16_t)lrintf(z);
+        for (int v0 = 0; v0 < h; v0 += full.h)
+            for (int u0 = 0; u0 < w; u0 += full.w) {
+                const rd_roi roi = {u0, v0, w - u0 < full.w ? w - u0 : full.w,
+                                    h - v0 < full.h ? h - v0 : full.h};
+                if ((s = rd_layout_for(t->rd, &roi, n, &lay, t->err, sizeof t->err)) != HT_OK ||
+                    (s = rd_render(t->rd, &t->cam, &roi, geoms, n, t->tiles, t->err,
+                                   sizeof t->err)) != HT_OK)
+                    goto done;
+                for (size_t k = 0; k < n; k++) {
+                    const int col = (int)(k % (size_t)lay.cols), row = (int)(k / (size_t)lay.cols);
+                    uint16_t *dst = depth_mm + (first + k) * (size_t)w * (size_t)h;
+                    for (int y = 0; y < roi.h; y++) {
+                        const float *src = t->tiles + ((size_t)row * roi.h + y) * lay.pitch +
+                                           (size_t)col * roi.w;
+                        uint16_t *drow = dst + (size_t)(v0 + y) * (size_t)w + (size_t)u0;
+                        for (int x = 0; x < roi.w; x++) {
+                            float z = src[x];
+                            /* Round to the nearest mm; a visible surface
+                             * never becomes "no data" (0) and depth
+                             * saturates at 65535. */
+                            drow[x] = z <= 0.0f       ? 0
+                                      : z >= 65534.5f ? 65535
+                                      : z < 1.0f      ? 1
+                                                      : (uint16_t)lrintf(z);
+                        }
+                    }
                 }
             }
-        }
     }
     s = HT_OK;
 done:

@@ -190,6 +190,63 @@ static void test_render_depth_matches_keypoint_projection(void **state)
     ht_tracker_destroy(t);
 }
 
+/* A camera larger than the 2048 x 2048 framebuffer is rendered in blocks.
+ * Oracle: a small camera whose principal point is shifted so that its
+ * image is a window of the large one; every pixel is ray-cast through its
+ * centre with the same intrinsics, so the window must equal the large
+ * image's pixels bit for bit, across the blocks' seams. */
+static void render_window_check(const ht_camera *big, const ht_pose *p, int ou, int ov, int ww,
+                                int wh, int seam_u, int seam_v)
+{
+    ht_tracker *tb = NULL, *tw = NULL;
+    ht_camera win = *big;
+    win.width = ww;
+    win.height = wh;
+    win.cx = big->cx - ou;
+    win.cy = big->cy - ov;
+    assert_int_equal(ht_tracker_create(big, NULL, NULL, &tb), HT_OK);
+    assert_int_equal(ht_tracker_create(&win, NULL, NULL, &tw), HT_OK);
+    uint16_t *db = calloc((size_t)big->width * big->height, sizeof *db);
+    uint16_t *dw = calloc((size_t)ww * wh, sizeof *dw);
+    assert_non_null(db);
+    assert_non_null(dw);
+    assert_int_equal(ht_render_depth(tb, p, 1, db), HT_OK);
+    assert_int_equal(ht_render_depth(tw, p, 1, dw), HT_OK);
+    size_t hand = 0, before_seam = 0, after_seam = 0;
+    for (int y = 0; y < wh; y++)
+        for (int x = 0; x < ww; x++) {
+            const uint16_t a = db[(size_t)(ov + y) * big->width + (size_t)(ou + x)];
+            assert_int_equal(a, dw[(size_t)y * ww + x]);
+            hand += a > 0;
+            if (a > 0 && seam_u >= 0)
+                *(ou + x < seam_u ? &before_seam : &after_seam) += 1;
+            if (a > 0 && seam_v >= 0)
+                *(ov + y < seam_v ? &before_seam : &after_seam) += 1;
+        }
+    /* the window shows the hand on both sides of the seam */
+    assert_true(hand > 100);
+    assert_true(before_seam > 0 && after_seam > 0);
+    free(db);
+    free(dw);
+    ht_tracker_destroy(tb);
+    ht_tracker_destroy(tw);
+}
+
+static void test_render_depth_of_cameras_larger_than_the_framebuffer(void **state)
+{
+    (void)state;
+    ht_pose p;
+    ht_pose_default(&p);
+    p.p[HT_PALM_TY] = 40.0; /* the hand's lower half over the v = 2048 seam */
+    ht_camera big = {4096, 3072, 4000, 4000, 2048, 1536};
+    render_window_check(&big, &p, 1800, 1300, 500, 400, 2048, -1); /* u seam */
+    render_window_check(&big, &p, 1700, 1900, 700, 300, -1, 2048); /* v seam */
+    ht_camera strip = {8192, 16, 2000, 2000, 4096, 8};
+    ht_pose q;
+    ht_pose_default(&q);
+    render_window_check(&strip, &q, 3900, 0, 400, 16, 4096, -1);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -200,6 +257,7 @@ int main(void)
         cmocka_unit_test(test_tracker_create_rejects_misuse),
         cmocka_unit_test(test_render_depth_rejects_misuse),
         cmocka_unit_test(test_render_depth_matches_keypoint_projection),
+        cmocka_unit_test(test_render_depth_of_cameras_larger_than_the_framebuffer),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
