@@ -30,6 +30,7 @@ inc = include_directories('include', 'src')
 subdir('kernels')
 subdir('src')
 subdir('tools')
+subdir('examples')
 
 if get_option('tests').allowed()
   subdir('tests')

@@ -22,6 +22,9 @@ unset PKG_CONFIG_PATH
 flags=$(pkg-config --define-variable=prefix="$root" --cflags --libs handtrack)
 cc -std=c11 -Wall -Wextra -Werror "$src/external/client.c" -o "$tmp/client" $flags
 LD_LIBRARY_PATH="$lib" "$tmp/client"
+# the example program builds the same way, as its comment says
+cc -std=c11 -Wall -Wextra -Werror "$src/../examples/track_sequence.c" -o "$tmp/track_sequence" $flags
+LD_LIBRARY_PATH="$lib" "$tmp/track_sequence" 2>/dev/null && exit 1 || [ $? = 2 ]
 # and as C++
 if command -v c++ >/dev/null; then
     c++ -x c++ -std=c++17 -Wall -Wextra -Werror "$src/external/client.c" -o "$tmp/client_cxx" $flags

@@ -70,6 +70,11 @@ test('test_cli_robust', find_program('bash'),
   args: [files('test_cli_robust.sh'), httrack_exe],
   suite: 'unit', timeout: 300)
 
+# examples/track_sequence.c on the public API gives httrack track's poses.
+test('test_example', find_program('bash'),
+  args: [files('test_example.sh'), httrack_exe, track_sequence_exe],
+  suite: 'unit', timeout: 300)
+
 # httrack track's results: nothing overwritten, interrupts (SIGINT, SIGTERM,
 # SIGKILL) leave the three files alike, --resume is bit for bit, a full
 # disk is named, a stray frame file gives one line.
