@@ -108,7 +108,7 @@ static void set_stop_msg(int tty, size_t kept, const char *out)
 
 /* Tracks frames [from, n) from *pose with the tracker's shape. Results go to
  * rows/poses/kp (n entries) and, when res is not NULL, are appended to the
- * result files frame by frame. Counts the failed and lost frames.
+ * result files frame by frame; rows[i].status says how frame i went.
  * need_init: no start pose yet (the first frame with a hand gives it). */
 typedef struct track_run {
     const char *cmd, *out;
@@ -121,7 +121,6 @@ typedef struct track_run {
     double *kp;
     frame_row *rows;
     int tty;
-    size_t failed, lost, missing, masked;
 } track_run;
 
 static int track_frames(track_run *r, size_t from, size_t n, ht_pose pose, int need_init,
@@ -130,7 +129,6 @@ static int track_frames(track_run *r, size_t from, size_t n, ht_pose pose, int n
     char path[4200], err[2048];
     ht_hand_shape shape;
     ht_tracker_get_shape(r->t, &shape);
-    r->failed = r->lost = r->missing = r->masked = 0;
     const double t0 = ht_now_s();
     if (res)
         set_stop_msg(r->tty, res->rows, r->out);
@@ -140,15 +138,12 @@ static int track_frames(track_run *r, size_t from, size_t n, ht_pose pose, int n
         memset(&r->rows[i].st, 0, sizeof r->rows[i].st);
         if (!r->seq->present[i]) { /* reported once for all before the run */
             s = HT_ERR_IO;
-            r->missing++;
-            r->failed++;
             goto row;
         }
         s = seq_read_depth(r->seq, i, r->depth, path, sizeof path, err, sizeof err);
         if (s != HT_OK) {
             fprintf(stderr, "%shttrack track: frame %zu (%s) skipped: %s\n", r->tty ? "\n" : "",
                     i, path, err);
-            r->failed++;
             goto row;
         }
         const uint16_t *frame = r->depth;
@@ -159,11 +154,9 @@ static int track_frames(track_run *r, size_t from, size_t n, ht_pose pose, int n
             const size_t np = (size_t)r->seq->cam.width * r->seq->cam.height;
             for (size_t j = 0; j < np; j++)
                 r->depth[j] = r->mask[j] ? r->depth[j] : 0;
-            r->masked++;
         } else if (s != HT_ERR_EMPTY) {
             fprintf(stderr, "%shttrack track: frame %zu skipped: %s\n", r->tty ? "\n" : "", i,
                     err);
-            r->failed++;
             goto row;
         } else if (r->tc->segment) {
             /* the hand in the whole frame; none found: a frame without hand */
@@ -180,16 +173,11 @@ static int track_frames(track_run *r, size_t from, size_t n, ht_pose pose, int n
             /* no start pose: the first frame with a hand gives it */
             ht_init_stats is;
             s = ht_initialize(r->t, r->depth, &pose, &is);
-            if (s == HT_ERR_NO_HAND) {
-                r->lost++;
-                goto row;
-            }
-            if (s != HT_OK) {
+            if (s != HT_OK && s != HT_ERR_NO_HAND)
                 fprintf(stderr, "%shttrack track: frame %zu (%s): %s\n", r->tty ? "\n" : "", i,
                         path, ht_tracker_last_error(r->t));
-                r->failed++;
+            if (s != HT_OK)
                 goto row;
-            }
             need_init = 0;
             initialized = 1;
             fprintf(stderr, "%shttrack track: frame %zu: start pose found from the frame alone "
@@ -197,13 +185,9 @@ static int track_frames(track_run *r, size_t from, size_t n, ht_pose pose, int n
                     is.hand_pixels, is.cost, is.time_s);
         }
         s = ht_track_frame(r->t, frame, &pose, &r->rows[i].st);
-        if (s == HT_ERR_NO_HAND) {
-            r->lost++;
-        } else if (s != HT_OK) {
+        if (s != HT_OK && s != HT_ERR_NO_HAND)
             fprintf(stderr, "%shttrack track: frame %zu (%s): %s\n", r->tty ? "\n" : "", i, path,
                     ht_tracker_last_error(r->t));
-            r->failed++;
-        }
         /* the start pose came from this frame alone (--resume replays it) */
         r->rows[i].st.reinitialized |= initialized;
     row:

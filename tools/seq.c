@@ -180,7 +180,6 @@ int seq_open_source(seq_dir *s, const char *root, const seq_source *src, char *e
         if ((has_png || has_npy) && first == s->frames)
             first = i;
         s->present[i] = (unsigned char)(has_png || has_npy);
-        s->missing += !s->present[i];
         /* a missing frame keeps the .png name, for the message */
         if (!(s->names[i] = strdup(has_npy ? npy : png))) {
             seq_close(s);

@@ -15,7 +15,6 @@ typedef struct seq_dir {
     size_t frames;      /* largest frame number + 1 */
     char **names;       /* depth file names, "000000.png" ... (some may be missing) */
     unsigned char *present; /* 1 where depth/ holds frame i's file */
-    size_t missing;     /* frames without a file, below the last one */
     int has_masks;      /* SEQ/mask/ exists: mask/NNNNNN.png, where there, is the hand */
     ht_pose *gt_poses;  /* NULL when poses.csv is absent */
     size_t gt_count;
