@@ -13,6 +13,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "seq.h"
 
 #define PI 3.14159265358979323846
 
@@ -158,15 +159,6 @@ static void degrade(const synth_opts *o, int w, int h, uint16_t *d, uint64_t *rn
     }
 }
 
-/* A numbered frame file of depth/ or mask/: NNNNNN.png or .npy. */
-static int is_frame_file(const char *n)
-{
-    size_t l = strlen(n), k = 0;
-    while (k < l && n[k] >= '0' && n[k] <= '9')
-        k++;
-    return k > 0 && (!strcmp(n + k, ".png") || !strcmp(n + k, ".npy"));
-}
-
 /* The output folder: refused when it holds anything, unless force; then
  * what a sequence is made of is removed, so that only the new one is left
  * (a 10-frame sequence over a 100-frame one must not keep frames 10..99). */
@@ -203,7 +195,7 @@ static int clear_output(const char *cmd, const char *out, int force)
         if (!(d = opendir(path)))
             continue;
         while ((de = readdir(d))) {
-            if (!is_frame_file(de->d_name))
+            if (seq_frame_number(de->d_name) < 0)
                 continue;
             snprintf(path, sizeof path, "%s/%s/%s", out, dirs[i], de->d_name);
             if (unlink(path) != 0) {

@@ -24,6 +24,16 @@ static const char *frame_ext(const char *n)
     return NULL;
 }
 
+long seq_frame_number(const char *name)
+{
+    char *end;
+    const char *ext = frame_ext(name);
+    if (!ext)
+        return -1;
+    const long k = strtol(name, &end, 10);
+    return end == name || strcmp(end, ext) != 0 || k < 0 || k > 9999999 ? -1 : k;
+}
+
 int seq_read_poses(const char *path, ht_pose **out, size_t *count, char *err, size_t len)
 {
     size_t n = 0;
@@ -136,13 +146,7 @@ int seq_open_source(seq_dir *s, const char *root, const seq_source *src, char *e
     long last = -1;
     struct dirent *de;
     while ((de = readdir(d))) {
-        char *end;
-        const char *ext = frame_ext(de->d_name);
-        if (!ext)
-            continue;
-        long k = strtol(de->d_name, &end, 10);
-        if (end == de->d_name || strcmp(end, ext) != 0 || k < 0 || k > 9999999)
-            continue;
+        const long k = seq_frame_number(de->d_name);
         if (k > last)
             last = k;
     }

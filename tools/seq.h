@@ -31,6 +31,10 @@ typedef struct seq_source {
     int encoding;        /* < 0: not given, else an ht_depth_encoding */
 } seq_source;
 
+/* The frame number of a depth/ (or mask/) file name, "000012.png" or
+ * ".npy", as seq_open_source() counts frames; -1 for any other name. */
+long seq_frame_number(const char *name);
+
 /* Parses --camera (a preset's name), --depth-scale or --depth-format (opt,
  * without the dashes) into src: 0, or CLI_USAGE after the message, -1 when
  * opt is none of them. */
