@@ -229,36 +229,39 @@ static view choose_view(const ht_camera *cam, const uint16_t *model, const doubl
     return v;
 }
 
+/* The range of the nonzero depths of img within v, into *lo..*hi; 0 when
+ * there is none. */
+static int depth_range(const ht_camera *cam, const view *v, const uint16_t *img, double *lo,
+                       double *hi)
+{
+    *lo = 1e9;
+    *hi = -1e9;
+    for (int y = v->y0; y < v->y0 + v->h; y++)
+        for (int x = v->x0; x < v->x0 + v->w; x++) {
+            const double z = img[(size_t)y * (size_t)cam->width + (size_t)x];
+            if (z > 0) {
+                *lo = fmin(*lo, z);
+                *hi = fmax(*hi, z);
+            }
+        }
+    return *hi > 0;
+}
+
 /* Draws one frame's picture into cv (already sized for v). */
 static void draw(canvas *cv, const ht_camera *cam, const view *v, const uint16_t *obs,
                  const uint16_t *model, const double *kp, const double *truth,
                  double diff_range)
 {
     const int k = v->zoom, pw = v->w * k;
-    /* the false-colour range: the model's depth and 60 mm either side */
-    double zlo = 1e9, zhi = -1e9;
-    for (int y = v->y0; y < v->y0 + v->h; y++)
-        for (int x = v->x0; x < v->x0 + v->w; x++) {
-            const double z = model[(size_t)y * (size_t)cam->width + (size_t)x];
-            if (z > 0) {
-                zlo = fmin(zlo, z);
-                zhi = fmax(zhi, z);
-            }
-        }
-    if (zhi < 0) { /* no model in view: the frame's own range */
-        for (int y = v->y0; y < v->y0 + v->h; y++)
-            for (int x = v->x0; x < v->x0 + v->w; x++) {
-                const double z = obs[(size_t)y * (size_t)cam->width + (size_t)x];
-                if (z > 0) {
-                    zlo = fmin(zlo, z);
-                    zhi = fmax(zhi, z);
-                }
-            }
-        zlo += 60;
-        zhi -= 60;
+    /* the false-colour range: the model's depth and 60 mm either side, or
+     * with no model in view the frame's own range */
+    double zlo, zhi;
+    if (depth_range(cam, v, model, &zlo, &zhi)) {
+        zlo -= 60;
+        zhi += 60;
+    } else {
+        depth_range(cam, v, obs, &zlo, &zhi);
     }
-    zlo -= 60;
-    zhi += 60;
     const double span = zhi > zlo ? zhi - zlo : 1;
     for (int i = 0; i < cv->w * cv->h; i++)
         memcpy(cv->px + 3 * (size_t)i, C_GAP, 3);
