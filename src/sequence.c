@@ -539,6 +539,47 @@ static ht_status csv_read(const csv_table *t, const char *path, void *dst, csv_s
     return s;
 }
 
+/* The header line, "frame,<names>\n", into buf; its length. */
+static size_t table_header(const csv_table *t, char *buf, size_t len)
+{
+    char name[64];
+    size_t n = (size_t)snprintf(buf, len, "frame");
+    for (int i = 0; i < t->ncols && n < len; i++) {
+        t->col_name(i, name, sizeof name);
+        n += (size_t)snprintf(buf + n, len - n, ",%s", name);
+    }
+    if (n < len)
+        n += (size_t)snprintf(buf + n, len - n, "\n");
+    return n;
+}
+
+/* One row, "<frame>,<v1>,...\n" with %.17g, into buf; its length. */
+static size_t table_row(const csv_table *t, size_t frame, const double *vals, char *buf,
+                        size_t len)
+{
+    size_t n = (size_t)snprintf(buf, len, "%zu", frame);
+    for (int i = 0; i < t->ncols && n < len; i++)
+        n += (size_t)snprintf(buf + n, len - n, ",%.17g", vals[i]);
+    if (n < len)
+        n += (size_t)snprintf(buf + n, len - n, "\n");
+    return n;
+}
+
+static const csv_table *table_of(int keypoints)
+{
+    return keypoints ? &keypoints_table : &poses_table;
+}
+
+size_t io_csv_header(int keypoints, char *buf, size_t len)
+{
+    return table_header(table_of(keypoints), buf, len);
+}
+
+size_t io_csv_row(int keypoints, size_t frame, const double *vals, char *buf, size_t len)
+{
+    return table_row(table_of(keypoints), frame, vals, buf, len);
+}
+
 static ht_status csv_write(const csv_table *t, const char *path, const void *src,
                            csv_load_fn load, size_t count, char *err, size_t err_len)
 {
@@ -567,18 +608,13 @@ static ht_status csv_write(const csv_table *t, const char *path, const void *src
     io_atomic f;
     ht_status s = io_atomic_open(&f, path, err, err_len);
     if (s == HT_OK) {
-        fputs("frame", f.fp);
-        for (int i = 0; i < t->ncols; i++) {
-            t->col_name(i, name, sizeof name);
-            fprintf(f.fp, ",%s", name);
-        }
-        fputc('\n', f.fp);
+        char line[IO_CSV_MAX_LINE];
+        table_header(t, line, sizeof line);
+        fputs(line, f.fp);
         for (size_t r = 0; r < count && !ferror(f.fp); r++) {
             load(src, r, vals);
-            fprintf(f.fp, "%zu", r);
-            for (int i = 0; i < t->ncols; i++)
-                fprintf(f.fp, ",%.17g", vals[i]);
-            fputc('\n', f.fp);
+            table_row(t, r, vals, line, sizeof line);
+            fputs(line, f.fp);
         }
         s = io_atomic_commit(&f, err, err_len);
     }

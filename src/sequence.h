@@ -25,6 +25,17 @@
 /* Longest line accepted in poses.csv / keypoints.csv, '\n' included. */
 #define IO_CSV_MAX_LINE 8192
 
+/* The lines of poses.csv (keypoints 0: 26 values a row) and keypoints.csv
+ * (keypoints 1: 63 values) as ht_poses_csv_write() and
+ * ht_keypoints_csv_write() write them, for writers that append a row at a
+ * time (httrack track): the header "frame,<names>\n", and a row
+ * "<frame>,<values with %.17g>\n". Numbers are formatted in the calling
+ * thread's locale ("C" unless the program set another; the library's
+ * writers switch to "C"). Each returns the line's length (snprintf's: a
+ * buffer of IO_CSV_MAX_LINE always holds it). */
+size_t io_csv_header(int keypoints, char *buf, size_t len);
+size_t io_csv_row(int keypoints, size_t frame, const double *vals, char *buf, size_t len);
+
 /* "<dir>/<name>" into buf; HT_ERR_SIZE when it does not fit in len bytes. */
 ht_status io_path_join(char *buf, size_t len, const char *dir, const char *name,
                        char *err, size_t err_len);

@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "sequence.h"
 #include "util.h"
 
 static const char *const file_names[RES_FILES] = {"poses.csv", "keypoints.csv", "stats.csv"};
@@ -152,28 +153,18 @@ static void init_paths(results *r, const char *out)
     r->synced_at = ht_now_s();
 }
 
-/* The header line of file i into buf (csv: the library's column names). */
+/* The header line of file i into buf: the library's for poses and
+ * keypoints, stats_header for stats. */
 static size_t header(int i, char *buf, size_t len)
 {
-    size_t n = 0;
     if (i == RES_STATS)
         return (size_t)snprintf(buf, len, "%s", stats_header);
-    n += (size_t)snprintf(buf + n, len - n, "frame");
-    const int cols = i == RES_POSES ? HT_POSE_DOF : HT_NUM_KEYPOINTS * 3;
-    for (int c = 0; c < cols; c++) {
-        if (i == RES_POSES)
-            n += (size_t)snprintf(buf + n, len - n, ",%s", ht_pose_param_name(c));
-        else
-            n += (size_t)snprintf(buf + n, len - n, ",%s_%c", ht_keypoint_name(c / 3),
-                                  "xyz"[c % 3]);
-    }
-    n += (size_t)snprintf(buf + n, len - n, "\n");
-    return n;
+    return io_csv_header(i == RES_KEYPOINTS, buf, len);
 }
 
 int results_create(results *r, const char *out, char *err, size_t len)
 {
-    char buf[4096];
+    char buf[IO_CSV_MAX_LINE];
     init_paths(r, out);
     for (int i = 0; i < RES_FILES; i++) {
         r->fd[i] = open(r->path[i], O_WRONLY | O_CREAT | O_TRUNC | O_APPEND | O_CLOEXEC, 0666);
@@ -225,7 +216,7 @@ static char *slurp(const char *path, size_t *n)
 int results_reopen(results *r, const char *out, ht_pose **poses, frame_row **rows_out,
                    char *err, size_t len)
 {
-    char want[4096];
+    char want[IO_CSV_MAX_LINE];
     char *text[RES_FILES] = {NULL, NULL, NULL};
     size_t complete[RES_FILES], size[RES_FILES];
     int rc = -1;
@@ -319,18 +310,12 @@ done:
 int results_append(results *r, const ht_pose *pose, const double *kp, const frame_row *row,
                    char *err, size_t len)
 {
-    static char buf[RES_FILES][4096];
+    static char buf[RES_FILES][IO_CSV_MAX_LINE];
     size_t n[RES_FILES] = {0, 0, 0};
     const size_t k = r->rows;
     const ht_frame_stats *st = &row->st;
-    n[0] = (size_t)snprintf(buf[0], sizeof buf[0], "%zu", k);
-    for (int i = 0; i < HT_POSE_DOF; i++)
-        n[0] += (size_t)snprintf(buf[0] + n[0], sizeof buf[0] - n[0], ",%.17g", pose->p[i]);
-    n[0] += (size_t)snprintf(buf[0] + n[0], sizeof buf[0] - n[0], "\n");
-    n[1] = (size_t)snprintf(buf[1], sizeof buf[1], "%zu", k);
-    for (int i = 0; i < HT_NUM_KEYPOINTS * 3; i++)
-        n[1] += (size_t)snprintf(buf[1] + n[1], sizeof buf[1] - n[1], ",%.17g", kp[i]);
-    n[1] += (size_t)snprintf(buf[1] + n[1], sizeof buf[1] - n[1], "\n");
+    n[0] = io_csv_row(0, k, pose->p, buf[0], sizeof buf[0]);
+    n[1] = io_csv_row(1, k, kp, buf[1], sizeof buf[1]);
     n[2] = (size_t)snprintf(
         buf[2], sizeof buf[2],
         "%zu,%s,%zu,%.6g,%zu,%zu,%zu,%zu,%zu,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.4f,%.4f,%d\n", k,
