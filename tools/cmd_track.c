@@ -472,8 +472,6 @@ int cmd_track(int argc, char **argv)
     memset(&res, 0, sizeof res);
     for (int i = 0; i < RES_FILES; i++)
         res.fd[i] = -1;
-    ht_pose *kept_poses = NULL;
-    frame_row *kept_rows = NULL;
     char *manifest = NULL, *was = NULL;
     ht_hand_shape shape;
     ht_pose pose;
@@ -538,37 +536,23 @@ int cmd_track(int argc, char **argv)
 
     size_t from = 0;
     int need_init = tc.auto_init;
-    snprintf(path, sizeof path, "%s/run.json", out);
     if (resume && had) {
         /* the same run? then where it stopped */
-        size_t wn = 0;
         char what[512];
-        FILE *f = fopen(path, "rb");
-        if (f) {
-            was = calloc(1, 1 << 20);
-            wn = was ? fread(was, 1, (1 << 20) - 1, f) : 0;
-            fclose(f);
-        }
-        if (!was || wn == 0) {
-            cli_error(cmd, "--resume: %s is missing or empty, so it cannot be told that the "
-                      "results there come from this run; --force starts over", path);
+        if (!(was = results_read_manifest(out, err, sizeof err))) {
+            cli_error(cmd, "--resume: %s; --force starts over", err);
             goto done;
         }
         if (manifest_differs(was, manifest, what, sizeof what)) {
-            cli_error(cmd, "--resume: %s was made from another run: %s differ%s; --force "
-                      "starts over", path, what, strchr(what, ',') ? "" : "s");
+            cli_error(cmd, "--resume: %s/run.json was made from another run: %s differ%s; "
+                      "--force starts over", out, what, strchr(what, ',') ? "" : "s");
             goto done;
         }
-        if (results_reopen(&res, out, &kept_poses, &kept_rows, err, sizeof err)) {
+        if (results_reopen(&res, out, r.poses, r.rows, n, err, sizeof err)) {
             cli_error(cmd, "--resume: %s", err);
             goto done;
         }
         from = res.rows;
-        if (from > n) {
-            cli_error(cmd, "--resume: %s holds %zu frames, more than the %zu of this run", out,
-                      from, n);
-            goto done;
-        }
         if (calib > 0 && from > 0) { /* the calibration is done: its shape */
             snprintf(path, sizeof path, "%s/shape.json", out);
             if (ht_hand_shape_read_json(path, &shape, err, sizeof err) != HT_OK ||
@@ -578,13 +562,9 @@ int cmd_track(int argc, char **argv)
             }
             calib = 0;
         }
-        for (size_t k = 0; k < from; k++) {
-            r.poses[k] = kept_poses[k];
-            r.rows[k] = kept_rows[k];
-        }
         if (from > 0) {
-            pose = kept_poses[from - 1];
-            need_init = need_init_after(kept_rows, kept_poses, from, tc.auto_init, r.t);
+            pose = r.poses[from - 1];
+            need_init = need_init_after(r.rows, r.poses, from, tc.auto_init, r.t);
         }
         fprintf(stderr, "httrack track: --resume: %zu of %zu frames were done; going on from "
                 "frame %zu\n", from, n, from);
@@ -592,14 +572,7 @@ int cmd_track(int argc, char **argv)
         if (resume)
             fprintf(stderr, "httrack track: --resume: %s holds no results; starting from "
                     "frame 0\n", out);
-        io_atomic f;
-        if (io_atomic_open(&f, path, err, sizeof err) != HT_OK) {
-            cli_error(cmd, "%s", err);
-            goto done;
-        }
-        fputs(manifest, f.fp);
-        fputc('\n', f.fp);
-        if (io_atomic_commit(&f, err, sizeof err) != HT_OK ||
+        if (results_write_manifest(out, manifest, err, sizeof err) ||
             results_create(&res, out, err, sizeof err)) {
             cli_error(cmd, "%s", err);
             goto done;
@@ -651,8 +624,6 @@ done:
     seq_close(&seq);
     free(manifest);
     free(was);
-    free(kept_poses);
-    free(kept_rows);
     free(r.poses);
     free(r.kp);
     free(r.rows);

@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "image_io.h"
 #include "sequence.h"
 #include "util.h"
 
@@ -192,17 +193,16 @@ static char *slurp(const char *path, size_t *n)
         if (m + 1 < cap)
             break;
         char *nb = realloc(b, cap *= 2);
-        if (!nb) {
+        if (!nb)
             free(b);
-            b = NULL;
-            errno = ENOMEM;
-        }
         b = nb;
     }
     const int bad = ferror(f);
     fclose(f);
-    if (!b)
+    if (!b) {
+        errno = ENOMEM;
         return NULL;
+    }
     if (bad) {
         free(b);
         errno = EIO;
@@ -213,15 +213,13 @@ static char *slurp(const char *path, size_t *n)
     return b;
 }
 
-int results_reopen(results *r, const char *out, ht_pose **poses, frame_row **rows_out,
-                   char *err, size_t len)
+int results_reopen(results *r, const char *out, ht_pose *poses, frame_row *rows_out,
+                   size_t capacity, char *err, size_t len)
 {
     char want[IO_CSV_MAX_LINE];
     char *text[RES_FILES] = {NULL, NULL, NULL};
     size_t complete[RES_FILES], size[RES_FILES];
     int rc = -1;
-    *poses = NULL;
-    *rows_out = NULL;
     init_paths(r, out);
     for (int i = 0; i < RES_FILES; i++) {
         if (!(text[i] = slurp(r->path[i], &size[i]))) {
@@ -257,16 +255,15 @@ int results_reopen(results *r, const char *out, ht_pose **poses, frame_row **row
         }
     }
     r->rows = rows;
-    /* read them back: poses through the library, stats' status and
-     * reinitialized columns by hand */
-    *poses = calloc(rows ? rows : 1, sizeof **poses);
-    *rows_out = calloc(rows ? rows : 1, sizeof **rows_out);
-    if (!*poses || !*rows_out) {
-        snprintf(err, len, "out of memory");
+    if (rows > capacity) {
+        snprintf(err, len, "%s holds %zu frames, more than the %zu of this run", out, rows,
+                 capacity);
         goto done;
     }
+    /* read them back: poses through the library, stats' status and
+     * reinitialized columns by hand */
     size_t got = 0;
-    if (rows && ht_poses_csv_read(r->path[RES_POSES], *poses, rows, &got, err, len) != HT_OK)
+    if (rows && ht_poses_csv_read(r->path[RES_POSES], poses, rows, &got, err, len) != HT_OK)
         goto done;
     char *line = text[RES_STATS] + header(RES_STATS, want, sizeof want);
     for (size_t k = 0; k < rows; k++) {
@@ -279,7 +276,7 @@ int results_reopen(results *r, const char *out, ht_pose **poses, frame_row **row
             goto done;
         }
         *c2 = 0;
-        frame_row *fr = &(*rows_out)[k];
+        frame_row *fr = &rows_out[k];
         fr->status = HT_ERR_IO;
         for (int s = 0; s >= -64; s--)
             if (!strcmp(c1 + 1, ht_status_name((ht_status)s)))
@@ -298,13 +295,34 @@ int results_reopen(results *r, const char *out, ht_pose **poses, frame_row **row
 done:
     for (int i = 0; i < RES_FILES; i++)
         free(text[i]);
-    if (rc) {
-        free(*poses);
-        free(*rows_out);
-        *poses = NULL;
-        *rows_out = NULL;
-    }
     return rc;
+}
+
+int results_write_manifest(const char *out, const char *text, char *err, size_t len)
+{
+    char path[4200];
+    io_atomic f;
+    snprintf(path, sizeof path, "%s/run.json", out);
+    if (io_atomic_open(&f, path, err, len) != HT_OK)
+        return -1;
+    fputs(text, f.fp);
+    fputc('\n', f.fp);
+    return io_atomic_commit(&f, err, len) == HT_OK ? 0 : -1;
+}
+
+char *results_read_manifest(const char *out, char *err, size_t len)
+{
+    char path[4200];
+    size_t n = 0;
+    snprintf(path, sizeof path, "%s/run.json", out);
+    char *text = slurp(path, &n);
+    if (!text || n == 0) {
+        snprintf(err, len, "%s is missing or empty, so it cannot be told that the results "
+                 "there come from this run", path);
+        free(text);
+        return NULL;
+    }
+    return text;
 }
 
 int results_append(results *r, const ht_pose *pose, const double *kp, const frame_row *row,

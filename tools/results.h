@@ -50,12 +50,19 @@ int results_prepare(const char *cmd, const char *seq_dir, const char *out, int f
 /* A new run: the three files with their headers only. */
 int results_create(results *r, const char *out, char *err, size_t len);
 
-/* --resume: the frames that all three files hold (*rows), the files cut
- * back to them and opened for appending; poses (*poses, malloc'd, *rows
- * of them) and the stats' status and reinitialized columns (rows_out,
- * malloc'd) read back. Fails when a file is missing or not ours. */
-int results_reopen(results *r, const char *out, ht_pose **poses, frame_row **rows_out,
-                   char *err, size_t len);
+/* --resume: the frames that all three files hold (r->rows), the files cut
+ * back to them and opened for appending; their poses and the stats'
+ * status and reinitialized columns read back into poses[] and rows_out[]
+ * (capacity entries; more frames than that is an error). Fails when a
+ * file is missing or not ours. */
+int results_reopen(results *r, const char *out, ht_pose *poses, frame_row *rows_out,
+                   size_t capacity, char *err, size_t len);
+
+/* OUT_DIR/run.json, what made the results: written (atomically) before
+ * frame 0; read back by --resume (malloc'd; NULL, with err, when it is
+ * missing or empty). */
+int results_write_manifest(const char *out, const char *text, char *err, size_t len);
+char *results_read_manifest(const char *out, char *err, size_t len);
 
 /* Appends frame r->rows (its pose, keypoints and stats); on a failed
  * write, cuts every file back to the frames before, and says which file
