@@ -29,6 +29,7 @@ subdir('include')
 inc = include_directories('include', 'src')
 subdir('kernels')
 subdir('src')
+subdir('shapes')
 subdir('tools')
 subdir('examples')
 

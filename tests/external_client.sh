@@ -25,6 +25,19 @@ LD_LIBRARY_PATH="$lib" "$tmp/client"
 # the example program builds the same way, as its comment says
 cc -std=c11 -Wall -Wextra -Werror "$src/../examples/track_sequence.c" -o "$tmp/track_sequence" $flags
 LD_LIBRARY_PATH="$lib" "$tmp/track_sequence" 2>/dev/null && exit 1 || [ $? = 2 ]
+# the installed httrack finds the installed shapes by name from any folder
+# (beside it: PREFIX/share/handtrack/shapes), and the man pages are there
+bindir=$(meson introspect "$build" --buildoptions |
+         python3 -c 'import json,sys; print([o["value"] for o in json.load(sys.stdin) if o["name"]=="bindir"][0])')
+case "$bindir" in /*) bin="$tmp$bindir" ;; *) bin="$root/$bindir" ;; esac
+[ -f "$root/share/handtrack/shapes/large.json" ] || { echo "shapes not installed" >&2; exit 1; }
+(cd "$tmp" && LD_LIBRARY_PATH="$lib" HANDTRACK_SHAPE_PATH= "$bin/httrack" render --shape large \
+     -o "$tmp/large.png" >/dev/null)
+if [ -f "$build/tools/httrack.1" ]; then # built when help2man is there
+    for p in httrack httrack-track httrack-synth; do
+        [ -s "$root/share/man/man1/$p.1" ] || { echo "man page $p.1 not installed" >&2; exit 1; }
+    done
+fi
 # and as C++
 if command -v c++ >/dev/null; then
     c++ -x c++ -std=c++17 -Wall -Wextra -Werror "$src/external/client.c" -o "$tmp/client_cxx" $flags

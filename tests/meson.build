@@ -82,6 +82,18 @@ test('test_cli_results', find_program('bash'),
   args: [files('test_cli_results.sh'), httrack_exe],
   suite: 'unit', timeout: 300)
 
+# --shape NAME finds the shipped shapes from any folder (shapes/).
+test('test_cli_shapes', find_program('bash'),
+  args: [files('test_cli_shapes.sh'), httrack_exe, meson.project_source_root() / 'shapes'],
+  suite: 'unit', timeout: 120)
+
+# The man pages made from the --help texts: one per command, clean, complete.
+if help2man.found()
+  test('test_man', find_program('bash'),
+    args: [files('test_man.sh'), httrack_exe, meson.project_build_root() / 'tools'],
+    depends: man_pages, suite: 'unit', timeout: 120)
+endif
+
 # The public header as C++ (lead).
 if add_languages('cpp', required: false, native: false)
   test('test_header_cxx',

@@ -716,25 +716,20 @@ static void write_file(const char *name, const char *text, char *path, size_t n)
     assert_int_equal(0, fclose(fp));
 }
 
-/* tests/data beside this source file, or $HT_TEST_DATA. */
-static void data_path(const char *name, char *path, size_t n)
+/* The shipped shapes, shapes/ beside tests/ (this source file's folder). */
+static void shape_file(const char *name, char *path, size_t n)
 {
-    const char *env = getenv("HT_TEST_DATA");
-    if (env && *env) {
-        snprintf(path, n, "%s/%s", env, name);
-        return;
-    }
     const char *file = __FILE__;
     const char *slash = strrchr(file, '/');
     int dir_len = slash ? (int)(slash - file) : 1;
-    snprintf(path, n, "%.*s/data/%s", dir_len, slash ? file : ".", name);
+    snprintf(path, n, "%.*s/../shapes/%s", dir_len, slash ? file : ".", name);
 }
 
 static void test_json_full_file_round_trips_the_default(void **state)
 {
     (void)state;
     char path[512], err[256] = "";
-    data_path("shape_default.json", path, sizeof path);
+    shape_file("default.json", path, sizeof path);
     ht_hand_shape s, d;
     ht_hand_shape_default(&d);
     /* start from a different (valid) hand: every value must come from the file */
@@ -776,7 +771,7 @@ static void test_json_partial_file_changes_only_its_keys(void **state)
     unlink(path);
 
     /* the "different hand" example: 5% larger, longer middle and little */
-    data_path("shape_large.json", path, sizeof path);
+    shape_file("large.json", path, sizeof path);
     ht_hand_shape_default(&s);
     ht_hand_shape_default(&d);
     ht_status st = ht_hand_shape_read_json(path, &s, err, sizeof err);

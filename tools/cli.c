@@ -8,7 +8,9 @@
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
+#include <dirent.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 int cli_error(const char *cmd, const char *fmt, ...)
 {
@@ -105,4 +107,80 @@ uint64_t cli_rng_next(uint64_t *s)
 double cli_rng_uniform(uint64_t *s)
 {
     return (double)(cli_rng_next(s) >> 11) * (1.0 / 9007199254740992.0);
+}
+
+/* The folders where --shape NAME looks for NAME.json, in order, separated
+ * by ':' in buf: $HANDTRACK_SHAPE_PATH, then beside the binary (an
+ * installed prefix's share/handtrack/shapes, the build tree's shapes/),
+ * then the folder the build installs to. */
+static void shape_dirs(char *buf, size_t len)
+{
+    const char *env = getenv("HANDTRACK_SHAPE_PATH");
+    char exe[4096];
+    size_t n = (size_t)snprintf(buf, len, "%s", env && env[0] ? env : "");
+    const ssize_t k = readlink("/proc/self/exe", exe, sizeof exe - 1);
+    if (k > 0) {
+        exe[k] = 0;
+        /* the binary's folder's parent: PREFIX of PREFIX/bin/httrack, or
+         * BUILD of BUILD/tools/httrack */
+        for (int up = 0; up < 2; up++) {
+            char *slash = strrchr(exe, '/');
+            if (slash)
+                *slash = 0;
+        }
+        if (exe[0])
+            n += (size_t)snprintf(buf + (n < len ? n : len), n < len ? len - n : 0,
+                                  "%s%s/share/handtrack/shapes:%s/shapes", n ? ":" : "", exe,
+                                  exe);
+    }
+    snprintf(buf + (n < len ? n : len), n < len ? len - n : 0, "%s%s", n ? ":" : "",
+             HT_SHAPES_DIR);
+}
+
+/* The names of the shapes in the folders of dirs, ", "-separated, each once. */
+static void shape_names(const char *dirs, char *out, size_t len)
+{
+    char list[8192];
+    size_t n = 0;
+    out[0] = 0;
+    snprintf(list, sizeof list, "%s", dirs);
+    for (char *save = NULL, *d = strtok_r(list, ":", &save); d; d = strtok_r(NULL, ":", &save)) {
+        DIR *dp = opendir(d);
+        for (struct dirent *e; dp && (e = readdir(dp));) {
+            const size_t l = strlen(e->d_name);
+            if (l <= 5 || e->d_name[0] == '.' || strcmp(e->d_name + l - 5, ".json"))
+                continue;
+            char name[256];
+            snprintf(name, sizeof name, "%.*s", (int)(l - 5), e->d_name);
+            char key[260], have[2100];
+            snprintf(key, sizeof key, ", %s,", name);
+            snprintf(have, sizeof have, ", %s,", out);
+            if (!strstr(have, key) && n < len)
+                n += (size_t)snprintf(out + n, len - n, "%s%s", n ? ", " : "", name);
+        }
+        if (dp)
+            closedir(dp);
+    }
+}
+
+ht_status cli_read_shape(const char *arg, ht_hand_shape *shape, char *err, size_t len)
+{
+    struct stat st;
+    if (strchr(arg, '/') || (strlen(arg) > 5 && !strcmp(arg + strlen(arg) - 5, ".json")))
+        return ht_hand_shape_read_json(arg, shape, err, len);
+    char dirs[8192], list[8192], path[4400];
+    shape_dirs(dirs, sizeof dirs);
+    snprintf(list, sizeof list, "%s", dirs);
+    for (char *save = NULL, *d = strtok_r(list, ":", &save); d; d = strtok_r(NULL, ":", &save)) {
+        snprintf(path, sizeof path, "%s/%s.json", d, arg);
+        if (stat(path, &st) == 0 && S_ISREG(st.st_mode))
+            return ht_hand_shape_read_json(path, shape, err, len);
+    }
+    if (stat(arg, &st) == 0) /* a file of that name in this folder */
+        return ht_hand_shape_read_json(arg, shape, err, len);
+    char names[2048];
+    shape_names(dirs, names, sizeof names);
+    snprintf(err, len, "no hand shape '%s': not a file, and no %s.json where shapes are "
+             "looked for (%s)%s%s", arg, arg, dirs, names[0] ? "; shapes there: " : "", names);
+    return HT_ERR_IO;
 }

@@ -51,6 +51,15 @@ int cli_parse_int(const char *s, int *out);
 /* mkdir -p; returns 0 on success, else -1 with errno set. */
 int cli_mkdir_p(const char *path);
 
+/* --shape ARG: ARG is a hand-shape JSON file (a path with a '/' or a
+ * ".json"), or the NAME of a shape that ships with handtrack: NAME.json
+ * in the folders of $HANDTRACK_SHAPE_PATH (':'-separated), then
+ * ../share/handtrack/shapes and ../shapes beside the httrack binary (an
+ * installed prefix, the build tree), then the installed HT_SHAPES_DIR.
+ * Reads it into *shape; an unknown name's message lists where it looked
+ * and the names found there. */
+ht_status cli_read_shape(const char *arg, ht_hand_shape *shape, char *err, size_t len);
+
 /* splitmix64 on the state *s: small, deterministic, good enough for noise
  * and random candidates; cli_rng_uniform() is in [0, 1). */
 uint64_t cli_rng_next(uint64_t *s);

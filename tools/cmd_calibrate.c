@@ -41,7 +41,7 @@ static void usage(FILE *f)
     fprintf(f,
         "\n"
         "Example:\n"
-        "  httrack synth -o big --shape tests/data/shape_large.json\n"
+        "  httrack synth -o big --shape large\n"
         "  httrack calibrate big -o big-shape.json --frames 10\n"
         "  httrack track big -o out --shape big-shape.json\n");
 }

@@ -46,7 +46,8 @@ static void usage(FILE *f)
         "                          that a crop is at least 360 pixels high, at most 8)\n"
         "      --diff-range MM     where the right panel saturates (default 25, the\n"
         "                          cost's fd_tau)\n"
-        "      --shape JSON        hand shape, when RESULT_DIR has no shape.json\n"
+        "      --shape SHAPE       hand shape (a JSON file, or a shipped shape's name:\n"
+        "                          default, large), when RESULT_DIR has no shape.json\n"
         "      --camera NAME       a sensor preset, as for httrack track\n"
         "      --depth-scale MM    mm per stored depth unit, as for httrack track\n"
         "      --depth-format F    gray16 or nyu_rgb, as for httrack track\n"
@@ -478,7 +479,7 @@ int cmd_overlay(int argc, char **argv)
     snprintf(path, sizeof path, "%s/shape.json", res_path);
     if (stat(path, &st) == 0 || shape_path) {
         const char *sp = stat(path, &st) == 0 ? path : shape_path;
-        if (ht_hand_shape_read_json(sp, &j.shape, err, sizeof err) != HT_OK) {
+        if (cli_read_shape(sp, &j.shape, err, sizeof err) != HT_OK) {
             cli_error(cmd, "%s", err);
             goto done;
         }

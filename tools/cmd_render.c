@@ -26,7 +26,8 @@ static void usage(FILE *f)
         "                       -p palm_tz=500 (mm); repeatable, applied last\n"
         "      --camera JSON    camera.json to render with (default: 320x240,\n"
         "                       fx = fy = 285, cx = 160, cy = 120)\n"
-        "      --shape JSON     hand-shape file (default: the default hand)\n"
+        "      --shape SHAPE    hand-shape JSON file, or a shipped shape's name (default,\n"
+        "                       large; see httrack track --help) (default: default)\n"
         "  -h, --help           this text\n"
         "\n"
         "Parameter names: httrack render --list-params\n");
@@ -97,7 +98,7 @@ int cmd_render(int argc, char **argv)
     ht_pose_default(&pose);
     if (cam_path && (s = ht_camera_read_json(cam_path, &cam, err, sizeof err)) != HT_OK)
         return cli_error(cmd, "%s", err);
-    if (shape_path && (s = ht_hand_shape_read_json(shape_path, &shape, err, sizeof err)) != HT_OK)
+    if (shape_path && (s = cli_read_shape(shape_path, &shape, err, sizeof err)) != HT_OK)
         return cli_error(cmd, "%s", err);
     if (pose_csv) {
         size_t n = 0;

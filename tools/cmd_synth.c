@@ -43,7 +43,8 @@ static void usage(FILE *f)
         "                       much again along the silhouette (default 0)\n"
         "      --motion-mm MM   global palm motion: peak translation per frame (default 0)\n"
         "      --motion-deg DEG global palm motion: peak rotation per frame (default 0)\n"
-        "      --shape FILE     hand-shape JSON of the synthesized hand (default: the\n"
+        "      --shape SHAPE    hand shape of the synthesized hand: a JSON file, or a\n"
+        "                       shipped shape's name, default or large (default: the\n"
         "                       library's default hand, which the tracker also uses)\n"
         "      --seed N         seed of the noise and dropout (default 1)\n"
         "  -q, --quiet          print only the summary line\n"
@@ -52,7 +53,7 @@ static void usage(FILE *f)
         "Example, the paper's sequence and a harder one:\n"
         "  httrack synth -o out/paper\n"
         "  httrack synth -o out/real --noise 2.5 --missing 0.05 --motion-mm 10 \\\n"
-        "      --motion-deg 5 --shape tests/data/shape_large.json\n");
+        "      --motion-deg 5 --shape large\n");
 }
 
 static double rng_gauss(uint64_t *s)
@@ -278,7 +279,7 @@ int cmd_synth(int argc, char **argv)
     ht_status s;
     ht_hand_shape shape;
     ht_hand_shape_default(&shape);
-    if (shape_path && (s = ht_hand_shape_read_json(shape_path, &shape, err, sizeof err)) != HT_OK)
+    if (shape_path && (s = cli_read_shape(shape_path, &shape, err, sizeof err)) != HT_OK)
         return cli_error(cmd, "%s", err);
     ht_camera cam;
     ht_camera_default(&cam);

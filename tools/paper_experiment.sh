@@ -37,9 +37,9 @@ track() { # run name, sequence name, options...
 
 synth paper
 synth noisy --noise 2.5 --missing 0.05
-synth large --shape "$ROOT/tests/data/shape_large.json"
+synth large --shape large
 synth motion --motion-mm 10 --motion-deg 5
-synth all --noise 2.5 --missing 0.05 --shape "$ROOT/tests/data/shape_large.json" \
+synth all --noise 2.5 --missing 0.05 --shape large \
           --motion-mm 10 --motion-deg 5
 
 track fd paper --cost fd

@@ -13,7 +13,7 @@ export HT_ROOT BUILD_DIR
 
 HT_DEBS="build-essential pkg-config meson ninja-build \
 libosmesa6-dev ocl-icd-opencl-dev opencl-headers pocl-opencl-icd clinfo \
-libcmocka-dev libpng-dev libcjson-dev python3 python3-venv python3-dev"
+libcmocka-dev libpng-dev libcjson-dev python3 python3-venv python3-dev help2man groff-base"
 
 ht_install_debs() {
     local missing=""
@@ -37,7 +37,7 @@ ht_build() {
     if [ -f "$BUILD_DIR/build.ninja" ]; then
         meson configure "$BUILD_DIR" -Dwerror=true >/dev/null
     else
-        meson setup "$BUILD_DIR" -Dwerror=true -Dtests=enabled
+        meson setup "$BUILD_DIR" -Dwerror=true -Dtests=enabled -Dman=enabled
     fi
     ninja -C "$BUILD_DIR"
 }

@@ -116,8 +116,12 @@ void track_opts_help(FILE *f)
         "      --fd-weight W       fd = F + W * D (default 1; 0 gives F)\n"
         "      --fd-tau MM         fd's truncation of each pixel's depth difference and\n"
         "                          the cost of an unexplained pixel (default 25)\n"
-        "      --shape JSON        hand-shape file of the tracker's model (e.g. one that\n"
-        "                          `httrack calibrate` wrote)\n"
+        "      --shape SHAPE       hand shape of the tracker's model: a JSON file (e.g.\n"
+        "                          one that `httrack calibrate` wrote), or the name of a\n"
+        "                          shipped shape: default, large (5%% larger, longer\n"
+        "                          middle and little fingers); NAME.json is looked for\n"
+        "                          in $HANDTRACK_SHAPE_PATH, then share/handtrack/shapes\n"
+        "                          of the install\n"
         "      --segment-margin MM keep observed pixels within MM of the previous pose's\n"
         "                          model box (default 40; 0: the depth range only, for\n"
         "                          frames that are already masked to the hand)\n"
@@ -275,7 +279,7 @@ int track_cli_finish(const char *cmd, track_cli *tc, const seq_dir *seq, const h
         return cli_usage_error(cmd, "%s", err);
     ht_hand_shape_default(shape);
     if (tc->shape_path &&
-        ht_hand_shape_read_json(tc->shape_path, shape, err, sizeof err) != HT_OK)
+        cli_read_shape(tc->shape_path, shape, err, sizeof err) != HT_OK)
         return cli_error(cmd, "%s", err);
     if (tc->init) {
         ht_pose *p = NULL;

@@ -63,9 +63,9 @@ def json_corpus():
         '{"width":99999,"height":-1,"fx":1e999,"fy":0,"cx":-0,"cy":1e-320}\n')
     put("json", "broken.json", '{"width":320,\n"height":\n')
     put("json", "nested.json", "[" * 64 + "]" * 64)
-    for name in ("shape_default.json", "shape_large.json"):
-        with open(os.path.join(HERE, "..", "data", name), "rb") as f:
-            put("json", name, f.read())
+    for name in ("default", "large"):
+        with open(os.path.join(HERE, "..", "..", "shapes", name + ".json"), "rb") as f:
+            put("json", "shape_" + name + ".json", f.read())
     put("json", "shape_partial.json",
         '{"scale":1.1,"palm":{"width_mm":80},"fingers":{"index":{"lengths_mm":[40,25,20]}}}\n')
     put("json", "shape_unknown_key.json", '{"scale":1,"colour":"red"}\n')

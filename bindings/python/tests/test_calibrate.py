@@ -9,7 +9,7 @@ import pytest
 
 import handtrack as ht
 
-from conftest import FAST, REPO
+from conftest import FAST
 
 pytestmark = pytest.mark.skipif(not ht._ffi.has("ht_calibrate_shape"),
                                 reason="library has no ht_calibrate_shape")
@@ -73,8 +73,9 @@ def test_shape_json_round_trips(tmp_path):
 @pytest.fixture(scope="module")
 def large_seq(cli, tmp_path_factory):
     seq = tmp_path_factory.mktemp("large") / "seq"
-    subprocess.run([cli, "synth", "-q", "-n", "4", "-o", str(seq), "--shape",
-                    str(REPO / "tests" / "data" / "shape_large.json")], check=True)
+    # "large": the shipped shape, found by name (shapes/, build/shapes)
+    subprocess.run([cli, "synth", "-q", "-n", "4", "-o", str(seq), "--shape", "large"],
+                   check=True)
     return seq
 
 
