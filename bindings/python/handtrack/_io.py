@@ -12,6 +12,7 @@ poses.csv and keypoints.csv in the same format.
 import ctypes
 import os
 import re
+import warnings
 
 import numpy as np
 
@@ -225,7 +226,9 @@ class Sequence:
     (camera.json's depth keys), and the ground truth ``seq.poses`` ((n, 26)
     or None) and ``seq.keypoints`` ((n, 21, 3) or None). Frame i is
     depth/{i:06d}.png or .npy, read on access; the frame count is the
-    largest number present + 1, as for `httrack track`. ``camera``: a
+    largest number present + 1, as for `httrack track`; ``seq.missing``
+    counts the numbers below it with no file (said once, in a warning) and
+    ``seq.has_frame(i)`` tells them apart. ``camera``: a
     preset's name (then camera.json is not needed) or a Camera over the
     folder's; ``depth_format``: a DepthFormat over camera.json's."""
 
@@ -258,18 +261,46 @@ class Sequence:
         if not found:
             raise FileNotFoundError("%s has no numbered depth frames (000000.png or .npy, ...)"
                                     % ddir)
-        self.frame_names = ["%06d.%s" % (i, found.get(i, "png"))
-                            for i in range(max(found) + 1)]
+        self._found = found
+        self._count = max(found) + 1
+        #: frame numbers below len(seq) with no depth file: a stray
+        #: depth/999999.png beside 6 frames makes 999,994 of them, said
+        #: once in a warning (as `httrack track` says it in one line)
+        self.missing = self._count - len(found)
+        if self.missing:
+            gaps = (i for i in range(self._count) if i not in found)
+            first = next(gaps)
+            last = first
+            for last in gaps:
+                pass
+            where = ("frame %06d" % first if self.missing == 1 else
+                     "between %06d and %06d" % (first, last))
+            warnings.warn("%s: %s of the %s frames have no depth file (%s)" % (
+                ddir, format(self.missing, ","), format(self._count, ","), where), stacklevel=2)
         p = os.path.join(self.folder, "poses.csv")
         k = os.path.join(self.folder, "keypoints.csv")
         self.poses = read_poses_csv(p) if os.path.exists(p) else None
         self.keypoints = read_keypoints_csv(k) if os.path.exists(k) else None
 
     def __len__(self):
-        return len(self.frame_names)
+        return self._count
+
+    @property
+    def frame_names(self):
+        """The depth file name of each frame, present or not ("000003.png")."""
+        return [self._name(i) for i in range(self._count)]
+
+    def _name(self, i):
+        return "%06d.%s" % (i, self._found.get(i, "png"))
+
+    def has_frame(self, i):
+        """Whether frame i has a depth file (see ``missing``)."""
+        return (i % self._count if -self._count <= i < self._count else -1) in self._found
 
     def depth_path(self, i):
-        return os.path.join(self.folder, "depth", self.frame_names[i])
+        if not -self._count <= i < self._count:
+            raise IndexError("frame %d of a %d-frame sequence" % (i, self._count))
+        return os.path.join(self.folder, "depth", self._name(i % self._count))
 
     def __getitem__(self, i):
         if not -len(self) <= i < len(self):

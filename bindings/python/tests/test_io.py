@@ -59,12 +59,37 @@ def test_sequence_numbers_frames_by_file_name(tmp_path, camera):
     ht.Sequence.write(tmp_path / "seq", camera, depths)
     (tmp_path / "seq" / "depth" / "000001.png").unlink()
     (tmp_path / "seq" / "depth" / "notes.png").write_bytes(b"")
-    seq = ht.Sequence(tmp_path / "seq")
-    assert len(seq) == 3 and seq.poses is None
+    with pytest.warns(UserWarning, match=r"1 of the 3 frames have no depth file \(frame 000001\)"):
+        seq = ht.Sequence(tmp_path / "seq")
+    assert len(seq) == 3 and seq.poses is None and seq.missing == 1
+    assert [seq.has_frame(i) for i in (0, 1, 2, 3, -1)] == [True, False, True, False, True]
     assert seq[2][0, 0] == 502
     with pytest.raises(ht.HandtrackError) as ei:
         seq[1]
     assert ei.value.name == "HT_ERR_IO" and "000001.png" in ei.value.message
+
+
+def test_sequence_with_a_stray_far_frame_says_so_once(tmp_path, camera):
+    """A depth/999999.png beside 6 frames: one warning with the count and
+    the range, not a million names; has_frame() tells the files apart."""
+    import warnings
+    depths = [np.full(camera.shape, 500 + i, np.uint16) for i in range(6)]
+    ht.Sequence.write(tmp_path / "seq", camera, depths)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no gap: no warning
+        assert len(ht.Sequence(tmp_path / "seq")) == 6
+    ht.write_depth_png(tmp_path / "seq" / "depth" / "999999.png", depths[0])
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        seq = ht.Sequence(tmp_path / "seq")
+    assert [str(x.message) for x in w] == [
+        "%s: 999,993 of the 1,000,000 frames have no depth file (between 000006 and 999998)"
+        % (tmp_path / "seq" / "depth")]
+    assert len(seq) == 1000000 and seq.missing == 999993
+    assert seq.has_frame(5) and not seq.has_frame(6) and seq.has_frame(999999)
+    assert seq[999999][0, 0] == 500 and seq.depth_path(7).endswith("000007.png")
+    with pytest.raises(ht.HandtrackError):
+        seq[6]
 
 
 def test_sequence_pose_of_a_header_only_poses_csv_says_so(tmp_path, camera):
