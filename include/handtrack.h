@@ -383,11 +383,18 @@ HT_API ht_status ht_camera_read_json(const char *path, ht_camera *cam, char *err
 HT_API ht_status ht_camera_write_json(const char *path, const ht_camera *cam,
                                       char *err, size_t err_len);
 
-/* poses.csv: a header "frame,palm_tx,...", then one row per frame.
- * Reads at most `capacity` rows; *count receives the number of rows in the
- * file, so capacity 0 counts them. */
+/* poses.csv: a header "frame,palm_tx,...", then one row per frame, the
+ * frames 0, 1, 2, ... in order. Reads at most `capacity` rows; *count
+ * receives the number of rows in the file, so capacity 0 counts them. */
 HT_API ht_status ht_poses_csv_read(const char *path, ht_pose *poses, size_t capacity,
                                    size_t *count, char *err, size_t err_len);
+/* The same for a file whose frames are consecutive from any first frame
+ * (`httrack track --frames A:B` writes frames A..B-1), which goes to
+ * *first_frame; row i is frame *first_frame + i. ht_poses_csv_read()
+ * refuses such a file (HT_ERR_FORMAT, naming its first frame). */
+HT_API ht_status ht_poses_csv_read_frames(const char *path, ht_pose *poses, size_t capacity,
+                                          size_t *count, size_t *first_frame, char *err,
+                                          size_t err_len);
 HT_API ht_status ht_poses_csv_write(const char *path, const ht_pose *poses,
                                     size_t count, char *err, size_t err_len);
 /* keypoints.csv: a header "frame,wrist_x,wrist_y,wrist_z,...", then one row
@@ -395,6 +402,9 @@ HT_API ht_status ht_poses_csv_write(const char *path, const ht_pose *poses,
 HT_API ht_status ht_keypoints_csv_read(const char *path, double *keypoints_mm,
                                        size_t capacity, size_t *count, char *err,
                                        size_t err_len);
+HT_API ht_status ht_keypoints_csv_read_frames(const char *path, double *keypoints_mm,
+                                              size_t capacity, size_t *count,
+                                              size_t *first_frame, char *err, size_t err_len);
 HT_API ht_status ht_keypoints_csv_write(const char *path, const double *keypoints_mm,
                                         size_t count, char *err, size_t err_len);
 

@@ -380,8 +380,11 @@ static ht_status check_header(const csv_table *t, char *line, const char *path, 
     return HT_OK;
 }
 
+/* frame: the frame the row must have; SIZE_MAX: any (the first row of a
+ * file read with a first frame), which goes to *got_frame. */
 static ht_status parse_row(const csv_table *t, char *line, size_t line_no, size_t frame,
-                           double *vals, const char *path, char *err, size_t err_len)
+                           size_t *got_frame, double *vals, const char *path, char *err,
+                           size_t err_len)
 {
     char *fields[CSV_MAX_COLS + 2];
     char name[64];
@@ -405,11 +408,18 @@ static ht_status parse_row(const csv_table *t, char *line, size_t line_no, size_
         return ht_fail(err, err_len, HT_ERR_FORMAT,
                        "%s line %zu, column 1 (frame): '%.40s' is not a frame number", path,
                        line_no, f);
-    if (got != frame)
+    if (frame == 0 && line_no == 2 && got != 0)
         return ht_fail(err, err_len, HT_ERR_FORMAT,
-                       "%s line %zu: frame is %zu, expected %zu (frames are 0, 1, 2, ... in "
+                       "%s line 2: frame is %zu, expected 0 (frames are 0, 1, 2, ... in "
+                       "order; a file that starts at frame %zu, as httrack track --frames "
+                       "%zu:... writes, is read with ht_%s_csv_read_frames())",
+                       path, got, got, got, t->what);
+    if (frame != SIZE_MAX && got != frame)
+        return ht_fail(err, err_len, HT_ERR_FORMAT,
+                       "%s line %zu: frame is %zu, expected %zu (frames are consecutive, in "
                        "order)",
                        path, line_no, got, frame);
+    *got_frame = got;
 
     for (int i = 0; i < t->ncols; i++) {
         const char *s = fields[i + 1];
@@ -461,12 +471,18 @@ static void keypoints_load(const void *src, size_t row, double *vals)
            sizeof(double) * HT_NUM_KEYPOINTS * 3);
 }
 
+/* first NULL: the frames must be 0, 1, 2, ...; else they may start at any
+ * frame, which goes to *first (0 for a file without rows). */
 static ht_status csv_read(const csv_table *t, const char *path, void *dst, csv_store_fn store,
-                          size_t capacity, size_t *count, char *err, size_t err_len)
+                          size_t capacity, size_t *count, size_t *first, char *err,
+                          size_t err_len)
 {
     char eb[128];
+    size_t base = 0;
     if (count)
         *count = 0;
+    if (first)
+        *first = 0;
     if (!path)
         return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "%s.csv path is NULL", t->what);
     if (!count)
@@ -523,7 +539,11 @@ static ht_status csv_read(const csv_table *t, const char *path, void *dst, csv_s
         if (line_no == 1) {
             s = check_header(t, line, path, err, err_len);
         } else {
-            s = parse_row(t, line, line_no, rows, vals, path, err, err_len);
+            size_t got = 0;
+            s = parse_row(t, line, line_no, rows == 0 && first ? SIZE_MAX : base + rows, &got,
+                          vals, path, err, err_len);
+            if (rows == 0)
+                base = got;
             if (s == HT_OK && rows < capacity)
                 store(dst, rows, vals);
             rows++;
@@ -534,8 +554,11 @@ static ht_status csv_read(const csv_table *t, const char *path, void *dst, csv_s
     c_locale_end(c_loc, old_loc);
     free(line);
     fclose(fp);
-    if (s == HT_OK)
+    if (s == HT_OK) {
         *count = rows;
+        if (first)
+            *first = base;
+    }
     return s;
 }
 
@@ -625,7 +648,18 @@ static ht_status csv_write(const csv_table *t, const char *path, const void *src
 ht_status ht_poses_csv_read(const char *path, ht_pose *poses, size_t capacity, size_t *count,
                             char *err, size_t err_len)
 {
-    return csv_read(&poses_table, path, poses, pose_store, capacity, count, err, err_len);
+    return csv_read(&poses_table, path, poses, pose_store, capacity, count, NULL, err,
+                    err_len);
+}
+
+ht_status ht_poses_csv_read_frames(const char *path, ht_pose *poses, size_t capacity,
+                                   size_t *count, size_t *first_frame, char *err,
+                                   size_t err_len)
+{
+    if (!first_frame)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "first_frame pointer is NULL");
+    return csv_read(&poses_table, path, poses, pose_store, capacity, count, first_frame, err,
+                    err_len);
 }
 
 ht_status ht_poses_csv_write(const char *path, const ht_pose *poses, size_t count, char *err,
@@ -638,7 +672,17 @@ ht_status ht_keypoints_csv_read(const char *path, double *keypoints_mm, size_t c
                                 size_t *count, char *err, size_t err_len)
 {
     return csv_read(&keypoints_table, path, keypoints_mm, keypoints_store, capacity, count,
-                    err, err_len);
+                    NULL, err, err_len);
+}
+
+ht_status ht_keypoints_csv_read_frames(const char *path, double *keypoints_mm,
+                                       size_t capacity, size_t *count, size_t *first_frame,
+                                       char *err, size_t err_len)
+{
+    if (!first_frame)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "first_frame pointer is NULL");
+    return csv_read(&keypoints_table, path, keypoints_mm, keypoints_store, capacity, count,
+                    first_frame, err, err_len);
 }
 
 ht_status ht_keypoints_csv_write(const char *path, const double *keypoints_mm, size_t count,

@@ -14,6 +14,9 @@
 #     files holding the same frames;
 #  6. one stray depth/000999.png beside 6 frames gives one line about the
 #     993 missing frames, not one line each, and a row for every frame;
+#     --frames 0:6 leaves it out; --frames 8:16 writes rows for frames 8..15
+#     that eval and overlay read as those frames, resumes bit for bit, and
+#     bad ranges are refused;
 #  7. eval refuses results that do not cover the ground truth (unless
 #     --partial) and counts the frames that were not tracked apart;
 #  8. synth -n 10 over a 24-frame sequence is refused, and with --force
@@ -168,6 +171,61 @@ grep -q "993 of the 1000 frames have no depth file in .* (000006.png to 000998.p
     fail "no summary of the missing frames: $(head -c 300 "$tmp/err")"
 [ "$(wc -l < "$tmp/err")" -le 3 ] || fail "$(wc -l < "$tmp/err") lines on stderr, want a summary"
 [ "$(same_rows "$tmp/stray-out")" = 1000 ] || fail "not a row for each of the 1000 frames"
+
+# 6b. --frames A:B: the stray file left out, and a range of a sequence
+"$httrack" track "$tmp/stray" -o "$tmp/stray-06" -q --frames 0:6 "${fast[@]}" >/dev/null \
+    2>"$tmp/err"
+[ ! -s "$tmp/err" ] || fail "--frames 0:6 still reports missing frames: $(cat "$tmp/err")"
+[ "$(same_rows "$tmp/stray-06")" = 6 ] || fail "--frames 0:6: not 6 rows"
+"$httrack" track "$tmp/seq" -o "$tmp/range" -q --frames 8:16 "${fast[@]}" >"$tmp/out"
+grep -q "^track: 8 frames (8 to 15)" "$tmp/out" || fail "--frames 8:16 summary: $(cat "$tmp/out")"
+[ "$(same_rows "$tmp/range")" = 8 ] || fail "--frames 8:16: not 8 rows"
+[ "$(tail -n +2 "$tmp/range/poses.csv" | cut -d, -f1 | tr '\n' ' ')" = "8 9 10 11 12 13 14 15 " ] ||
+    fail "--frames 8:16: the rows are not frames 8..15"
+grep -q '"first_frame":[[:space:]]*8,' "$tmp/range/run.json" || fail "run.json has no first_frame 8"
+"$httrack" eval "$tmp/range" "$tmp/seq" >"$tmp/out"
+grep -q "^eval: 8 frames (8 to 15)" "$tmp/out" || fail "eval of frames 8..15: $(cat "$tmp/out")"
+[ "$(tail -n +2 "$tmp/range/eval_angles.csv" | cut -d, -f1 | head -1)" = 8 ] ||
+    fail "eval_angles.csv does not start at frame 8"
+# eval scores frame 8 against the truth of frame 8: the range's errors are
+# the full run's size, not those of a pose compared with another frame's
+python3 - "$tmp/range/eval.json" <<'PY' || fail "eval of the range: errors too large"
+import json, sys
+s = json.load(open(sys.argv[1]))["summary"]
+sys.exit(0 if s["first_frame"] == 8 and s["keypoint_error_mean_mm"] < 5 else 1)
+PY
+# a range resumed after a cut is the uninterrupted range, bit for bit
+cp -r "$tmp/range" "$tmp/range-cut"
+for f in poses.csv keypoints.csv stats.csv; do
+    head -n 4 "$tmp/range/$f" > "$tmp/range-cut/$f"   # frames 8, 9, 10
+done
+"$httrack" track "$tmp/seq" -o "$tmp/range-cut" -q --frames 8:16 --resume "${fast[@]}" \
+    >/dev/null 2>"$tmp/err"
+grep -q "3 of 8 frames were done; going on from frame 11" "$tmp/err" ||
+    fail "range resume: $(cat "$tmp/err")"
+cmp -s "$tmp/range-cut/poses.csv" "$tmp/range/poses.csv" || fail "range resume: poses differ"
+set +e
+"$httrack" track "$tmp/seq" -o "$tmp/range-cut" -q --frames 9:16 --resume "${fast[@]}" \
+    2>"$tmp/err"
+rc=$?
+set -e
+[ "$rc" = 1 ] && grep -q "first_frame" "$tmp/err" || fail "resume with other --frames: $rc"
+for bad in 30: 5:3 0 -1:4 x:4 3:x; do
+    set +e
+    "$httrack" track "$tmp/seq" -o "$tmp/bad-range" -q --frames "$bad" 2>"$tmp/err"
+    rc=$?
+    set -e
+    [ "$rc" = 2 ] && [ ! -e "$tmp/bad-range" ] || fail "--frames $bad: exit $rc: $(cat "$tmp/err")"
+done
+# the strict readers name a range file's first frame
+set +e
+"$httrack" render -o "$tmp/r.png" --pose "$tmp/range/poses.csv" 2>"$tmp/err"
+set -e
+grep -q "frame is 8, expected 0.*read_frames" "$tmp/err" || fail "render: $(cat "$tmp/err")"
+"$httrack" overlay "$tmp/seq" "$tmp/range" -o "$tmp/range-pics" -q --frames 6:9 >"$tmp/out" \
+    2>"$tmp/err"
+grep -q "frames 6 to 7 skipped: the result starts at frame 8" "$tmp/err" &&
+    [ -f "$tmp/range-pics/000008.png" ] || fail "overlay of a range: $(cat "$tmp/err" "$tmp/out")"
 
 # 7. eval: results that do not cover the ground truth, and untracked frames
 cp -r "$tmp/full" "$tmp/short"

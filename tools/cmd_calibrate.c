@@ -179,7 +179,7 @@ int cmd_calibrate(int argc, char **argv)
     ht_pose pose;
     const ht_pose *gt = seq.gt_poses && seq.gt_count > 0 ? seq.gt_poses : NULL;
     if (poses_path) {
-        if (seq_read_poses(poses_path, &given, &ngiven, err, sizeof err)) {
+        if (seq_read_poses(poses_path, &given, &ngiven, NULL, err, sizeof err)) {
             cli_error(cmd, "%s", err);
             goto done;
         }

@@ -29,7 +29,9 @@ static void usage(FILE *f)
         "Frames that httrack track did not track (RESULT_DIR/stats.csv: a status\n"
         "other than HT_OK; their rows carry the pose before) are scored as they\n"
         "are and counted apart. Results and ground truth must cover the same\n"
-        "frames: files of different lengths are an error unless --partial.\n"
+        "frames: files of different lengths are an error unless --partial. A\n"
+        "result of httrack track --frames A:B (rows for frames A..B-1) is compared\n"
+        "with the ground truth's frames A..B-1, which it must lie within.\n"
         "\n"
         "Options:\n"
         "      --json     print the whole evaluation as JSON instead\n"
@@ -61,7 +63,7 @@ int cmd_eval(int argc, char **argv)
     char err[2048], path[4200];
     ht_pose *gt = NULL, *tr = NULL;
     double *gk = NULL, *tk = NULL;
-    size_t ngt = 0, ntr = 0, ngk = 0, ntk = 0;
+    size_t ngt = 0, ntr = 0, ngk = 0, ntk = 0, F = 0, kF = 0; /* F: the result's first frame */
     int rc = CLI_FAIL;
     cJSON *root = NULL;
     char *text = NULL;
@@ -69,37 +71,53 @@ int cmd_eval(int argc, char **argv)
     io_atomic fa = {0}, fk = {0};
 
     snprintf(path, sizeof path, "%s/poses.csv", seq_dir_path);
-    if (seq_read_poses(path, &gt, &ngt, err, sizeof err)) {
+    if (seq_read_poses(path, &gt, &ngt, NULL, err, sizeof err)) {
         cli_error(cmd, "ground truth: %s", err);
         goto done;
     }
     snprintf(path, sizeof path, "%s/keypoints.csv", seq_dir_path);
-    if (seq_read_keypoints(path, &gk, &ngk, err, sizeof err)) {
+    if (seq_read_keypoints(path, &gk, &ngk, NULL, err, sizeof err)) {
         cli_error(cmd, "ground truth: %s", err);
         goto done;
     }
     snprintf(path, sizeof path, "%s/poses.csv", res_dir);
-    if (seq_read_poses(path, &tr, &ntr, err, sizeof err)) {
+    if (seq_read_poses(path, &tr, &ntr, &F, err, sizeof err)) {
         cli_error(cmd, "result: %s", err);
         goto done;
     }
     snprintf(path, sizeof path, "%s/keypoints.csv", res_dir);
-    if (seq_read_keypoints(path, &tk, &ntk, err, sizeof err)) {
+    if (seq_read_keypoints(path, &tk, &ntk, &kF, err, sizeof err)) {
         cli_error(cmd, "result: %s", err);
         goto done;
     }
-    size_t n = ntr;
-    if (ntk < n) n = ntk;
-    if (ngt < n) n = ngt;
-    if (ngk < n) n = ngk;
-    if (n == 0) {
-        cli_error(cmd, "no frame to compare");
+    if (kF != F && ntr && ntk) {
+        cli_error(cmd, "result: %s/poses.csv starts at frame %zu, keypoints.csv at %zu", res_dir,
+                  F, kF);
         goto done;
     }
-    if (ntr != ntk || ngt != ngk || ntr != ngt) {
+    /* the result's frames F .. F + n - 1 against the truth's rows F .. */
+    size_t n = ntr;
+    if (ntk < n) n = ntk;
+    const size_t ng = ngt < ngk ? ngt : ngk;
+    n = F >= ng ? 0 : F + n > ng ? ng - F : n;
+    if (n == 0) {
+        if (F > 0 && F >= ng)
+            cli_error(cmd, "the result starts at frame %zu; the ground truth has %zu frames",
+                      F, ng);
+        else
+            cli_error(cmd, "no frame to compare");
+        goto done;
+    }
+    /* a result from frame 0 is the whole run: it must match the truth; one
+     * from a later frame (track --frames A:B) must lie inside it */
+    if (ntr != ntk || ngt != ngk || (F == 0 && ntr != ngt) || n != ntr) {
         char what[512];
-        snprintf(what, sizeof what, "%s holds %zu poses and %zu keypoint rows, the ground "
-                 "truth %zu and %zu", res_dir, ntr, ntk, ngt, ngk);
+        if (F)
+            snprintf(what, sizeof what, "%s holds %zu poses and %zu keypoint rows from frame "
+                     "%zu, the ground truth %zu and %zu", res_dir, ntr, ntk, F, ngt, ngk);
+        else
+            snprintf(what, sizeof what, "%s holds %zu poses and %zu keypoint rows, the ground "
+                     "truth %zu and %zu", res_dir, ntr, ntk, ngt, ngk);
         if (!partial) {
             cli_error(cmd, "%s: --partial compares the first %zu frames", what, n);
             goto done;
@@ -123,8 +141,8 @@ int cmd_eval(int argc, char **argv)
             if (row++ == 0)
                 continue; /* the header */
             char *comma = strchr(line, ',');
-            const size_t f = (size_t)strtoul(line, NULL, 10);
-            if (comma && f < n && strncmp(comma + 1, "HT_OK,", 6) != 0) {
+            const size_t fr = (size_t)strtoul(line, NULL, 10), f = fr - F;
+            if (comma && fr >= F && f < n && strncmp(comma + 1, "HT_OK,", 6) != 0) {
                 n_untracked += !untracked[f];
                 untracked[f] = 1;
             }
@@ -157,23 +175,24 @@ int cmd_eval(int argc, char **argv)
     double joint_sum[HT_NUM_KEYPOINTS] = {0};
     size_t under[4] = {0};
     for (size_t f = 0; f < n; f++) {
+        const size_t g = F + f; /* the frame, and its truth's row */
         double fa_sum = 0;
-        fprintf(fa.fp, "%zu", f);
+        fprintf(fa.fp, "%zu", g);
         for (int i = HT_THUMB_CMC_FLEX; i < HT_POSE_DOF; i++) {
-            double e = fabs(tr[f].p[i] - gt[f].p[i]);
+            double e = fabs(tr[f].p[i] - gt[g].p[i]);
             fa_sum += e;
             fprintf(fa.fp, ",%.6g", e);
         }
         fprintf(fa.fp, ",%.6g\n", fa_sum / 20);
-        const double pip = fabs(tr[f].p[HT_MIDDLE_PIP_FLEX] - gt[f].p[HT_MIDDLE_PIP_FLEX]);
+        const double pip = fabs(tr[f].p[HT_MIDDLE_PIP_FLEX] - gt[g].p[HT_MIDDLE_PIP_FLEX]);
         sum_pip += pip;
         sum_angles += fa_sum / 20;
 
         double kmean = 0, kmax = 0;
-        fprintf(fk.fp, "%zu", f);
+        fprintf(fk.fp, "%zu", g);
         for (int k = 0; k < HT_NUM_KEYPOINTS; k++) {
             const double *a = tk + (f * HT_NUM_KEYPOINTS + k) * 3;
-            const double *b = gk + (f * HT_NUM_KEYPOINTS + k) * 3;
+            const double *b = gk + (g * HT_NUM_KEYPOINTS + k) * 3;
             double d = sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
                             (a[2] - b[2]) * (a[2] - b[2]));
             joint_sum[k] += d;
@@ -188,8 +207,8 @@ int cmd_eval(int argc, char **argv)
             under[j] += kmax < thresholds_mm[j];
 
         cJSON *fr = cJSON_CreateObject();
-        cJSON_AddNumberToObject(fr, "frame", (double)f);
-        cJSON_AddNumberToObject(fr, "middle_pip_true_rad", gt[f].p[HT_MIDDLE_PIP_FLEX]);
+        cJSON_AddNumberToObject(fr, "frame", (double)g);
+        cJSON_AddNumberToObject(fr, "middle_pip_true_rad", gt[g].p[HT_MIDDLE_PIP_FLEX]);
         cJSON_AddNumberToObject(fr, "middle_pip_tracked_rad", tr[f].p[HT_MIDDLE_PIP_FLEX]);
         cJSON_AddNumberToObject(fr, "middle_pip_error_rad", pip);
         cJSON_AddNumberToObject(fr, "finger_angle_error_rad", fa_sum / 20);
@@ -205,6 +224,7 @@ int cmd_eval(int argc, char **argv)
     }
     cJSON *sum = cJSON_AddObjectToObject(root, "summary");
     cJSON_AddNumberToObject(sum, "frames", (double)n);
+    cJSON_AddNumberToObject(sum, "first_frame", (double)F);
     cJSON_AddNumberToObject(sum, "frames_not_tracked", (double)n_untracked);
     cJSON_AddNumberToObject(sum, "middle_pip_error_rad", sum_pip / n);
     cJSON_AddNumberToObject(sum, "finger_angle_error_rad", sum_angles / n);
@@ -238,10 +258,13 @@ int cmd_eval(int argc, char **argv)
     if (json) {
         printf("%s\n", text);
     } else {
-        printf("eval: %zu frames: middle PIP error %.4f rad, finger angles %.4f rad, "
+        char from[64] = "";
+        if (F)
+            snprintf(from, sizeof from, " (%zu to %zu)", F, F + n - 1);
+        printf("eval: %zu frames%s: middle PIP error %.4f rad, finger angles %.4f rad, "
                "keypoints %.2f mm mean, %.1f mm worst; frames under 10/20/40/80 mm: "
                "%.0f%% %.0f%% %.0f%% %.0f%%\n",
-               n, sum_pip / n, sum_angles / n, sum_kp / n, worst_kp, 100.0 * under[0] / n,
+               n, from, sum_pip / n, sum_angles / n, sum_kp / n, worst_kp, 100.0 * under[0] / n,
                100.0 * under[1] / n, 100.0 * under[2] / n, 100.0 * under[3] / n);
         if (n_untracked)
             printf("eval: %zu of the %zu frames were not tracked (stats.csv), scored with the "

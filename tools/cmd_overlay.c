@@ -345,7 +345,8 @@ typedef struct overlay_job {
     seq_dir *seq;
     ht_tracker *t; /* the renderer, with the result's hand shape */
     ht_hand_shape shape;
-    const ht_pose *poses;
+    const ht_pose *poses; /* frame i's at i - first */
+    size_t first;
     uint16_t *obs, *model;
     canvas cv;
     size_t cap; /* pixels cv.px holds */
@@ -364,12 +365,13 @@ static int overlay_frame(overlay_job *j, size_t i)
         fprintf(stderr, "httrack overlay: frame %zu skipped: %s\n", i, err);
         return 0;
     }
-    if (ht_render_depth(j->t, &j->poses[i], 1, j->model) != HT_OK) {
+    const ht_pose *pose = &j->poses[i - j->first];
+    if (ht_render_depth(j->t, pose, 1, j->model) != HT_OK) {
         cli_error(j->cmd, "frame %zu: %s", i, ht_tracker_last_error(j->t));
         return -1;
     }
     double kp[HT_NUM_KEYPOINTS * 3];
-    ht_pose_keypoints(&j->shape, &j->poses[i], kp);
+    ht_pose_keypoints(&j->shape, pose, kp);
     const double *truth = j->seq->gt_kp && i < j->seq->gt_kp_count
                               ? j->seq->gt_kp + i * HT_NUM_KEYPOINTS * 3 : NULL;
     const view v = choose_view(cam, j->model, kp, j->full, j->zoom);
@@ -412,7 +414,7 @@ int cmd_overlay(int argc, char **argv)
     const char *cmd = "overlay", *out = NULL, *shape_path = NULL;
     seq_source src = {NULL, 0, -1};
     size_t ra[MAX_RANGES] = {0}, rb[MAX_RANGES] = {0};
-    int nr = 1, full = 0, zoom = 0, quiet = 0, c, idx = 0;
+    int nr = 1, full = 0, zoom = 0, quiet = 0, c, idx = 0, frames_given = 0;
     double diff_range = 25;
     optind = 1;
     while ((c = getopt_long(argc, argv, "o:qh", longopts, &idx)) != -1) {
@@ -422,6 +424,7 @@ int cmd_overlay(int argc, char **argv)
             if (parse_ranges(optarg, ra, rb, &nr))
                 return cli_usage_error(cmd, "--frames wants A:B (B > A >= 0), A: or K, or "
                                        "several with commas, not '%s'", optarg);
+            frames_given = 1;
             break;
         case O_FULL: full = 1; break;
         case O_ZOOM:
@@ -459,7 +462,7 @@ int cmd_overlay(int argc, char **argv)
         return cli_error(cmd, "%s", err);
     int rc = CLI_FAIL;
     ht_pose *poses = NULL;
-    size_t npose = 0;
+    size_t npose = 0, first = 0; /* the result's frames: first .. first + npose - 1 */
     overlay_job j;
     memset(&j, 0, sizeof j);
     j.cmd = cmd;
@@ -471,11 +474,14 @@ int cmd_overlay(int argc, char **argv)
     j.diff_range = diff_range;
     ht_hand_shape_default(&j.shape);
     snprintf(path, sizeof path, "%s/poses.csv", res_path);
-    if (seq_read_poses(path, &poses, &npose, err, sizeof err)) {
+    if (seq_read_poses(path, &poses, &npose, &first, err, sizeof err)) {
         cli_error(cmd, "%s", err);
         goto done;
     }
     j.poses = poses;
+    j.first = first;
+    if (!frames_given) /* all of the result's frames */
+        ra[0] = first;
     snprintf(path, sizeof path, "%s/shape.json", res_path);
     if (stat(path, &st) == 0 || shape_path) {
         const char *sp = stat(path, &st) == 0 ? path : shape_path;
@@ -484,8 +490,9 @@ int cmd_overlay(int argc, char **argv)
             goto done;
         }
     }
-    if (ra[0] >= npose) {
-        cli_error(cmd, "%s has %zu poses: none for frame %zu", res_path, npose, ra[0]);
+    if (ra[0] >= first + npose) {
+        cli_error(cmd, "%s has %zu poses (frames %zu to %zu): none for frame %zu", res_path,
+                  npose, first, first + npose - (npose > 0), ra[0]);
         goto done;
     }
     if (cli_mkdir_p(out)) {
@@ -506,12 +513,21 @@ int cmd_overlay(int argc, char **argv)
     }
     size_t written = 0, skipped = 0;
     for (int r = 0; r < nr; r++) {
-        const size_t last = rb[r] ? rb[r] : (npose > seq.frames ? npose : seq.frames);
+        const size_t end = first + npose, last = rb[r] ? rb[r] : (end > seq.frames ? end
+                                                                                 : seq.frames);
         for (size_t i = ra[r]; i < last; i++) {
-            if (i >= npose || i >= seq.frames) {
+            if (i < first) {
+                const size_t to = first < last ? first : last;
+                fprintf(stderr, "httrack overlay: frames %zu to %zu skipped: the result starts "
+                        "at frame %zu\n", i, to - 1, first);
+                skipped += to - i;
+                i = to - 1;
+                continue;
+            }
+            if (i >= end || i >= seq.frames) {
                 fprintf(stderr, "httrack overlay: frames %zu to %zu skipped: %s\n", i, last - 1,
-                        i >= npose ? "the result has no poses for them"
-                                   : "the sequence has no depth files for them");
+                        i >= end ? "the result has no poses for them"
+                                 : "the sequence has no depth files for them");
                 skipped += last - i;
                 break;
             }

@@ -53,11 +53,16 @@ static void usage(FILE *f)
         "  -o, --output DIR        output folder (created)\n"
         "      --force             replace the results OUT_DIR holds\n"
         "      --resume            continue the run whose results OUT_DIR holds\n"
-        "      --frames N          track only the first N frames\n"
-        "      --calibrate N       first fit the hand's size: track frames 0..N-1,\n"
-        "                          fit the shape to them (as `httrack calibrate`),\n"
-        "                          write OUT_DIR/shape.json, then track the sequence\n"
-        "                          from frame 0 again with that shape\n"
+        "      --frames N | A:B    track only the first N frames, or frames A..B-1\n"
+        "                          (A: from A to the end, :B the first B); the\n"
+        "                          files then hold rows for frames A..B-1, numbered\n"
+        "                          so (eval and overlay read them so), and the start\n"
+        "                          pose is the ground truth's of frame A, else\n"
+        "                          --init's first, else found in the frames\n"
+        "      --calibrate N       first fit the hand's size: track the first N\n"
+        "                          frames, fit the shape to them (as `httrack\n"
+        "                          calibrate`), write OUT_DIR/shape.json, then track\n"
+        "                          them again from the first with that shape\n"
         "  -q, --quiet             no progress, only the summary\n"
         "  -h, --help              this text\n"
         "\n");
@@ -107,8 +112,9 @@ static void set_stop_msg(int tty, size_t kept, const char *out)
 }
 
 /* Tracks frames [from, n) from *pose with the tracker's shape. Results go to
- * rows/poses/kp (n entries) and, when res is not NULL, are appended to the
- * result files frame by frame; rows[i].status says how frame i went.
+ * rows/poses/kp (entry i - base for frame i) and, when res is not NULL, are
+ * appended to the result files frame by frame; rows[i - base].status says
+ * how frame i went.
  * need_init: no start pose yet (the first frame with a hand gives it). */
 typedef struct track_run {
     const char *cmd, *out;
@@ -120,6 +126,7 @@ typedef struct track_run {
     ht_pose *poses;
     double *kp;
     frame_row *rows;
+    size_t base; /* the run's first frame (--frames A:B: A); entry 0 of the arrays */
     int tty;
 } track_run;
 
@@ -135,7 +142,8 @@ static int track_frames(track_run *r, size_t from, size_t n, ht_pose pose, int n
     for (size_t i = from; i < n; i++) {
         ht_status s;
         int initialized = 0;
-        memset(&r->rows[i].st, 0, sizeof r->rows[i].st);
+        const size_t e = i - r->base; /* frame i's entry */
+        memset(&r->rows[e].st, 0, sizeof r->rows[e].st);
         if (!r->seq->present[i]) { /* reported once for all before the run */
             s = HT_ERR_IO;
             goto row;
@@ -184,20 +192,20 @@ static int track_frames(track_run *r, size_t from, size_t n, ht_pose pose, int n
                     "(%zu hand pixels, cost %.2f mm, %.1f s)\n", r->tty ? "\n" : "", i,
                     is.hand_pixels, is.cost, is.time_s);
         }
-        s = ht_track_frame(r->t, frame, &pose, &r->rows[i].st);
+        s = ht_track_frame(r->t, frame, &pose, &r->rows[e].st);
         if (s != HT_OK && s != HT_ERR_NO_HAND)
             fprintf(stderr, "%shttrack track: frame %zu (%s): %s\n", r->tty ? "\n" : "", i, path,
                     ht_tracker_last_error(r->t));
         /* the start pose came from this frame alone (--resume replays it) */
-        r->rows[i].st.reinitialized |= initialized;
+        r->rows[e].st.reinitialized |= initialized;
     row:
-        r->rows[i].status = s;
-        r->poses[i] = pose;
-        ht_pose_keypoints(&shape, &pose, r->kp + i * HT_NUM_KEYPOINTS * 3);
+        r->rows[e].status = s;
+        r->poses[e] = pose;
+        ht_pose_keypoints(&shape, &pose, r->kp + e * HT_NUM_KEYPOINTS * 3);
         if (res) {
             g_writing = 1;
-            const int wrc = results_append(res, &pose, r->kp + i * HT_NUM_KEYPOINTS * 3,
-                                           &r->rows[i], err, sizeof err);
+            const int wrc = results_append(res, &pose, r->kp + e * HT_NUM_KEYPOINTS * 3,
+                                           &r->rows[e], err, sizeof err);
             set_stop_msg(r->tty, res->rows, r->out);
             g_writing = 0;
             if (g_pending)
@@ -208,10 +216,11 @@ static int track_frames(track_run *r, size_t from, size_t n, ht_pose pose, int n
         }
         if (r->tty) {
             const double el = ht_now_s() - t0;
-            const int width = 30, filled = (int)((i + 1) * width / n);
+            const size_t all = n - r->base, done = i + 1 - r->base;
+            const int width = 30, filled = (int)(done * width / all);
             fprintf(stderr, "\r%s[%.*s%*s] %zu/%zu  %.2f frames/s  cost %.2f ", label, filled,
-                    "##############################", width - filled, "", i + 1, n,
-                    (double)(i + 1 - from) / el, r->rows[i].st.cost);
+                    "##############################", width - filled, "", done, all,
+                    (double)(i + 1 - from) / el, r->rows[e].st.cost);
         }
     }
     if (r->tty)
@@ -286,8 +295,8 @@ static int misuse_before_frame0(const char *cmd, const ht_options *o, const char
 }
 
 /* run.json: what made the results, for --resume to compare. */
-static char *run_manifest(const track_cli *tc, const seq_dir *seq, size_t n, int calib,
-                          const ht_hand_shape *shape, const ht_pose *start)
+static char *run_manifest(const track_cli *tc, const seq_dir *seq, size_t first, size_t n,
+                          int calib, const ht_hand_shape *shape, const ht_pose *start)
 {
     char rs[4096];
     cJSON *o = cJSON_CreateObject();
@@ -310,7 +319,8 @@ static char *run_manifest(const track_cli *tc, const seq_dir *seq, size_t n, int
                            tc->segment, calib};
     cJSON_AddStringToObject(o, "httrack", ht_version_string());
     cJSON_AddStringToObject(o, "sequence", rs);
-    cJSON_AddNumberToObject(o, "frames", (double)n);
+    cJSON_AddNumberToObject(o, "frames", (double)(n - first));
+    cJSON_AddNumberToObject(o, "first_frame", (double)first);
     cJSON_AddItemToObject(o, "camera", cJSON_CreateDoubleArray(cam, 6));
     cJSON_AddItemToObject(o, "depth", cJSON_CreateDoubleArray(depth, 4));
     cJSON_AddItemToObject(o, "options", cJSON_CreateDoubleArray(opts, sizeof opts / sizeof *opts));
@@ -352,8 +362,8 @@ static int manifest_differs(const char *was, const char *now, char *what, size_t
     return differ;
 }
 
-/* --calibrate N: the shape fitted to frames [0, n) as the first pass
- * tracked them; the frames that could not be read or had no hand are left
+/* --calibrate N: the shape fitted to the run's first n frames as the
+ * first pass tracked them; the frames that could not be read or had no hand are left
  * out. */
 static int calibrate_on(track_run *r, size_t n, const char *out)
 {
@@ -374,7 +384,8 @@ static int calibrate_on(track_run *r, size_t n, const char *out)
             cli_error(r->cmd, "out of memory");
             goto done;
         }
-        if (seq_read_depth(r->seq, i, frames[m], path, sizeof path, err, sizeof err) != HT_OK) {
+        if (seq_read_depth(r->seq, r->base + i, frames[m], path, sizeof path, err,
+                           sizeof err) != HT_OK) {
             cli_error(r->cmd, "%s", err);
             m++;
             goto done;
@@ -409,6 +420,27 @@ done:
     return rc;
 }
 
+/* --frames N (frames 0..N-1) or A:B (A..B-1; A: to the end, :B from 0). */
+static int parse_frames(const char *arg, size_t *from, size_t *to)
+{
+    const char *colon = strchr(arg, ':');
+    int a = 0, b = 0;
+    if (!colon)
+        return cli_parse_int(arg, &b) || b < 1 ? -1 : (*from = 0, *to = (size_t)b, 0);
+    char head[32];
+    const size_t hl = (size_t)(colon - arg);
+    if (hl >= sizeof head)
+        return -1;
+    memcpy(head, arg, hl);
+    head[hl] = 0;
+    if ((hl && (cli_parse_int(head, &a) || a < 0)) ||
+        (colon[1] && (cli_parse_int(colon + 1, &b) || b <= a)))
+        return -1;
+    *from = (size_t)a;
+    *to = colon[1] ? (size_t)b : SIZE_MAX;
+    return 0;
+}
+
 int cmd_track(int argc, char **argv)
 {
     enum { O_FRAMES = 1, O_CALIBRATE, O_FORCE, O_RESUME };
@@ -423,7 +455,8 @@ int cmd_track(int argc, char **argv)
     };
     memcpy(longopts + 7, track_opts, sizeof track_opts);
     const char *cmd = "track", *out = NULL;
-    int max_frames = -1, calib = 0, quiet = 0, force = 0, resume = 0, c;
+    int calib = 0, quiet = 0, force = 0, resume = 0, c;
+    size_t fr_from = 0, fr_to = SIZE_MAX; /* --frames: [fr_from, fr_to) */
     track_cli tc;
     track_cli_default(&tc);
     optind = 1;
@@ -437,8 +470,9 @@ int cmd_track(int argc, char **argv)
         switch (c) {
         case 'o': out = optarg; break;
         case O_FRAMES:
-            if (cli_parse_int(optarg, &max_frames) || max_frames < 1)
-                return cli_usage_error(cmd, "--frames wants an integer >= 1, not '%s'", optarg);
+            if (parse_frames(optarg, &fr_from, &fr_to))
+                return cli_usage_error(cmd, "--frames wants N (>= 1) or A:B (0 <= A < B; A: "
+                                       "or :B), not '%s'", optarg);
             break;
         case O_CALIBRATE:
             if (cli_parse_int(optarg, &calib) || calib < 1)
@@ -475,10 +509,16 @@ int cmd_track(int argc, char **argv)
     char *manifest = NULL, *was = NULL;
     ht_hand_shape shape;
     ht_pose pose;
-    size_t n = seq.frames;
-    if (max_frames > 0 && (size_t)max_frames < n)
-        n = (size_t)max_frames;
-    rc = track_cli_finish(cmd, &tc, &seq, seq.gt_poses && seq.gt_count > 0 ? seq.gt_poses : NULL,
+    /* frames [base, n) of the sequence */
+    const size_t base = fr_from, n = fr_to < seq.frames ? fr_to : seq.frames;
+    if (base >= seq.frames) {
+        cli_usage_error(cmd, "--frames %zu:...: %s has %zu frames (0 to %zu)", base, seq.root,
+                        seq.frames, seq.frames - 1);
+        rc = CLI_USAGE;
+        goto done;
+    }
+    rc = track_cli_finish(cmd, &tc, &seq,
+                          seq.gt_poses && seq.gt_count > base ? seq.gt_poses + base : NULL,
                           &shape, &pose);
     if (rc != CLI_OK)
         goto done;
@@ -497,7 +537,7 @@ int cmd_track(int argc, char **argv)
         goto done;
     rc = CLI_FAIL;
     size_t missing = 0, first_missing = 0, last_missing = 0;
-    for (size_t i = 0; i < n; i++)
+    for (size_t i = base; i < n; i++)
         if (!seq.present[i]) {
             first_missing = missing++ ? first_missing : i;
             last_missing = i;
@@ -508,17 +548,19 @@ int cmd_track(int argc, char **argv)
                 first_missing, seq.root, seq.names[first_missing]);
     else if (missing > 1)
         fprintf(stderr, "httrack track: %zu of the %zu frames have no depth file in %s/depth "
-                "(%s to %s): skipped, each row carrying the pose before\n", missing, n,
+                "(%s to %s): skipped, each row carrying the pose before\n", missing, n - base,
                 seq.root, seq.names[first_missing], seq.names[last_missing]);
     const size_t npix = (size_t)seq.cam.width * seq.cam.height;
-    r.poses = calloc(n, sizeof *r.poses);
-    r.kp = calloc(n * HT_NUM_KEYPOINTS * 3, sizeof *r.kp);
-    r.rows = calloc(n, sizeof *r.rows);
+    const size_t nrun = n - base; /* entries: frame base + k at k */
+    r.base = base;
+    r.poses = calloc(nrun, sizeof *r.poses);
+    r.kp = calloc(nrun * HT_NUM_KEYPOINTS * 3, sizeof *r.kp);
+    r.rows = calloc(nrun, sizeof *r.rows);
     r.depth = malloc(npix * sizeof *r.depth);
     r.hand = malloc(npix * sizeof *r.hand);
     r.mask = malloc(npix);
     r.tc = &tc;
-    manifest = run_manifest(&tc, &seq, n, calib, &shape, tc.auto_init ? NULL : &pose);
+    manifest = run_manifest(&tc, &seq, base, n, calib, &shape, tc.auto_init ? NULL : &pose);
     if (!r.poses || !r.kp || !r.rows || !r.depth || !r.hand || !r.mask || !manifest) {
         cli_error(cmd, "out of memory");
         goto done;
@@ -534,7 +576,7 @@ int cmd_track(int argc, char **argv)
     sigaction(SIGINT, &sa, NULL);
     sigaction(SIGTERM, &sa, NULL);
 
-    size_t from = 0;
+    size_t from = base;
     int need_init = tc.auto_init;
     if (resume && had) {
         /* the same run? then where it stopped */
@@ -548,12 +590,12 @@ int cmd_track(int argc, char **argv)
                       "--force starts over", out, what, strchr(what, ',') ? "" : "s");
             goto done;
         }
-        if (results_reopen(&res, out, r.poses, r.rows, n, err, sizeof err)) {
+        if (results_reopen(&res, out, base, r.poses, r.rows, nrun, err, sizeof err)) {
             cli_error(cmd, "--resume: %s", err);
             goto done;
         }
-        from = res.rows;
-        if (calib > 0 && from > 0) { /* the calibration is done: its shape */
+        from = base + res.rows;
+        if (calib > 0 && res.rows > 0) { /* the calibration is done: its shape */
             snprintf(path, sizeof path, "%s/shape.json", out);
             if (ht_hand_shape_read_json(path, &shape, err, sizeof err) != HT_OK ||
                 ht_tracker_set_shape(r.t, &shape) != HT_OK) {
@@ -562,25 +604,26 @@ int cmd_track(int argc, char **argv)
             }
             calib = 0;
         }
-        if (from > 0) {
-            pose = r.poses[from - 1];
-            need_init = need_init_after(r.rows, r.poses, from, tc.auto_init, r.t);
+        if (res.rows > 0) {
+            pose = r.poses[res.rows - 1];
+            need_init = need_init_after(r.rows, r.poses, res.rows, tc.auto_init, r.t);
         }
         fprintf(stderr, "httrack track: --resume: %zu of %zu frames were done; going on from "
-                "frame %zu\n", from, n, from);
+                "frame %zu\n", res.rows, nrun, from);
     } else {
         if (resume)
             fprintf(stderr, "httrack track: --resume: %s holds no results; starting from "
-                    "frame 0\n", out);
+                    "frame %zu\n", out, base);
         if (results_write_manifest(out, manifest, err, sizeof err) ||
-            results_create(&res, out, err, sizeof err)) {
+            results_create(&res, out, base, err, sizeof err)) {
             cli_error(cmd, "%s", err);
             goto done;
         }
     }
     if (calib > 0) {
-        const size_t nc = (size_t)calib < n ? (size_t)calib : n;
-        if (track_frames(&r, 0, nc, pose, need_init, NULL, "calibration frames ") != CLI_OK ||
+        const size_t nc = (size_t)calib < nrun ? (size_t)calib : nrun;
+        if (track_frames(&r, base, base + nc, pose, need_init, NULL, "calibration frames ") !=
+                CLI_OK ||
             calibrate_on(&r, nc, out) != CLI_OK)
             goto done;
     }
@@ -593,11 +636,11 @@ int cmd_track(int argc, char **argv)
     /* times over the frames this run tracked; the counts over all */
     double ev = 0, tr = 0, tcs = 0, tv = 0, to = 0, time_sum = 0;
     size_t reinit = 0, lost = 0, failed = 0;
-    for (size_t i = 0; i < n; i++) {
+    for (size_t i = 0; i < nrun; i++) {
         reinit += (size_t)r.rows[i].st.reinitialized;
         lost += r.rows[i].status == HT_ERR_NO_HAND;
         failed += r.rows[i].status != HT_OK && r.rows[i].status != HT_ERR_NO_HAND;
-        if (i < from)
+        if (base + i < from)
             continue;
         ev += (double)(r.rows[i].st.evaluations_palm + r.rows[i].st.evaluations_fingers);
         tr += r.rows[i].st.time_render_s;
@@ -607,13 +650,17 @@ int cmd_track(int argc, char **argv)
         time_sum += r.rows[i].st.time_total_s;
     }
     const double nt = n > from ? (double)(n - from) : 1.0;
-    char resumed[64] = "";
-    if (from)
-        snprintf(resumed, sizeof resumed, " (%zu resumed, %zu tracked now)", from, n - from);
+    char resumed[128] = "";
+    size_t l = 0;
+    if (base)
+        l = (size_t)snprintf(resumed, sizeof resumed, " (%zu to %zu)", base, n - 1);
+    if (from > base)
+        snprintf(resumed + l, sizeof resumed - l, " (%zu resumed, %zu tracked now)",
+                 from - base, n - from);
     printf("track: %zu frames%s, %.3f s/frame (render %.3f, cost %.3f, volume %.3f, "
            "optimizer %.3f), %.0f evaluations/frame, %zu without hand, %zu failed, %zu "
            "re-initialised; cost %s; %s\n",
-           n, resumed, time_sum / nt, tr / nt, tcs / nt, tv / nt, to / nt, ev / nt, lost, failed,
+           nrun, resumed, time_sum / nt, tr / nt, tcs / nt, tv / nt, to / nt, ev / nt, lost, failed,
            reinit, track_cost_name(tc.opt.cost), device);
     rc = failed ? CLI_FAIL : CLI_OK;
 done:

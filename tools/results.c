@@ -163,10 +163,11 @@ static size_t header(int i, char *buf, size_t len)
     return io_csv_header(i == RES_KEYPOINTS, buf, len);
 }
 
-int results_create(results *r, const char *out, char *err, size_t len)
+int results_create(results *r, const char *out, size_t first, char *err, size_t len)
 {
     char buf[IO_CSV_MAX_LINE];
     init_paths(r, out);
+    r->first = first;
     for (int i = 0; i < RES_FILES; i++) {
         r->fd[i] = open(r->path[i], O_WRONLY | O_CREAT | O_TRUNC | O_APPEND | O_CLOEXEC, 0666);
         if (r->fd[i] < 0)
@@ -213,14 +214,15 @@ static char *slurp(const char *path, size_t *n)
     return b;
 }
 
-int results_reopen(results *r, const char *out, ht_pose *poses, frame_row *rows_out,
-                   size_t capacity, char *err, size_t len)
+int results_reopen(results *r, const char *out, size_t first, ht_pose *poses,
+                   frame_row *rows_out, size_t capacity, char *err, size_t len)
 {
     char want[IO_CSV_MAX_LINE];
     char *text[RES_FILES] = {NULL, NULL, NULL};
     size_t complete[RES_FILES], size[RES_FILES];
     int rc = -1;
     init_paths(r, out);
+    r->first = first;
     for (int i = 0; i < RES_FILES; i++) {
         if (!(text[i] = slurp(r->path[i], &size[i]))) {
             fail_errno(err, len, "read", r->path[i], errno);
@@ -262,16 +264,22 @@ int results_reopen(results *r, const char *out, ht_pose *poses, frame_row *rows_
     }
     /* read them back: poses through the library, stats' status and
      * reinitialized columns by hand */
-    size_t got = 0;
-    if (rows && ht_poses_csv_read(r->path[RES_POSES], poses, rows, &got, err, len) != HT_OK)
+    size_t got = 0, got_first = first;
+    if (rows && ht_poses_csv_read_frames(r->path[RES_POSES], poses, rows, &got, &got_first, err,
+                                         len) != HT_OK)
         goto done;
+    if (got_first != first) {
+        snprintf(err, len, "%s starts at frame %zu, this run at %zu", r->path[RES_POSES],
+                 got_first, first);
+        goto done;
+    }
     char *line = text[RES_STATS] + header(RES_STATS, want, sizeof want);
     for (size_t k = 0; k < rows; k++) {
         char *eol = strchr(line, '\n');
         *eol = 0;
         char *c1 = strchr(line, ','), *last = strrchr(line, ',');
         char *c2 = c1 ? strchr(c1 + 1, ',') : NULL;
-        if (!c1 || !c2 || strtoul(line, NULL, 10) != k) {
+        if (!c1 || !c2 || strtoul(line, NULL, 10) != first + k) {
             snprintf(err, len, "%s row %zu is not httrack track's", r->path[RES_STATS], k);
             goto done;
         }
@@ -330,7 +338,7 @@ int results_append(results *r, const ht_pose *pose, const double *kp, const fram
 {
     static char buf[RES_FILES][IO_CSV_MAX_LINE];
     size_t n[RES_FILES] = {0, 0, 0};
-    const size_t k = r->rows;
+    const size_t k = r->first + r->rows; /* the frame */
     const ht_frame_stats *st = &row->st;
     n[0] = io_csv_row(0, k, pose->p, buf[0], sizeof buf[0]);
     n[1] = io_csv_row(1, k, kp, buf[1], sizeof buf[1]);

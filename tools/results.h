@@ -29,7 +29,8 @@ typedef struct results {
     char path[RES_FILES][4200];
     int fd[RES_FILES];
     off_t len[RES_FILES];   /* the header and the rows of the frames written */
-    size_t rows;            /* frames written */
+    size_t first;           /* the frame of the first row (track --frames A:B: A) */
+    size_t rows;            /* frames written: first .. first + rows - 1 */
     size_t unsynced;        /* frames since the last fdatasync */
     double synced_at;       /* ht_now_s() of the last fdatasync */
 } results;
@@ -47,16 +48,17 @@ extern const char *const results_owned[];
 int results_prepare(const char *cmd, const char *seq_dir, const char *out, int force,
                     int resume, int *had_results);
 
-/* A new run: the three files with their headers only. */
-int results_create(results *r, const char *out, char *err, size_t len);
+/* A new run whose first row will be frame `first`: the three files with
+ * their headers only. */
+int results_create(results *r, const char *out, size_t first, char *err, size_t len);
 
 /* --resume: the frames that all three files hold (r->rows), the files cut
  * back to them and opened for appending; their poses and the stats'
  * status and reinitialized columns read back into poses[] and rows_out[]
  * (capacity entries; more frames than that is an error). Fails when a
  * file is missing or not ours. */
-int results_reopen(results *r, const char *out, ht_pose *poses, frame_row *rows_out,
-                   size_t capacity, char *err, size_t len);
+int results_reopen(results *r, const char *out, size_t first, ht_pose *poses,
+                   frame_row *rows_out, size_t capacity, char *err, size_t len);
 
 /* OUT_DIR/run.json, what made the results: written (atomically) before
  * frame 0; read back by --resume (malloc'd; NULL, with err, when it is
@@ -64,7 +66,7 @@ int results_reopen(results *r, const char *out, ht_pose *poses, frame_row *rows_
 int results_write_manifest(const char *out, const char *text, char *err, size_t len);
 char *results_read_manifest(const char *out, char *err, size_t len);
 
-/* Appends frame r->rows (its pose, keypoints and stats); on a failed
+/* Appends frame r->first + r->rows (its pose, keypoints and stats); on a failed
  * write, cuts every file back to the frames before, and says which file
  * and why ("No space left on device"). fdatasync()s every 64 frames or
  * 5 s. 0 or -1. */

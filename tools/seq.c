@@ -34,19 +34,35 @@ long seq_frame_number(const char *name)
     return end == name || strcmp(end, ext) != 0 || k < 0 || k > 9999999 ? -1 : k;
 }
 
-int seq_read_poses(const char *path, ht_pose **out, size_t *count, char *err, size_t len)
+/* first NULL: the frames must start at 0; else at *first (any). */
+static ht_status read_poses(const char *path, ht_pose *p, size_t cap, size_t *n, size_t *first,
+                            char *err, size_t len)
+{
+    return first ? ht_poses_csv_read_frames(path, p, cap, n, first, err, len)
+                 : ht_poses_csv_read(path, p, cap, n, err, len);
+}
+
+static ht_status read_keypoints(const char *path, double *k, size_t cap, size_t *n,
+                                size_t *first, char *err, size_t len)
+{
+    return first ? ht_keypoints_csv_read_frames(path, k, cap, n, first, err, len)
+                 : ht_keypoints_csv_read(path, k, cap, n, err, len);
+}
+
+int seq_read_poses(const char *path, ht_pose **out, size_t *count, size_t *first, char *err,
+                   size_t len)
 {
     size_t n = 0;
     *out = NULL;
     *count = 0;
-    if (ht_poses_csv_read(path, NULL, 0, &n, err, len) != HT_OK)
+    if (read_poses(path, NULL, 0, &n, first, err, len) != HT_OK)
         return -1;
     ht_pose *p = malloc((n ? n : 1) * sizeof *p);
     if (!p) {
         snprintf(err, len, "out of memory");
         return -1;
     }
-    if (ht_poses_csv_read(path, p, n, &n, err, len) != HT_OK) {
+    if (read_poses(path, p, n, &n, first, err, len) != HT_OK) {
         free(p);
         return -1;
     }
@@ -55,19 +71,20 @@ int seq_read_poses(const char *path, ht_pose **out, size_t *count, char *err, si
     return 0;
 }
 
-int seq_read_keypoints(const char *path, double **out, size_t *count, char *err, size_t len)
+int seq_read_keypoints(const char *path, double **out, size_t *count, size_t *first,
+                       char *err, size_t len)
 {
     size_t n = 0;
     *out = NULL;
     *count = 0;
-    if (ht_keypoints_csv_read(path, NULL, 0, &n, err, len) != HT_OK)
+    if (read_keypoints(path, NULL, 0, &n, first, err, len) != HT_OK)
         return -1;
     double *k = malloc((n ? n : 1) * HT_NUM_KEYPOINTS * 3 * sizeof *k);
     if (!k) {
         snprintf(err, len, "out of memory");
         return -1;
     }
-    if (ht_keypoints_csv_read(path, k, n, &n, err, len) != HT_OK) {
+    if (read_keypoints(path, k, n, &n, first, err, len) != HT_OK) {
         free(k);
         return -1;
     }
@@ -226,13 +243,13 @@ int seq_open_source(seq_dir *s, const char *root, const seq_source *src, char *e
 
     snprintf(path, sizeof path, "%s/poses.csv", root);
     if (stat(path, &st) == 0 &&
-        seq_read_poses(path, &s->gt_poses, &s->gt_count, err, err_len) != 0) {
+        seq_read_poses(path, &s->gt_poses, &s->gt_count, NULL, err, err_len) != 0) {
         seq_close(s);
         return -1;
     }
     snprintf(path, sizeof path, "%s/keypoints.csv", root);
     if (stat(path, &st) == 0 &&
-        seq_read_keypoints(path, &s->gt_kp, &s->gt_kp_count, err, err_len) != 0) {
+        seq_read_keypoints(path, &s->gt_kp, &s->gt_kp_count, NULL, err, err_len) != 0) {
         seq_close(s);
         return -1;
     }

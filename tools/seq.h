@@ -61,9 +61,13 @@ void seq_close(seq_dir *s);
 /* Full path of frame i's depth file into buf. */
 const char *seq_depth_path(const seq_dir *s, size_t i, char *buf, size_t len);
 
-/* Reads a whole poses.csv into a new array (*out, *count); 0 or -1. */
-int seq_read_poses(const char *path, ht_pose **out, size_t *count, char *err, size_t len);
+/* Reads a whole poses.csv into a new array (*out, *count); 0 or -1. first
+ * NULL: its frames must be 0, 1, 2, ...; else they may start at any frame,
+ * which goes to *first (a result of track --frames A:B). */
+int seq_read_poses(const char *path, ht_pose **out, size_t *count, size_t *first, char *err,
+                   size_t len);
 /* Reads a whole keypoints.csv into a new array of 63 doubles per row. */
-int seq_read_keypoints(const char *path, double **out, size_t *count, char *err, size_t len);
+int seq_read_keypoints(const char *path, double **out, size_t *count, size_t *first,
+                       char *err, size_t len);
 
 #endif

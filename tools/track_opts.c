@@ -283,8 +283,8 @@ int track_cli_finish(const char *cmd, track_cli *tc, const seq_dir *seq, const h
         return cli_error(cmd, "%s", err);
     if (tc->init) {
         ht_pose *p = NULL;
-        size_t n = 0;
-        if (seq_read_poses(tc->init, &p, &n, err, sizeof err))
+        size_t n = 0, first = 0; /* its first pose, whatever its frame */
+        if (seq_read_poses(tc->init, &p, &n, &first, err, sizeof err))
             return cli_error(cmd, "%s", err);
         if (n == 0) {
             free(p);

@@ -352,10 +352,18 @@ _SIGNATURES = {
         _status,
         [_path, _f64_or_null, c_size_t, POINTER(c_size_t), _err, c_size_t],
     ),
+    "ht_poses_csv_read_frames": (
+        _status,
+        [_path, _f64_or_null, c_size_t, POINTER(c_size_t), POINTER(c_size_t), _err, c_size_t],
+    ),
     "ht_poses_csv_write": (_status, [_path, _f64, c_size_t, _err, c_size_t]),
     "ht_keypoints_csv_read": (
         _status,
         [_path, _f64_or_null, c_size_t, POINTER(c_size_t), _err, c_size_t],
+    ),
+    "ht_keypoints_csv_read_frames": (
+        _status,
+        [_path, _f64_or_null, c_size_t, POINTER(c_size_t), POINTER(c_size_t), _err, c_size_t],
     ),
     "ht_keypoints_csv_write": (_status, [_path, _f64, c_size_t, _err, c_size_t]),
     # tracker

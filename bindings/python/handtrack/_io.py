@@ -176,19 +176,31 @@ def write_camera_json(path, camera):
     camera.write_json(path)
 
 
-def _read_rows(fn, name, path, width):
+def _read_rows(fn, name, path, width, first_frame=None):
+    """Rows of a CSV through fn; first_frame: a c_size_t for the *_frames
+    readers (frames from any first frame), None for the strict ones."""
     count = ctypes.c_size_t(0)
     err = _ffi.err_buffer()
-    check(fn(fspath(path), None, 0, ctypes.byref(count), err, len(err)), err, name)
+    extra = (ctypes.byref(first_frame),) if first_frame is not None else ()
+    check(fn(fspath(path), None, 0, ctypes.byref(count), *extra, err, len(err)), err, name)
     out = np.empty((count.value, width), dtype=np.float64)
     if count.value:
-        check(fn(fspath(path), out, count.value, ctypes.byref(count), err, len(err)), err, name)
+        check(fn(fspath(path), out, count.value, ctypes.byref(count), *extra, err, len(err)),
+              err, name)
     return out
 
 
-def read_poses_csv(path):
-    """poses.csv as an (n, 26) float64 array (row i = frame i)."""
-    return _read_rows(_ffi.lib.ht_poses_csv_read, "ht_poses_csv_read", path, _ffi.POSE_DOF)
+def read_poses_csv(path, with_first_frame=False):
+    """poses.csv as an (n, 26) float64 array (row i = frame i). A file
+    whose frames start later (`httrack track --frames A:B` writes frames
+    A..B-1) is an error unless with_first_frame, which returns (A, array):
+    row i is then frame A + i."""
+    if not with_first_frame:
+        return _read_rows(_ffi.lib.ht_poses_csv_read, "ht_poses_csv_read", path, _ffi.POSE_DOF)
+    first = ctypes.c_size_t(0)
+    rows = _read_rows(_ffi.lib.ht_poses_csv_read_frames, "ht_poses_csv_read_frames", path,
+                      _ffi.POSE_DOF, first)
+    return first.value, rows
 
 
 def write_poses_csv(path, poses):
@@ -199,11 +211,17 @@ def write_poses_csv(path, poses):
           "ht_poses_csv_write")
 
 
-def read_keypoints_csv(path):
-    """keypoints.csv as an (n, 21, 3) float64 array in mm."""
-    rows = _read_rows(_ffi.lib.ht_keypoints_csv_read, "ht_keypoints_csv_read", path,
-                      _ffi.NUM_KEYPOINTS * 3)
-    return rows.reshape(-1, _ffi.NUM_KEYPOINTS, 3)
+def read_keypoints_csv(path, with_first_frame=False):
+    """keypoints.csv as an (n, 21, 3) float64 array in mm; with_first_frame
+    as for read_poses_csv: (first frame, array)."""
+    if not with_first_frame:
+        rows = _read_rows(_ffi.lib.ht_keypoints_csv_read, "ht_keypoints_csv_read", path,
+                          _ffi.NUM_KEYPOINTS * 3)
+        return rows.reshape(-1, _ffi.NUM_KEYPOINTS, 3)
+    first = ctypes.c_size_t(0)
+    rows = _read_rows(_ffi.lib.ht_keypoints_csv_read_frames, "ht_keypoints_csv_read_frames",
+                      path, _ffi.NUM_KEYPOINTS * 3, first)
+    return first.value, rows.reshape(-1, _ffi.NUM_KEYPOINTS, 3)
 
 
 def write_keypoints_csv(path, keypoints_mm):

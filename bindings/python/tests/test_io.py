@@ -100,3 +100,31 @@ def test_sequence_pose_of_a_header_only_poses_csv_says_so(tmp_path, camera):
     s = ht.Sequence(tmp_path / "seq")
     with pytest.raises(LookupError, match=r"has 0 poses \(a header only\): none for frame 0"):
         s.pose(0)
+
+
+def test_csv_from_a_later_first_frame(tmp_path, rng):
+    """`httrack track --frames A:B` writes rows for frames A..B-1: the strict
+    readers refuse them naming the first frame; with_first_frame reads them."""
+    poses = rng.normal(size=(3, 26))
+    ht.write_poses_csv(tmp_path / "p.csv", poses)
+    kp = rng.normal(size=(3, 21, 3))
+    ht.write_keypoints_csv(tmp_path / "k.csv", kp)
+    for name in ("p.csv", "k.csv"):  # renumber the rows 8, 9, 10
+        lines = (tmp_path / name).read_text().splitlines()
+        lines[1:] = ["%d,%s" % (8 + i, l.split(",", 1)[1]) for i, l in enumerate(lines[1:])]
+        (tmp_path / name).write_text("\n".join(lines) + "\n")
+    with pytest.raises(ht.HandtrackError, match="frame is 8, expected 0.*_read_frames"):
+        ht.read_poses_csv(tmp_path / "p.csv")
+    first, got = ht.read_poses_csv(tmp_path / "p.csv", with_first_frame=True)
+    assert first == 8
+    np.testing.assert_array_equal(got, poses)
+    first, got = ht.read_keypoints_csv(tmp_path / "k.csv", with_first_frame=True)
+    assert first == 8
+    np.testing.assert_array_equal(got, kp)
+    # frames must still follow one another
+    text = (tmp_path / "p.csv").read_text().replace("\n9,", "\n10,", 1)
+    (tmp_path / "p.csv").write_text(text)
+    with pytest.raises(ht.HandtrackError, match="frame is 10, expected 9"):
+        ht.read_poses_csv(tmp_path / "p.csv", with_first_frame=True)
+    (tmp_path / "empty.csv").write_text("frame," + ",".join(ht.PARAM_NAMES) + "\n")
+    assert ht.read_poses_csv(tmp_path / "empty.csv", with_first_frame=True)[0] == 0

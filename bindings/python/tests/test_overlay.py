@@ -162,7 +162,7 @@ def test_frames_the_result_lacks_and_bad_options(cli, seq, tmp_path):
     assert r.returncode == 0
     assert "frames 2 to 2 skipped: the result has no poses for them" in r.stderr
     r = run(cli, seq, res, "-o", out, "--frames", "5:9", check=False)
-    assert r.returncode == 1 and "has 2 poses: none for frame 5" in r.stderr
+    assert r.returncode == 1 and "has 2 poses (frames 0 to 1): none for frame 5" in r.stderr
     for bad in (["--zoom", "0"], ["--zoom", "x"], ["--frames", "3:2"], ["--frames", "-1"],
                 ["--frames", "0,"], ["--frames", "0,x"], ["--frames", ""],
                 ["--diff-range", "0"], ["--camera", "nope"], ["--depth-scale", "-1"]):
