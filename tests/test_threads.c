@@ -10,6 +10,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdio.h>
+#include <stdlib.h>
 
 #include <cmocka.h>
 
@@ -181,5 +182,9 @@ int main(void)
         cmocka_unit_test(test_same_input_gives_same_bits),
         cmocka_unit_test(test_c_and_opencl_backends_compared),
     };
+    /* HT_TEST_FILTER: only the tests whose names match (the TSan pass) */
+    const char *filter = getenv("HT_TEST_FILTER");
+    if (filter && filter[0])
+        cmocka_set_test_filter(filter);
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -79,3 +79,23 @@ ht_sanitized_suite() {
     LSAN_OPTIONS=suppressions=$HT_ROOT/tests/sanitizers/lsan.supp:print_suppressions=0 \
         meson test -C "$dir" --print-errorlogs --timeout-multiplier 3
 }
+
+# The threaded tests once more, under ThreadSanitizer, in their own build
+# folder (TSAN_BUILD_DIR, default build-tsan): test_threads runs two
+# trackers on two threads at once. Only the targets it needs are built. A
+# report fails the run; tests/sanitizers/tsan.supp ignores only what Mesa,
+# LLVM and PoCL do among their own threads. (hardening helper)
+ht_thread_sanitized_suite() {
+    local dir=${TSAN_BUILD_DIR:-build-tsan}
+    case "$dir" in /*) ;; *) dir="$HT_ROOT/$dir" ;; esac
+    cd "$HT_ROOT"
+    if [ ! -f "$dir/build.ninja" ]; then
+        meson setup "$dir" -Dbuildtype=debugoptimized -Dwerror=true -Dtests=enabled \
+            -Dman=disabled -Db_sanitize=thread -Db_lundef=false
+    fi
+    ninja -C "$dir" tests/test_threads
+    # the two tests that run two trackers at once (the others run one)
+    HT_TEST_FILTER='test_two_threads_*' \
+    TSAN_OPTIONS="halt_on_error=1:abort_on_error=1:exitcode=66:second_deadlock_stack=1:suppressions=$HT_ROOT/tests/sanitizers/tsan.supp" \
+        meson test -C "$dir" --no-rebuild --print-errorlogs --timeout-multiplier 4 test_threads
+}
