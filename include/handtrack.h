@@ -450,6 +450,15 @@ typedef enum ht_backend {
     HT_BACKEND_C         /* plain C, no OpenCL                            */
 } ht_backend;
 
+/* The depth renderer of the candidate poses. Both ray-cast the same
+ * quadrics exactly, on the same float parameters; they agree to within
+ * 0.001 mm on interior pixels (tests/test_render.c). */
+typedef enum ht_renderer {
+    HT_RENDERER_OSMESA = 0, /* OSMesa (llvmpipe) fragment shaders, default  */
+    HT_RENDERER_OPENCL      /* the OpenCL ray caster (kernels/render.cl), on
+                             * the tracker's OpenCL device                  */
+} ht_renderer;
+
 typedef struct ht_options {
     ht_backend backend;
     /* OpenCL device: "P:D" (platform and device index) or a substring of the
@@ -518,6 +527,8 @@ typedef struct ht_options {
      * pose that covers the frame better. */
     double coverage_mm;
     double reinit_below;
+    /* The renderer of the candidate poses (default HT_RENDERER_OSMESA). */
+    ht_renderer renderer;
 } ht_options;
 
 HT_API void ht_options_default(ht_options *opt);

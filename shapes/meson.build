@@ -5,6 +5,7 @@
 shape_files = ['default.json', 'large.json']
 shapes_install_dir = get_option('datadir') / 'handtrack' / 'shapes'
 install_data(shape_files, install_dir: shapes_install_dir)
+fs = import('fs')
 foreach f : shape_files
-  configure_file(input: f, output: f, copy: true)
+  fs.copyfile(f)
 endforeach

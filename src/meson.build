@@ -28,17 +28,19 @@ lib_model = static_library('ht_model', 'hand_model.c', 'hand_shape.c',
   dependencies: [io_dep, cjson_dep], kwargs: mod_kw)
 model_dep = declare_dependency(link_with: lib_model, dependencies: io_dep)
 
-# depth renderer (OSMesa backend behind render.h)
-lib_render = static_library('ht_render', 'render.c', 'render_osmesa.c',
-  dependencies: [model_dep, osmesa_dep], kwargs: mod_kw)
-render_dep = declare_dependency(link_with: lib_render,
-  dependencies: [model_dep, osmesa_dep])
-
 # OpenCL context, device choice and program builds
 lib_clctx = static_library('ht_clctx', 'clctx.c',
   dependencies: [util_dep, opencl_dep], kwargs: mod_kw)
 clctx_dep = declare_dependency(link_with: lib_clctx,
   dependencies: [util_dep, opencl_dep])
+
+# depth renderer behind render.h: the OSMesa backend and the OpenCL ray
+# caster (kernels/render.cl), on one packing of the primitives
+lib_render = static_library('ht_render', 'render.c', 'render_prims.c', 'render_osmesa.c',
+  'render_cl.c', kernel_headers,
+  dependencies: [model_dep, osmesa_dep, clctx_dep], kwargs: mod_kw)
+render_dep = declare_dependency(link_with: lib_render,
+  dependencies: [model_dep, osmesa_dep, clctx_dep])
 
 # observed cloud -> voxels -> Meijster EDT (OpenCL, and the C reference)
 lib_volume = static_library('ht_volume', 'volume.c', 'edt_ref.c', kernel_headers,
@@ -69,7 +71,7 @@ lib_calibrate = static_library('ht_calibrate', 'calibrate.c',
 lib_init = static_library('ht_init', 'init.c',
   dependencies: [segment_dep, model_dep], kwargs: mod_kw)
 
-modules = [lib_util, lib_io, lib_segment, lib_model, lib_render, lib_clctx, lib_volume,
+modules = [lib_util, lib_io, lib_segment, lib_model, lib_clctx, lib_render, lib_volume,
            lib_cost, lib_mds, lib_tracker, lib_calibrate, lib_init]
 ext_deps = [m_dep, thread_dep, osmesa_dep, opencl_dep, png_dep, cjson_dep]
 

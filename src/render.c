@@ -1,5 +1,5 @@
 /* Depth renderer front end: backend choice, tile layout and argument
- * checks. The drawing itself is the backend's (render_osmesa.c). */
+ * checks. The drawing itself is the backend's (render_osmesa.c, render_cl.c). */
 #include "render.h"
 
 #include <math.h>
@@ -14,12 +14,18 @@ struct rd_renderer {
     int fb_w, fb_h;
 };
 
-static const rd_backend *const backends[] = {&rd_backend_osmesa};
+static const rd_backend *const backends[] = {&rd_backend_osmesa, &rd_backend_cl};
 
 #define RD_NUM_BACKENDS (sizeof backends / sizeof backends[0])
 
 ht_status rd_create(const char *backend, int fb_w, int fb_h, rd_renderer **out,
                     char *err, size_t err_len)
+{
+    return rd_create_on(backend, NULL, fb_w, fb_h, out, err, err_len);
+}
+
+ht_status rd_create_on(const char *backend, const char *device, int fb_w, int fb_h,
+                       rd_renderer **out, char *err, size_t err_len)
 {
     const rd_backend *be = NULL;
     if (!out)
@@ -32,7 +38,7 @@ ht_status rd_create(const char *backend, int fb_w, int fb_h, rd_renderer **out,
             be = backends[i];
     if (!be)
         return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
-                       "unknown renderer backend '%s' (known: osmesa)", backend);
+                       "unknown renderer backend '%s' (known: osmesa, opencl)", backend);
     if (fb_w <= 0 || fb_h <= 0)
         return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
                        "renderer framebuffer %dx%d must have positive sides", fb_w, fb_h);
@@ -43,7 +49,7 @@ ht_status rd_create(const char *backend, int fb_w, int fb_h, rd_renderer **out,
     r->backend = be;
     r->fb_w = fb_w;
     r->fb_h = fb_h;
-    ht_status s = be->create(fb_w, fb_h, &r->state, err, err_len);
+    ht_status s = be->create(device, fb_w, fb_h, &r->state, err, err_len);
     if (s != HT_OK) {
         free(r);
         return s;

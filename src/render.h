@@ -30,9 +30,15 @@ typedef struct rd_layout {
 } rd_layout;
 
 /* Creates a renderer whose framebuffer is fixed at fb_w x fb_h pixels (the
- * largest tile grid it can draw). backend: NULL or "osmesa". */
+ * largest tile grid it can draw). backend: NULL or "osmesa" (the default),
+ * or "opencl" (the ray caster of kernels/render.cl, on the device that
+ * HT_OPENCL_DEVICE names, else the first). */
 ht_status rd_create(const char *backend, int fb_w, int fb_h, rd_renderer **out,
                     char *err, size_t err_len);
+/* The same, on an OpenCL device for the "opencl" backend (the selector of
+ * clx_create(): NULL or "" for HT_OPENCL_DEVICE, then the first). */
+ht_status rd_create_on(const char *backend, const char *device, int fb_w, int fb_h,
+                       rd_renderer **out, char *err, size_t err_len);
 void rd_destroy(rd_renderer *r);
 
 /* Name of the renderer's backend ("osmesa"); the framebuffer size it was
@@ -88,13 +94,15 @@ ht_status rd_render(rd_renderer *r, const ht_camera *cam, const rd_roi *roi,
  * fills one of these. */
 typedef struct rd_backend {
     const char *name;
-    ht_status (*create)(int fb_w, int fb_h, void **state, char *err, size_t err_len);
+    ht_status (*create)(const char *device, int fb_w, int fb_h, void **state, char *err,
+                        size_t err_len);
     void (*destroy)(void *state);
     ht_status (*render)(void *state, const ht_camera *cam, const rd_roi *roi,
                         const rd_layout *layout, const hm_geometry *geoms, size_t n,
                         float *out, char *err, size_t err_len);
 } rd_backend;
 
-extern const rd_backend rd_backend_osmesa;
+extern const rd_backend rd_backend_osmesa; /* "osmesa": OSMesa (llvmpipe) shaders */
+extern const rd_backend rd_backend_cl;     /* "opencl": kernels/render.cl */
 
 #endif

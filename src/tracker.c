@@ -84,6 +84,7 @@ void ht_options_default(ht_options *opt)
     opt->fd_tau_mm = 25.0;
     opt->coverage_mm = 10.0;
     opt->reinit_below = 0.75;
+    opt->renderer = HT_RENDERER_OSMESA;
 }
 
 ht_status ht_options_check(const ht_options *o, char *err, size_t len)
@@ -151,6 +152,9 @@ ht_status ht_options_check(const ht_options *o, char *err, size_t len)
         return ht_fail(err, len, HT_ERR_INVALID_ARG,
                        "options.coverage_mm %g must be finite and > 0, options.reinit_below "
                        "%g within [0, 1]", o->coverage_mm, o->reinit_below);
+    if (o->renderer != HT_RENDERER_OSMESA && o->renderer != HT_RENDERER_OPENCL)
+        return ht_fail(err, len, HT_ERR_INVALID_ARG, "options.renderer %d is not a renderer",
+                       (int)o->renderer);
     if (o->opencl_device && strlen(o->opencl_device) >= 256)
         return ht_fail(err, len, HT_ERR_INVALID_ARG,
                        "options.opencl_device is longer than 255 characters");
@@ -311,7 +315,8 @@ static ht_status ensure_renderer(ht_tracker *t)
 {
     if (t->rd)
         return HT_OK;
-    return rd_create(NULL, FB_SIDE, FB_SIDE, &t->rd, t->err, sizeof t->err);
+    return rd_create_on(t->opt.renderer == HT_RENDERER_OPENCL ? "opencl" : "osmesa",
+                        t->device_sel, FB_SIDE, FB_SIDE, &t->rd, t->err, sizeof t->err);
 }
 
 static ht_status reserve_tiles(ht_tracker *t, size_t floats)

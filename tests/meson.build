@@ -23,9 +23,14 @@ unit_tests = {
   'test_threads': ['test_threads.c', [handtrack_dep, thread_dep, m_dep]],
 }
 
+# The slow tests start first (meson test runs two at a time here), so that
+# none of them is left running alone at the end: about 20 s less for the C
+# suite and 40 s for the sanitized one on a 2-core machine.
+slow_first = {'test_tracker': 10, 'test_init': 9, 'test_calibrate': 7, 'test_threads': 6}
+
 foreach name, t : unit_tests
   exe = executable(name, t[0], dependencies: [t[1], cmocka_dep], include_directories: inc)
-  test(name, exe, suite: 'unit', timeout: 300)
+  test(name, exe, suite: 'unit', timeout: 300, priority: slow_first.get(name, 0))
 endforeach
 
 # clctx: the no-platform path, with the ICD loader pointed at a folder that
@@ -73,14 +78,14 @@ test('test_cli_robust', find_program('bash'),
 # examples/track_sequence.c on the public API gives httrack track's poses.
 test('test_example', find_program('bash'),
   args: [files('test_example.sh'), httrack_exe, track_sequence_exe],
-  suite: 'unit', timeout: 300)
+  suite: 'unit', timeout: 300, priority: 5)
 
 # httrack track's results: nothing overwritten, interrupts (SIGINT, SIGTERM,
 # SIGKILL) leave the three files alike, --resume is bit for bit, a full
 # disk is named, a stray frame file gives one line.
 test('test_cli_results', find_program('bash'),
   args: [files('test_cli_results.sh'), httrack_exe],
-  suite: 'unit', timeout: 300)
+  suite: 'unit', timeout: 300, priority: 8)
 
 # --shape NAME finds the shipped shapes from any folder (shapes/).
 test('test_cli_shapes', find_program('bash'),

@@ -226,11 +226,14 @@ static int geometry_ray(const hm_geometry *g, const double d[3], double *z,
 /* Fixtures and helpers                                                   */
 /* ---------------------------------------------------------------------- */
 
+/* The backend the group's tests run on (main() runs them on each). */
+static const char *g_backend = "osmesa";
+
 static int setup(void **state)
 {
     rd_renderer *r = NULL;
     char err[512] = "";
-    ht_status s = rd_create(NULL, FB_W, FB_H, &r, err, sizeof err);
+    ht_status s = rd_create(g_backend, FB_W, FB_H, &r, err, sizeof err);
     if (s != HT_OK) {
         print_error("rd_create: %s\n", err);
         return -1;
@@ -987,6 +990,90 @@ static void test_create_rejects_bad_arguments(void **state)
     rd_destroy(NULL);
 }
 
+/* ---------------------------------------------------------------------- */
+/* The two backends agree                                                 */
+/* ---------------------------------------------------------------------- */
+
+/* Random hand poses in a batch, rendered by OSMesa and by the OpenCL ray
+ * caster: per pose, silhouette IoU >= 0.99 and, on interior pixels (the
+ * pixel and its 4 neighbours covered in both), depth within 0.5 mm (the
+ * issue's agreement targets). */
+static void test_opencl_backend_agrees_with_osmesa_on_hand_poses(void **state)
+{
+    (void)state;
+    enum { N = 24 };
+    rd_renderer *r[2] = {NULL, NULL};
+    char err[512] = "";
+    assert_int_equal(HT_OK, rd_create("osmesa", FB_W, FB_H, &r[0], err, sizeof err));
+    ht_status s = rd_create("opencl", FB_W, FB_H, &r[1], err, sizeof err);
+    if (s != HT_OK)
+        print_error("rd_create(opencl): %s\n", err);
+    assert_int_equal(HT_OK, s);
+    assert_string_equal("opencl", rd_backend_name(r[1]));
+    ht_hand_shape shape;
+    ht_hand_shape_default(&shape);
+    hm_geometry g[N];
+    uint64_t seed = 12345;
+    for (int k = 0; k < N; k++) {
+        ht_pose p;
+        ht_pose_default(&p);
+        for (int i = 0; i < HT_POSE_DOF; i++) {
+            seed = seed * 6364136223846793005ull + 1442695040888963407ull;
+            const double u = (double)(seed >> 11) / 9007199254740992.0 - 0.5; /* [-.5, .5) */
+            if (i < 3)
+                p.p[i] += (i == 2 ? 300 : 120) * u;  /* tz 450..750 mm */
+            else if (i < 6)
+                p.p[i] += 2.0 * u;                   /* +-1 rad */
+            else
+                p.p[i] = 0.8 + 1.6 * u;              /* 0..1.6 rad flexion */
+        }
+        assert_int_equal(HT_OK, hm_geometry_of(&shape, &p, &g[k]));
+    }
+    ht_camera cam = default_camera();
+    rd_roi roi;
+    rd_roi_covering(&cam, g, N, &roi);
+    size_t n = rd_max_tiles(r[0], &roi); /* as many as the framebuffer holds */
+    n = n < N ? n : N;
+    assert_true(n >= 8);
+    rd_layout l[2];
+    float *out[2];
+    for (int b = 0; b < 2; b++)
+        out[b] = render(r[b], &cam, &roi, g, n, &l[b]);
+    assert_int_equal(l[0].floats, l[1].floats);
+    double worst_iou = 1, worst_dz = 0;
+    for (size_t k = 0; k < n; k++) {
+        size_t both = 0, either = 0;
+        for (int y = 0; y < roi.h; y++)
+            for (int x = 0; x < roi.w; x++) {
+                const float a = tile_px(out[0], &l[0], &roi, k, x, y);
+                const float c = tile_px(out[1], &l[1], &roi, k, x, y);
+                both += a > 0 && c > 0;
+                either += a > 0 || c > 0;
+                if (x == 0 || y == 0 || x == roi.w - 1 || y == roi.h - 1 || !(a > 0 && c > 0))
+                    continue;
+                int interior = 1;
+                const int nb[4][2] = {{-1, 0}, {1, 0}, {0, -1}, {0, 1}};
+                for (int j = 0; j < 4; j++)
+                    for (int bb = 0; bb < 2; bb++)
+                        interior &= tile_px(out[bb], &l[bb], &roi, k, x + nb[j][0],
+                                            y + nb[j][1]) > 0;
+                if (interior)
+                    worst_dz = fmax(worst_dz, fabs((double)a - (double)c));
+            }
+        assert_true(either > 500);
+        worst_iou = fmin(worst_iou, (double)both / (double)either);
+    }
+    print_message("opencl vs osmesa over %zu hand poses (ROI %dx%d): worst silhouette IoU "
+                  "%.5f, worst interior depth difference %.3g mm\n", n, roi.w, roi.h, worst_iou,
+                  worst_dz);
+    assert_true(worst_iou >= 0.99);
+    assert_true(worst_dz <= 0.5);
+    for (int b = 0; b < 2; b++) {
+        ht_aligned_free(out[b]);
+        rd_destroy(r[b]);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1004,11 +1091,22 @@ int main(void)
         cmocka_unit_test(test_hand_pose_renders_pinhole_silhouette_inside_bounds),
         cmocka_unit_test(test_covering_roi_holds_every_covered_pixel),
         cmocka_unit_test(test_covering_roi_edge_cases),
-        cmocka_unit_test(test_two_renderers_render_in_parallel_threads),
         cmocka_unit_test(test_layout_uses_fewest_rows_and_fits_the_framebuffer),
         cmocka_unit_test(test_render_rejects_misuse_with_exact_statuses),
         cmocka_unit_test(test_degenerate_primitives_draw_nothing),
-        cmocka_unit_test(test_create_rejects_bad_arguments),
     };
-    return cmocka_run_group_tests(tests, setup, teardown);
+    /* once: they make their own renderers */
+    const struct CMUnitTest once[] = {
+        cmocka_unit_test(test_two_renderers_render_in_parallel_threads),
+        cmocka_unit_test(test_create_rejects_bad_arguments),
+        cmocka_unit_test(test_opencl_backend_agrees_with_osmesa_on_hand_poses),
+    };
+    int rc = 0;
+    g_backend = "osmesa";
+    rc |= cmocka_run_group_tests_name("osmesa", tests, setup, teardown);
+    g_backend = "opencl";
+    rc |= cmocka_run_group_tests_name("opencl", tests, setup, teardown);
+    g_backend = "osmesa";
+    rc |= cmocka_run_group_tests_name("both", once, setup, teardown);
+    return rc;
 }

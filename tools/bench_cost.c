@@ -116,7 +116,7 @@ typedef struct bench {
     vol_ctx *vol_cl, *vol_c;
     cost_volume cv_cl, cv_c;
     cost_cloud *cloud;
-    rd_renderer *rd;
+    rd_renderer *rd, *rd_cl; /* OSMesa (the tiles every cost reads), the OpenCL ray caster */
     rd_roi roi;
     rd_layout lay;
     hm_geometry *geoms;
@@ -265,6 +265,7 @@ static void destroy(bench *b)
     vol_destroy(b->vol_c);
     clx_destroy(b->cl);
     rd_destroy(b->rd);
+    rd_destroy(b->rd_cl);
     free(b->geoms);
     free(b->ts);
     free(b->tf);
@@ -333,10 +334,13 @@ int bench_cost(int argc, char **argv)
     synth_like_pose(&b->pose);
     const int reps = b->o.reps;
 
-    if (rd_create(NULL, FB_SIDE, FB_SIDE, &b->rd, b->err, sizeof b->err) != HT_OK) {
+    if (rd_create("osmesa", FB_SIDE, FB_SIDE, &b->rd, b->err, sizeof b->err) != HT_OK) {
         rc = cli_error(cmd, "renderer: %s", b->err);
         goto out;
     }
+    if (rd_create("opencl", FB_SIDE, FB_SIDE, &b->rd_cl, b->err, sizeof b->err) != HT_OK)
+        fprintf(stderr, "httrack bench cost: no OpenCL renderer (%s): its rows are left out\n",
+                b->err); /* b->rd_cl stays NULL */
     if ((rc = observe(b, cmd)) != CLI_OK)
         goto out;
     /* the observed cloud A */
@@ -389,7 +393,7 @@ int bench_cost(int argc, char **argv)
     ht_pose *poses = malloc(n * sizeof *poses);
     b->geoms = malloc(n * sizeof *b->geoms);
     /* per-repetition times; destroy() frees them */
-    double *ts = b->ts = malloc((size_t)reps * sizeof *ts);
+    double *ts = b->ts = malloc(2 * (size_t)reps * sizeof *ts); /* two backends */
     double *tf = b->tf = malloc((size_t)reps * sizeof *tf);
     if (!poses || !b->geoms || !ts || !tf) {
         free(poses);
@@ -545,6 +549,62 @@ int bench_cost(int argc, char **argv)
         free(tfd);
     }
 
+    /* the renderer's backends on the same batch, in turn (OSMesa, then the
+     * OpenCL ray caster), each render followed by FD as in tracking; and
+     * how far apart their depths are */
+    double t_rd[2] = {NAN, NAN}, t_rdfd[2] = {NAN, NAN}, max_dz = NAN;
+    if (b->rd_cl) {
+        const cost_volume *cv = b->cost_cl ? &b->cv_cl : &b->cv_c;
+        cost_observation obs = {cv, b->cloud, b->obs, b->cost_cl ? &b->dep_cl : &b->dep_c};
+        float *ref = malloc(b->lay.floats * sizeof *ref);
+        double *costs = malloc(n * sizeof *costs);
+        double *tb2 = malloc(2 * (size_t)reps * sizeof *tb2);
+        if (!ref || !costs || !tb2) {
+            free(ref);
+            free(costs);
+            free(tb2);
+            rc = cli_error(cmd, "out of memory");
+            goto out;
+        }
+        rd_renderer *rds[2] = {b->rd, b->rd_cl};
+        max_dz = 0;
+        for (int r = 0; r < reps; r++)
+            for (int k = 0; k < 2; k++) {
+                const double ta = ht_now_s();
+                if (cost_tiles_acquire(own, &b->tiles, b->err, sizeof b->err) != HT_OK ||
+                    rd_render(rds[k], &b->cam, &b->roi, b->geoms, n, b->tiles, b->err,
+                              sizeof b->err) != HT_OK) {
+                    rc = cli_error(cmd, "render (%s): %s", rd_backend_name(rds[k]), b->err);
+                    break;
+                }
+                const double tm = ht_now_s();
+                cost_batch batch = {&b->cam, b->roi, b->lay, b->tiles, n};
+                if (cost_eval(own, HT_COST_FD, &obs, &batch, costs, b->err, sizeof b->err) !=
+                    HT_OK) {
+                    rc = cli_error(cmd, "cost_eval: %s", b->err);
+                    break;
+                }
+                ts[r + k * reps] = tm - ta;
+                tb2[r + k * reps] = ht_now_s() - ta;
+                if (k == 0 && r == 0)
+                    memcpy(ref, b->tiles, b->lay.floats * sizeof *ref);
+                if (k == 1 && r == 0)
+                    for (size_t i = 0; i < b->lay.floats; i++)
+                        if (ref[i] > 0 && b->tiles[i] > 0)
+                            max_dz = fmax(max_dz, fabs((double)ref[i] - b->tiles[i]));
+            }
+        if (rc == CLI_OK)
+            for (int k = 0; k < 2; k++) {
+                t_rd[k] = median(ts + k * reps, reps) / (double)n;
+                t_rdfd[k] = median(tb2 + k * reps, reps) / (double)n;
+            }
+        free(ref);
+        free(costs);
+        free(tb2);
+        if (rc != CLI_OK)
+            goto out;
+    }
+
     const double nd = (double)n;
     const double per_fn = (b->cost_cl ? fn_cl.batch_s : fn_c.batch_s) / nd;
     const double per_ft = (b->cost_cl ? ft_cl.batch_s : ft_c.batch_s) / nd;
@@ -586,6 +646,12 @@ int bench_cost(int argc, char **argv)
         printf(" \"setup_s\": {\"volume_cl\": %.4g, \"volume_c\": %.4g, \"d1_d2_grid\": %.4g, "
                "\"observed_depth\": %.4g},\n",
                t_vol_cl, t_vol_c, t_cloud, t_depth);
+        printf(" \"renderer_backends_per_eval_median_s\": {\"osmesa_render\": %.4g, "
+               "\"opencl_render\": %.4g, \"osmesa_render_fd\": %.4g, \"opencl_render_fd\": "
+               "%.4g, \"render_speedup\": %.4g, \"render_fd_speedup\": %.4g, "
+               "\"max_depth_difference_mm\": %.4g},\n",
+               t_rd[0], t_rd[1], t_rdfd[0], t_rdfd[1], t_rd[0] / t_rd[1], t_rdfd[0] / t_rdfd[1],
+               max_dz);
         printf(" \"cost_of_own_pose\": {\"f_trilinear\": %.4g, \"f_nearest\": %.4g, "
                "\"d1\": %.4g, \"d2\": %.4g, \"silhouette\": %.4g}}\n",
                ft_c.cost0, fn_c.cost0, d1.cost0, d2.cost0, sil.cost0);
@@ -633,6 +699,12 @@ int bench_cost(int argc, char **argv)
                "median)\n", per_fd / per_ft, t_fd_fresh / t_ft_fresh);
         printf("per frame: volume %.2f ms (OpenCL), %.2f ms (C); d1/d2 grid %.2f ms\n",
                1e3 * t_vol_cl, 1e3 * t_vol_c, 1e3 * t_cloud);
+        if (!isnan(t_rd[1]))
+            printf("renderer backends, per evaluation (median of %d, in turn): render %.1f us "
+                   "(osmesa) vs %.1f us (opencl) = %.2fx; render + FD %.1f vs %.1f us = "
+                   "%.2fx; depths differ by at most %.2g mm\n",
+                   reps, 1e6 * t_rd[0], 1e6 * t_rd[1], t_rd[0] / t_rd[1], 1e6 * t_rdfd[0],
+                   1e6 * t_rdfd[1], t_rdfd[0] / t_rdfd[1], max_dz);
         printf("cost of the frame's own pose: F_tri %.3f, F_near %.3f, d1 %.3f, d2 %.3f mm, "
                "silhouette %.4f\n",
                ft_c.cost0, fn_c.cost0, d1.cost0, d2.cost0, sil.cost0);

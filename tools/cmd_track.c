@@ -316,7 +316,7 @@ static char *run_manifest(const track_cli *tc, const seq_dir *seq, size_t first,
                            p->palm_step_rad, p->finger_step_rad, p->size_tol, p->max_evals_palm,
                            p->max_evals_fingers, p->speculative, p->restarts, p->predict,
                            p->fd_weight, p->fd_tau_mm, p->coverage_mm, p->reinit_below,
-                           tc->segment, calib};
+                           tc->segment, calib, p->renderer};
     cJSON_AddStringToObject(o, "httrack", ht_version_string());
     cJSON_AddStringToObject(o, "sequence", rs);
     cJSON_AddNumberToObject(o, "frames", (double)(n - first));
@@ -531,6 +531,17 @@ int cmd_track(int argc, char **argv)
     const char *device = ht_tracker_device(r.t);
     if (misuse_before_frame0(cmd, &tc.opt, device, &shape, &pose) != CLI_OK)
         goto done;
+    {
+        /* the renderer opens on first need: a --renderer that cannot (no
+         * OpenCL device for opencl) is one error here, not one a frame */
+        uint16_t *probe = malloc((size_t)seq.cam.width * seq.cam.height * sizeof *probe);
+        const ht_status ps = probe ? ht_render_depth(r.t, &pose, 1, probe) : HT_ERR_NO_MEMORY;
+        free(probe);
+        if (ps != HT_OK) {
+            cli_error(cmd, "the renderer: %s", ht_tracker_last_error(r.t));
+            goto done;
+        }
+    }
     if (!strncmp(device, "C (no OpenCL", 12))
         fprintf(stderr, "httrack track: warning: %s; using the plain-C fallback\n", device);
     if ((rc = results_prepare(cmd, argv[optind], out, force, resume, &had)) != CLI_OK)

@@ -33,7 +33,7 @@ enum {
     O_INIT = 256, O_COST, O_VOXEL, O_ALTS, O_ALT_TOL, O_SHRINK, O_EV_PALM, O_EV_FING,
     O_SIZE_TOL, O_SPEC, O_RESTARTS, O_NO_PREDICT, O_PALM_FIRST, O_SHAPE, O_BACKEND,
     O_DEVICE, O_FD_W, O_FD_TAU, O_SEG, O_DMIN, O_DMAX, O_PALM_MM, O_PALM_RAD, O_FING_RAD,
-    O_CAMERA, O_DSCALE, O_DFORMAT, O_SEGMENT, O_REINIT
+    O_CAMERA, O_DSCALE, O_DFORMAT, O_SEGMENT, O_REINIT, O_RENDERER
 };
 
 const struct option track_opts[TRACK_OPTS_COUNT] = {
@@ -58,6 +58,7 @@ const struct option track_opts[TRACK_OPTS_COUNT] = {
     {"segment-margin", required_argument, 0, O_SEG},
     {"depth-min", required_argument, 0, O_DMIN},
     {"depth-max", required_argument, 0, O_DMAX},
+    {"renderer", required_argument, 0, O_RENDERER},
     {"palm-step-mm", required_argument, 0, O_PALM_MM},
     {"palm-step-rad", required_argument, 0, O_PALM_RAD},
     {"finger-step-rad", required_argument, 0, O_FING_RAD},
@@ -148,8 +149,13 @@ void track_opts_help(FILE *f)
         "                          constant-velocity prediction\n"
         "      --restarts N        restart a converged step from its best point with\n"
         "                          the start steps, up to N times (default 0)\n"
-        "      --backend NAME      auto (default), opencl or c\n"
+        "      --backend NAME      auto (default), opencl or c\n");
+    fprintf(f,
         "      --device SEL        OpenCL device: \"P:D\" or a name substring\n"
+        "      --renderer NAME     depth renderer of the candidate poses: osmesa\n"
+        "                          (default; OSMesa's shaders) or opencl (the ray\n"
+        "                          caster of kernels/render.cl on the OpenCL device;\n"
+        "                          the same quadrics, depth within 0.001 mm)\n"
         "                          (default: $HT_OPENCL_DEVICE, then the first)\n");
 }
 
@@ -196,6 +202,11 @@ int track_opts_handle(const char *cmd, int c, const char *arg, track_cli *tc)
             }
         return cli_usage_error(cmd, "unknown --cost '%s' (fd, f, f-nearest, d1, d2, d1-model, "
                                "d2-model, silhouette)", arg);
+    case O_RENDERER:
+        if (!strcmp(arg, "osmesa")) o->renderer = HT_RENDERER_OSMESA;
+        else if (!strcmp(arg, "opencl")) o->renderer = HT_RENDERER_OPENCL;
+        else return cli_usage_error(cmd, "--renderer is osmesa or opencl, not '%s'", arg);
+        return 0;
     case O_BACKEND:
         if (!strcmp(arg, "auto")) o->backend = HT_BACKEND_AUTO;
         else if (!strcmp(arg, "opencl")) o->backend = HT_BACKEND_OPENCL;

@@ -59,6 +59,8 @@ COST_NAMES = {0: "f", 1: "f-nearest", 2: "d1-model", 3: "d2-model", 4: "silhouet
               5: "fd", 6: "d1", 7: "d2"}
 BACKENDS = {"auto": 0, "opencl": 1, "c": 2}
 BACKEND_NAMES = {v: k for k, v in BACKENDS.items()}
+RENDERERS = {"osmesa": 0, "opencl": 1}
+RENDERER_NAMES = {v: k for k, v in RENDERERS.items()}
 MDS_MODES = {"sequential": 0, "speculative": 1}
 MDS_BOUNDS = {"barrier": 0, "project": 1}
 
@@ -122,6 +124,7 @@ class Options_c(Structure):
         ("fd_tau_mm", c_double),
         ("coverage_mm", c_double),
         ("reinit_below", c_double),
+        ("renderer", c_int),
     ]
 
 

@@ -26,7 +26,7 @@ _OPTION_FIELDS = [name for name, _ in _ffi.Options_c._fields_]
 
 
 def default_options():
-    """ht_options_default() as a dict (cost and backend by name)."""
+    """ht_options_default() as a dict (cost, backend and renderer by name)."""
     c = _ffi.Options_c()
     _ffi.lib.ht_options_default(ctypes.byref(c))
     return _options_to_dict(c)
@@ -40,6 +40,8 @@ def _options_to_dict(c):
             v = _ffi.COST_NAMES.get(v, v)
         elif k == "backend":
             v = _ffi.BACKEND_NAMES.get(v, v)
+        elif k == "renderer":
+            v = _ffi.RENDERER_NAMES.get(v, v)
         elif k == "opencl_device":
             v = _ffi.text(v) or None
         elif k == "speculative":
@@ -68,6 +70,12 @@ def _options_c(options):
                     raise ValueError("backend must be one of %s, got %r"
                                      % (sorted(_ffi.BACKENDS), v))
                 v = _ffi.BACKENDS[v]
+        elif k == "renderer":
+            if isinstance(v, str):
+                if v not in _ffi.RENDERERS:
+                    raise ValueError("renderer must be one of %s, got %r"
+                                     % (sorted(_ffi.RENDERERS), v))
+                v = _ffi.RENDERERS[v]
         elif k == "opencl_device":
             keep = None if v is None else str(v).encode()
             v = keep

@@ -105,3 +105,27 @@ def test_an_error_message_names_its_function_once(camera):
     text = str(e.value)
     assert text.startswith("ht_track_frame: HT_ERR_INVALID_ARG: ")
     assert text.count("ht_track_frame") == 1, text
+
+
+def test_the_opencl_renderer_tracks_as_the_osmesa_one(synth):
+    """renderer="opencl" (kernels/render.cl) ray-casts the same quadrics as
+    OSMesa's shaders: the same frames tracked with each stay as near the
+    ground truth, and the poses agree closely (not bit for bit: the depths
+    differ in the last float bits)."""
+    out = {}
+    for r in ("osmesa", "opencl"):
+        with ht.Tracker(synth.camera, renderer=r) as t:  # the default budgets
+            assert t.options["renderer"] == r
+            out[r] = t.track_sequence(synth)
+        assert [s["status"] for s in out[r][2]] == ["HT_OK"] * len(synth)
+    err = {r: np.linalg.norm(kps - synth.keypoints, axis=2).mean(axis=1)
+           for r, (poses, kps, _) in out.items()}
+    d = np.linalg.norm(out["opencl"][1] - out["osmesa"][1], axis=2).mean(axis=1)
+    print("keypoint error per frame (mm):", {r: np.round(e, 3) for r, e in err.items()},
+          "difference between the renderers:", np.round(d, 3))
+    for r, e in err.items():  # the paper table's "no frame over 5 mm"
+        assert np.all(e < 5.0), r
+    assert err["opencl"].mean() < err["osmesa"].mean() + 0.5
+    assert np.all(d < 2.0)
+    with pytest.raises(ValueError, match="renderer must be one of"):
+        ht.Tracker(synth.camera, renderer="vulkan")

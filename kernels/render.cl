@@ -1,0 +1,168 @@
+/* Depth tiles of a batch of poses, ray-cast on the OpenCL device: the
+ * OpenCL backend of the depth renderer (src/render_cl.c).
+ *
+ * The same exact ray tests as the OSMesa backend's fragment shaders
+ * (src/render_osmesa.c), on the same float parameters of each primitive
+ * (src/render_prims.c): the ray through pixel u's centre is
+ * d = ((u - cx) / fx, (v - cy) / fy, 1), so the ray parameter is camera z,
+ * and each test re-bases the ray at t0, the point nearest the primitive's
+ * centre, so that float keeps its precision.
+ *
+ * One work-item draws a block of 16 x RD_BLOCK_ROWS pixels of one tile,
+ * 16 pixels of a row at once as float16 vectors (PoCL does not vectorise
+ * across work-items for branchy code; the explicit width does). The
+ * block first keeps the primitives of its tile whose pixel box meets it,
+ * then ray-casts each row against those. The nearest hit wins; no hit is
+ * depth 0.
+ *
+ * Primitive record (RD_CL_FLOATS floats): q0..q3 (16 floats, as the
+ * shaders' q0..q3), then the pixel box x0, y0, x1, y1 (inclusive, tile
+ * pixel coordinates), then the kind (0 sphere, 1 cone, 2 patch) and 3
+ * floats of padding. tile_first[k] .. tile_first[k + 1] - 1 are tile k's
+ * primitives. */
+
+#define RD_CL_FLOATS 24
+#define RD_BLOCK_ROWS 4
+#define RD_MAX_KEPT 64
+
+typedef float16 vf;
+typedef int16 vi;
+
+/* Roots of A tau^2 + 2 B tau + C = 0 per lane, lo <= hi; ok where real. */
+static vi roots16(vf A, vf B, vf C, vf *lo, vf *hi)
+{
+    const vf disc = B * B - A * C;
+    vi ok = disc >= 0.0f;
+    const vf sq = sqrt(fmax(disc, 0.0f));
+    const vf q = -(B + select(-sq, sq, B >= 0.0f));
+    ok &= q != 0.0f;
+    const vf r1 = q / A, r2 = C / select((vf)1.0f, q, ok);
+    *lo = fmin(r1, r2);
+    *hi = fmax(r1, r2);
+    return ok;
+}
+
+static void sphere16(__global const float *p, vf dx, float dy, vf dd, vf *z)
+{
+    const float cx = p[0], cy = p[1], cz = p[2], r = p[3];
+    const vf t0 = (cx * dx + cy * dy + cz) / dd;
+    const vf ox = t0 * dx - cx, oy = t0 * dy - cy, oz = t0 - cz;
+    const vf disc = r * r - (ox * ox + oy * oy + oz * oz);
+    const vf t = t0 - sqrt(fmax(disc, 0.0f) / dd);
+    const vi hit = (disc >= 0.0f) & (t > 0.0f) & (t < *z);
+    *z = select(*z, t, hit);
+}
+
+static void cone16(__global const float *p, vf dx, float dy, vf dd, vf *z)
+{
+    /* q0 = (a, ra), q1 = (unit axis e, length L), q2 = (midpoint, k) */
+    const float ax = p[0], ay = p[1], az = p[2], ra = p[3];
+    const float ex = p[4], ey = p[5], ez = p[6], L = p[7];
+    const float mx = p[8], my = p[9], mz = p[10], k = p[11];
+    const vf t0 = (mx * dx + my * dy + mz) / dd;
+    const vf ox = t0 * dx - ax, oy = t0 * dy - ay, oz = t0 - az;
+    const vf oe = ox * ex + oy * ey + oz * ez, de = dx * ex + dy * ey + ez;
+    const vf opx = ox - oe * ex, opy = oy - oe * ey, opz = oz - oe * ez;
+    const vf dpx = dx - de * ex, dpy = dy - de * ey, dpz = 1.0f - de * ez;
+    const vf rr = ra + k * oe;
+    vf lo, hi;
+    const vi ok = roots16(dpx * dpx + dpy * dpy + dpz * dpz - k * k * de * de,
+                          opx * dpx + opy * dpy + opz * dpz - k * de * rr,
+                          opx * opx + opy * opy + opz * opz - rr * rr, &lo, &hi);
+    const vf s1 = oe + lo * de, t1 = t0 + lo;
+    const vi in1 = (t1 > 0.0f) & (s1 >= 0.0f) & (s1 <= L);
+    const vf s2 = oe + hi * de, t2 = t0 + hi;
+    const vi in2 = (t2 > 0.0f) & (s2 >= 0.0f) & (s2 <= L);
+    const vf t = select(t2, t1, in1);
+    const vi hit = ok & (in1 | in2) & (t < *z);
+    *z = select(*z, t, hit);
+}
+
+static void patch16(__global const float *p, vf dx, float dy, vf dd, vf *z)
+{
+    /* q0 = (translation c, ylo), q1..q3 = rows of the inverse linear part,
+     * q1.w = yhi */
+    const float cx = p[0], cy = p[1], cz = p[2], ylo = p[3], yhi = p[7];
+    const vf t0 = (cx * dx + cy * dy + cz) / dd;
+    const vf wx = t0 * dx - cx, wy = t0 * dy - cy, wz = t0 - cz;
+    const vf osx = p[4] * wx + p[5] * wy + p[6] * wz;
+    const vf osy = p[8] * wx + p[9] * wy + p[10] * wz;
+    const vf osz = p[12] * wx + p[13] * wy + p[14] * wz;
+    const vf dsx = p[4] * dx + p[5] * dy + p[6];
+    const vf dsy = p[8] * dx + p[9] * dy + p[10];
+    const vf dsz = p[12] * dx + p[13] * dy + p[14];
+    vf lo, hi;
+    const vi ok = roots16(dsx * dsx + dsy * dsy + dsz * dsz, osx * dsx + osy * dsy + osz * dsz,
+                          osx * osx + osy * osy + osz * osz - 1.0f, &lo, &hi);
+    const vf y1 = osy + lo * dsy, t1 = t0 + lo;
+    const vi in1 = (t1 > 0.0f) & (y1 >= ylo) & (y1 <= yhi);
+    const vf y2 = osy + hi * dsy, t2 = t0 + hi;
+    const vi in2 = (t2 > 0.0f) & (y2 >= ylo) & (y2 <= yhi);
+    const vf t = select(t2, t1, in1);
+    const vi hit = ok & (in1 | in2) & (t < *z);
+    *z = select(*z, t, hit);
+}
+
+/* Global size (ceil(w / 16), ceil(h / RD_BLOCK_ROWS), tiles).
+ * cam: fx, fy, cx, cy (image pixels); roi: u0, v0, w, h; grid: cols,
+ * pitch (floats per output row). */
+__kernel void render_tiles(__global const float *prims, __global const int *tile_first,
+                           const float4 cam, const int4 roi, const int2 grid,
+                           __global float *out)
+{
+    const int bx = (int)get_global_id(0) * 16, by = (int)get_global_id(1) * RD_BLOCK_ROWS;
+    const int k = (int)get_global_id(2);
+    const int w = roi.z, h = roi.w;
+    if (bx >= w || by >= h)
+        return;
+    const int bx1 = bx + 15, by1 = by + RD_BLOCK_ROWS - 1;
+
+    /* this block's primitives */
+    int kept[RD_MAX_KEPT];
+    int nk = 0, overflow = 0;
+    const int p0 = tile_first[k], p1 = tile_first[k + 1];
+    for (int i = p0; i < p1; i++) {
+        __global const float *b = prims + (size_t)i * RD_CL_FLOATS + 16;
+        if (b[0] > (float)bx1 || b[2] < (float)bx || b[1] > (float)by1 || b[3] < (float)by)
+            continue;
+        if (nk < RD_MAX_KEPT)
+            kept[nk++] = i;
+        else
+            overflow = 1;
+    }
+
+    const vf lane = (vf)(0.0f, 1.0f, 2.0f, 3.0f, 4.0f, 5.0f, 6.0f, 7.0f, 8.0f, 9.0f, 10.0f,
+                         11.0f, 12.0f, 13.0f, 14.0f, 15.0f);
+    const vf dx = ((float)(roi.x + bx) + lane - cam.z) / cam.x;
+    const vf dx2 = dx * dx;
+    const int col = k % grid.x, row = k / grid.x;
+    for (int y = by; y <= by1 && y < h; y++) {
+        const float dy = ((float)(roi.y + y) - cam.w) / cam.y;
+        const vf dd = dx2 + (dy * dy + 1.0f);
+        vf z = (vf)INFINITY;
+        const int n = overflow ? p1 - p0 : nk;
+        for (int j = 0; j < n; j++) {
+            const int i = overflow ? p0 + j : kept[j];
+            __global const float *p = prims + (size_t)i * RD_CL_FLOATS;
+            if (p[17] > (float)y || p[19] < (float)y)
+                continue;
+            const int kind = (int)p[20];
+            if (kind == 0)
+                sphere16(p, dx, dy, dd, &z);
+            else if (kind == 1)
+                cone16(p, dx, dy, dd, &z);
+            else
+                patch16(p, dx, dy, dd, &z);
+        }
+        z = select(z, (vf)0.0f, isinf(z));
+        __global float *o = out + (size_t)(row * h + y) * grid.y + col * w + bx;
+        if (bx + 16 <= w) {
+            vstore16(z, 0, o);
+        } else {
+            float zz[16];
+            vstore16(z, 0, zz);
+            for (int x = 0; bx + x < w; x++)
+                o[x] = zz[x];
+        }
+    }
+}

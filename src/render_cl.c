@@ -1,0 +1,240 @@
+/* OpenCL backend of the depth renderer: the batch's primitives are
+ * ray-cast on the OpenCL device (kernels/render.cl), with the same exact
+ * tests on the same float parameters as the OSMesa backend's fragment
+ * shaders (render_prims.c packs them for both).
+ *
+ * Per call: the primitives of every tile go up as one buffer of records
+ * (sorted by tile, with each one's pixel box for culling), one launch draws
+ * every tile of the grid (cells past the batch come out empty), and the
+ * depth lands in the caller's `out`, which backs the output buffer
+ * (CL_MEM_USE_HOST_PTR: no copy on a CPU device such as PoCL). The
+ * backend has its own OpenCL context, on the device it is given (the
+ * tracker's), else the one HT_OPENCL_DEVICE names, else the first. */
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "clctx.h"
+#include "render.h"
+#include "render_cl.h" /* kernels/render.cl as ht_kernel_render (build tree) */
+#include "render_prims.h"
+#include "util.h"
+
+/* As kernels/render.cl */
+#define RD_CL_FLOATS 24
+#define RD_CL_BLOCK_ROWS 4
+
+typedef struct rd_cl {
+    clx_ctx *cl;
+    cl_program prog;
+    cl_kernel kernel;
+    cl_mem prims, first; /* grown as needed */
+    size_t prims_cap, first_cap;
+    float *rec;          /* host records, prims_cap of them */
+    int *tile_first;     /* first_cap ints */
+    rd_inst *inst;       /* one pose's instances */
+} rd_cl;
+
+static ht_status cl_fail(char *err, size_t err_len, const char *what, cl_int rc)
+{
+    return ht_fail(err, err_len, HT_ERR_OPENCL, "%s: %s", what, clx_error_name(rc));
+}
+
+static void cl_destroy(void *state)
+{
+    rd_cl *st = state;
+    if (!st)
+        return;
+    if (st->prims)
+        clReleaseMemObject(st->prims);
+    if (st->first)
+        clReleaseMemObject(st->first);
+    if (st->kernel)
+        clReleaseKernel(st->kernel);
+    if (st->prog)
+        clReleaseProgram(st->prog);
+    clx_destroy(st->cl);
+    free(st->rec);
+    free(st->tile_first);
+    free(st->inst);
+    free(st);
+}
+
+static ht_status cl_create(const char *device, int fb_w, int fb_h, void **state, char *err,
+                           size_t err_len)
+{
+    (void)fb_w;
+    (void)fb_h;
+    rd_cl *st = calloc(1, sizeof *st);
+    if (!st)
+        return ht_fail(err, err_len, HT_ERR_NO_MEMORY, "out of memory for the renderer");
+    st->inst = malloc((HM_MAX_SPHERES + HM_MAX_CONES + HM_MAX_PATCHES) * sizeof *st->inst);
+    ht_status s = st->inst ? HT_OK
+                           : ht_fail(err, err_len, HT_ERR_NO_MEMORY, "out of memory");
+    if (s == HT_OK)
+        s = clx_create(device, &st->cl, err, err_len);
+    if (s == HT_OK)
+        s = clx_build(st->cl, ht_kernel_render, "-cl-mad-enable", &st->prog, err, err_len);
+    if (s == HT_OK) {
+        cl_int rc;
+        st->kernel = clCreateKernel(st->prog, "render_tiles", &rc);
+        if (rc != CL_SUCCESS)
+            s = cl_fail(err, err_len, "clCreateKernel(render_tiles)", rc);
+    }
+    if (s != HT_OK) {
+        cl_destroy(st);
+        return s;
+    }
+    *state = st;
+    return HT_OK;
+}
+
+/* Room for n records and t + 1 tile offsets, on both sides. */
+static ht_status reserve(rd_cl *st, size_t n, size_t t, char *err, size_t err_len)
+{
+    cl_int rc;
+    if (n > st->prims_cap) {
+        size_t cap = st->prims_cap ? st->prims_cap : 256;
+        while (cap < n)
+            cap *= 2;
+        float *r = realloc(st->rec, cap * RD_CL_FLOATS * sizeof *r);
+        if (!r)
+            return ht_fail(err, err_len, HT_ERR_NO_MEMORY, "out of memory for %zu primitives",
+                           cap);
+        st->rec = r;
+        if (st->prims)
+            clReleaseMemObject(st->prims);
+        st->prims = clCreateBuffer(st->cl->context, CL_MEM_READ_ONLY,
+                                   cap * RD_CL_FLOATS * sizeof(float), NULL, &rc);
+        if (rc != CL_SUCCESS) {
+            st->prims_cap = 0;
+            return cl_fail(err, err_len, "clCreateBuffer(primitives)", rc);
+        }
+        st->prims_cap = cap;
+    }
+    if (t + 1 > st->first_cap) {
+        size_t cap = st->first_cap ? st->first_cap : 64;
+        while (cap < t + 1)
+            cap *= 2;
+        int *f = realloc(st->tile_first, cap * sizeof *f);
+        if (!f)
+            return ht_fail(err, err_len, HT_ERR_NO_MEMORY, "out of memory for %zu tiles", cap);
+        st->tile_first = f;
+        if (st->first)
+            clReleaseMemObject(st->first);
+        st->first = clCreateBuffer(st->cl->context, CL_MEM_READ_ONLY, cap * sizeof(int), NULL,
+                                   &rc);
+        if (rc != CL_SUCCESS) {
+            st->first_cap = 0;
+            return cl_fail(err, err_len, "clCreateBuffer(tile offsets)", rc);
+        }
+        st->first_cap = cap;
+    }
+    return HT_OK;
+}
+
+/* One record: the instance's parameters, its quad's pixel box (the pixels
+ * whose centres may lie in the quad, clamped to the tile) and its kind. */
+static void put_record(float *r, const rd_inst *in, int kind, const rd_roi *roi)
+{
+    float xlo = in->quad[0], xhi = in->quad[0], ylo = in->quad[1], yhi = in->quad[1];
+    for (int c = 1; c < 4; c++) {
+        xlo = fminf(xlo, in->quad[2 * c]);
+        xhi = fmaxf(xhi, in->quad[2 * c]);
+        ylo = fminf(ylo, in->quad[2 * c + 1]);
+        yhi = fmaxf(yhi, in->quad[2 * c + 1]);
+    }
+    memcpy(r, in->p, 16 * sizeof(float));
+    /* pixel x's centre is at window x + 0.5 */
+    r[16] = fmaxf(0.0f, floorf(xlo - 0.5f));
+    r[17] = fmaxf(0.0f, floorf(ylo - 0.5f));
+    r[18] = fminf((float)(roi->w - 1), ceilf(xhi - 0.5f));
+    r[19] = fminf((float)(roi->h - 1), ceilf(yhi - 0.5f));
+    r[20] = (float)kind;
+    r[21] = r[22] = r[23] = 0.0f;
+}
+
+static ht_status cl_render(void *state, const ht_camera *cam, const rd_roi *roi,
+                           const rd_layout *layout, const hm_geometry *geoms, size_t n,
+                           float *out, char *err, size_t err_len)
+{
+    rd_cl *st = state;
+    const size_t cells = (size_t)layout->cols * (size_t)layout->rows;
+    const size_t per_pose = HM_MAX_SPHERES + HM_MAX_CONES + HM_MAX_PATCHES;
+    ht_status s = reserve(st, n * per_pose, cells, err, err_len);
+    if (s != HT_OK)
+        return s;
+    const rd_view vw = rd_view_of(cam, roi);
+    size_t m = 0;
+    for (size_t g = 0; g < n; g++) {
+        const hm_geometry *geo = &geoms[g];
+        st->tile_first[g] = (int)m;
+        for (int i = 0; i < geo->n_spheres; i++)
+            if (rd_fill_sphere(st->inst, &geo->spheres[i], (int)g, &vw))
+                put_record(st->rec + m++ * RD_CL_FLOATS, st->inst, 0, roi);
+        for (int i = 0; i < geo->n_cones; i++)
+            if (rd_fill_cone(st->inst, &geo->cones[i], (int)g, &vw))
+                put_record(st->rec + m++ * RD_CL_FLOATS, st->inst, 1, roi);
+        for (int i = 0; i < geo->n_patches; i++)
+            if (rd_fill_patch(st->inst, &geo->patches[i], (int)g, &vw))
+                put_record(st->rec + m++ * RD_CL_FLOATS, st->inst, 2, roi);
+    }
+    for (size_t g = n; g <= cells; g++) /* the grid's empty cells, and the end */
+        st->tile_first[g] = (int)m;
+
+    cl_command_queue q = st->cl->queue;
+    const size_t bytes = layout->floats * sizeof(float);
+    cl_int rc = CL_SUCCESS;
+    cl_mem dst = clCreateBuffer(st->cl->context, CL_MEM_WRITE_ONLY | CL_MEM_USE_HOST_PTR, bytes,
+                                out, &rc);
+    if (rc != CL_SUCCESS)
+        return cl_fail(err, err_len, "clCreateBuffer(depth tiles)", rc);
+    if (m)
+        rc = clEnqueueWriteBuffer(q, st->prims, CL_FALSE, 0, m * RD_CL_FLOATS * sizeof(float),
+                                  st->rec, 0, NULL, NULL);
+    if (rc == CL_SUCCESS)
+        rc = clEnqueueWriteBuffer(q, st->first, CL_FALSE, 0, (cells + 1) * sizeof(int),
+                                  st->tile_first, 0, NULL, NULL);
+    const cl_float4 camv = {{(float)cam->fx, (float)cam->fy, (float)cam->cx, (float)cam->cy}};
+    const cl_int4 roiv = {{roi->u0, roi->v0, roi->w, roi->h}};
+    const cl_int2 grid = {{layout->cols, layout->pitch}};
+    cl_uint a = 0;
+    if (rc == CL_SUCCESS)
+        rc = clSetKernelArg(st->kernel, a++, sizeof st->prims, &st->prims);
+    if (rc == CL_SUCCESS)
+        rc = clSetKernelArg(st->kernel, a++, sizeof st->first, &st->first);
+    if (rc == CL_SUCCESS)
+        rc = clSetKernelArg(st->kernel, a++, sizeof camv, &camv);
+    if (rc == CL_SUCCESS)
+        rc = clSetKernelArg(st->kernel, a++, sizeof roiv, &roiv);
+    if (rc == CL_SUCCESS)
+        rc = clSetKernelArg(st->kernel, a++, sizeof grid, &grid);
+    if (rc == CL_SUCCESS)
+        rc = clSetKernelArg(st->kernel, a++, sizeof dst, &dst);
+    const size_t gs[3] = {(size_t)(roi->w + 15) / 16,
+                          (size_t)(roi->h + RD_CL_BLOCK_ROWS - 1) / RD_CL_BLOCK_ROWS, cells};
+    if (rc == CL_SUCCESS)
+        rc = clEnqueueNDRangeKernel(q, st->kernel, 3, NULL, gs, NULL, 0, NULL, NULL);
+    if (rc != CL_SUCCESS) {
+        clReleaseMemObject(dst);
+        return cl_fail(err, err_len, "render_tiles", rc);
+    }
+    /* the depth in `out` for the host: map (no copy with USE_HOST_PTR on a
+     * CPU device), unmap */
+    void *p = clEnqueueMapBuffer(q, dst, CL_TRUE, CL_MAP_READ, 0, bytes, 0, NULL, NULL, &rc);
+    if (rc == CL_SUCCESS)
+        rc = clEnqueueUnmapMemObject(q, dst, p, 0, NULL, NULL);
+    if (rc == CL_SUCCESS)
+        rc = clFinish(q);
+    clReleaseMemObject(dst);
+    return rc == CL_SUCCESS ? HT_OK : cl_fail(err, err_len, "reading the depth tiles", rc);
+}
+
+const rd_backend rd_backend_cl = {
+    .name = "opencl",
+    .create = cl_create,
+    .destroy = cl_destroy,
+    .render = cl_render,
+};

@@ -1,0 +1,47 @@
+/* The primitives of a batch of poses as both renderer backends draw them
+ * (render_osmesa.c's shaders, render_cl.c's kernels/render.cl): one
+ * record per sphere, truncated cone side and ellipsoid patch, holding the
+ * float parameters of its exact ray test and a screen quad that surely
+ * holds its outline. One packing for both backends, so that they test the
+ * same floats. */
+#ifndef HT_RENDER_PRIMS_H
+#define HT_RENDER_PRIMS_H
+
+#include <stdint.h>
+
+#include "hand_model.h"
+#include "render.h"
+
+enum { RD_SPHERE = 0, RD_CONE, RD_PATCH, RD_KINDS };
+
+/* One instance: the quad's corners in ROI window coordinates (ROI pixel
+ * (x, y) has its centre at (x + .5, y + .5)), in triangle-strip order; four
+ * parameter vectors whose meaning depends on the kind (see the fragment
+ * shaders); the tile index. */
+typedef struct rd_inst {
+    float quad[8];
+    float p[16];
+    int32_t tile;
+} rd_inst;
+
+/* Where a primitive goes: camera, ROI and the tile size. */
+typedef struct rd_view {
+    double fx, fy, cx, cy; /* cx, cy already in ROI window coordinates */
+    double w, h;
+} rd_view;
+
+rd_view rd_view_of(const ht_camera *cam, const rd_roi *roi);
+
+/* Fill *in for one primitive of tile `tile`: 1, or 0 when it draws nothing
+ * in the tile (degenerate, or its quad misses it).
+ * Parameters (as the shaders' q0..q3):
+ *   sphere: q0 = (centre, radius)
+ *   cone:   q0 = (a, ra), q1 = (unit axis e, length L), q2 = (midpoint, k =
+ *           (rb - ra) / L)
+ *   patch:  q0 = (translation c of the map, ylo), q1..q3 = rows of the
+ *           inverse of the linear part, q1.w = yhi */
+int rd_fill_sphere(rd_inst *in, const hm_sphere *sp, int tile, const rd_view *vw);
+int rd_fill_cone(rd_inst *in, const hm_cone *cn, int tile, const rd_view *vw);
+int rd_fill_patch(rd_inst *in, const hm_patch *pt, int tile, const rd_view *vw);
+
+#endif
