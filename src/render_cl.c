@@ -35,6 +35,7 @@ typedef struct rd_cl {
     float *rec;          /* host records, prims_cap of them */
     int *tile_first;     /* first_cap ints */
     rd_inst *inst;       /* one pose's instances */
+    int cpu;             /* a CPU device (PoCL): one work-item a work-group */
 } rd_cl;
 
 static ht_status cl_fail(char *err, size_t err_len, const char *what, cl_int rc)
@@ -79,6 +80,9 @@ static ht_status cl_create(const char *device, int fb_w, int fb_h, void **state,
         s = clx_build(st->cl, ht_kernel_render, "-cl-mad-enable", &st->prog, err, err_len);
     if (s == HT_OK) {
         cl_int rc;
+        cl_device_type type = 0;
+        clGetDeviceInfo(st->cl->device, CL_DEVICE_TYPE, sizeof type, &type, NULL);
+        st->cpu = (type & CL_DEVICE_TYPE_CPU) != 0;
         st->kernel = clCreateKernel(st->prog, "render_tiles", &rc);
         if (rc != CL_SUCCESS)
             s = cl_fail(err, err_len, "clCreateKernel(render_tiles)", rc);
@@ -213,10 +217,15 @@ static ht_status cl_render(void *state, const ht_camera *cam, const rd_roi *roi,
         rc = clSetKernelArg(st->kernel, a++, sizeof grid, &grid);
     if (rc == CL_SUCCESS)
         rc = clSetKernelArg(st->kernel, a++, sizeof dst, &dst);
+    /* on a CPU device, one work-item a work-group: PoCL compiles a kernel
+     * for each local size it runs, and left to choose, it picks one per ROI
+     * and batch (and each block is work enough); elsewhere the driver's */
+    static const size_t one[3] = {1, 1, 1};
     const size_t gs[3] = {(size_t)(roi->w + 15) / 16,
                           (size_t)(roi->h + RD_CL_BLOCK_ROWS - 1) / RD_CL_BLOCK_ROWS, cells};
     if (rc == CL_SUCCESS)
-        rc = clEnqueueNDRangeKernel(q, st->kernel, 3, NULL, gs, NULL, 0, NULL, NULL);
+        rc = clEnqueueNDRangeKernel(q, st->kernel, 3, NULL, gs, st->cpu ? one : NULL, 0, NULL,
+                                    NULL);
     if (rc != CL_SUCCESS) {
         clReleaseMemObject(dst);
         return cl_fail(err, err_len, "render_tiles", rc);
