@@ -22,8 +22,9 @@
 #  8. synth -n 10 over a 24-frame sequence is refused, and with --force
 #     leaves exactly the 10 new frames;
 #  9. a bad option gives one line, and a folder that cannot be made says why;
-# 10. a named OpenCL device that is not there, and a voxel size no hand fits,
-#     are one error before frame 0, with no output folder made.
+# 10. a named OpenCL device that is not there, a voxel size no hand fits,
+#     and --renderer opencl without an OpenCL platform are one error before
+#     frame 0, with no output folder made.
 #   test_cli_results.sh HTTRACK
 set -euo pipefail
 httrack=$1
@@ -286,4 +287,16 @@ for o in "--device 7:7" "--backend opencl --device 9:9" "--voxel 0.01"; do
     [ "$rc" = 1 ] && [ "$(wc -l < "$tmp/err")" = 1 ] && [ ! -e "$tmp/misuse" ] ||
         fail "track $o: exit $rc, $(wc -l < "$tmp/err") lines: $(cat "$tmp/err")"
 done
+# the OpenCL renderer with no OpenCL platform: one error before frame 0
+mkdir -p "$tmp/no-vendors"
+set +e
+OCL_ICD_VENDORS="$tmp/no-vendors" "$httrack" track "$tmp/seq" -o "$tmp/misuse" -q \
+    --renderer opencl --backend c 2>"$tmp/err"
+rc=$?
+"$httrack" track "$tmp/seq" -o "$tmp/misuse" -q --renderer vulkan 2>"$tmp/err2"
+rc2=$?
+set -e
+[ "$rc" = 1 ] && [ "$(wc -l < "$tmp/err")" = 1 ] && grep -q "the renderer: .*pocl.*--renderer osmesa needs no OpenCL" "$tmp/err" &&
+    [ ! -e "$tmp/misuse" ] || fail "--renderer opencl without OpenCL: exit $rc: $(cat "$tmp/err")"
+[ "$rc2" = 2 ] && grep -q "renderer is osmesa or opencl" "$tmp/err2" || fail "--renderer vulkan"
 echo "ok"

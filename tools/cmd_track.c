@@ -538,7 +538,9 @@ int cmd_track(int argc, char **argv)
         const ht_status ps = probe ? ht_render_depth(r.t, &pose, 1, probe) : HT_ERR_NO_MEMORY;
         free(probe);
         if (ps != HT_OK) {
-            cli_error(cmd, "the renderer: %s", ht_tracker_last_error(r.t));
+            cli_error(cmd, "the renderer: %s%s", ht_tracker_last_error(r.t),
+                      tc.opt.renderer == HT_RENDERER_OPENCL
+                          ? " (--renderer osmesa needs no OpenCL)" : "");
             goto done;
         }
     }
