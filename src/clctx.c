@@ -469,3 +469,9 @@ ht_status clx_describe_all(char *buf, size_t len)
     list_free(&l);
     return HT_OK;
 }
+
+ht_status clx_fail(char *err, size_t err_len, const char *what, cl_int rc)
+{
+    return ht_fail(err, err_len, HT_ERR_OPENCL, "%s failed: %s (%d)", what, clx_error_name(rc),
+                   (int)rc);
+}

@@ -39,6 +39,9 @@ ht_status clx_build(clx_ctx *c, const char *source, const char *options,
 /* "CL_OUT_OF_RESOURCES" for -5, ... */
 const char *clx_error_name(cl_int code);
 
+/* HT_ERR_OPENCL, with "WHAT failed: CL_... (code)" in err. */
+ht_status clx_fail(char *err, size_t err_len, const char *what, cl_int rc);
+
 /* Lists every platform and device into buf as text (for httrack info), one
  * "platform P: name (version)" line per platform and a "  device P:D: name"
  * line (plus details) per device. HT_ERR_NO_PLATFORM, with the message of

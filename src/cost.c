@@ -32,12 +32,6 @@ struct cost_ctx {
     size_t scratch_pts;
 };
 
-static ht_status cl_fail(char *err, size_t err_len, const char *what, cl_int rc)
-{
-    return ht_fail(err, err_len, HT_ERR_OPENCL, "cost: %s failed: %s (%d)", what,
-                   clx_error_name(rc), (int)rc);
-}
-
 void cost_destroy(cost_ctx *c)
 {
     if (!c)
@@ -85,13 +79,13 @@ static ht_status setup_cl(cost_ctx *c, char *err, size_t err_len)
         return s;
     c->k_nearest = clCreateKernel(c->prog, "cost_f_nearest", &rc);
     if (rc != CL_SUCCESS)
-        return cl_fail(err, err_len, "clCreateKernel(cost_f_nearest)", rc);
+        return clx_fail(err, err_len, "clCreateKernel(cost_f_nearest)", rc);
     c->k_trilinear = clCreateKernel(c->prog, "cost_f_trilinear", &rc);
     if (rc != CL_SUCCESS)
-        return cl_fail(err, err_len, "clCreateKernel(cost_f_trilinear)", rc);
+        return clx_fail(err, err_len, "clCreateKernel(cost_f_trilinear)", rc);
     c->k_fd = clCreateKernel(c->prog, "cost_fd_trilinear", &rc);
     if (rc != CL_SUCCESS)
-        return cl_fail(err, err_len, "clCreateKernel(cost_fd_trilinear)", rc);
+        return clx_fail(err, err_len, "clCreateKernel(cost_fd_trilinear)", rc);
     size_t wg = COST_WG_MAX;
     if (cl->max_work_group && cl->max_work_group < wg)
         wg = cl->max_work_group;
@@ -101,7 +95,7 @@ static ht_status setup_cl(cost_ctx *c, char *err, size_t err_len)
         rc = clGetKernelWorkGroupInfo(ks[i], cl->device, CL_KERNEL_WORK_GROUP_SIZE,
                                       sizeof kwg, &kwg, NULL);
         if (rc != CL_SUCCESS)
-            return cl_fail(err, err_len, "clGetKernelWorkGroupInfo", rc);
+            return clx_fail(err, err_len, "clGetKernelWorkGroupInfo", rc);
         if (kwg && kwg < wg)
             wg = kwg;
     }
@@ -116,7 +110,7 @@ static ht_status setup_cl(cost_ctx *c, char *err, size_t err_len)
     c->parts_mem = clCreateBuffer(cl->context, CL_MEM_WRITE_ONLY, parts * sizeof(cl_float4),
                                   NULL, &rc);
     if (rc != CL_SUCCESS)
-        return cl_fail(err, err_len, "clCreateBuffer(partials)", rc);
+        return clx_fail(err, err_len, "clCreateBuffer(partials)", rc);
     return HT_OK;
 }
 
@@ -236,7 +230,7 @@ ht_status cost_depth_make(cost_ctx *c, const ht_camera *cam, const uint16_t *mas
                                      bytes, (void *)mask, &rc);
         if (rc != CL_SUCCESS) {
             out->device = NULL;
-            return cl_fail(err, err_len, "clCreateBuffer(observed depth)", rc);
+            return clx_fail(err, err_len, "clCreateBuffer(observed depth)", rc);
         }
     }
     return HT_OK;
@@ -321,7 +315,7 @@ static ht_status eval_kernel_cl(cost_ctx *c, const cost_volume *vol, cl_kernel k
                                                                   : CL_MEM_COPY_HOST_PTR);
     tiles = clCreateBuffer(cl->context, fl, bytes, (void *)b->tiles, &rc);
     if (rc != CL_SUCCESS)
-        return cl_fail(err, err_len, "clCreateBuffer(tiles)", rc);
+        return clx_fail(err, err_len, "clCreateBuffer(tiles)", rc);
     cost_vparams p;
     cost_vparams_of(g, &p);
     const cl_int cols = b->layout.cols, pitch = b->layout.pitch, w = b->roi.w, h = b->roi.h,
@@ -359,14 +353,14 @@ static ht_status eval_kernel_cl(cost_ctx *c, const cost_volume *vol, cl_kernel k
     const size_t global[2] = {c->wg, b->n}, local[2] = {c->wg, 1};
     rc = clEnqueueNDRangeKernel(cl->queue, k, 2, NULL, global, local, 0, NULL, NULL);
     if (rc != CL_SUCCESS) {
-        s = cl_fail(err, err_len, "clEnqueueNDRangeKernel(cost_f)", rc);
+        s = clx_fail(err, err_len, "clEnqueueNDRangeKernel(cost_f)", rc);
         goto done;
     }
     const size_t parts = b->n * c->wg;
     rc = clEnqueueReadBuffer(cl->queue, c->parts_mem, CL_TRUE, 0, parts * sizeof(cl_float4),
                              c->parts, 0, NULL, NULL);
     if (rc != CL_SUCCESS) {
-        s = cl_fail(err, err_len, "clEnqueueReadBuffer(partials)", rc);
+        s = clx_fail(err, err_len, "clEnqueueReadBuffer(partials)", rc);
         goto done;
     }
     /* a pose's partials in double: float only within a block of rows */

@@ -38,11 +38,6 @@ typedef struct rd_cl {
     int cpu;             /* a CPU device (PoCL): one work-item a work-group */
 } rd_cl;
 
-static ht_status cl_fail(char *err, size_t err_len, const char *what, cl_int rc)
-{
-    return ht_fail(err, err_len, HT_ERR_OPENCL, "%s: %s", what, clx_error_name(rc));
-}
-
 static void cl_destroy(void *state)
 {
     rd_cl *st = state;
@@ -85,7 +80,7 @@ static ht_status cl_create(const char *device, int fb_w, int fb_h, void **state,
         st->cpu = (type & CL_DEVICE_TYPE_CPU) != 0;
         st->kernel = clCreateKernel(st->prog, "render_tiles", &rc);
         if (rc != CL_SUCCESS)
-            s = cl_fail(err, err_len, "clCreateKernel(render_tiles)", rc);
+            s = clx_fail(err, err_len, "clCreateKernel(render_tiles)", rc);
     }
     if (s != HT_OK) {
         cl_destroy(st);
@@ -114,7 +109,7 @@ static ht_status reserve(rd_cl *st, size_t n, size_t t, char *err, size_t err_le
                                    cap * RD_CL_FLOATS * sizeof(float), NULL, &rc);
         if (rc != CL_SUCCESS) {
             st->prims_cap = 0;
-            return cl_fail(err, err_len, "clCreateBuffer(primitives)", rc);
+            return clx_fail(err, err_len, "clCreateBuffer(primitives)", rc);
         }
         st->prims_cap = cap;
     }
@@ -132,7 +127,7 @@ static ht_status reserve(rd_cl *st, size_t n, size_t t, char *err, size_t err_le
                                    &rc);
         if (rc != CL_SUCCESS) {
             st->first_cap = 0;
-            return cl_fail(err, err_len, "clCreateBuffer(tile offsets)", rc);
+            return clx_fail(err, err_len, "clCreateBuffer(tile offsets)", rc);
         }
         st->first_cap = cap;
     }
@@ -194,7 +189,7 @@ static ht_status cl_render(void *state, const ht_camera *cam, const rd_roi *roi,
     cl_mem dst = clCreateBuffer(st->cl->context, CL_MEM_WRITE_ONLY | CL_MEM_USE_HOST_PTR, bytes,
                                 out, &rc);
     if (rc != CL_SUCCESS)
-        return cl_fail(err, err_len, "clCreateBuffer(depth tiles)", rc);
+        return clx_fail(err, err_len, "clCreateBuffer(depth tiles)", rc);
     if (m)
         rc = clEnqueueWriteBuffer(q, st->prims, CL_FALSE, 0, m * RD_CL_FLOATS * sizeof(float),
                                   st->rec, 0, NULL, NULL);
@@ -228,7 +223,7 @@ static ht_status cl_render(void *state, const ht_camera *cam, const rd_roi *roi,
                                     NULL);
     if (rc != CL_SUCCESS) {
         clReleaseMemObject(dst);
-        return cl_fail(err, err_len, "render_tiles", rc);
+        return clx_fail(err, err_len, "render_tiles", rc);
     }
     /* the depth in `out` for the host: map (no copy with USE_HOST_PTR on a
      * CPU device), unmap */
@@ -238,7 +233,7 @@ static ht_status cl_render(void *state, const ht_camera *cam, const rd_roi *roi,
     if (rc == CL_SUCCESS)
         rc = clFinish(q);
     clReleaseMemObject(dst);
-    return rc == CL_SUCCESS ? HT_OK : cl_fail(err, err_len, "reading the depth tiles", rc);
+    return rc == CL_SUCCESS ? HT_OK : clx_fail(err, err_len, "reading the depth tiles", rc);
 }
 
 const rd_backend rd_backend_cl = {
