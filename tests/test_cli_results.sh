@@ -97,12 +97,23 @@ for sig in INT TERM KILL; do
     wait "$pid"
     rc=$?
     set -e
-    kept=$(same_rows "$part")
     case "$sig" in
     INT) want=130 ;;
     TERM) want=143 ;;
     KILL) want=137 ;;
     esac
+    if [ ! -f "$part/poses.csv" ]; then # stopped before frame 0 (a loaded machine)
+        [ "$rc" = "$want" ] || fail "SIG$sig before frame 0: exit $rc, want $want"
+        [ "$sig" = KILL ] || grep -qE "stopped before frame 0; nothing written to $part|: 0 frames kept in $part" \
+            "$tmp/err-$sig" || fail "SIG$sig before frame 0: $(cat "$tmp/err-$sig")"
+        echo "SIG$sig: stopped before frame 0" >&2
+        "$httrack" track "$tmp/seq" -o "$part" -q --resume "${fast[@]}" >/dev/null 2>"$tmp/err"
+        grep -q "holds no results; starting from frame 0" "$tmp/err" ||
+            fail "resume after a stop before frame 0: $(cat "$tmp/err")"
+        cmp -s "$part/poses.csv" "$tmp/full/poses.csv" || fail "SIG$sig: poses differ"
+        continue
+    fi
+    kept=$(same_rows "$part")
     if [ "$kept" = 24 ] && [ "$rc" = 0 ]; then
         echo "note: the run ended before SIG$sig" >&2
     else
@@ -299,4 +310,22 @@ set -e
 [ "$rc" = 1 ] && [ "$(wc -l < "$tmp/err")" = 1 ] && grep -q "the renderer: .*pocl.*--renderer osmesa needs no OpenCL" "$tmp/err" &&
     [ ! -e "$tmp/misuse" ] || fail "--renderer opencl without OpenCL: exit $rc: $(cat "$tmp/err")"
 [ "$rc2" = 2 ] && grep -q "renderer is osmesa or opencl" "$tmp/err2" || fail "--renderer vulkan"
+# httrack render with each renderer: the same pixels, depth within 0.01 mm
+# (the PLY's float points, in pixel order)
+for r in osmesa opencl; do
+    "$httrack" render -o "$tmp/r-$r.png" --ply "$tmp/r-$r.ply" --renderer "$r" \
+        -p middle_pip_flex=1.1 >/dev/null
+done
+python3 - "$tmp/r-osmesa.ply" "$tmp/r-opencl.ply" <<'PY' || fail "render --renderer: the backends differ"
+import struct, sys
+def points(path):
+    data = open(path, "rb").read()
+    head, body = data.split(b"end_header\n", 1)
+    n = int(head.split(b"element vertex ")[1].split(b"\n")[0])
+    return list(struct.iter_unpack("<3f", body[:12 * n]))
+a, b = points(sys.argv[1]), points(sys.argv[2])
+worst = max(abs(p[2] - q[2]) for p, q in zip(a, b)) if len(a) == len(b) else float("inf")
+print("render: %d and %d points, depth differs by at most %.3g mm" % (len(a), len(b), worst))
+sys.exit(0 if len(a) > 3000 and len(a) == len(b) and worst <= 0.01 else 1)
+PY
 echo "ok"

@@ -28,6 +28,8 @@ static void usage(FILE *f)
         "                       fx = fy = 285, cx = 160, cy = 120)\n"
         "      --shape SHAPE    hand-shape JSON file, or a shipped shape's name (default,\n"
         "                       large; see httrack track --help) (default: default)\n"
+        "      --renderer NAME  osmesa (default) or opencl (kernels/render.cl on the\n"
+        "                       OpenCL device; the same quadrics, depth within 0.001 mm)\n"
         "  -h, --help           this text\n"
         "\n"
         "Parameter names: httrack render --list-params\n");
@@ -53,11 +55,14 @@ int cmd_render(int argc, char **argv)
         {"pose", required_argument, 0, 'C'},   {"frame", required_argument, 0, 'k'},
         {"param", required_argument, 0, 'p'},  {"camera", required_argument, 0, 'c'},
         {"shape", required_argument, 0, 'S'},  {"list-params", no_argument, 0, 'L'},
+        {"renderer", required_argument, 0, 'R'},
         {"help", no_argument, 0, 'h'},         {0, 0, 0, 0}};
     const char *cmd = "render", *out = NULL, *ply = NULL, *pose_csv = NULL;
     const char *cam_path = NULL, *shape_path = NULL;
     const char *params[64];
     int nparams = 0, frame = 0, c;
+    ht_options opt;
+    ht_options_default(&opt);
     optind = 1;
     while ((c = getopt_long(argc, argv, "o:p:h", longopts, NULL)) != -1) {
         switch (c) {
@@ -75,6 +80,11 @@ int cmd_render(int argc, char **argv)
             break;
         case 'c': cam_path = optarg; break;
         case 'S': shape_path = optarg; break;
+        case 'R':
+            if (!strcmp(optarg, "osmesa")) opt.renderer = HT_RENDERER_OSMESA;
+            else if (!strcmp(optarg, "opencl")) opt.renderer = HT_RENDERER_OPENCL;
+            else return cli_usage_error(cmd, "--renderer is osmesa or opencl, not '%s'", optarg);
+            break;
         case 'L':
             for (int i = 0; i < HT_POSE_DOF; i++)
                 printf("%2d %s\n", i, ht_pose_param_name(i));
@@ -129,7 +139,7 @@ int cmd_render(int argc, char **argv)
         cli_error(cmd, "out of memory");
         goto done;
     }
-    if ((s = ht_tracker_create(&cam, &shape, NULL, &t)) != HT_OK) {
+    if ((s = ht_tracker_create(&cam, &shape, &opt, &t)) != HT_OK) {
         cli_error(cmd, "cannot create the renderer: %s", ht_status_string(s));
         goto done;
     }

@@ -487,6 +487,22 @@ int cmd_track(int argc, char **argv)
         }
     }
     int arc = track_cli_check_args(cmd, argc, argv, out, "folder (DIR)", &tc);
+    /* SIGINT/SIGTERM from here on say what was kept: before the results
+     * exist (opening the sequence, the tracker, the renderer), nothing */
+    g_writing = g_pending = 0;
+    {
+        const int n = snprintf(g_stop_msg, sizeof g_stop_msg,
+                               "stopped before frame 0; nothing written to %s\n",
+                               out ? out : "the output folder");
+        g_stop_len = n < 0 ? 0 : (size_t)n < sizeof g_stop_msg ? (size_t)n
+                                                              : sizeof g_stop_msg - 1;
+        struct sigaction sa;
+        memset(&sa, 0, sizeof sa);
+        sa.sa_handler = on_signal;
+        sigemptyset(&sa.sa_mask);
+        sigaction(SIGINT, &sa, NULL);
+        sigaction(SIGTERM, &sa, NULL);
+    }
     if (arc != CLI_OK)
         return arc;
     if (force && resume)
@@ -580,14 +596,7 @@ int cmd_track(int argc, char **argv)
     }
 
     r.tty = !quiet && isatty(2);
-    g_writing = g_pending = 0;
     set_stop_msg(r.tty, 0, out);
-    struct sigaction sa;
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_signal;
-    sigemptyset(&sa.sa_mask);
-    sigaction(SIGINT, &sa, NULL);
-    sigaction(SIGTERM, &sa, NULL);
 
     size_t from = base;
     int need_init = tc.auto_init;
