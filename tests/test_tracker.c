@@ -76,6 +76,15 @@ static int teardown(void **state)
  * most 3.5 mm and 0.16 rad (the thumb's MCP), the two-sided cost at most
  * 2.1 mm and 0.21 rad (the little finger's PIP, half hidden behind the
  * ring finger: its angle moves the keypoints little). */
+/* HT_TEST_FRAMES (1..FRAMES): track only the first frames; the sanitized
+ * suite (tools/setup_env.sh) sets 4, for the same code at less cost. */
+static int frames_to_track(void)
+{
+    const char *e = getenv("HT_TEST_FRAMES");
+    const int n = e && e[0] ? atoi(e) : FRAMES;
+    return n >= 1 && n <= FRAMES ? n : FRAMES;
+}
+
 static void run_sequence(const fixture *fx, ht_backend backend, ht_cost cost, double kp_mm,
                          double angle_rad)
 {
@@ -87,7 +96,8 @@ static void run_sequence(const fixture *fx, ht_backend backend, ht_cost cost, do
     assert_int_equal(ht_tracker_create(&fx->cam, NULL, &o, &t), HT_OK);
     ht_pose pose = fx->truth[0];
     const size_t npix = (size_t)fx->cam.width * fx->cam.height;
-    for (int i = 0; i < FRAMES; i++) {
+    const int frames = frames_to_track();
+    for (int i = 0; i < frames; i++) {
         ht_frame_stats st;
         assert_int_equal(ht_track_frame(t, fx->depth + i * npix, &pose, &st), HT_OK);
         assert_true(st.observed_points > 1000);

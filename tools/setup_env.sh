@@ -74,6 +74,9 @@ ht_sanitized_suite() {
             -Db_sanitize=address,undefined -Db_lundef=false
     fi
     ninja -C "$dir"
+    # HT_TEST_FRAMES: test_tracker's sequences tracked over 4 frames, not 10
+    # (the same code; the unsanitized suite keeps all 10)
+    HT_TEST_FRAMES=4 \
     ASAN_OPTIONS=halt_on_error=1:abort_on_error=1:detect_leaks=1:print_stacktrace=1:verify_asan_link_order=0 \
     UBSAN_OPTIONS=halt_on_error=1:abort_on_error=1:print_stacktrace=1 \
     LSAN_OPTIONS=suppressions=$HT_ROOT/tests/sanitizers/lsan.supp:print_suppressions=0 \
