@@ -34,7 +34,6 @@ typedef struct rd_cl {
     size_t prims_cap, first_cap;
     float *rec;          /* host records, prims_cap of them */
     int *tile_first;     /* first_cap ints */
-    rd_inst *inst;       /* one pose's instances */
     int cpu;             /* a CPU device (PoCL): one work-item a work-group */
 } rd_cl;
 
@@ -54,7 +53,6 @@ static void cl_destroy(void *state)
     clx_destroy(st->cl);
     free(st->rec);
     free(st->tile_first);
-    free(st->inst);
     free(st);
 }
 
@@ -66,11 +64,7 @@ static ht_status cl_create(const char *device, int fb_w, int fb_h, void **state,
     rd_cl *st = calloc(1, sizeof *st);
     if (!st)
         return ht_fail(err, err_len, HT_ERR_NO_MEMORY, "out of memory for the renderer");
-    st->inst = malloc((HM_MAX_SPHERES + HM_MAX_CONES + HM_MAX_PATCHES) * sizeof *st->inst);
-    ht_status s = st->inst ? HT_OK
-                           : ht_fail(err, err_len, HT_ERR_NO_MEMORY, "out of memory");
-    if (s == HT_OK)
-        s = clx_create(device, &st->cl, err, err_len);
+    ht_status s = clx_create(device, &st->cl, err, err_len);
     if (s == HT_OK)
         s = clx_build(st->cl, ht_kernel_render, "-cl-mad-enable", &st->prog, err, err_len);
     if (s == HT_OK) {
@@ -90,52 +84,38 @@ static ht_status cl_create(const char *device, int fb_w, int fb_h, void **state,
     return HT_OK;
 }
 
-/* Room for n records and t + 1 tile offsets, on both sides. */
-static ht_status reserve(rd_cl *st, size_t n, size_t t, char *err, size_t err_len)
+/* A host array and its device buffer, grown together (doubling from
+ * `start`) to hold at least n elements of `size` bytes. */
+static ht_status grow(rd_cl *st, void **host, cl_mem *dev, size_t *cap, size_t n, size_t size,
+                      size_t start, const char *what, char *err, size_t err_len)
 {
+    if (n <= *cap)
+        return HT_OK;
+    size_t c = *cap ? *cap : start;
+    while (c < n)
+        c *= 2;
+    void *h = realloc(*host, c * size);
+    if (!h)
+        return ht_fail(err, err_len, HT_ERR_NO_MEMORY, "out of memory for %zu %s", c, what);
+    *host = h;
+    if (*dev)
+        clReleaseMemObject(*dev);
     cl_int rc;
-    if (n > st->prims_cap) {
-        size_t cap = st->prims_cap ? st->prims_cap : 256;
-        while (cap < n)
-            cap *= 2;
-        float *r = realloc(st->rec, cap * RD_CL_FLOATS * sizeof *r);
-        if (!r)
-            return ht_fail(err, err_len, HT_ERR_NO_MEMORY, "out of memory for %zu primitives",
-                           cap);
-        st->rec = r;
-        if (st->prims)
-            clReleaseMemObject(st->prims);
-        st->prims = clCreateBuffer(st->cl->context, CL_MEM_READ_ONLY,
-                                   cap * RD_CL_FLOATS * sizeof(float), NULL, &rc);
-        if (rc != CL_SUCCESS) {
-            st->prims_cap = 0;
-            return clx_fail(err, err_len, "clCreateBuffer(primitives)", rc);
-        }
-        st->prims_cap = cap;
+    *dev = clCreateBuffer(st->cl->context, CL_MEM_READ_ONLY, c * size, NULL, &rc);
+    if (rc != CL_SUCCESS) {
+        *dev = NULL;
+        *cap = 0;
+        char call[64];
+        snprintf(call, sizeof call, "clCreateBuffer(%s)", what);
+        return clx_fail(err, err_len, call, rc);
     }
-    if (t + 1 > st->first_cap) {
-        size_t cap = st->first_cap ? st->first_cap : 64;
-        while (cap < t + 1)
-            cap *= 2;
-        int *f = realloc(st->tile_first, cap * sizeof *f);
-        if (!f)
-            return ht_fail(err, err_len, HT_ERR_NO_MEMORY, "out of memory for %zu tiles", cap);
-        st->tile_first = f;
-        if (st->first)
-            clReleaseMemObject(st->first);
-        st->first = clCreateBuffer(st->cl->context, CL_MEM_READ_ONLY, cap * sizeof(int), NULL,
-                                   &rc);
-        if (rc != CL_SUCCESS) {
-            st->first_cap = 0;
-            return clx_fail(err, err_len, "clCreateBuffer(tile offsets)", rc);
-        }
-        st->first_cap = cap;
-    }
+    *cap = c;
     return HT_OK;
 }
 
 /* One record: the instance's parameters, its quad's pixel box (the pixels
- * whose centres may lie in the quad, clamped to the tile) and its kind. */
+ * whose centres may lie in the quad, clamped to the tile) and its kind
+ * (RD_SPHERE, RD_CONE, RD_PATCH: the kernel's 0, 1, 2). */
 static void put_record(float *r, const rd_inst *in, int kind, const rd_roi *roi)
 {
     float xlo = in->quad[0], xhi = in->quad[0], ylo = in->quad[1], yhi = in->quad[1];
@@ -162,7 +142,15 @@ static ht_status cl_render(void *state, const ht_camera *cam, const rd_roi *roi,
     rd_cl *st = state;
     const size_t cells = (size_t)layout->cols * (size_t)layout->rows;
     const size_t per_pose = HM_MAX_SPHERES + HM_MAX_CONES + HM_MAX_PATCHES;
-    ht_status s = reserve(st, n * per_pose, cells, err, err_len);
+    /* room for every primitive of the batch and cells + 1 tile offsets */
+    void *rec = st->rec, *first = st->tile_first;
+    ht_status s = grow(st, &rec, &st->prims, &st->prims_cap, n * per_pose,
+                       RD_CL_FLOATS * sizeof(float), 256, "primitives", err, err_len);
+    st->rec = rec;
+    if (s == HT_OK)
+        s = grow(st, &first, &st->first, &st->first_cap, cells + 1, sizeof(int), 64,
+                 "tile offsets", err, err_len);
+    st->tile_first = first;
     if (s != HT_OK)
         return s;
     const rd_view vw = rd_view_of(cam, roi);
@@ -170,15 +158,12 @@ static ht_status cl_render(void *state, const ht_camera *cam, const rd_roi *roi,
     for (size_t g = 0; g < n; g++) {
         const hm_geometry *geo = &geoms[g];
         st->tile_first[g] = (int)m;
-        for (int i = 0; i < geo->n_spheres; i++)
-            if (rd_fill_sphere(st->inst, &geo->spheres[i], (int)g, &vw))
-                put_record(st->rec + m++ * RD_CL_FLOATS, st->inst, 0, roi);
-        for (int i = 0; i < geo->n_cones; i++)
-            if (rd_fill_cone(st->inst, &geo->cones[i], (int)g, &vw))
-                put_record(st->rec + m++ * RD_CL_FLOATS, st->inst, 1, roi);
-        for (int i = 0; i < geo->n_patches; i++)
-            if (rd_fill_patch(st->inst, &geo->patches[i], (int)g, &vw))
-                put_record(st->rec + m++ * RD_CL_FLOATS, st->inst, 2, roi);
+        for (int k = 0; k < RD_KINDS; k++)
+            for (int i = 0; i < rd_prim_count(geo, k); i++) {
+                rd_inst in;
+                if (rd_fill(&in, geo, k, i, (int)g, &vw))
+                    put_record(st->rec + m++ * RD_CL_FLOATS, &in, k, roi);
+            }
     }
     for (size_t g = n; g <= cells; g++) /* the grid's empty cells, and the end */
         st->tile_first[g] = (int)m;

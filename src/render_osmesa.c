@@ -556,18 +556,9 @@ static ht_status osmesa_render(void *state, const ht_camera *cam, const rd_roi *
     const rd_view vw = rd_view_of(cam, roi);
     for (size_t g = 0; g < n; g++) {
         const hm_geometry *geo = &geoms[g];
-        int tile = (int)g;
-        for (int i = 0; i < geo->n_spheres; i++)
-            count[RD_SPHERE] +=
-                (size_t)rd_fill_sphere(&st->inst[RD_SPHERE][count[RD_SPHERE]],
-                                    &geo->spheres[i], tile, &vw);
-        for (int i = 0; i < geo->n_cones; i++)
-            count[RD_CONE] += (size_t)rd_fill_cone(&st->inst[RD_CONE][count[RD_CONE]],
-                                                &geo->cones[i], tile, &vw);
-        for (int i = 0; i < geo->n_patches; i++)
-            count[RD_PATCH] +=
-                (size_t)rd_fill_patch(&st->inst[RD_PATCH][count[RD_PATCH]],
-                                   &geo->patches[i], tile, &vw);
+        for (int k = 0; k < RD_KINDS; k++)
+            for (int i = 0; i < rd_prim_count(geo, k); i++)
+                count[k] += (size_t)rd_fill(&st->inst[k][count[k]], geo, k, i, (int)g, &vw);
     }
 
     if (!make_current(st))

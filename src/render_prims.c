@@ -99,7 +99,7 @@ static int set_quad(rd_inst *in, const double lin[3][3], const double t[3], int 
     return xhi > 0 && xlo < vw->w && yhi > 0 && ylo < vw->h;
 }
 
-int rd_fill_sphere(rd_inst *in, const hm_sphere *sp, int tile, const rd_view *vw)
+static int fill_sphere(rd_inst *in, const hm_sphere *sp, int tile, const rd_view *vw)
 {
     if (!(sp->r > 0))
         return 0;
@@ -113,7 +113,7 @@ int rd_fill_sphere(rd_inst *in, const hm_sphere *sp, int tile, const rd_view *vw
     return 1;
 }
 
-int rd_fill_cone(rd_inst *in, const hm_cone *cn, int tile, const rd_view *vw)
+static int fill_cone(rd_inst *in, const hm_cone *cn, int tile, const rd_view *vw)
 {
     double e[3], mid[3], n1[3], n2[3];
     double len = 0;
@@ -162,7 +162,7 @@ int rd_fill_cone(rd_inst *in, const hm_cone *cn, int tile, const rd_view *vw)
     return 1;
 }
 
-int rd_fill_patch(rd_inst *in, const hm_patch *pt, int tile, const rd_view *vw)
+static int fill_patch(rd_inst *in, const hm_patch *pt, int tile, const rd_view *vw)
 {
     double ylo = pt->ylo < -1 ? -1 : pt->ylo, yhi = pt->yhi > 1 ? 1 : pt->yhi;
     if (!(ylo <= yhi))
@@ -209,3 +209,17 @@ int rd_fill_patch(rd_inst *in, const hm_patch *pt, int tile, const rd_view *vw)
     return 1;
 }
 
+
+int rd_prim_count(const hm_geometry *g, int kind)
+{
+    return kind == RD_SPHERE ? g->n_spheres : kind == RD_CONE ? g->n_cones : g->n_patches;
+}
+
+int rd_fill(rd_inst *in, const hm_geometry *g, int kind, int i, int tile, const rd_view *vw)
+{
+    if (kind == RD_SPHERE)
+        return fill_sphere(in, &g->spheres[i], tile, vw);
+    if (kind == RD_CONE)
+        return fill_cone(in, &g->cones[i], tile, vw);
+    return fill_patch(in, &g->patches[i], tile, vw);
+}

@@ -32,16 +32,18 @@ typedef struct rd_view {
 
 rd_view rd_view_of(const ht_camera *cam, const rd_roi *roi);
 
-/* Fill *in for one primitive of tile `tile`: 1, or 0 when it draws nothing
- * in the tile (degenerate, or its quad misses it).
+/* How many primitives of kind (RD_SPHERE, RD_CONE, RD_PATCH) g holds. */
+int rd_prim_count(const hm_geometry *g, int kind);
+
+/* Fill *in for primitive i of that kind of g, drawn in tile `tile`: 1, or 0
+ * when it draws nothing in the tile (degenerate, or its quad misses it).
+ * Both backends walk a pose's primitives kind by kind, i = 0, 1, ...
  * Parameters (as the shaders' q0..q3):
  *   sphere: q0 = (centre, radius)
  *   cone:   q0 = (a, ra), q1 = (unit axis e, length L), q2 = (midpoint, k =
  *           (rb - ra) / L)
  *   patch:  q0 = (translation c of the map, ylo), q1..q3 = rows of the
  *           inverse of the linear part, q1.w = yhi */
-int rd_fill_sphere(rd_inst *in, const hm_sphere *sp, int tile, const rd_view *vw);
-int rd_fill_cone(rd_inst *in, const hm_cone *cn, int tile, const rd_view *vw);
-int rd_fill_patch(rd_inst *in, const hm_patch *pt, int tile, const rd_view *vw);
+int rd_fill(rd_inst *in, const hm_geometry *g, int kind, int i, int tile, const rd_view *vw);
 
 #endif
