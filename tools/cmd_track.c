@@ -102,12 +102,18 @@ static void on_signal(int sig)
         stop_now(sig);
 }
 
+/* The text the handler writes: kept frames once the results exist, else
+ * (kept == SIZE_MAX) that nothing was written yet. */
 static void set_stop_msg(int tty, size_t kept, const char *out)
 {
-    const int n = snprintf(g_stop_msg, sizeof g_stop_msg,
-                           "%s%zu frame%s kept in %s (poses.csv, keypoints.csv and stats.csv "
-                           "alike)%s\n", tty ? "\n" : "", kept, kept == 1 ? "" : "s", out,
-                           kept ? "; continue with --resume" : "");
+    const int n =
+        kept == SIZE_MAX
+            ? snprintf(g_stop_msg, sizeof g_stop_msg,
+                       "stopped before frame 0; nothing written to %s\n", out)
+            : snprintf(g_stop_msg, sizeof g_stop_msg,
+                       "%s%zu frame%s kept in %s (poses.csv, keypoints.csv and stats.csv "
+                       "alike)%s\n", tty ? "\n" : "", kept, kept == 1 ? "" : "s", out,
+                       kept ? "; continue with --resume" : "");
     g_stop_len = n < 0 ? 0 : (size_t)n < sizeof g_stop_msg ? (size_t)n : sizeof g_stop_msg - 1;
 }
 
@@ -490,12 +496,8 @@ int cmd_track(int argc, char **argv)
     /* SIGINT/SIGTERM from here on say what was kept: before the results
      * exist (opening the sequence, the tracker, the renderer), nothing */
     g_writing = g_pending = 0;
+    set_stop_msg(0, SIZE_MAX, out ? out : "the output folder");
     {
-        const int n = snprintf(g_stop_msg, sizeof g_stop_msg,
-                               "stopped before frame 0; nothing written to %s\n",
-                               out ? out : "the output folder");
-        g_stop_len = n < 0 ? 0 : (size_t)n < sizeof g_stop_msg ? (size_t)n
-                                                              : sizeof g_stop_msg - 1;
         struct sigaction sa;
         memset(&sa, 0, sizeof sa);
         sa.sa_handler = on_signal;
