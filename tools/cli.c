@@ -137,6 +137,13 @@ static void shape_dirs(char *buf, size_t len)
              HT_SHAPES_DIR);
 }
 
+/* Whether name ends in ".json" after at least one character. */
+static int is_json_name(const char *name)
+{
+    const size_t l = strlen(name);
+    return l > 5 && !strcmp(name + l - 5, ".json");
+}
+
 /* The names of the shapes in the folders of dirs, ", "-separated, each once. */
 static void shape_names(const char *dirs, char *out, size_t len)
 {
@@ -148,7 +155,7 @@ static void shape_names(const char *dirs, char *out, size_t len)
         DIR *dp = opendir(d);
         for (struct dirent *e; dp && (e = readdir(dp));) {
             const size_t l = strlen(e->d_name);
-            if (l <= 5 || e->d_name[0] == '.' || strcmp(e->d_name + l - 5, ".json"))
+            if (e->d_name[0] == '.' || !is_json_name(e->d_name))
                 continue;
             char name[256];
             snprintf(name, sizeof name, "%.*s", (int)(l - 5), e->d_name);
@@ -166,7 +173,7 @@ static void shape_names(const char *dirs, char *out, size_t len)
 ht_status cli_read_shape(const char *arg, ht_hand_shape *shape, char *err, size_t len)
 {
     struct stat st;
-    if (strchr(arg, '/') || (strlen(arg) > 5 && !strcmp(arg + strlen(arg) - 5, ".json")))
+    if (strchr(arg, '/') || is_json_name(arg))
         return ht_hand_shape_read_json(arg, shape, err, len);
     char dirs[8192], list[8192], path[4400];
     shape_dirs(dirs, sizeof dirs);
