@@ -112,12 +112,11 @@ int cmd_eval(int argc, char **argv)
      * from a later frame (track --frames A:B) must lie inside it */
     if (ntr != ntk || ngt != ngk || (F == 0 && ntr != ngt) || n != ntr) {
         char what[512];
+        char since[48] = "";
         if (F)
-            snprintf(what, sizeof what, "%s holds %zu poses and %zu keypoint rows from frame "
-                     "%zu, the ground truth %zu and %zu", res_dir, ntr, ntk, F, ngt, ngk);
-        else
-            snprintf(what, sizeof what, "%s holds %zu poses and %zu keypoint rows, the ground "
-                     "truth %zu and %zu", res_dir, ntr, ntk, ngt, ngk);
+            snprintf(since, sizeof since, " from frame %zu", F);
+        snprintf(what, sizeof what, "%s holds %zu poses and %zu keypoint rows%s, the ground "
+                 "truth %zu and %zu", res_dir, ntr, ntk, since, ngt, ngk);
         if (!partial) {
             cli_error(cmd, "%s: --partial compares the first %zu frames", what, n);
             goto done;
