@@ -32,16 +32,18 @@ def default_options():
     return _options_to_dict(c)
 
 
+# The options given by name: name -> value, and value -> name.
+_NAMED_OPTIONS = {"cost": (_ffi.COSTS, _ffi.COST_NAMES),
+                  "backend": (_ffi.BACKENDS, _ffi.BACKEND_NAMES),
+                  "renderer": (_ffi.RENDERERS, _ffi.RENDERER_NAMES)}
+
+
 def _options_to_dict(c):
     d = {}
     for k in _OPTION_FIELDS:
         v = getattr(c, k)
-        if k == "cost":
-            v = _ffi.COST_NAMES.get(v, v)
-        elif k == "backend":
-            v = _ffi.BACKEND_NAMES.get(v, v)
-        elif k == "renderer":
-            v = _ffi.RENDERER_NAMES.get(v, v)
+        if k in _NAMED_OPTIONS:
+            v = _NAMED_OPTIONS[k][1].get(v, v)
         elif k == "opencl_device":
             v = _ffi.text(v) or None
         elif k == "speculative":
@@ -59,23 +61,12 @@ def _options_c(options):
         if k not in _OPTION_FIELDS:
             raise TypeError("unknown tracker option %r; the options are %s"
                             % (k, ", ".join(_OPTION_FIELDS)))
-        if k == "cost":
+        if k in _NAMED_OPTIONS:
             if isinstance(v, str):
-                if v not in _ffi.COSTS:
-                    raise ValueError("cost must be one of %s, got %r" % (sorted(_ffi.COSTS), v))
-                v = _ffi.COSTS[v]
-        elif k == "backend":
-            if isinstance(v, str):
-                if v not in _ffi.BACKENDS:
-                    raise ValueError("backend must be one of %s, got %r"
-                                     % (sorted(_ffi.BACKENDS), v))
-                v = _ffi.BACKENDS[v]
-        elif k == "renderer":
-            if isinstance(v, str):
-                if v not in _ffi.RENDERERS:
-                    raise ValueError("renderer must be one of %s, got %r"
-                                     % (sorted(_ffi.RENDERERS), v))
-                v = _ffi.RENDERERS[v]
+                names = _NAMED_OPTIONS[k][0]
+                if v not in names:
+                    raise ValueError("%s must be one of %s, got %r" % (k, sorted(names), v))
+                v = names[v]
         elif k == "opencl_device":
             keep = None if v is None else str(v).encode()
             v = keep
