@@ -881,21 +881,27 @@ HT_API ht_status ht_calibrate_shape(ht_tracker *t, const uint16_t *const *depth_
 /* ht_initialize() finds the hand's pose in one frame with no prior pose:
  *   1. the hand is segmented in the whole frame (ht_segment_hand(), with the
  *      tracker's depth range);
- *   2. 144 hypotheses are made from the hand's principal axes: the palm's y
- *      axis along the hand's axis (fingers to the tip, from either end of
- *      the segmented hand), the back of the hand
- *      either way along the blob's normal and turned by -0.4, 0 or 0.4 rad
- *      about the axis, the palm's centre 110, 135 or 160 mm from the tip,
- *      and four finger sets (straight, spread, relaxed, a fist); they are
- *      scored in batches by the two-sided cost;
- *   3. the three best are refined by ht_track_frame()'s palm and finger
- *      steps (twice each), and the one that ends lowest is returned.
+ *   2. 1200 hypotheses are made from the hand's principal axes: the palm's
+ *      y axis along the hand's axis (fingers to the tip, from either end of
+ *      the segmented hand), the back of the hand either way along the
+ *      blob's normal, turned by -0.6..0.6 rad (5 steps) about the axis and
+ *      by -0.3, 0 or 0.3 rad about the palm's x axis, the palm's centre
+ *      95..175 mm from the tip (5 steps), and four finger sets (straight,
+ *      spread, relaxed, a fist); they are scored in batches by the
+ *      two-sided cost;
+ *   3. the eight best palms (first the best of each end and side) each get
+ *      a finger sweep (every finger in turn set to the best of a grid of
+ *      its angles, 60 or 81 poses scored as one batch), the palm step alone
+ *      and a second sweep;
+ *   4. the best of those is refined by ht_track_frame()'s palm and finger
+ *      steps, swept once more and, if that lowered its cost by 3% or more,
+ *      refined again.
  * The cost is always HT_COST_FD: a pose that renders almost nothing cannot
  * win it. HT_ERR_NO_HAND when no hand-sized blob is in range. */
 typedef struct ht_init_stats {
     size_t hand_pixels;  /* the segmented hand's pixels                  */
     size_t hypotheses;   /* scored                                      */
-    size_t refined;      /* refined by the palm and finger steps        */
+    size_t refined;      /* palms swept and refined (step 3)            */
     double cost;         /* the returned pose's two-sided cost (mm)     */
     double time_s;
 } ht_init_stats;

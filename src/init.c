@@ -96,54 +96,160 @@ static void turn(const double v[3], const double u[3], double angle, double out[
 /* The hypotheses: the palm frame's y axis along the hand's axis (the
  * fingers at -y) from either end (the segmentation's choice of the hand's
  * end, and the other: a hand seen without its forearm has no telling end),
- * its z axis (the back of the hand) either way along the blob's normal and
- * turned by -0.4, 0, 0.4 rad about the axis, the palm's centre 110, 135 or
- * 160 mm from the tip along the axis and 10 mm behind the surface; each
- * with every finger set. */
-enum { N_ENDS = 2, N_SIGNS = 2, N_ROLLS = 3, N_DISTS = 3 };
-#define N_HYP (N_ENDS * N_SIGNS * N_ROLLS * N_DISTS * N_FINGER_SETS)
+ * its z axis (the back of the hand) either way along the blob's normal,
+ * then turned about the axis (roll, rad) and about the palm's x axis
+ * (tilt, rad); the palm's centre at one of the distances (mm) from the tip
+ * along the axis, 10 mm behind the surface; each with every finger set.
+ * Palm-major: hypothesis k is palm k / N_FINGER_SETS, and its end and side
+ * are group k / (N_HYP / 4). (Turns about the palm's normal and sideways
+ * shifts of 12 mm, tried as well, did not pay for their time.) */
+static const double rolls[] = {-0.6, -0.3, 0.0, 0.3, 0.6}, tilts[] = {-0.3, 0.0, 0.3},
+                    dists[] = {95, 115, 135, 155, 175};
+#define LEN(a) (sizeof(a) / sizeof(a)[0])
+enum { N_ENDS = 2, N_SIGNS = 2 };
+#define N_PALMS (N_ENDS * N_SIGNS * LEN(rolls) * LEN(tilts) * LEN(dists))
+#define N_HYP (N_PALMS * N_FINGER_SETS)
+
+/* How many of the best palms go through the finger sweeps and the palm
+ * step (the trade-off measured in the README), and how much a last sweep
+ * must lower the winner's cost (share) to earn another refinement. */
+enum { N_CANDIDATES = 8 };
+#define POLISH_GAIN 0.03
+
+/* The palm's rotation vector for the hand's axis ax (unit, towards the
+ * fingertips) and the back of the hand along n (unit, normal to ax), rolled
+ * about the axis and then tilted about the palm's x axis; ez_roll receives
+ * the rolled normal (the palm's centre is set back along it). */
+static void palm_rotation(const double ax[3], const double n[3], double roll, double tilt,
+                          double rv[3], double ez_roll[3])
+{
+    const double ey0[3] = {-ax[0], -ax[1], -ax[2]}; /* the fingers at -y */
+    double ex[3], ey[3], ez[3];
+    turn(n, ey0, roll, ez_roll);
+    cross(ey0, ez_roll, ex);
+    turn(ey0, ex, tilt, ey);
+    turn(ez_roll, ex, tilt, ez);
+    const double r[3][3] = {{ex[0], ey[0], ez[0]}, {ex[1], ey[1], ez[1]}, {ex[2], ey[2], ez[2]}};
+    rotvec_of(r, rv);
+}
 
 static size_t make_hypotheses(const ht_segment_info *info, ht_pose *out)
 {
-    static const double rolls[N_ROLLS] = {-0.4, 0.0, 0.4}, dists[N_DISTS] = {110, 135, 160};
     size_t m = 0;
     for (int end = 0; end < N_ENDS; end++) {
-    double ax[3], n[3], tip[3];
-    memcpy(ax, info->axis, sizeof ax);
-    memcpy(n, info->normal, sizeof n);
-    normalize(ax);
-    for (int k = 0; k < 3; k++) /* the other end: length_mm back along the axis */
-        tip[k] = end ? info->tip_mm[k] - ax[k] * info->length_mm : info->tip_mm[k];
-    if (end)
-        for (int k = 0; k < 3; k++)
-            ax[k] = -ax[k];
-    const double d = ax[0] * n[0] + ax[1] * n[1] + ax[2] * n[2];
-    for (int k = 0; k < 3; k++)
-        n[k] -= d * ax[k];
-    normalize(n);
-    for (int sg = 0; sg < N_SIGNS; sg++)
-        for (int ro = 0; ro < N_ROLLS; ro++) {
-            double ey[3] = {-ax[0], -ax[1], -ax[2]}, ez0[3], ez[3], ex[3];
+        double ax[3], n[3], tip[3];
+        memcpy(ax, info->axis, sizeof ax);
+        memcpy(n, info->normal, sizeof n);
+        normalize(ax);
+        for (int k = 0; k < 3; k++) /* the other end: length_mm back along the axis */
+            tip[k] = end ? info->tip_mm[k] - ax[k] * info->length_mm : info->tip_mm[k];
+        if (end)
             for (int k = 0; k < 3; k++)
-                ez0[k] = sg ? -n[k] : n[k];
-            turn(ez0, ey, rolls[ro], ez);
-            cross(ey, ez, ex);
-            const double r[3][3] = {{ex[0], ey[0], ez[0]}, {ex[1], ey[1], ez[1]},
-                                    {ex[2], ey[2], ez[2]}};
-            double rv[3];
-            rotvec_of(r, rv);
-            for (int di = 0; di < N_DISTS; di++)
-                for (int fs = 0; fs < N_FINGER_SETS; fs++) {
-                    ht_pose *p = &out[m++];
-                    finger_set(fs, p);
-                    for (int k = 0; k < 3; k++) {
-                        p->p[HT_PALM_TX + k] = tip[k] - ax[k] * dists[di] + ez[k] * 10.0;
-                        p->p[HT_PALM_RX + k] = rv[k];
-                    }
+                ax[k] = -ax[k];
+        const double d = ax[0] * n[0] + ax[1] * n[1] + ax[2] * n[2];
+        for (int k = 0; k < 3; k++)
+            n[k] -= d * ax[k];
+        normalize(n);
+        for (int sg = 0; sg < N_SIGNS; sg++) {
+            const double ns[3] = {sg ? -n[0] : n[0], sg ? -n[1] : n[1], sg ? -n[2] : n[2]};
+            for (size_t ro = 0; ro < LEN(rolls); ro++)
+                for (size_t ti = 0; ti < LEN(tilts); ti++) {
+                    double rv[3], ez[3];
+                    palm_rotation(ax, ns, rolls[ro], tilts[ti], rv, ez);
+                    for (size_t di = 0; di < LEN(dists); di++)
+                        for (int fs = 0; fs < N_FINGER_SETS; fs++) {
+                            ht_pose *p = &out[m++];
+                            finger_set(fs, p);
+                            for (int k = 0; k < 3; k++) {
+                                p->p[HT_PALM_TX + k] = tip[k] - ax[k] * dists[di] + ez[k] * 10.0;
+                                p->p[HT_PALM_RX + k] = rv[k];
+                            }
+                        }
                 }
         }
     }
     return m;
+}
+
+/* The finger sweep's grid: every combination of these values of one
+ * finger's four angles (pose order), the rest of the pose held. A long
+ * finger's distal flexion follows its middle one (0.75 of it, about how
+ * the two move together); the Torczon steps that follow free it. */
+static const double mcp_flex[] = {0.0, 0.3, 0.6, 0.9, 1.2}, mcp_abd[] = {-0.15, 0.0, 0.15},
+                    pip_flex[] = {0.0, 0.4, 0.8, 1.2};
+static const double cmc_flex[] = {0.0, 0.3, 0.6}, cmc_abd[] = {-0.1, 0.3, 0.7},
+                    tmcp_flex[] = {0.0, 0.3, 0.6}, ip_flex[] = {0.0, 0.4, 0.8};
+enum {
+    N_FINGER_GRID = 1 + LEN(cmc_flex) * LEN(cmc_abd) * LEN(tmcp_flex) * LEN(ip_flex),
+    N_LONG_GRID = 1 + LEN(mcp_flex) * LEN(mcp_abd) * LEN(pip_flex)
+};
+_Static_assert(N_FINGER_GRID >= N_LONG_GRID && N_FINGER_GRID <= N_HYP,
+               "a finger's grid fits the hypotheses' room");
+
+/* Finger f's grid from *base into out (the base itself first, so that the
+ * sweep never makes the pose worse); returns the count. */
+static size_t finger_grid(int f, const ht_pose *base, ht_pose *out)
+{
+    const int q = HT_FINGER_PARAM(f);
+    size_t m = 0;
+    out[m++] = *base;
+    if (f == HT_THUMB) {
+        for (size_t a = 0; a < LEN(cmc_flex); a++)
+            for (size_t b = 0; b < LEN(cmc_abd); b++)
+                for (size_t c = 0; c < LEN(tmcp_flex); c++)
+                    for (size_t d = 0; d < LEN(ip_flex); d++) {
+                        ht_pose *p = &out[m++];
+                        *p = *base;
+                        p->p[q + 0] = cmc_flex[a];
+                        p->p[q + 1] = cmc_abd[b];
+                        p->p[q + 2] = tmcp_flex[c];
+                        p->p[q + 3] = ip_flex[d];
+                    }
+        return m;
+    }
+    for (size_t a = 0; a < LEN(mcp_flex); a++)
+        for (size_t b = 0; b < LEN(mcp_abd); b++)
+            for (size_t c = 0; c < LEN(pip_flex); c++) {
+                ht_pose *p = &out[m++];
+                *p = *base;
+                p->p[q + 0] = mcp_flex[a];
+                p->p[q + 1] = mcp_abd[b];
+                p->p[q + 2] = pip_flex[c];
+                p->p[q + 3] = 0.75 * pip_flex[c];
+            }
+    return m;
+}
+
+/* Room for one finger's grid, its geometries and costs. */
+typedef struct {
+    ht_pose *cand;
+    hm_geometry *geoms;
+    double *costs;
+} sweep_room;
+
+/* Each finger in turn (the four long ones, then the thumb) set to the best
+ * of its grid, the rest held; each finger's grid is one scored batch.
+ * pose, cost: in and out. */
+static ht_status sweep_fingers(ht_tracker *t, const tk_frame *fr, const ht_hand_shape *shape,
+                               ht_pose *pose, double *cost, const sweep_room *w)
+{
+    static const int order[5] = {HT_INDEX, HT_MIDDLE, HT_RING, HT_LITTLE, HT_THUMB};
+    for (int k = 0; k < 5; k++) {
+        const size_t m = finger_grid(order[k], pose, w->cand);
+        ht_status s;
+        for (size_t j = 0; j < m; j++)
+            if ((s = hm_geometry_of(shape, &w->cand[j], &w->geoms[j])) != HT_OK)
+                return tk_fail(t, s, "ht_initialize: a finger pose has no geometry");
+        if ((s = tk_score(t, fr, w->geoms, m, w->costs)) != HT_OK)
+            return s;
+        size_t best = 0;
+        for (size_t j = 1; j < m; j++)
+            if (w->costs[j] < w->costs[best])
+                best = j;
+        *pose = w->cand[best];
+        *cost = w->costs[best];
+    }
+    return HT_OK;
 }
 
 ht_status ht_initialize(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
@@ -196,32 +302,56 @@ ht_status ht_initialize(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
         }
     if ((s = tk_score(t, f, geoms, m, cost)) != HT_OK)
         goto done;
-    /* 3. the best few, refined by the palm and finger steps (twice) */
-    enum { REFINE = 3 };
-    int chosen[REFINE];
+    /* 3. the best palms, each with its best finger set: first the best of
+     * each end and side (a curled hand seen edge-on often scores better
+     * the wrong way round), then the next best; each with its fingers
+     * swept, the palm step alone, the fingers swept again */
+    ht_pose rp[N_CANDIDATES];
+    double rc[N_CANDIDATES];
+    int chosen[N_CANDIDATES];
     int nchosen = 0;
-    for (int r = 0; r < REFINE; r++) {
+    const size_t per_group = m / (N_ENDS * N_SIGNS);
+    for (int r = 0; r < N_CANDIDATES; r++) {
         int best = -1;
         for (size_t k = 0; k < m; k++) {
-            int taken = 0;
+            int taken = r < N_ENDS * N_SIGNS && k / per_group != (size_t)r;
             for (int q = 0; q < nchosen; q++)
-                taken |= chosen[q] == (int)k;
+                taken |= chosen[q] / N_FINGER_SETS == (int)k / N_FINGER_SETS;
             if (!taken && isfinite(cost[k]) && (best < 0 || cost[k] < cost[best]))
                 best = (int)k;
         }
-        if (best < 0)
-            break;
-        chosen[nchosen++] = best;
+        if (best >= 0)
+            chosen[nchosen++] = best;
     }
     if (nchosen == 0) {
         s = tk_fail(t, HT_ERR_NO_HAND, "ht_initialize: no hypothesis renders a pixel");
         goto done;
     }
-    double best_cost = INFINITY;
-    ht_pose best_pose = hyp[chosen[0]];
     for (int q = 0; q < nchosen; q++) {
-        ht_pose p = hyp[chosen[q]];
-        double c = INFINITY;
+        rp[q] = hyp[chosen[q]];
+        rc[q] = cost[chosen[q]];
+    }
+    const sweep_room sw = {hyp, geoms, cost}; /* the hypotheses are done with */
+    int win = 0;
+    for (int q = 0; q < nchosen; q++) {
+        if ((s = sweep_fingers(t, f, &shape, &rp[q], &rc[q], &sw)) != HT_OK ||
+            (s = tk_fit_params(t, f, &rp[q], HT_PALM_TX, 6, &rc[q])) != HT_OK ||
+            (s = sweep_fingers(t, f, &shape, &rp[q], &rc[q], &sw)) != HT_OK)
+            goto done;
+        if (rc[q] < rc[win])
+            win = q;
+    }
+    /* 4. the best of those refined by the tracker's palm and finger steps;
+     * then the fingers swept once more, and refined again if that paid */
+    ht_pose best_pose = rp[win];
+    double best_cost = rc[win];
+    if ((s = tk_fit_pose(t, f, &best_pose, &best_cost)) != HT_OK)
+        goto done;
+    ht_pose p = best_pose;
+    double c = best_cost;
+    if ((s = sweep_fingers(t, f, &shape, &p, &c, &sw)) != HT_OK)
+        goto done;
+    if (c < (1.0 - POLISH_GAIN) * best_cost) {
         if ((s = tk_fit_pose(t, f, &p, &c)) != HT_OK)
             goto done;
         if (c < best_cost) {
@@ -229,9 +359,6 @@ ht_status ht_initialize(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
             best_pose = p;
         }
     }
-    /* the winner once more, from where it ended */
-    if ((s = tk_fit_pose(t, f, &best_pose, &best_cost)) != HT_OK)
-        goto done;
     *pose = best_pose;
     if (stats) {
         stats->hand_pixels = info.pixels;

@@ -1118,6 +1118,31 @@ ht_status tk_fit_pose(ht_tracker *t, const tk_frame *f, ht_pose *pose, double *c
     return fit_pose(t, &e, pose, cost);
 }
 
+ht_status tk_fit_params(ht_tracker *t, const tk_frame *f, ht_pose *pose, int first, int n,
+                        double *cost)
+{
+    if (first < 0 || n < 1 || first + n > HT_POSE_DOF)
+        return set_error(t, HT_ERR_INVALID_ARG, "tk_fit_params: parameters %d..%d", first,
+                         first + n - 1);
+    ht_frame_stats st;
+    memset(&st, 0, sizeof st);
+    eval_ctx e;
+    eval_init(&e, t, f, &st, f->lo, f->hi, t->opt.roi_margin_mm);
+    ht_pose lim_lo, lim_hi;
+    ht_pose_limits(&lim_lo, &lim_hi);
+    double steps[HT_POSE_DOF];
+    for (int i = 0; i < n; i++) {
+        const int k = first + i;
+        steps[i] = k < HT_PALM_RX ? t->opt.palm_step_mm
+                 : k < HT_THUMB_CMC_FLEX ? t->opt.palm_step_rad : t->opt.finger_step_rad;
+    }
+    const int max_evals = first < HT_THUMB_CMC_FLEX ? t->opt.max_evals_palm
+                                                    : t->opt.max_evals_fingers;
+    *cost = HUGE_VAL;
+    return minimize_step(t, &e, pose, first, n, steps, max_evals, &lim_lo, &lim_hi, cost,
+                         &st.evaluations_palm, &st.iterations_palm);
+}
+
 ht_status tk_score(ht_tracker *t, const tk_frame *f, const hm_geometry *geoms, size_t n,
                    double *costs)
 {

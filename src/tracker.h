@@ -32,6 +32,12 @@ void tk_frame_destroy(tk_frame *f);
  * *cost its cost. */
 ht_status tk_fit_pose(ht_tracker *t, const tk_frame *f, ht_pose *pose, double *cost);
 
+/* One Torczon step over parameters first .. first + n - 1 of *pose alone
+ * (the palm: HT_PALM_TX, 6; the fingers: HT_THUMB_CMC_FLEX, 20), from the
+ * tracker's steps for them, against frame f; *cost its cost. */
+ht_status tk_fit_params(ht_tracker *t, const tk_frame *f, ht_pose *pose, int first, int n,
+                        double *cost);
+
 /* Costs of n geometries against frame f, rendered in batches of at most
  * options.max_batch. */
 ht_status tk_score(ht_tracker *t, const tk_frame *f, const hm_geometry *geoms, size_t n,

@@ -53,11 +53,51 @@ static void test_initialisation_finds_the_pose_alone(void **state)
         print_message("hand %d: largest keypoint error %.2f mm; %zu hypotheses, %zu refined, "
                       "cost %.2f, %.1f s\n", i, e, st.hypotheses, st.refined, st.cost, st.time_s);
         assert_true(e < 5.0);
-        assert_true(st.hypotheses == 144 && st.refined == 3);
+        assert_true(st.hypotheses == 1200 && st.refined == 8);
         assert_true(st.hand_pixels > 3000 && isfinite(st.cost) && st.cost < 2.0);
         /* tracking goes on from it */
         assert_int_equal(HT_OK, ht_track_frame(t, depth + (size_t)i * npix, &found, NULL));
         assert_true(ts_max_keypoint_error_mm(&found, &truth[i]) < 5.0);
+    }
+    free(depth);
+    ht_tracker_destroy(t);
+}
+
+/* Three of tools/init_experiment.py's random hands (seed 13, frames 1, 9
+ * and 11, rounded to 0.01): every finger bent its own way, the palm
+ * turned by 8-13 degrees. The four finger sets alone, refined by the
+ * tracker's steps, ended 15-21 mm off on average (the code before the
+ * finger sweeps); the sweeps find them. Measured here: largest keypoint
+ * errors of 3.7, 4.4 and 3.5 mm (OSMesa), bound 6 mm. */
+static void test_initialisation_finds_bent_fingers(void **state)
+{
+    (void)state;
+    static const double p[3][HT_POSE_DOF] = {
+        {4.02, 17.79, 510.55, 0.16, -0.10, 0.14, 0.33, -0.13, 0.44, 0.27, 0.07, 0.25, 0.75,
+         0.38, 0.70, -0.01, 0.14, 0.51, 0.72, 0.08, 0.63, 0.78, 0.91, 0.12, 0.42, 0.22},
+        {15.70, -29.51, 503.21, 0.02, 0.01, -0.01, 0.24, 0.23, 0.46, 0.08, 0.05, 0.24, 0.55,
+         0.35, 0.15, 0.00, 0.76, 0.75, 0.38, -0.16, 0.86, 0.26, 0.69, 0.08, 1.10, 0.14},
+        {-23.08, 15.61, 405.45, -0.13, 0.01, -0.01, 0.41, 0.30, 0.23, 0.35, 0.46, -0.14, 1.06,
+         0.35, 0.64, -0.14, 1.00, 0.59, 0.24, 0.14, 1.00, 0.39, 0.27, 0.10, 0.01, 0.80}};
+    ht_camera cam;
+    ht_camera_default(&cam);
+    ht_pose truth[3];
+    for (int i = 0; i < 3; i++)
+        memcpy(truth[i].p, p[i], sizeof p[i]);
+    ht_tracker *t = NULL;
+    assert_int_equal(HT_OK, ht_tracker_create(&cam, NULL, NULL, &t));
+    const size_t npix = (size_t)cam.width * cam.height;
+    uint16_t *depth = malloc(3 * npix * sizeof *depth);
+    assert_int_equal(HT_OK, ht_render_depth(t, truth, 3, depth));
+    for (int i = 0; i < 3; i++) {
+        ht_pose found;
+        ht_init_stats st;
+        if (ht_initialize(t, depth + (size_t)i * npix, &found, &st) != HT_OK)
+            fail_msg("%s", ht_tracker_last_error(t));
+        const double e = ts_max_keypoint_error_mm(&found, &truth[i]);
+        print_message("bent hand %d: largest keypoint error %.2f mm, cost %.2f, %.1f s\n", i, e,
+                      st.cost, st.time_s);
+        assert_true(e < 6.0);
     }
     free(depth);
     ht_tracker_destroy(t);
@@ -155,6 +195,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_initialisation_finds_the_pose_alone),
+        cmocka_unit_test(test_initialisation_finds_bent_fingers),
         cmocka_unit_test(test_a_hand_that_leaves_and_comes_back_elsewhere),
         cmocka_unit_test(test_initialisation_without_a_hand_and_misuse),
     };
