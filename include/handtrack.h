@@ -454,9 +454,12 @@ typedef enum ht_backend {
  * quadrics exactly, on the same float parameters; they agree to within
  * 0.001 mm on interior pixels (tests/test_render.c). */
 typedef enum ht_renderer {
-    HT_RENDERER_OSMESA = 0, /* OSMesa (llvmpipe) fragment shaders, default  */
-    HT_RENDERER_OPENCL      /* the OpenCL ray caster (kernels/render.cl), on
+    HT_RENDERER_OSMESA = 0, /* OSMesa (llvmpipe) fragment shaders           */
+    HT_RENDERER_OPENCL,     /* the OpenCL ray caster (kernels/render.cl), on
                              * the tracker's OpenCL device                  */
+    HT_RENDERER_AUTO        /* default: OpenCL when the tracker's compute
+                             * backend is OpenCL and the ray caster opens
+                             * there, else OSMesa (ht_tracker_renderer())    */
 } ht_renderer;
 
 typedef struct ht_options {
@@ -527,7 +530,7 @@ typedef struct ht_options {
      * pose that covers the frame better. */
     double coverage_mm;
     double reinit_below;
-    /* The renderer of the candidate poses (default HT_RENDERER_OSMESA). */
+    /* The renderer of the candidate poses (default HT_RENDERER_AUTO). */
     ht_renderer renderer;
 } ht_options;
 
@@ -558,6 +561,11 @@ HT_API ht_status ht_tracker_set_shape(ht_tracker *t, const ht_hand_shape *shape)
  * use. The OpenCL device is opened on first need, so this call opens it.
  * Never NULL. */
 HT_API const char *ht_tracker_device(ht_tracker *t);
+
+/* The renderer of the candidate poses: "opencl" or "osmesa" (what
+ * HT_RENDERER_AUTO chose). It is opened on first need, so this call opens
+ * it; NULL when it cannot be opened (ht_tracker_last_error() says why). */
+HT_API const char *ht_tracker_renderer(ht_tracker *t);
 
 /* Renders the depth of `count` poses as full camera images, in mm with
  * 0 = no hand: count * width * height values. */

@@ -84,7 +84,7 @@ void ht_options_default(ht_options *opt)
     opt->fd_tau_mm = 25.0;
     opt->coverage_mm = 10.0;
     opt->reinit_below = 0.75;
-    opt->renderer = HT_RENDERER_OSMESA;
+    opt->renderer = HT_RENDERER_AUTO;
 }
 
 ht_status ht_options_check(const ht_options *o, char *err, size_t len)
@@ -152,7 +152,8 @@ ht_status ht_options_check(const ht_options *o, char *err, size_t len)
         return ht_fail(err, len, HT_ERR_INVALID_ARG,
                        "options.coverage_mm %g must be finite and > 0, options.reinit_below "
                        "%g within [0, 1]", o->coverage_mm, o->reinit_below);
-    if (o->renderer != HT_RENDERER_OSMESA && o->renderer != HT_RENDERER_OPENCL)
+    if (o->renderer != HT_RENDERER_OSMESA && o->renderer != HT_RENDERER_OPENCL &&
+        o->renderer != HT_RENDERER_AUTO)
         return ht_fail(err, len, HT_ERR_INVALID_ARG, "options.renderer %d is not a renderer",
                        (int)o->renderer);
     if (o->opencl_device && strlen(o->opencl_device) >= 256)
@@ -310,13 +311,32 @@ const char *ht_tracker_device(ht_tracker *t)
     return t->device_text;
 }
 
-/* The renderer is made on first need, so that its errors reach last_error. */
+/* The renderer is made on first need, so that its errors reach last_error.
+ * HT_RENDERER_AUTO: the OpenCL ray caster on the compute backend's device
+ * when that is OpenCL, else (or when the ray caster does not open there)
+ * OSMesa. */
 static ht_status ensure_renderer(ht_tracker *t)
 {
     if (t->rd)
         return HT_OK;
+    if (t->opt.renderer == HT_RENDERER_AUTO) {
+        ht_status s = ensure_compute(t);
+        if (s != HT_OK)
+            return s;
+        if (t->cl && rd_create_on("opencl", t->device_sel, FB_SIDE, FB_SIDE, &t->rd, t->err,
+                                  sizeof t->err) == HT_OK)
+            return HT_OK;
+        t->err[0] = '\0';
+    }
     return rd_create_on(t->opt.renderer == HT_RENDERER_OPENCL ? "opencl" : "osmesa",
                         t->device_sel, FB_SIDE, FB_SIDE, &t->rd, t->err, sizeof t->err);
+}
+
+const char *ht_tracker_renderer(ht_tracker *t)
+{
+    if (!t || ensure_renderer(t) != HT_OK)
+        return NULL;
+    return rd_backend_name(t->rd);
 }
 
 static ht_status reserve_tiles(ht_tracker *t, size_t floats)

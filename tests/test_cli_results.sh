@@ -309,7 +309,14 @@ rc2=$?
 set -e
 [ "$rc" = 1 ] && [ "$(wc -l < "$tmp/err")" = 1 ] && grep -q "the renderer: .*pocl.*--renderer osmesa needs no OpenCL" "$tmp/err" &&
     [ ! -e "$tmp/misuse" ] || fail "--renderer opencl without OpenCL: exit $rc: $(cat "$tmp/err")"
-[ "$rc2" = 2 ] && grep -q "renderer is osmesa or opencl" "$tmp/err2" || fail "--renderer vulkan"
+[ "$rc2" = 2 ] && grep -q "renderer is auto, opencl or osmesa" "$tmp/err2" || fail "--renderer vulkan"
+# the default renderer (auto): OpenCL's ray caster where the backend is
+# OpenCL, OSMesa without an OpenCL platform; the summary line names it
+"$httrack" track "$tmp/seq" -o "$tmp/auto-cl" -q --frames 1 >"$tmp/out-cl"
+OCL_ICD_VENDORS="$tmp/no-vendors" "$httrack" track "$tmp/seq" -o "$tmp/auto-c" -q --frames 1 \
+    >"$tmp/out-c" 2>/dev/null
+grep -q "; OpenCL: .*; renderer opencl$" "$tmp/out-cl" || fail "auto renderer: $(cat "$tmp/out-cl")"
+grep -q "; C (no OpenCL.*; renderer osmesa$" "$tmp/out-c" || fail "auto renderer, no OpenCL: $(cat "$tmp/out-c")"
 # httrack render with each renderer: the same pixels, depth within 0.01 mm
 # (the PLY's float points, in pixel order)
 for r in osmesa opencl; do

@@ -28,8 +28,10 @@ static void usage(FILE *f)
         "                       fx = fy = 285, cx = 160, cy = 120)\n"
         "      --shape SHAPE    hand-shape JSON file, or a shipped shape's name (default,\n"
         "                       large; see httrack track --help) (default: default)\n"
-        "      --renderer NAME  osmesa (default) or opencl (kernels/render.cl on the\n"
-        "                       OpenCL device; the same quadrics, depth within 0.001 mm)\n"
+        "      --renderer NAME  auto (default: opencl when an OpenCL device opens, else\n"
+        "                       osmesa), opencl (kernels/render.cl on the OpenCL\n"
+        "                       device) or osmesa (the same quadrics, depth within\n"
+        "                       0.001 mm)\n"
         "  -h, --help           this text\n"
         "\n"
         "Parameter names: httrack render --list-params\n");
@@ -83,7 +85,9 @@ int cmd_render(int argc, char **argv)
         case 'R':
             if (!strcmp(optarg, "osmesa")) opt.renderer = HT_RENDERER_OSMESA;
             else if (!strcmp(optarg, "opencl")) opt.renderer = HT_RENDERER_OPENCL;
-            else return cli_usage_error(cmd, "--renderer is osmesa or opencl, not '%s'", optarg);
+            else if (!strcmp(optarg, "auto")) opt.renderer = HT_RENDERER_AUTO;
+            else return cli_usage_error(cmd, "--renderer is auto, opencl or osmesa, not '%s'",
+                                        optarg);
             break;
         case 'L':
             for (int i = 0; i < HT_POSE_DOF; i++)

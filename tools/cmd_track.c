@@ -683,9 +683,10 @@ int cmd_track(int argc, char **argv)
                  from - base, n - from);
     printf("track: %zu frames%s, %.3f s/frame (render %.3f, cost %.3f, volume %.3f, "
            "optimizer %.3f), %.0f evaluations/frame, %zu without hand, %zu failed, %zu "
-           "re-initialised; cost %s; %s\n",
+           "re-initialised; cost %s; %s; renderer %s\n",
            nrun, resumed, time_sum / nt, tr / nt, tcs / nt, tv / nt, to / nt, ev / nt, lost, failed,
-           reinit, track_cost_name(tc.opt.cost), device);
+           reinit, track_cost_name(tc.opt.cost), device,
+           ht_tracker_renderer(r.t) ? ht_tracker_renderer(r.t) : "none");
     rc = failed ? CLI_FAIL : CLI_OK;
 done:
     signal(SIGINT, SIG_DFL);

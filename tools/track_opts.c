@@ -152,10 +152,12 @@ void track_opts_help(FILE *f)
         "      --backend NAME      auto (default), opencl or c\n");
     fprintf(f,
         "      --device SEL        OpenCL device: \"P:D\" or a name substring\n"
-        "      --renderer NAME     depth renderer of the candidate poses: osmesa\n"
-        "                          (default; OSMesa's shaders) or opencl (the ray\n"
-        "                          caster of kernels/render.cl on the OpenCL device;\n"
-        "                          the same quadrics, depth within 0.001 mm)\n"
+        "      --renderer NAME     depth renderer of the candidate poses: auto\n"
+        "                          (default: opencl when the backend is OpenCL, else\n"
+        "                          osmesa), opencl (the ray caster of\n"
+        "                          kernels/render.cl on the OpenCL device) or osmesa\n"
+        "                          (OSMesa's shaders; the same quadrics, depth within\n"
+        "                          0.001 mm)\n"
         "                          (default: $HT_OPENCL_DEVICE, then the first)\n");
 }
 
@@ -205,7 +207,8 @@ int track_opts_handle(const char *cmd, int c, const char *arg, track_cli *tc)
     case O_RENDERER:
         if (!strcmp(arg, "osmesa")) o->renderer = HT_RENDERER_OSMESA;
         else if (!strcmp(arg, "opencl")) o->renderer = HT_RENDERER_OPENCL;
-        else return cli_usage_error(cmd, "--renderer is osmesa or opencl, not '%s'", arg);
+        else if (!strcmp(arg, "auto")) o->renderer = HT_RENDERER_AUTO;
+        else return cli_usage_error(cmd, "--renderer is auto, opencl or osmesa, not '%s'", arg);
         return 0;
     case O_BACKEND:
         if (!strcmp(arg, "auto")) o->backend = HT_BACKEND_AUTO;

@@ -59,7 +59,7 @@ COST_NAMES = {0: "f", 1: "f-nearest", 2: "d1-model", 3: "d2-model", 4: "silhouet
               5: "fd", 6: "d1", 7: "d2"}
 BACKENDS = {"auto": 0, "opencl": 1, "c": 2}
 BACKEND_NAMES = {v: k for k, v in BACKENDS.items()}
-RENDERERS = {"osmesa": 0, "opencl": 1}
+RENDERERS = {"osmesa": 0, "opencl": 1, "auto": 2}
 RENDERER_NAMES = {v: k for k, v in RENDERERS.items()}
 MDS_MODES = {"sequential": 0, "speculative": 1}
 MDS_BOUNDS = {"barrier": 0, "project": 1}
@@ -379,6 +379,7 @@ _SIGNATURES = {
     "ht_tracker_destroy": (None, [TrackerPtr]),
     "ht_tracker_last_error": (c_char_p, [TrackerPtr]),
     "ht_tracker_device": (c_char_p, [TrackerPtr]),
+    "ht_tracker_renderer": (c_char_p, [TrackerPtr]),
     "ht_render_depth": (_status, [TrackerPtr, _f64, c_size_t, _u16]),
     "ht_tracker_get_shape": (_status, [TrackerPtr, POINTER(HandShape_c)]),
     "ht_tracker_set_shape": (_status, [TrackerPtr, POINTER(HandShape_c)]),

@@ -158,6 +158,15 @@ class Tracker:
         """"OpenCL: <platform> / <device>" or "C (...)" with the reason."""
         return _ffi.text(_ffi.lib.ht_tracker_device(self._handle()))
 
+    @property
+    def renderer(self):
+        """The renderer in use, "opencl" or "osmesa" (what renderer="auto",
+        the default, chose); opens it. HandtrackError when it cannot."""
+        name = _ffi.lib.ht_tracker_renderer(self._handle())
+        if name is None:
+            raise error(_ffi.HT_ERR_RENDER, self.last_error, "ht_tracker_renderer")
+        return _ffi.text(name)
+
     # ---- rendering and model ----------------------------------------------
 
     def render_depth(self, poses):

@@ -129,3 +129,17 @@ def test_the_opencl_renderer_tracks_as_the_osmesa_one(synth):
     assert np.all(d < 2.0)
     with pytest.raises(ValueError, match="renderer must be one of"):
         ht.Tracker(synth.camera, renderer="vulkan")
+
+
+def test_the_default_renderer_follows_the_backend(synth):
+    """renderer="auto" (the default) is the OpenCL ray caster when the
+    compute backend is OpenCL and OSMesa with the plain-C backend; the
+    renderer named explicitly is the one used."""
+    assert ht.default_options()["renderer"] == "auto"
+    with ht.Tracker(synth.camera) as t:
+        assert t.device.startswith("OpenCL:")
+        assert t.renderer == "opencl"
+    with ht.Tracker(synth.camera, backend="c") as t:
+        assert t.renderer == "osmesa"
+    with ht.Tracker(synth.camera, renderer="osmesa") as t:
+        assert t.renderer == "osmesa"
