@@ -183,7 +183,7 @@ enum {
     N_FINGER_GRID = 1 + LEN(cmc_flex) * LEN(cmc_abd) * LEN(tmcp_flex) * LEN(ip_flex),
     N_LONG_GRID = 1 + LEN(mcp_flex) * LEN(mcp_abd) * LEN(pip_flex)
 };
-_Static_assert(N_FINGER_GRID >= N_LONG_GRID && N_FINGER_GRID <= N_HYP,
+_Static_assert(N_FINGER_GRID <= N_HYP && N_LONG_GRID <= N_HYP,
                "a finger's grid fits the hypotheses' room");
 
 /* Finger f's grid from *base into out (the base itself first, so that the

@@ -139,10 +139,13 @@ static void test_same_input_gives_same_bits(void **state)
     ts_seq_free(&s);
 }
 
-/* C against OpenCL on the same frames: reported. The device sums the F
- * cost's float terms per work-item and then across the group, the C loop in
- * pixel order, so the costs may differ in the last bits and the search may
- * then take another path. Asserted: both track every frame. */
+/* C against OpenCL on the same frames. The device sums the cost's float
+ * terms per work-item and then across the group, the C loop in pixel order,
+ * and the default renderer follows the backend (OSMesa for C, the OpenCL
+ * ray caster for OpenCL), so the costs may differ in the last bits and the
+ * search may take another path. Asserted: both track every frame, and
+ * every pose parameter agrees within 1e-3 (mm or rad). Measured: the poses
+ * were bit-identical here (printed). */
 static void test_c_and_opencl_backends_compared(void **state)
 {
     (void)state;
@@ -171,6 +174,7 @@ static void test_c_and_opencl_backends_compared(void **state)
     }
     print_message("C vs %s over 3 frames: %s (largest parameter difference %.3g)\n", dev,
                   same ? "bit-identical poses" : "poses differ", worst);
+    assert_true(worst < 1e-3);
     ts_seq_free(&s);
 }
 

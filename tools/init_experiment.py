@@ -15,12 +15,16 @@ The random poses (seeded, --seed):
   - fingers: each flexion uniform in [0, 0.6 x its upper limit], each
     abduction uniform in 0.6 x its limits (the model's ht_pose_limits()).
 
+--seed takes a comma-separated list: each seed draws its own N frames, and
+the table has rows for each (the README's: 13, on which the
+initialisation's constants were chosen, and 7, held out).
+
 Prints one line per frame and a summary: the share of frames within 10 mm
 (--within), the median and the time a frame; --readme writes the summary
 table into the README between the "<!-- init-synth-table -->" markers;
 --csv keeps the per-frame rows.
 
-usage: init_experiment.py [--frames N] [--seed S] [--max-deg D] [--readme README.md]
+usage: init_experiment.py [--frames N] [--seed S[,S...]] [--max-deg D] [--readme README.md]
 Needs numpy and scipy (build/venv has them).
 """
 import argparse
@@ -63,52 +67,66 @@ def write_between(readme, name, text):
     open(readme, "w").write(body[:i] + "\n" + text + "\n" + body[j:])
 
 
+def run_seed(t, seed, a):
+    """The frames of one seed: rows of (seed, frame, degrees, error, time, hand pixels)."""
+    rng = np.random.default_rng(seed)
+    rows = []
+    for k in range(a.frames):
+        truth = random_pose(rng, a.max_deg)
+        depth = t.render_depth([ht.Pose(truth)])[0]
+        t0 = time.perf_counter()
+        try:
+            pose, st = t.initialize(depth)
+            err = float(np.linalg.norm(ht.keypoints(pose) - ht.keypoints(ht.Pose(truth)),
+                                       axis=1).mean())
+        except ht.HandtrackError as e:
+            err, st = float("inf"), {"hand_pixels": 0}
+            print("seed %d frame %d: %s" % (seed, k, e), file=sys.stderr)
+        dt = time.perf_counter() - t0
+        deg = np.degrees(np.linalg.norm(truth[3:6]))
+        rows.append((seed, k, deg, err, dt, int(st.get("hand_pixels", 0))))
+        print("seed %d frame %2d: turned %4.1f deg, %5d hand pixels, mean keypoint error "
+              "%6.1f mm, %.1f s" % (seed, k, deg, rows[-1][5], err, dt), flush=True)
+    return rows
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--frames", type=int, default=50)
-    ap.add_argument("--seed", type=int, default=13)
+    ap.add_argument("--seed", default="13", help="comma-separated seeds (default 13)")
     ap.add_argument("--max-deg", type=float, default=60.0)
     ap.add_argument("--within", type=float, default=10.0, help="mm (default 10)")
+    ap.add_argument("--renderer", default="auto", help="auto (default), opencl or osmesa")
     ap.add_argument("--csv", help="per-frame rows to this CSV")
     ap.add_argument("--readme")
     a = ap.parse_args()
-    rng = np.random.default_rng(a.seed)
+    seeds = [int(x) for x in a.seed.split(",")]
     cam = ht.Camera.default()
     rows = []
-    with ht.Tracker(cam) as t:
-        for k in range(a.frames):
-            truth = random_pose(rng, a.max_deg)
-            depth = t.render_depth([ht.Pose(truth)])[0]
-            t0 = time.perf_counter()
-            try:
-                pose, st = t.initialize(depth)
-                err = float(np.linalg.norm(ht.keypoints(pose) - ht.keypoints(ht.Pose(truth)),
-                                           axis=1).mean())
-            except ht.HandtrackError as e:
-                err, st = float("inf"), {"hand_pixels": 0}
-                print("frame %d: %s" % (k, e), file=sys.stderr)
-            dt = time.perf_counter() - t0
-            deg = np.degrees(np.linalg.norm(truth[3:6]))
-            rows.append((k, deg, err, dt, int(st.get("hand_pixels", 0))))
-            print("frame %2d: turned %4.1f deg, %5d hand pixels, mean keypoint error %6.1f mm, "
-                  "%.1f s" % (k, deg, rows[-1][4], err, dt), flush=True)
-    errs = np.array([r[2] for r in rows])
-    degs = np.array([r[1] for r in rows])
-    times = np.array([r[3] for r in rows])
+    with ht.Tracker(cam, renderer=a.renderer) as t:
+        renderer, device = t.renderer, t.device
+        for seed in seeds:
+            rows += run_seed(t, seed, a)
     if a.csv:
         with open(a.csv, "w") as f:
-            f.write("frame,turned_deg,mean_keypoint_error_mm,time_s,hand_pixels\n")
+            f.write("seed,frame,turned_deg,mean_keypoint_error_mm,time_s,hand_pixels\n")
             for r in rows:
-                f.write("%d,%.2f,%.3f,%.3f,%d\n" % (r[0], r[1], r[2], r[3], r[4]))
-    lines = ["| frames turned by | frames | within %g mm | median error (mm) | mean time (s) |"
-             % a.within, "|---|---|---|---|---|"]
-    for lo_deg, hi_deg in ((0, 30), (30, a.max_deg), (0, a.max_deg)):
-        sel = (degs >= lo_deg) & (degs <= hi_deg)
-        if not sel.any():
-            continue
-        lines.append("| %g..%g deg | %d | %.0f%% | %.1f | %.1f |" % (
-            lo_deg, hi_deg, sel.sum(), 100 * np.mean(errs[sel] <= a.within),
-            np.median(errs[sel]), times[sel].mean()))
+                f.write("%d,%d,%.2f,%.3f,%.3f,%d\n" % r)
+    lines = ["| seed | frames turned by | frames | within %g mm | median error (mm) | "
+             "mean time (s) |" % a.within, "|---|---|---|---|---|---|"]
+    for seed in seeds:
+        mine = [r for r in rows if r[0] == seed]
+        errs = np.array([r[3] for r in mine])
+        degs = np.array([r[2] for r in mine])
+        times = np.array([r[4] for r in mine])
+        for lo_deg, hi_deg in ((0, 30), (30, a.max_deg), (0, a.max_deg)):
+            sel = (degs >= lo_deg) & (degs <= hi_deg)
+            if not sel.any():
+                continue
+            lines.append("| %d | %g..%g deg | %d | %.0f%% | %.1f | %.2f |" % (
+                seed, lo_deg, hi_deg, sel.sum(), 100 * np.mean(errs[sel] <= a.within),
+                np.median(errs[sel]), times[sel].mean()))
+    lines += ["", "Renderer: %s; %s." % (renderer, device)]
     text = "\n".join(lines)
     print(text)
     if a.readme:

@@ -335,7 +335,7 @@ def overlay_montage(scored, picture):
 
     scored = sorted(scored)
     pick = scored[-2:][::-1] + scored[:2]
-    fig, axes = plt.subplots(2, 2, figsize=(13, 8.6))
+    fig, axes = plt.subplots(2, 2, figsize=(13, 9.4), layout="constrained")
     for a, (_, png, name, cover), kind in zip(axes.ravel(), pick,
                                               ("best", "second best", "worst", "second worst")):
         a.imshow(np.asarray(Image.open(png)))
@@ -345,7 +345,6 @@ def overlay_montage(scored, picture):
                  "the depth, right the model's depth minus the data (blue in front, red behind, "
                  "+-25 mm; yellow: model over no data).\nDepth frames: L. Ondris, "
                  "hand-recognition (MIT licence)", fontsize=9)
-    plt.tight_layout()
     plt.savefig(picture, dpi=80)
 
 

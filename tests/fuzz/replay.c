@@ -4,8 +4,13 @@
  * Linked with one fuzz_TARGET.c; the target aborts on a finding, and the
  * sanitized suite (build-asan) catches memory errors on the same inputs.
  *
- *   test_fuzz_TARGET DIR...   (missing folders are skipped) */
+ *   test_fuzz_TARGET DIR...
+ *
+ * Every folder named must exist and hold at least one input: a folder the
+ * build names but that is gone (or empty) fails the test, so that no
+ * replay is skipped silently. */
 #include <dirent.h>
+#include <errno.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -61,8 +66,11 @@ int main(int argc, char **argv)
         return 1;
     for (int i = 1; i < argc; i++) {
         DIR *d = opendir(argv[i]);
-        if (!d)
-            continue;
+        if (!d) {
+            fprintf(stderr, "replay: cannot open the folder %s: %s\n", argv[i], strerror(errno));
+            return 1;
+        }
+        const size_t before = n;
         struct dirent *e;
         while ((e = readdir(d))) {
             if (e->d_name[0] == '.')
@@ -75,9 +83,13 @@ int main(int argc, char **argv)
             snprintf(paths[n++], len, "%s/%s", argv[i], e->d_name);
         }
         closedir(d);
+        if (n == before) {
+            fprintf(stderr, "replay: the folder %s holds no inputs\n", argv[i]);
+            return 1;
+        }
     }
     if (n == 0) {
-        fprintf(stderr, "no inputs in the folders given\n");
+        fprintf(stderr, "replay: no folders given\n");
         return 1;
     }
     qsort(paths, n, sizeof *paths, by_name);
