@@ -24,6 +24,18 @@ rd_view rd_view_of(const ht_camera *cam, const rd_roi *roi)
  * to the whole tile, which is slow but still exact. */
 #define RD_MIN_Z_MM 1e-3
 
+/* min and max of finite values, inlined (libm's fmin and fmax are calls,
+ * and a profile of tracking put 4% of the time in them) */
+static inline double lo2(double a, double b)
+{
+    return b < a ? b : a;
+}
+
+static inline double hi2(double a, double b)
+{
+    return b > a ? b : a;
+}
+
 /* Sets in->quad to a rectangle around the projection of the box
  * t + lin * [-1,1]^3. The rectangle is aligned with the projection of the
  * box's column `axis` (or with the image axes when axis < 0), since the
@@ -66,10 +78,10 @@ static int set_quad(rd_inst *in, const double lin[3][3], const double t[3], int 
     double smin = HUGE_VAL, smax = -HUGE_VAL, nmin = HUGE_VAL, nmax = -HUGE_VAL;
     for (int c = 0; c < 8; c++) {
         double sv = px[c] * dx + py[c] * dy, nv = -px[c] * dy + py[c] * dx;
-        smin = fmin(smin, sv);
-        smax = fmax(smax, sv);
-        nmin = fmin(nmin, nv);
-        nmax = fmax(nmax, nv);
+        smin = lo2(smin, sv);
+        smax = hi2(smax, sv);
+        nmin = lo2(nmin, nv);
+        nmax = hi2(nmax, nv);
     }
     smin -= RD_QUAD_PAD_PX;
     nmin -= RD_QUAD_PAD_PX;
@@ -77,10 +89,10 @@ static int set_quad(rd_inst *in, const double lin[3][3], const double t[3], int 
     nmax += RD_QUAD_PAD_PX;
     if (axis < 0 || dy == 0) {
         /* image-aligned: clamp to the tile */
-        smin = fmax(smin, 0);
-        nmin = fmax(nmin, 0);
-        smax = fmin(smax, vw->w);
-        nmax = fmin(nmax, vw->h);
+        smin = hi2(smin, 0);
+        nmin = hi2(nmin, 0);
+        smax = lo2(smax, vw->w);
+        nmax = lo2(nmax, vw->h);
         if (!(smin < smax && nmin < nmax))
             return 0;
     }
@@ -91,10 +103,10 @@ static int set_quad(rd_inst *in, const double lin[3][3], const double t[3], int 
         double x = cs[c] * dx - cn[c] * dy, y = cs[c] * dy + cn[c] * dx;
         in->quad[2 * c] = (float)x;
         in->quad[2 * c + 1] = (float)y;
-        xlo = fmin(xlo, x);
-        xhi = fmax(xhi, x);
-        ylo = fmin(ylo, y);
-        yhi = fmax(yhi, y);
+        xlo = lo2(xlo, x);
+        xhi = hi2(xhi, x);
+        ylo = lo2(ylo, y);
+        yhi = hi2(yhi, y);
     }
     return xhi > 0 && xlo < vw->w && yhi > 0 && ylo < vw->h;
 }
