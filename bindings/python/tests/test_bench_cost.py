@@ -26,9 +26,15 @@ def test_bench_cost_reports_every_figure_with_its_spread(cli):
                 "share_fresh"):
         f = figs[key]
         assert 0 < f["min"] <= f["median"] <= f["max"], key
-    # the ratios are the times' ratios, run by run: brute force is slower
-    # than the early break, which is slower than F
-    assert figs["d2_brute_over_f"]["median"] > figs["d2_over_f"]["median"] > 1
+    # each ratio is its two times' ratio run by run, so its spread lies
+    # within the bounds the times' spreads allow (no claim about which cost
+    # is faster: that is the benchmark's to measure, not the test's)
+    for ratio, num, den in (("d2_over_f", "d2_us", "f_trilinear_us"),
+                            ("d2_brute_over_f", "d2_brute_us", "f_trilinear_us"),
+                            ("d2_brute_over_f_nearest", "d2_brute_us", "f_nearest_us")):
+        lo = figs[num]["min"] / figs[den]["max"]
+        hi = figs[num]["max"] / figs[den]["min"]
+        assert lo * (1 - 1e-9) <= figs[ratio]["min"] <= figs[ratio]["max"] <= hi * (1 + 1e-9), ratio
 
 
 @pytest.mark.skipif(not SCRIPT.exists(), reason="tools/bench_cost.py not in this tree")
