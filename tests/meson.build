@@ -75,6 +75,12 @@ test('test_cli_robust', find_program('bash'),
   args: [files('test_cli_robust.sh'), httrack_exe],
   suite: 'unit', timeout: 300)
 
+# every httrack subcommand: exit 0 on success, 1 on failure, 2 on misuse,
+# and the shape of what render, volume, info, eval and bench edt|mds write.
+test('test_cli_commands', find_program('bash'),
+  args: [files('test_cli_commands.sh'), httrack_exe],
+  suite: 'unit', timeout: 300)
+
 # examples/track_sequence.c on the public API gives httrack track's poses.
 test('test_example', find_program('bash'),
   args: [files('test_example.sh'), httrack_exe, track_sequence_exe],

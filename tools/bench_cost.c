@@ -322,7 +322,7 @@ int bench_cost(int argc, char **argv)
             break;
         }
         case 'h': usage(stdout); free(b); return CLI_OK;
-        default: free(b); return CLI_USAGE;
+        default: free(b); return cli_bad_option(cmd, argv);
         }
     }
     if (optind < argc) {
