@@ -289,6 +289,124 @@ static void test_f_trilinear_within_a_voxel_diagonal_of_exact_d1(void **state)
     frame_free(&f);
 }
 
+/* The lookups against an independent oracle: a volume of random values (not
+ * a distance field, whose smoothness hides a wrong weight: a swapped x
+ * weight moved F by only 0.004-0.026 mm on a hand), looked up at points
+ * inside, within one voxel of each of the six faces, in the half-voxel
+ * border outside the lattice of voxel centres, and outside the box. The
+ * oracle is the textbook form, written here from cost.h's definition and
+ * not from cost_ref.c: the point q clamped into the box [origin, origin +
+ * n voxel]; its lattice coordinate c = (q - origin) / voxel - 1/2 clamped
+ * to [0, n - 1] (constant beyond the outermost centres, as scipy's
+ * map_coordinates with mode="nearest"); the sum over the 8 corners of the
+ * product weights (1 - t or t per axis) times the corner values, in
+ * double; plus |x - q|. The nearest lookup reads the voxel that holds q. */
+static double oracle_lookup(const vol_grid *g, const float *v, int trilinear, const float x[3])
+{
+    const int n[3] = {g->nx, g->ny, g->nz};
+    double q[3], out = 0, c[3];
+    for (int k = 0; k < 3; k++) {
+        const double lo = g->origin_mm[k], hi = lo + g->voxel_mm * n[k];
+        q[k] = x[k] < lo ? lo : x[k] > hi ? hi : x[k];
+        out += (x[k] - q[k]) * (x[k] - q[k]);
+        c[k] = (q[k] - lo) / g->voxel_mm;
+    }
+    out = sqrt(out);
+    if (!trilinear) {
+        int i[3];
+        for (int k = 0; k < 3; k++) {
+            i[k] = (int)floor(c[k]);
+            i[k] = i[k] < 0 ? 0 : i[k] > n[k] - 1 ? n[k] - 1 : i[k];
+        }
+        return out + v[((size_t)i[2] * n[1] + i[1]) * g->pitch + i[0]];
+    }
+    int i0[3];
+    double t[3];
+    for (int k = 0; k < 3; k++) {
+        double ck = c[k] - 0.5;
+        ck = ck < 0 ? 0 : ck > n[k] - 1 ? n[k] - 1 : ck;
+        i0[k] = (int)floor(ck);
+        if (i0[k] > n[k] - 2)
+            i0[k] = n[k] > 1 ? n[k] - 2 : 0;
+        t[k] = n[k] > 1 ? ck - i0[k] : 0;
+    }
+    double sum = 0;
+    for (int corner = 0; corner < 8; corner++) {
+        double w = 1;
+        int idx[3];
+        for (int k = 0; k < 3; k++) {
+            const int up = (corner >> k) & 1;
+            w *= up ? t[k] : 1 - t[k];
+            idx[k] = i0[k] + (up && n[k] > 1);
+        }
+        sum += w * v[((size_t)idx[2] * n[1] + idx[1]) * g->pitch + idx[0]];
+    }
+    return out + sum;
+}
+
+static void test_lookups_against_an_independent_trilinear_oracle(void **state)
+{
+    (void)state;
+    vol_grid g = {7, 5, 6, 9, {-20.0, 13.0, 400.0}, 2.5}; /* pitch 9 > nx: padding */
+    const size_t nv = (size_t)g.pitch * g.ny * g.nz;
+    float *v = malloc(nv * sizeof *v);
+    assert_non_null(v);
+    unsigned rng = 12345u;
+    for (size_t i = 0; i < nv; i++) {
+        rng = rng * 1103515245u + 12345u;
+        v[i] = (float)((rng >> 8) % 10000) * 0.01f; /* 0 .. 100 */
+    }
+    const int n[3] = {g.nx, g.ny, g.nz};
+    double lo[3], hi[3];
+    for (int k = 0; k < 3; k++) {
+        lo[k] = g.origin_mm[k];
+        hi[k] = lo[k] + g.voxel_mm * n[k];
+    }
+    /* points: a grid of fractions of each axis, from 0.3 voxel outside the
+     * low face to 0.3 voxel outside the high one, so that every face, every
+     * half-voxel border and the interior are crossed on every axis */
+    static const double frac[] = {-0.12, 0.0, 0.05, 0.19, 0.2, 0.37, 0.5, 0.61, 0.8, 0.95,
+                                  1.0, 1.12};
+    const size_t nf = sizeof frac / sizeof frac[0];
+    double worst[2] = {0, 0};
+    size_t count = 0, border = 0;
+    for (size_t a = 0; a < nf; a++)
+        for (size_t b = 0; b < nf; b++)
+            for (size_t c = 0; c < nf; c++) {
+                const size_t f3[3] = {a, b, c};
+                float x[3];
+                int in_border = 0;
+                for (int k = 0; k < 3; k++) {
+                    /* fractions of the box, plus a per-point offset so
+                     * the points do not sit on voxel boundaries */
+                    const double d = frac[f3[k]] * (hi[k] - lo[k]) + 0.173 * (double)(k + 1);
+                    x[k] = (float)(lo[k] + d);
+                    const double gk = (x[k] - lo[k]) / g.voxel_mm;
+                    in_border |= gk < 0.5 || gk > n[k] - 0.5;
+                }
+                for (int lk = 0; lk < 2; lk++) {
+                    const double want = oracle_lookup(&g, v, lk, x);
+                    const double got = cost_lookup_ref(
+                        &g, v, lk ? COST_LOOKUP_TRILINEAR : COST_LOOKUP_NEAREST, x);
+                    const double err = fabs(got - want);
+                    if (err > worst[lk])
+                        worst[lk] = err;
+                    /* float against double: a few ulps of 100 mm */
+                    if (err > 1e-4 * (1 + fabs(want)))
+                        fail_msg("%s lookup at (%.3f, %.3f, %.3f): %.6f, oracle %.6f",
+                                 lk ? "trilinear" : "nearest", (double)x[0], (double)x[1],
+                                 (double)x[2], got, want);
+                }
+                count++;
+                border += (size_t)in_border;
+            }
+    print_message("      %zu points (%zu in the half-voxel border or outside the box): "
+                  "largest difference from the oracle %.2g (nearest), %.2g (trilinear)\n",
+                  count, border, worst[0], worst[1]);
+    assert_true(border > count / 4);
+    free(v);
+}
+
 /* B = A: nearest lookups read feature voxels (0); trilinear ones read at
  * most sqrt(3/2) voxel sides. */
 static void test_f_is_zero_when_the_model_cloud_is_the_observed_cloud(void **state)
@@ -1275,6 +1393,7 @@ int main(void)
     const struct CMUnitTest c_tests[] = {
         cmocka_unit_test(test_tile_points_back_project_with_the_intrinsics),
         cmocka_unit_test(test_f_trilinear_within_a_voxel_diagonal_of_exact_d1),
+        cmocka_unit_test(test_lookups_against_an_independent_trilinear_oracle),
         cmocka_unit_test(test_f_is_zero_when_the_model_cloud_is_the_observed_cloud),
         cmocka_unit_test(test_outside_the_box_cost_bounds),
         cmocka_unit_test(test_d1_and_d2_equal_brute_force_exactly),
