@@ -164,3 +164,50 @@ def test_an_empty_observation_is_no_hand(camera, scene):
     with pytest.raises(ht.NoHandError) as ei:
         costs_of(camera, "f", np.zeros(camera.shape, np.uint16), cands)
     assert ei.value.name == "HT_ERR_NO_HAND" and "100" in ei.value.message
+
+
+def test_f_trilinear_is_scipys_map_coordinates_on_the_same_volume(camera, backend):
+    """F (trilinear) against scipy: the distance volume of the observed
+    cloud (Tracker.distance_volume, the same points and grid the cost
+    uses), looked up by scipy.ndimage.map_coordinates (order 1, mode
+    "nearest": constant beyond the outermost voxel centres) at each model
+    point's lattice coordinate (q - origin) / voxel - 1/2, q the point
+    clamped into the box, plus |x - q| for points outside it (cost.h).
+    The model points come from the depth rounded to mm, the library's from
+    the float depth; on 12 poses, 15 mm / 0.2 rad / 0.3 rad around the
+    observed one, the means differed by at most 0.007 mm: bound 0.012 mm.
+    The kernel's lookup half a voxel off (tried) moved them by up to
+    0.047 mm and fails it; a swapped weight, which a smooth distance field
+    hides (0.004-0.026 mm), is test_cost.c's random-volume oracle's to
+    catch."""
+    from scipy.ndimage import map_coordinates
+
+    with ht.Tracker(camera, backend=backend, cost="f") as t:
+        truth = ht.Pose(palm_tx=-10.0, palm_rz=0.2, index_mcp_flex=0.5, middle_pip_flex=1.0)
+        obs = t.render_depth(truth)[0]
+        vol = t.distance_volume(camera.depth_to_points(obs, DEPTH_MIN, DEPTH_MAX))
+        rng = np.random.default_rng(1)
+        cands = []
+        for _ in range(12):
+            p = truth.as_array()
+            p[:3] += rng.uniform(-15, 15, 3)
+            p[3:6] += rng.uniform(-0.2, 0.2, 3)
+            p[6:] += rng.uniform(-0.3, 0.3, 20)
+            cands.append(ht.Pose(p))
+        f = t.costs(obs, cands)
+        depth = t.render_depth(cands)
+    lo = vol.origin_mm
+    hi = lo + vol.voxel_mm * np.array(vol.dist_mm.shape[::-1])
+    data = vol.dist_mm.astype(np.float64)
+    diffs, outside = [], 0
+    for k in range(len(cands)):
+        b = camera.depth_to_points(depth[k]).astype(np.float64)
+        q = np.clip(b, lo, hi)
+        c = (q - lo) / vol.voxel_mm - 0.5
+        want = (map_coordinates(data, [c[:, 2], c[:, 1], c[:, 0]], order=1, mode="nearest") +
+                np.linalg.norm(b - q, axis=1)).mean()
+        diffs.append(f[k] - want)
+        outside += int((q != b).any(axis=1).sum())
+    print("F - scipy per pose (mm):", np.round(diffs, 4), "points outside the box:", outside)
+    assert outside > 0  # the clamp is exercised
+    assert np.max(np.abs(diffs)) < 0.012
