@@ -49,8 +49,14 @@ static int setup(void **state)
         truth_of_frame(i, &fx->truth[i]);
     const size_t npix = (size_t)fx->cam.width * fx->cam.height;
     fx->depth = malloc(FRAMES * npix * sizeof *fx->depth);
+    /* the frames from OSMesa's shaders, whatever the default renderer: the
+     * OpenCL runs below then fit the ray caster's model to another
+     * renderer's frames */
+    ht_options o;
+    ht_options_default(&o);
+    o.renderer = HT_RENDERER_OSMESA;
     ht_tracker *t = NULL;
-    if (!fx->depth || ht_tracker_create(&fx->cam, NULL, NULL, &t) != HT_OK ||
+    if (!fx->depth || ht_tracker_create(&fx->cam, NULL, &o, &t) != HT_OK ||
         ht_render_depth(t, fx->truth, FRAMES, fx->depth) != HT_OK) {
         ht_tracker_destroy(t);
         return -1;
@@ -69,13 +75,16 @@ static int teardown(void **state)
 }
 
 
-/* Tracking from the true first pose follows the truth. The bounds are what a
- * working tracker keeps with room to spare; a broken cost, renderer or
- * optimizer exceeds them within a few frames, since the fingers move
- * 0.03-0.05 rad a frame. Measured on this sequence (both backends): F at
- * most 3.5 mm and 0.16 rad (the thumb's MCP), the two-sided cost at most
- * 2.1 mm and 0.21 rad (the little finger's PIP, half hidden behind the
- * ring finger: its angle moves the keypoints little). */
+/* Tracking from the true first pose follows the truth. The frames come from
+ * OSMesa; the OpenCL backend tracks them with the OpenCL ray caster (the
+ * default renderer), the C backend with OSMesa. Measured on this sequence,
+ * the same with both: F at most 3.48 mm and 0.162 rad (the thumb's MCP),
+ * 0.037 rad mean over the 20 finger angles; the two-sided cost at most
+ * 2.05 mm and 0.211 rad (the little finger's PIP, half hidden behind the
+ * ring finger: its angle moves the keypoints little), 0.038 rad mean. The
+ * bounds are those plus about 1 mm, 0.04 rad and 0.013 rad: a broken
+ * cost, renderer or optimizer exceeds them within a few frames, since the
+ * fingers move 0.03-0.05 rad a frame. */
 /* HT_TEST_FRAMES (1..FRAMES): track only the first frames; the sanitized
  * suite (tools/setup_env.sh) sets 4, for the same code at less cost. */
 static int frames_to_track(void)
@@ -86,7 +95,7 @@ static int frames_to_track(void)
 }
 
 static void run_sequence(const fixture *fx, ht_backend backend, ht_cost cost, double kp_mm,
-                         double angle_rad)
+                         double angle_rad, double mean_rad)
 {
     ht_options o;
     ht_options_default(&o);
@@ -97,6 +106,7 @@ static void run_sequence(const fixture *fx, ht_backend backend, ht_cost cost, do
     ht_pose pose = fx->truth[0];
     const size_t npix = (size_t)fx->cam.width * fx->cam.height;
     const int frames = frames_to_track();
+    double worst_kp = 0, worst_angle = 0, sum_angle = 0;
     for (int i = 0; i < frames; i++) {
         ht_frame_stats st;
         assert_int_equal(ht_track_frame(t, fx->depth + i * npix, &pose, &st), HT_OK);
@@ -104,23 +114,34 @@ static void run_sequence(const fixture *fx, ht_backend backend, ht_cost cost, do
         assert_true(st.evaluations_palm >= 7 && st.evaluations_fingers >= 21);
         assert_true(st.batches > 0 && isfinite(st.cost) && st.cost >= 0);
         const double kp = ts_max_keypoint_error_mm(&pose, &fx->truth[i]);
-        assert_true(kp < kp_mm);
-        for (int j = HT_THUMB_CMC_FLEX; j < HT_POSE_DOF; j++)
-            assert_true(fabs(pose.p[j] - fx->truth[i].p[j]) < angle_rad);
+        worst_kp = fmax(worst_kp, kp);
+        for (int j = HT_THUMB_CMC_FLEX; j < HT_POSE_DOF; j++) {
+            worst_angle = fmax(worst_angle, fabs(pose.p[j] - fx->truth[i].p[j]));
+            sum_angle += fabs(pose.p[j] - fx->truth[i].p[j]);
+        }
     }
+    const double mean_angle = sum_angle / (frames * (HT_POSE_DOF - HT_THUMB_CMC_FLEX));
+    print_message("%s, %s, renderer %s: largest keypoint error %.2f mm (bound %.1f), finger "
+                  "angle errors: largest %.3f rad (bound %.2f), mean %.4f rad (bound %.3f)\n",
+                  backend == HT_BACKEND_C ? "C" : "auto", cost == HT_COST_FD ? "FD" : "F",
+                  ht_tracker_renderer(t), worst_kp, kp_mm, worst_angle, angle_rad, mean_angle,
+                  mean_rad);
+    assert_true(worst_kp < kp_mm);
+    assert_true(worst_angle < angle_rad);
+    assert_true(mean_angle < mean_rad);
     ht_tracker_destroy(t);
 }
 
 static void test_tracking_follows_the_truth_opencl(void **state)
 {
-    run_sequence(*state, HT_BACKEND_AUTO, HT_COST_F_TRILINEAR, 10.0, 0.2);
-    run_sequence(*state, HT_BACKEND_AUTO, HT_COST_FD, 4.0, 0.3);
+    run_sequence(*state, HT_BACKEND_AUTO, HT_COST_F_TRILINEAR, 4.5, 0.20, 0.05);
+    run_sequence(*state, HT_BACKEND_AUTO, HT_COST_FD, 3.0, 0.25, 0.05);
 }
 
 static void test_tracking_follows_the_truth_c(void **state)
 {
-    run_sequence(*state, HT_BACKEND_C, HT_COST_F_TRILINEAR, 10.0, 0.2);
-    run_sequence(*state, HT_BACKEND_C, HT_COST_FD, 4.0, 0.3);
+    run_sequence(*state, HT_BACKEND_C, HT_COST_F_TRILINEAR, 4.5, 0.20, 0.05);
+    run_sequence(*state, HT_BACKEND_C, HT_COST_FD, 3.0, 0.25, 0.05);
 }
 
 /* A finger-swap start: the observation's fingers are spread, and every
