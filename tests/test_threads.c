@@ -53,7 +53,12 @@ static void assert_jobs_equal(const job *a, const job *b, int frames)
     }
 }
 
-/* The runs must really have moved the hand, or the comparison is empty. */
+/* The runs must really have tracked the hand, or the comparison is empty:
+ * every frame's pose moved off the start (the first true pose, moved 5 mm,
+ * fingers straight) and near the truth. Measured: largest keypoint errors
+ * of 1.43 and 5.21 mm over the two sequences' frames (the budgets are
+ * small: one round, 120 and 240 evaluations), where a pose left at the
+ * start would be 30-50 mm off; bound 7 mm. */
 static void assert_tracked(const job *j, const ts_seq *s)
 {
     ht_pose start;
@@ -61,7 +66,15 @@ static void assert_tracked(const job *j, const ts_seq *s)
     for (int i = 0; i < 6; i++)
         start.p[i] = s->truth[0].p[i];
     start.p[HT_PALM_TX] += 5.0;
-    assert_true(memcmp(&j->out[0], &start, sizeof start) != 0);
+    double worst = 0, stuck = 0;
+    for (int k = 0; k < FRAMES; k++) {
+        assert_true(memcmp(&j->out[k], &start, sizeof start) != 0);
+        worst = fmax(worst, ts_max_keypoint_error_mm(&j->out[k], &s->truth[k]));
+        stuck = fmax(stuck, ts_max_keypoint_error_mm(&start, &s->truth[k]));
+    }
+    print_message("tracked: largest keypoint error %.2f mm over %d frames (a pose left at the "
+                  "start: %.2f mm)\n", worst, FRAMES, stuck);
+    assert_true(worst < 7.0);
 }
 
 static void two_threads_match_sequential(ht_backend backend)
