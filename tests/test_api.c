@@ -170,7 +170,15 @@ static void test_render_depth_matches_keypoint_projection(void **state)
         const double X = p[k].p[HT_PALM_TX], Y = p[k].p[HT_PALM_TY], Z = p[k].p[HT_PALM_TZ];
         int u = (int)lrint(c.fx * X / Z + c.cx), v = (int)lrint(c.fy * Y / Z + c.cy);
         uint16_t z = d[k * npix + (size_t)v * c.width + u];
-        assert_true(z > 0 && z < Z && z > Z - 40);
+        /* the palm faces the camera (its z axis along the ray within a few
+         * degrees): the front surface lies half the palm's thickness in
+         * front of the centre; measured 14 mm with depth in whole mm */
+        ht_hand_shape sh;
+        ht_hand_shape_default(&sh);
+        const double half = 0.5 * sh.scale * sh.palm_thickness_mm;
+        print_message("pose %d: the palm centre's pixel %.0f mm in front of the centre (half "
+                      "the palm's thickness: %.1f mm)\n", k, Z - z, half);
+        assert_true(z > 0 && fabs((Z - z) - half) <= 1.0);
         assert_int_equal(d[k * npix + 0], 0);
         assert_int_equal(d[k * npix + npix - 1], 0);
     }
@@ -185,7 +193,10 @@ static void test_render_depth_matches_keypoint_projection(void **state)
                     break;
                 }
     const double shift = c.fx * 40.0 / p[0].p[HT_PALM_TZ];
-    assert_true(abs(first[1] - first[0] - (int)lrint(shift)) <= 2);
+    print_message("first hand column %d and %d: moved %d px, fx * 40 / Z = %.2f\n", first[0],
+                  first[1], first[1] - first[0], shift);
+    /* measured 25 px against 25.33: within one pixel */
+    assert_true(fabs((first[1] - first[0]) - shift) <= 1.0);
     free(d);
     ht_tracker_destroy(t);
 }
