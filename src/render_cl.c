@@ -66,7 +66,12 @@ static ht_status cl_create(const char *device, int fb_w, int fb_h, void **state,
         return ht_fail(err, err_len, HT_ERR_NO_MEMORY, "out of memory for the renderer");
     ht_status s = clx_create(device, &st->cl, err, err_len);
     if (s == HT_OK)
-        s = clx_build(st->cl, ht_kernel_render, "-cl-mad-enable", &st->prog, err, err_len);
+        /* -w (an OpenCL build option): PoCL's compiler otherwise prints "22
+         * warnings generated." on stderr at the first build, every one
+         * clang's ABI note on float16 arguments without AVX-512 (-Wpsabi),
+         * which the inlined helpers never pass across a call; the library
+         * prints nothing (test_quiet.py) */
+        s = clx_build(st->cl, ht_kernel_render, "-cl-mad-enable -w", &st->prog, err, err_len);
     if (s == HT_OK) {
         cl_int rc;
         cl_device_type type = 0;
