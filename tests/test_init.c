@@ -14,6 +14,18 @@
 #include "track_seq.h"
 
 
+/* A tracker with the default options and the depth of n hands (n images,
+ * malloc'd) rendered by it. */
+static uint16_t *render_hands(const ht_camera *cam, const ht_pose *truth, size_t n,
+                              ht_tracker **t)
+{
+    assert_int_equal(HT_OK, ht_tracker_create(cam, NULL, NULL, t));
+    uint16_t *depth = malloc(n * (size_t)cam->width * cam->height * sizeof *depth);
+    assert_non_null(depth);
+    assert_int_equal(HT_OK, ht_render_depth(*t, truth, n, depth));
+    return depth;
+}
+
 /* Three hands: spread and facing the camera; moved, turned in the image
  * plane and with two fingers bent; turned 0.5 rad away about the vertical.
  * Measured: largest keypoint errors of 0.29, 0.55 and 2.04 mm. */
@@ -38,10 +50,8 @@ static void test_initialisation_finds_the_pose_alone(void **state)
     truth[2].p[HT_PALM_RY] = 0.5;
     truth[2].p[HT_PALM_RZ] = -0.3;
     ht_tracker *t = NULL;
-    assert_int_equal(HT_OK, ht_tracker_create(&cam, NULL, NULL, &t));
     const size_t npix = (size_t)cam.width * cam.height;
-    uint16_t *depth = malloc(3 * npix * sizeof *depth);
-    assert_int_equal(HT_OK, ht_render_depth(t, truth, 3, depth));
+    uint16_t *depth = render_hands(&cam, truth, 3, &t);
     for (int i = 0; i < 3; i++) {
         ht_pose found;
         ht_pose_default(&found);
@@ -85,10 +95,8 @@ static void test_initialisation_finds_bent_fingers(void **state)
     for (int i = 0; i < 3; i++)
         memcpy(truth[i].p, p[i], sizeof p[i]);
     ht_tracker *t = NULL;
-    assert_int_equal(HT_OK, ht_tracker_create(&cam, NULL, NULL, &t));
     const size_t npix = (size_t)cam.width * cam.height;
-    uint16_t *depth = malloc(3 * npix * sizeof *depth);
-    assert_int_equal(HT_OK, ht_render_depth(t, truth, 3, depth));
+    uint16_t *depth = render_hands(&cam, truth, 3, &t);
     for (int i = 0; i < 3; i++) {
         ht_pose found;
         ht_init_stats st;

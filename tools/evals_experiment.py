@@ -29,7 +29,7 @@ import csv
 import json
 import os
 
-from tool_common import ROOT, default_httrack, run_checked
+from tool_common import ROOT, default_httrack, run_checked, write_between
 
 SETTINGS = [
     ("default", []),
@@ -43,13 +43,6 @@ SETTINGS = [
 SEQUENCES = [("paper", "paper sequence", []),
              ("motion", "palm motion 10 mm + 5 deg / frame",
               ["--motion-mm", "10", "--motion-deg", "5"])]
-
-
-def write_between(readme, name, text):
-    body = open(readme).read()
-    m0, m1 = "<!-- %s -->" % name, "<!-- /%s -->" % name
-    i, j = body.index(m0) + len(m0), body.index(m1)
-    open(readme, "w").write(body[:i] + "\n" + text + "\n" + body[j:])
 
 
 def main():

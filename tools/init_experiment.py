@@ -34,7 +34,7 @@ import time
 
 import numpy as np
 
-from tool_common import ROOT
+from tool_common import ROOT, write_between
 
 sys.path.insert(0, os.path.join(ROOT, "bindings", "python"))
 import handtrack as ht  # noqa: E402
@@ -58,13 +58,6 @@ def random_pose(rng, max_deg):
         else:
             p[i] = rng.uniform(0, 0.6 * hi[i])
     return p
-
-
-def write_between(readme, name, text):
-    body = open(readme).read()
-    m0, m1 = "<!-- %s -->" % name, "<!-- /%s -->" % name
-    i, j = body.index(m0) + len(m0), body.index(m1)
-    open(readme, "w").write(body[:i] + "\n" + text + "\n" + body[j:])
 
 
 def run_seed(t, seed, a):

@@ -68,7 +68,7 @@ import sys
 
 import numpy as np
 
-from tool_common import ROOT, default_httrack, run_checked
+from tool_common import ROOT, default_httrack, run_checked, write_between
 
 sys.path.insert(0, os.path.join(ROOT, "bindings", "python"))
 import handtrack as ht  # noqa: E402
@@ -346,14 +346,6 @@ def overlay_montage(scored, picture):
                  "+-25 mm; yellow: model over no data).\nDepth frames: L. Ondris, "
                  "hand-recognition (MIT licence)", fontsize=9)
     plt.savefig(picture, dpi=80)
-
-
-def write_between(readme, name, text):
-    """Replaces what stands between <!-- name --> and <!-- /name -->."""
-    body = open(readme).read()
-    m0, m1 = "<!-- %s -->" % name, "<!-- /%s -->" % name
-    i, j = body.index(m0) + len(m0), body.index(m1)
-    open(readme, "w").write(body[:i] + "\n" + text + "\n" + body[j:])
 
 
 def coverage_lines(rows, mm):

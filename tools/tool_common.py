@@ -22,3 +22,12 @@ def run_checked(cmd):
         sys.exit("%s: %s failed (%d): %s" % (os.path.basename(sys.argv[0]), " ".join(cmd),
                                              r.returncode, r.stderr.strip()))
     return r.stdout
+
+
+def write_between(readme, name, text):
+    """Replaces what stands between <!-- name --> and <!-- /name --> in the
+    file readme (the tables the scripts keep current in the README)."""
+    body = open(readme).read()
+    m0, m1 = "<!-- %s -->" % name, "<!-- /%s -->" % name
+    i, j = body.index(m0) + len(m0), body.index(m1)
+    open(readme, "w").write(body[:i] + "\n" + text + "\n" + body[j:])
