@@ -7,6 +7,12 @@ import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
+# The scripts that import handtrack run as the README prints them, from the
+# build tree: its library unless HANDTRACK_LIBRARY names another.
+_BUILD_LIB = os.path.join(ROOT, "build", "src", "libhandtrack.so")
+if not os.environ.get("HANDTRACK_LIBRARY") and os.path.exists(_BUILD_LIB):
+    os.environ["HANDTRACK_LIBRARY"] = _BUILD_LIB
+
 
 def default_httrack():
     """build/tools/httrack of this checkout, else httrack on the PATH."""
