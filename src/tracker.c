@@ -789,6 +789,14 @@ static ht_status minimize_step(ht_tracker *t, eval_ctx *e, ht_pose *pose, int fi
     return HT_OK;
 }
 
+/* The start simplex step of pose parameter k: palm translation (mm), palm
+ * rotation or finger angle (rad), from the options. */
+static double start_step(const ht_tracker *t, int k)
+{
+    return k < HT_PALM_RX ? t->opt.palm_step_mm
+         : k < HT_THUMB_CMC_FLEX ? t->opt.palm_step_rad : t->opt.finger_step_rad;
+}
+
 /* Steps 3-4 of a frame: the palm step and the finger step, alternated, from
  * *cur (the start pose, inside the joint limits or clamped there) against
  * the observation of e. *cur receives the pose, *f_out its cost. */
@@ -800,9 +808,9 @@ static ht_status fit_pose(ht_tracker *t, eval_ctx *e, ht_pose *cur, double *f_ou
     ht_pose_limits(&lim_lo, &lim_hi);
     double palm_steps[6], finger_steps[20], f = HUGE_VAL;
     for (int i = 0; i < 6; i++)
-        palm_steps[i] = i < 3 ? t->opt.palm_step_mm : t->opt.palm_step_rad;
+        palm_steps[i] = start_step(t, HT_PALM_TX + i);
     for (int i = 0; i < 20; i++)
-        finger_steps[i] = t->opt.finger_step_rad;
+        finger_steps[i] = start_step(t, HT_THUMB_CMC_FLEX + i);
     const double tol = t->opt.alternation_tol, shrink = t->opt.step_shrink;
     double f_round = HUGE_VAL;
     for (int a = 0; a < t->opt.alternations; a++) {
@@ -1151,11 +1159,8 @@ ht_status tk_fit_params(ht_tracker *t, const tk_frame *f, ht_pose *pose, int fir
     ht_pose lim_lo, lim_hi;
     ht_pose_limits(&lim_lo, &lim_hi);
     double steps[HT_POSE_DOF];
-    for (int i = 0; i < n; i++) {
-        const int k = first + i;
-        steps[i] = k < HT_PALM_RX ? t->opt.palm_step_mm
-                 : k < HT_THUMB_CMC_FLEX ? t->opt.palm_step_rad : t->opt.finger_step_rad;
-    }
+    for (int i = 0; i < n; i++)
+        steps[i] = start_step(t, first + i);
     const int max_evals = first < HT_THUMB_CMC_FLEX ? t->opt.max_evals_palm
                                                     : t->opt.max_evals_fingers;
     *cost = HUGE_VAL;

@@ -44,6 +44,19 @@ int cli_bad_option(const char *cmd, char **argv)
     return cli_usage_error(cmd, "unknown option '%s', or it wants a value", word);
 }
 
+int cli_parse_renderer(const char *cmd, const char *name, ht_renderer *out)
+{
+    if (!strcmp(name, "auto"))
+        *out = HT_RENDERER_AUTO;
+    else if (!strcmp(name, "opencl"))
+        *out = HT_RENDERER_OPENCL;
+    else if (!strcmp(name, "osmesa"))
+        *out = HT_RENDERER_OSMESA;
+    else
+        return cli_usage_error(cmd, "--renderer is auto, opencl or osmesa, not '%s'", name);
+    return CLI_OK;
+}
+
 int cli_parse_double(const char *s, double *out)
 {
     char *end;

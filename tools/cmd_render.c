@@ -83,11 +83,8 @@ int cmd_render(int argc, char **argv)
         case 'c': cam_path = optarg; break;
         case 'S': shape_path = optarg; break;
         case 'R':
-            if (!strcmp(optarg, "osmesa")) opt.renderer = HT_RENDERER_OSMESA;
-            else if (!strcmp(optarg, "opencl")) opt.renderer = HT_RENDERER_OPENCL;
-            else if (!strcmp(optarg, "auto")) opt.renderer = HT_RENDERER_AUTO;
-            else return cli_usage_error(cmd, "--renderer is auto, opencl or osmesa, not '%s'",
-                                        optarg);
+            if (cli_parse_renderer(cmd, optarg, &opt.renderer) != CLI_OK)
+                return CLI_USAGE;
             break;
         case 'L':
             for (int i = 0; i < HT_POSE_DOF; i++)

@@ -681,12 +681,12 @@ int cmd_track(int argc, char **argv)
     if (from > base)
         snprintf(resumed + l, sizeof resumed - l, " (%zu resumed, %zu tracked now)",
                  from - base, n - from);
+    const char *renderer = ht_tracker_renderer(r.t);
     printf("track: %zu frames%s, %.3f s/frame (render %.3f, cost %.3f, volume %.3f, "
            "optimizer %.3f), %.0f evaluations/frame, %zu without hand, %zu failed, %zu "
            "re-initialised; cost %s; %s; renderer %s\n",
            nrun, resumed, time_sum / nt, tr / nt, tcs / nt, tv / nt, to / nt, ev / nt, lost, failed,
-           reinit, track_cost_name(tc.opt.cost), device,
-           ht_tracker_renderer(r.t) ? ht_tracker_renderer(r.t) : "none");
+           reinit, track_cost_name(tc.opt.cost), device, renderer ? renderer : "none");
     rc = failed ? CLI_FAIL : CLI_OK;
 done:
     signal(SIGINT, SIG_DFL);

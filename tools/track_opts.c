@@ -205,11 +205,7 @@ int track_opts_handle(const char *cmd, int c, const char *arg, track_cli *tc)
         return cli_usage_error(cmd, "unknown --cost '%s' (fd, f, f-nearest, d1, d2, d1-model, "
                                "d2-model, silhouette)", arg);
     case O_RENDERER:
-        if (!strcmp(arg, "osmesa")) o->renderer = HT_RENDERER_OSMESA;
-        else if (!strcmp(arg, "opencl")) o->renderer = HT_RENDERER_OPENCL;
-        else if (!strcmp(arg, "auto")) o->renderer = HT_RENDERER_AUTO;
-        else return cli_usage_error(cmd, "--renderer is auto, opencl or osmesa, not '%s'", arg);
-        return 0;
+        return cli_parse_renderer(cmd, arg, &o->renderer);
     case O_BACKEND:
         if (!strcmp(arg, "auto")) o->backend = HT_BACKEND_AUTO;
         else if (!strcmp(arg, "opencl")) o->backend = HT_BACKEND_OPENCL;
