@@ -10,6 +10,7 @@ unit_tests = {
   'test_api': ['test_api.c', [handtrack_dep, m_dep]],
   'test_api_misuse': ['test_api_misuse.c', [handtrack_dep, m_dep]],
   'test_tracker': ['test_tracker.c', [handtrack_dep, m_dep]],
+  'test_track_oracle': ['test_track_oracle.c', [handtrack_dep, model_dep, m_dep]],
   'test_calibrate': ['test_calibrate.c', [handtrack_dep, m_dep]],
   'test_segment': ['test_segment.c', [handtrack_dep, m_dep]],
   'test_segment_margin': ['test_segment_margin.c', [handtrack_dep, model_dep, m_dep]],
