@@ -207,7 +207,7 @@ typedef struct ht_hand_shape {
 HT_API void ht_hand_shape_default(ht_hand_shape *shape);
 /* Reads a hand-shape JSON file over the values already in *shape (start from
  * ht_hand_shape_default()); keys not in the file keep their values. The
- * format is described in the README. */
+ * format is described in docs/reference.md ("Hand shape"). */
 HT_API ht_status ht_hand_shape_read_json(const char *path, ht_hand_shape *shape,
                                          char *err, size_t err_len);
 HT_API ht_status ht_hand_shape_check(const ht_hand_shape *shape, char *err,
@@ -339,7 +339,7 @@ HT_API const char *ht_camera_preset_name(int i);
  *      forearm_keep_mm of forearm beyond it is kept (htrack's wristband
  *      masks keep about that much).
  * The defaults were chosen on the hadjust_user1 and sr305_ondris frames
- * (README, "Segmentation"). */
+ * (docs/benchmarks.md, "Real cameras: hand segmentation"). */
 typedef struct ht_segment_options {
     double depth_min_mm, depth_max_mm; /* default 100 and 2000; max 0: none   */
     double step_mm;          /* depth step that still connects, default 20   */

@@ -111,8 +111,8 @@ enum { N_ENDS = 2, N_SIGNS = 2 };
 #define N_HYP (N_PALMS * N_FINGER_SETS)
 
 /* How many of the best palms go through the finger sweeps and the palm
- * step (the trade-off measured in the README), and how much a last sweep
- * must lower the winner's cost (share) to earn another refinement. */
+ * step (the trade-off measured in docs/benchmarks.md), and how much a last
+ * sweep must lower the winner's cost (share) to earn another refinement. */
 enum { N_CANDIDATES = 8 };
 #define POLISH_GAIN 0.03
 

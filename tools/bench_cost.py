@@ -10,7 +10,7 @@ One run of `httrack bench cost` already takes the fastest of R repetitions
 of each timing; on a shared 2-core machine the runs themselves still differ
 by 20-40% (scheduling, the host's load), so one run's figures are not worth
 quoting. This script runs it N times (default 7) and prints each figure's
-median and min..max, so the README can quote medians with their spread:
+median and min..max, so docs/benchmarks.md can quote medians with their spread:
 
   per evaluation: F nearest and trilinear (OpenCL, batched), the
   two-sided FD (OpenCL, batched, timed in turn with F), d2 with the early

@@ -17,11 +17,11 @@ Settings (each an `httrack track` option; "default" is none):
   --max-evals-fingers 600 half the finger step's budget
   --speculative           Torczon's speculative batches (3n points)
 
-usage: evals_experiment.py [--frames N] [--out DIR] [--readme README.md]
+usage: evals_experiment.py [--frames N] [--out DIR] [--doc docs/benchmarks.md]
   --frames N   frames of each sequence (default 100)
   --out DIR    sequences and runs (default build/evals)
-  --readme F   write the table into F between the "<!-- evals-table -->"
-               markers
+  --doc F      write the table into F (docs/benchmarks.md) between its
+               "<!-- evals-table -->" markers (--readme F: the old name)
 Needs only the standard library and build/tools/httrack (--httrack PATH).
 """
 import argparse
@@ -29,7 +29,7 @@ import csv
 import json
 import os
 
-from tool_common import ROOT, default_httrack, run_checked, write_between
+from tool_common import ROOT, default_httrack, run_checked, add_doc_option, write_between
 
 SETTINGS = [
     ("default", []),
@@ -50,7 +50,7 @@ def main():
     ap.add_argument("--frames", type=int, default=100)
     ap.add_argument("--out", default=os.path.join(ROOT, "build", "evals"))
     ap.add_argument("--httrack", default=default_httrack())
-    ap.add_argument("--readme")
+    add_doc_option(ap)
     a = ap.parse_args()
     ht = a.httrack
     os.makedirs(a.out, exist_ok=True)
@@ -76,8 +76,8 @@ def main():
             print(lines[-1], flush=True)
     text = "\n".join(lines)
     print(text)
-    if a.readme:
-        write_between(a.readme, "evals-table", text)
+    if a.doc:
+        write_between(a.doc, "evals-table", text)
 
 
 if __name__ == "__main__":

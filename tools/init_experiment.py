@@ -16,15 +16,16 @@ The random poses (seeded, --seed):
     abduction uniform in 0.6 x its limits (the model's ht_pose_limits()).
 
 --seed takes a comma-separated list: each seed draws its own N frames, and
-the table has rows for each (the README's: 13, on which the
+the table has rows for each (docs/benchmarks.md's: 13, on which the
 initialisation's constants were chosen, and 7, held out).
 
 Prints one line per frame and a summary: the share of frames within 10 mm
-(--within), the median and the time a frame; --readme writes the summary
-table into the README between the "<!-- init-synth-table -->" markers;
+(--within), the median and the time a frame; --doc FILE writes the summary
+table into FILE (docs/benchmarks.md) between its "<!-- init-synth-table -->"
+markers (--readme FILE: the old name);
 --csv keeps the per-frame rows.
 
-usage: init_experiment.py [--frames N] [--seed S[,S...]] [--max-deg D] [--readme README.md]
+usage: init_experiment.py [--frames N] [--seed S[,S...]] [--max-deg D] [--doc docs/benchmarks.md]
 Needs numpy and scipy (build/venv has them).
 """
 import argparse
@@ -34,7 +35,7 @@ import time
 
 import numpy as np
 
-from tool_common import ROOT, write_between
+from tool_common import ROOT, add_doc_option, write_between
 
 sys.path.insert(0, os.path.join(ROOT, "bindings", "python"))
 import handtrack as ht  # noqa: E402
@@ -91,7 +92,7 @@ def main():
     ap.add_argument("--within", type=float, default=10.0, help="mm (default 10)")
     ap.add_argument("--renderer", default="auto", help="auto (default), opencl or osmesa")
     ap.add_argument("--csv", help="per-frame rows to this CSV")
-    ap.add_argument("--readme")
+    add_doc_option(ap)
     a = ap.parse_args()
     seeds = [int(x) for x in a.seed.split(",")]
     cam = ht.Camera.default()
@@ -122,8 +123,8 @@ def main():
     lines += ["", "Renderer: %s; %s." % (renderer, device)]
     text = "\n".join(lines)
     print(text)
-    if a.readme:
-        write_between(a.readme, "init-synth-table", text)
+    if a.doc:
+        write_between(a.doc, "init-synth-table", text)
 
 
 if __name__ == "__main__":

@@ -36,7 +36,8 @@ done
     echo "$see_also"
     echo ".PP"
     echo "The README of handtrack: the sequence format, the library's C API"
-    echo "(handtrack.h) and the Python binding."
+    echo "(handtrack.h) and the Python binding; its docs/reference.md: every"
+    echo "file format and what httrack track promises about its results."
 } > "$tmp/see_also.h2m"
 
 page() { # NAME DESCRIPTION HELP_OPTION

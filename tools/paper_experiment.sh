@@ -6,17 +6,19 @@
 # missing pixels, a 5% larger hand, global palm motion, all three together)
 # with FD and F, and the larger hands with FD after calibration
 # (--calibrate 10). Evaluates each run, draws the paper's Figure 4, and
-# writes the table into README.md between the "paper-table" markers.
+# writes the table into docs/benchmarks.md between the "paper-table" markers.
 #
-# usage: tools/paper_experiment.sh [BUILD_DIR] [--no-readme]
+# usage: tools/paper_experiment.sh [BUILD_DIR] [--no-doc]
+#   --no-doc    leave docs/benchmarks.md alone (--no-readme: the old name)
 #   D2_FRAMES   frames tracked with d1 and d2 (default 100, all; set it lower
 #               when their time per frame makes the full run too long: the
 #               table says so)
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 BUILD=${1:-$ROOT/build}
-WRITE_README=1
-[ "${2:-}" = "--no-readme" ] && WRITE_README=0
+WRITE_DOC=1
+case "${2:-}" in --no-doc|--no-readme) WRITE_DOC=0 ;; esac
+DOC="$ROOT/docs/benchmarks.md"
 HT="$BUILD/tools/httrack"
 OUT="$BUILD/paper"
 D2_FRAMES=${D2_FRAMES:-100}
@@ -119,14 +121,12 @@ if [ -x "$PY" ] && "$PY" -c "import matplotlib" 2>/dev/null; then
         -o "$OUT/fig4_middle_pip.png" --success "$OUT/success_rate.png"
 fi
 
-if [ "$WRITE_README" = 1 ]; then
-    python3 - "$ROOT/README.md" "$OUT/table.md" <<'EOF'
+if [ "$WRITE_DOC" = 1 ]; then
+    python3 - "$ROOT/tools" "$DOC" "$OUT/table.md" <<'EOF'
 import sys
-readme, table = sys.argv[1], open(sys.argv[2]).read()
-text = open(readme).read()
-a, b = "<!-- paper-table -->", "<!-- /paper-table -->"
-i, j = text.index(a) + len(a), text.index(b)
-open(readme, "w").write(text[:i] + "\n" + table + text[j:])
+sys.path.insert(0, sys.argv[1])
+from tool_common import write_between
+write_between(sys.argv[2], "paper-table", open(sys.argv[3]).read().rstrip("\n") + "\n")
 EOF
-    echo "README.md table updated"
+    echo "$DOC: table updated"
 fi

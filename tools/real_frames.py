@@ -33,15 +33,16 @@ explains the data both ways. Subcommands:
                       published tracker (htrack, calibrated to this user)
                       fitted: finger lengths (sphere centre to centre), radii
                       at each joint, the knuckle span (index to little MCP);
-                      --readme: into the README between the
-                      "<!-- peer-table -->" markers.
+                      --doc FILE: into FILE (docs/benchmarks.md) between
+                      its "<!-- peer-table -->" markers.
   segment   SRC OUT   ht_segment_hand() on every raw frame, no mask and no pose
                       given: for hadjust_user1 (SRC) the IoU with the dataset's
                       own mask.png; for sr305_ondris (--sr305 DIR) the point
                       counts and depth ranges, and a picture of all 19 frames
                       with the segmented hand in red (OUT, a PNG; the frames
-                      are MIT-licensed); --readme: the tables into the README
-                      between the "<!-- segment-table -->" markers.
+                      are MIT-licensed); --doc FILE: the tables into FILE
+                      (docs/benchmarks.md) between its "<!-- segment-table -->"
+                      markers.
   init      SRC OUT   no pose given: each hadjust_user1 frame (raw depth, no mask)
                       initialised on its own (ht_initialize()), the share of
                       the segmented hand within 10 mm of the model and of the
@@ -51,12 +52,14 @@ explains the data both ways. Subcommands:
                       sequence folders under OUT and tracked with `httrack
                       track` and no pose given, and drawn by `httrack overlay`
                       (--picture PNG: the best two and worst two frames by
-                      coverage in one picture); --readme: the tables into the
-                      README between the "<!-- init-table -->" markers.
+                      coverage in one picture); --doc FILE: the tables into
+                      FILE (docs/benchmarks.md) between its "<!-- init-table -->"
+                      markers.
   run       SRC OUT   prepare, start, track frames 1..N (--frames, default 4) in
                       order with --cost (default fd) and --calibrate N, and
-                      print the coverage table (--readme: into the README
-                      between the "<!-- real-table -->" markers).
+                      print the coverage table (--doc FILE: into FILE,
+                      docs/benchmarks.md, between its "<!-- real-table -->"
+                      markers). --readme FILE is --doc's old name.
 
 usage: real_frames.py SUBCOMMAND ARGS [--httrack PATH] [...]
 Needs numpy, scipy and pillow (build/venv has them).
@@ -68,7 +71,7 @@ import sys
 
 import numpy as np
 
-from tool_common import ROOT, default_httrack, run_checked, write_between
+from tool_common import ROOT, default_httrack, run_checked, add_doc_option, write_between
 
 sys.path.insert(0, os.path.join(ROOT, "bindings", "python"))
 import handtrack as ht  # noqa: E402
@@ -181,7 +184,7 @@ def peer_table(src, shape):
 
 
 def segmentation(src, sr305, picture):
-    """The segment subcommand; returns the README's tables."""
+    """The segment subcommand; returns docs/benchmarks.md's tables."""
     lines = ["| hadjust_user1 frame | hand pixels (ours) | mask.png pixels | IoU |",
              "|---|---|---|---|"]
     ious = []
@@ -245,7 +248,7 @@ def model_coverage(t, cam, data_points, hand_points, pose, mm):
 
 
 def initialisation(src, sr305, out, httrack, mm=10.0, picture=None):
-    """The init subcommand; returns the README's tables."""
+    """The init subcommand; returns docs/benchmarks.md's tables."""
     import glob
 
     lines = ["| hadjust_user1 frame, alone | segmented hand within %g mm of the model | model "
@@ -369,7 +372,7 @@ def main():
     ap.add_argument("--cost", default="fd")
     ap.add_argument("--calibrate", type=int, default=0)
     ap.add_argument("--track-args", default="", help="more `httrack track` options")
-    ap.add_argument("--readme")
+    add_doc_option(ap)
     ap.add_argument("--sr305", help="the sr305_ondris folder (segment, init)")
     ap.add_argument("--picture", help="init: the SR305 overlay montage PNG to write")
     a = ap.parse_args()
@@ -384,18 +387,18 @@ def main():
     elif a.command == "init":
         text = initialisation(a.a, a.sr305, a.b, a.httrack, picture=a.picture)
         print(text)
-        if a.readme:
-            write_between(a.readme, "init-table", text)
+        if a.doc:
+            write_between(a.doc, "init-table", text)
     elif a.command == "segment":
         text = segmentation(a.a, a.sr305, a.b)
         print(text)
-        if a.readme:
-            write_between(a.readme, "segment-table", text)
+        if a.doc:
+            write_between(a.doc, "segment-table", text)
     elif a.command == "peer":
         table, note = peer_table(a.a, ht.HandShape.read_json(a.b))
         print(table + "\n\n" + note)
-        if a.readme:
-            write_between(a.readme, "peer-table", table + "\n\n" + note + ".")
+        if a.doc:
+            write_between(a.doc, "peer-table", table + "\n\n" + note + ".")
     else:
         out = a.b
         seq = os.path.join(out, "seq")
@@ -416,8 +419,8 @@ def main():
         print(text)
         with open(res + ".coverage.md", "w") as f:
             f.write(text + "\n")
-        if a.readme:
-            write_between(a.readme, "real-table", text)
+        if a.doc:
+            write_between(a.doc, "real-table", text)
 
 
 if __name__ == "__main__":

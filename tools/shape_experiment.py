@@ -14,10 +14,10 @@ keypoint error over the frames (`httrack eval`), its mean, median and worst
 over the starts.
 
 usage: shape_experiment.py [--httrack PATH] [--out DIR] [--starts N]
-                           [--frames N] [--calibrate N] [--readme README.md]
+                           [--frames N] [--calibrate N] [--doc docs/benchmarks.md]
 
-With --readme, the table replaces the one between the README's
-"<!-- shape-table -->" markers. Needs numpy (build/venv has it).
+With --doc FILE (--readme FILE: the old name), the table replaces the one
+between FILE's (docs/benchmarks.md's) "<!-- shape-table -->" markers. Needs numpy (build/venv has it).
 """
 import argparse
 import json
@@ -27,7 +27,7 @@ import time
 
 import numpy as np
 
-from tool_common import ROOT, default_httrack, run_checked
+from tool_common import ROOT, add_doc_option, default_httrack, run_checked, write_between
 
 sys.path.insert(0, os.path.join(ROOT, "bindings", "python"))
 
@@ -70,7 +70,7 @@ def main():
     ap.add_argument("--frames", type=int, default=12, help="frames tracked (default 12)")
     ap.add_argument("--calibrate", type=int, default=6,
                     help="frames the calibration fits (default 6)")
-    ap.add_argument("--readme", help="README to write the table into")
+    add_doc_option(ap)
     a = ap.parse_args()
     import handtrack as ht
 
@@ -112,12 +112,9 @@ def main():
     with open(os.path.join(a.out, "errors.json"), "w") as f:
         json.dump(errors, f, indent=1)
     print(table)
-    if a.readme:
-        text = open(a.readme).read()
-        m0, m1 = "<!-- shape-table -->", "<!-- /shape-table -->"
-        i, j = text.index(m0) + len(m0), text.index(m1)
-        open(a.readme, "w").write(text[:i] + "\n" + table + "\n" + text[j:])
-        print("%s: table updated" % a.readme)
+    if a.doc:
+        write_between(a.doc, "shape-table", table)
+        print("%s: table updated" % a.doc)
 
 
 if __name__ == "__main__":

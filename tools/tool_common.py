@@ -7,7 +7,7 @@ import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
-# The scripts that import handtrack run as the README prints them, from the
+# The scripts that import handtrack run as docs/benchmarks.md prints them, from the
 # build tree: its library unless HANDTRACK_LIBRARY names another.
 _BUILD_LIB = os.path.join(ROOT, "build", "src", "libhandtrack.so")
 if not os.environ.get("HANDTRACK_LIBRARY") and os.path.exists(_BUILD_LIB):
@@ -30,10 +30,28 @@ def run_checked(cmd):
     return r.stdout
 
 
-def write_between(readme, name, text):
+# The measurement record whose tables the scripts keep current (between
+# HTML comment markers); the README keeps none of them.
+BENCHMARKS_DOC = os.path.join(ROOT, "docs", "benchmarks.md")
+
+
+def add_doc_option(ap):
+    """--doc FILE: where a script writes its table (--readme, its old name,
+    still works)."""
+    ap.add_argument("--doc", "--readme", dest="doc", metavar="FILE",
+                    help="write the table into FILE between its markers (the "
+                    "tables live in docs/benchmarks.md; --readme is the old name)")
+
+
+def write_between(doc, name, text):
     """Replaces what stands between <!-- name --> and <!-- /name --> in the
-    file readme (the tables the scripts keep current in the README)."""
-    body = open(readme).read()
+    file doc (docs/benchmarks.md: the tables the scripts keep current);
+    exits with a message naming the file when it lacks the markers."""
+    body = open(doc).read()
     m0, m1 = "<!-- %s -->" % name, "<!-- /%s -->" % name
+    if m0 not in body or m1 not in body or body.index(m1) < body.index(m0):
+        sys.exit("%s: %s has no %s ... %s markers (the tables are in %s)"
+                 % (os.path.basename(sys.argv[0]), doc, m0, m1,
+                    os.path.relpath(BENCHMARKS_DOC)))
     i, j = body.index(m0) + len(m0), body.index(m1)
-    open(readme, "w").write(body[:i] + "\n" + text + "\n" + body[j:])
+    open(doc, "w").write(body[:i] + "\n" + text + "\n" + body[j:])
