@@ -29,7 +29,6 @@ test_readme_has_no_unchecked_code.
 
 import json
 import os
-import pathlib
 import re
 import shutil
 import subprocess
