@@ -12,6 +12,7 @@
 #include "cli.h"
 #include "image_io.h"
 #include "seq.h"
+#include "video.h"
 
 static void usage(FILE *f)
 {
@@ -51,6 +52,14 @@ static void usage(FILE *f)
         "      --camera NAME       a sensor preset, as for httrack track\n"
         "      --depth-scale MM    mm per stored depth unit, as for httrack track\n"
         "      --depth-format F    gray16 or nyu_rgb, as for httrack track\n"
+        "      --video FILE        the pictures joined into a video as well, in the\n"
+        "                          order drawn: FILE.mp4 (.mkv, .mov: H.264; other\n"
+        "                          names: ffmpeg's choice for the container) through\n"
+        "                          ffmpeg, found on PATH; FILE.gif, an animated GIF\n"
+        "                          (256 colours a frame), without ffmpeg\n"
+        "      --fps N             the video's frames a second (default 10; 30 plays\n"
+        "                          a 30 Hz sensor's frames at their own speed; at\n"
+        "                          most 50 for a GIF, whose delays are hundredths)\n"
         "  -q, --quiet             no line per frame\n"
         "  -h, --help              this text\n"
         "\n"
@@ -58,8 +67,19 @@ static void usage(FILE *f)
         "pose for, is skipped with a message; the exit status is 1 when no picture\n"
         "was written.\n"
         "\n"
-        "Example:\n"
-        "  httrack track seq -o out && httrack overlay seq out -o out/overlay --frames 0:3\n");
+        "With --video every picture (the PNGs too) shows one crop for the whole\n"
+        "run, the union of the frames' own crops, at one zoom chosen for it (or\n"
+        "--zoom), so the video neither jumps nor rescales. For ffmpeg an odd width\n"
+        "or height gains one column or row of the dark gap colour (H.264's\n"
+        "yuv420p wants even sides). A skipped frame is left out of the video: it\n"
+        "has one frame a picture. The file appears under its name only when it is\n"
+        "complete. When the video cannot be made (no ffmpeg on PATH, a GIF from\n"
+        "an httrack built without giflib, ffmpeg failing: its last lines are in\n"
+        "the message), the PNGs are written all the same and the exit status is 1.\n"
+        "\n"
+        "Examples:\n"
+        "  httrack track seq -o out && httrack overlay seq out -o out/overlay --frames 0:3\n"
+        "  httrack overlay seq out -o out/overlay -q --video out/track.mp4 --fps 30\n");
 }
 
 enum { GAP = 4 };
@@ -187,6 +207,16 @@ typedef struct view {
     int x0, y0, w, h, zoom;
 } view;
 
+/* --zoom, or by default so that a crop h pixels high is at least 360
+ * pixels high, at most 8. */
+static int pick_zoom(int h, int zoom)
+{
+    if (zoom > 0)
+        return zoom;
+    const int z = (360 + h - 1) / h;
+    return z < 1 ? 1 : z > 8 ? 8 : z;
+}
+
 /* The crop: the model's pixels (else its keypoints in the image, else the
  * whole frame) with a margin of a quarter of its larger side, at least 16
  * pixels. */
@@ -221,13 +251,22 @@ static view choose_view(const ht_camera *cam, const uint16_t *model, const doubl
         v.w = (x1 + m < cam->width ? x1 + m : cam->width - 1) - v.x0 + 1;
         v.h = (y1 + m < cam->height ? y1 + m : cam->height - 1) - v.y0 + 1;
     }
-    if (zoom > 0) {
-        v.zoom = zoom;
-    } else {
-        v.zoom = (360 + v.h - 1) / v.h;
-        v.zoom = v.zoom < 1 ? 1 : v.zoom > 8 ? 8 : v.zoom;
-    }
+    v.zoom = pick_zoom(v.h, zoom);
     return v;
+}
+
+/* The smallest view holding a and b, at the zoom for its height. */
+static view union_view(const view *a, const view *b, int zoom)
+{
+    view u;
+    u.x0 = a->x0 < b->x0 ? a->x0 : b->x0;
+    u.y0 = a->y0 < b->y0 ? a->y0 : b->y0;
+    const int x1 = a->x0 + a->w > b->x0 + b->w ? a->x0 + a->w : b->x0 + b->w;
+    const int y1 = a->y0 + a->h > b->y0 + b->h ? a->y0 + a->h : b->y0 + b->h;
+    u.w = x1 - u.x0;
+    u.h = y1 - u.y0;
+    u.zoom = pick_zoom(u.h, zoom);
+    return u;
 }
 
 /* The range of the nonzero depths of img within v, into *lo..*hi; 0 when
@@ -352,15 +391,20 @@ typedef struct overlay_job {
     size_t cap; /* pixels cv.px holds */
     int full, zoom, quiet;
     double diff_range;
+    int steady;        /* every picture shows steady_view (--video) */
+    view steady_view;
+    video *vid;        /* --video's file while it is being written */
+    const char *video_path;
+    int video_failed;  /* the video could not be made: exit 1 */
 } overlay_job;
 
-/* Frame i's picture: 1 when written, 0 when its depth could not be read
- * (skipped after a message), -1 on an error that ends the run (after the
+/* Frame i's depth into j->obs, its pose's rendering into j->model and
+ * keypoints into kp: 1, 0 when its depth could not be read (skipped
+ * after a message), -1 on an error that ends the run (after the
  * message). */
-static int overlay_frame(overlay_job *j, size_t i)
+static int load_frame(overlay_job *j, size_t i, double *kp)
 {
     char err[2048], path[4200];
-    const ht_camera *cam = &j->seq->cam;
     if (seq_read_depth(j->seq, i, j->obs, path, sizeof path, err, sizeof err) != HT_OK) {
         fprintf(stderr, "httrack overlay: frame %zu skipped: %s\n", i, err);
         return 0;
@@ -370,11 +414,32 @@ static int overlay_frame(overlay_job *j, size_t i)
         cli_error(j->cmd, "frame %zu: %s", i, ht_tracker_last_error(j->t));
         return -1;
     }
-    double kp[HT_NUM_KEYPOINTS * 3];
     ht_pose_keypoints(&j->shape, pose, kp);
+    return 1;
+}
+
+/* The video could not be made: the message, once; the PNGs go on. */
+static void video_failed(overlay_job *j, const char *why)
+{
+    cli_error(j->cmd, "cannot make the video %s: %s; the PNGs are written all the same",
+              j->video_path, why);
+    j->video_failed = 1;
+}
+
+/* Frame i's picture (and video frame): 1 when written, 0 when skipped
+ * (after a message), -1 on an error that ends the run (after the
+ * message). */
+static int overlay_frame(overlay_job *j, size_t i)
+{
+    char err[2048], path[4200];
+    const ht_camera *cam = &j->seq->cam;
+    double kp[HT_NUM_KEYPOINTS * 3];
+    const int r = load_frame(j, i, kp);
+    if (r <= 0)
+        return r;
     const double *truth = j->seq->gt_kp && i < j->seq->gt_kp_count
                               ? j->seq->gt_kp + i * HT_NUM_KEYPOINTS * 3 : NULL;
-    const view v = choose_view(cam, j->model, kp, j->full, j->zoom);
+    const view v = j->steady ? j->steady_view : choose_view(cam, j->model, kp, j->full, j->zoom);
     const int w = 2 * v.w * v.zoom + GAP, h = v.h * v.zoom;
     if ((size_t)w * (size_t)h > j->cap) {
         uint8_t *p = realloc(j->cv.px, (size_t)w * (size_t)h * 3);
@@ -393,6 +458,11 @@ static int overlay_frame(overlay_job *j, size_t i)
         cli_error(j->cmd, "%s", err);
         return -1;
     }
+    if (j->vid && video_add(j->vid, j->cv.px, err, sizeof err)) {
+        video_abort(j->vid);
+        j->vid = NULL;
+        video_failed(j, err);
+    }
     if (!j->quiet)
         printf("%s  %dx%d, frame pixels %d..%d x %d..%d, zoom %d\n", path, w, h, v.x0,
                v.x0 + v.w - 1, v.y0, v.y0 + v.h - 1, v.zoom);
@@ -401,7 +471,8 @@ static int overlay_frame(overlay_job *j, size_t i)
 
 int cmd_overlay(int argc, char **argv)
 {
-    enum { O_FRAMES = 256, O_FULL, O_ZOOM, O_DIFF, O_SHAPE, O_CAMERA, O_DSCALE, O_DFORMAT };
+    enum { O_FRAMES = 256, O_FULL, O_ZOOM, O_DIFF, O_SHAPE, O_CAMERA, O_DSCALE, O_DFORMAT,
+           O_VIDEO, O_FPS };
     static const struct option longopts[] = {
         {"output", required_argument, 0, 'o'},       {"frames", required_argument, 0, O_FRAMES},
         {"full", no_argument, 0, O_FULL},            {"zoom", required_argument, 0, O_ZOOM},
@@ -409,13 +480,15 @@ int cmd_overlay(int argc, char **argv)
         {"camera", required_argument, 0, O_CAMERA},
         {"depth-scale", required_argument, 0, O_DSCALE},
         {"depth-format", required_argument, 0, O_DFORMAT},
+        {"video", required_argument, 0, O_VIDEO},    {"fps", required_argument, 0, O_FPS},
         {"quiet", no_argument, 0, 'q'},              {"help", no_argument, 0, 'h'},
         {0, 0, 0, 0}};
-    const char *cmd = "overlay", *out = NULL, *shape_path = NULL;
+    const char *cmd = "overlay", *out = NULL, *shape_path = NULL, *video_path = NULL;
     seq_source src = {NULL, 0, -1};
     size_t ra[MAX_RANGES] = {0}, rb[MAX_RANGES] = {0};
     int nr = 1, full = 0, zoom = 0, quiet = 0, c, idx = 0, frames_given = 0;
-    double diff_range = 25;
+    double diff_range = 25, fps = 10;
+    int fps_given = 0;
     optind = 1;
     while ((c = getopt_long(argc, argv, "o:qh", longopts, &idx)) != -1) {
         switch (c) {
@@ -437,6 +510,21 @@ int cmd_overlay(int argc, char **argv)
                                        optarg);
             break;
         case O_SHAPE: shape_path = optarg; break;
+        case O_VIDEO: {
+            const char *base = strrchr(optarg, '/'), *dot = strrchr(optarg, '.');
+            base = base ? base + 1 : optarg;
+            if (!dot || dot <= base || !dot[1])
+                return cli_usage_error(cmd, "--video wants a file name with an extension that "
+                                       "says its format (out.mp4, out.gif), not '%s'", optarg);
+            video_path = optarg;
+            break;
+        }
+        case O_FPS:
+            if (cli_parse_double(optarg, &fps) || !(fps > 0) || fps > 120)
+                return cli_usage_error(cmd, "--fps wants a number of frames a second in (0, "
+                                       "120], not '%s'", optarg);
+            fps_given = 1;
+            break;
         case O_CAMERA: case O_DSCALE: case O_DFORMAT: {
             const int r = seq_source_option(cmd, longopts[idx].name, optarg, &src);
             if (r)
@@ -453,6 +541,12 @@ int cmd_overlay(int argc, char **argv)
         return cli_usage_error(cmd, "want SEQ_DIR and RESULT_DIR");
     if (!out)
         return cli_usage_error(cmd, "give the output folder with -o DIR");
+    if (fps_given && !video_path)
+        return cli_usage_error(cmd, "--fps is the video's: give --video FILE too");
+    if (video_path && video_is_gif(video_path) && fps > 50)
+        return cli_usage_error(cmd, "a GIF's frames last whole hundredths of a second, and "
+                               "viewers slow down those under 2: --fps at most 50 for a GIF, "
+                               "not %g", fps);
     const char *seq_path = argv[optind], *res_path = argv[optind + 1];
     char err[2048], path[4200];
     struct stat st;
@@ -472,6 +566,8 @@ int cmd_overlay(int argc, char **argv)
     j.zoom = zoom;
     j.quiet = quiet;
     j.diff_range = diff_range;
+    j.video_path = video_path;
+    size_t *todo = NULL, ntodo = 0, cap_todo = 0;
     ht_hand_shape_default(&j.shape);
     snprintf(path, sizeof path, "%s/poses.csv", res_path);
     if (seq_read_poses(path, &poses, &npose, &first, err, sizeof err)) {
@@ -512,6 +608,7 @@ int cmd_overlay(int argc, char **argv)
         goto done;
     }
     size_t written = 0, skipped = 0;
+    /* the frames to draw, in the order asked */
     for (int r = 0; r < nr; r++) {
         const size_t end = first + npose, last = rb[r] ? rb[r] : (end > seq.frames ? end
                                                                                  : seq.frames);
@@ -531,19 +628,81 @@ int cmd_overlay(int argc, char **argv)
                 skipped += last - i;
                 break;
             }
-            const int w = overlay_frame(&j, i);
-            if (w < 0)
-                goto done;
-            written += (size_t)w;
-            skipped += (size_t)!w;
+            if (ntodo == cap_todo) {
+                cap_todo = cap_todo ? 2 * cap_todo : 64;
+                size_t *p = realloc(todo, cap_todo * sizeof *todo);
+                if (!p) {
+                    cli_error(cmd, "out of memory");
+                    goto done;
+                }
+                todo = p;
+            }
+            todo[ntodo++] = i;
         }
+    }
+    if (video_path) {
+        /* one view for the whole run: the union of the frames' crops,
+         * over the frames that can be drawn (the others are dropped
+         * here, with their message) */
+        size_t kept = 0;
+        for (size_t k = 0; k < ntodo; k++) {
+            double kp[HT_NUM_KEYPOINTS * 3];
+            const int r = load_frame(&j, todo[k], kp);
+            if (r < 0)
+                goto done;
+            if (r == 0) {
+                skipped++;
+                continue;
+            }
+            const view v = choose_view(&seq.cam, j.model, kp, full, zoom);
+            j.steady_view = kept ? union_view(&j.steady_view, &v, zoom) : v;
+            todo[kept++] = todo[k];
+        }
+        ntodo = kept;
+        j.steady = 1;
+        if (ntodo) {
+            const view *v = &j.steady_view;
+            /* its folder, as -o's (a failure is video_open's to report) */
+            snprintf(path, sizeof path, "%s", video_path);
+            char *slash = strrchr(path, '/');
+            if (slash && slash != path) {
+                *slash = 0;
+                cli_mkdir_p(path);
+            }
+            if (video_open(&j.vid, video_path, 2 * v->w * v->zoom + GAP, v->h * v->zoom, fps,
+                           C_GAP, err, sizeof err))
+                video_failed(&j, err);
+        }
+    }
+    for (size_t k = 0; k < ntodo; k++) {
+        const int w = overlay_frame(&j, todo[k]);
+        if (w < 0)
+            goto done;
+        written += (size_t)w;
+        skipped += (size_t)!w;
     }
     printf("overlay: %zu picture%s in %s", written, written == 1 ? "" : "s", out);
     if (skipped)
         printf(", %zu frame%s skipped", skipped, skipped == 1 ? "" : "s");
     printf("\n");
-    rc = written ? CLI_OK : CLI_FAIL;
+    if (j.vid) {
+        int vw, vh;
+        video_size(j.vid, &vw, &vh);
+        const size_t n = video_frames(j.vid);
+        if (video_finish(j.vid, err, sizeof err))
+            video_failed(&j, err);
+        else
+            printf("video: %s, %zu frame%s of %dx%d at %g fps\n", video_path, n,
+                   n == 1 ? "" : "s", vw, vh, fps);
+        j.vid = NULL;
+    } else if (video_path && !j.video_failed) {
+        cli_error(cmd, "no video: no frame was drawn");
+        j.video_failed = 1;
+    }
+    rc = written && !j.video_failed ? CLI_OK : CLI_FAIL;
 done:
+    video_abort(j.vid);
+    free(todo);
     ht_tracker_destroy(j.t);
     free(j.cv.px);
     free(j.obs);

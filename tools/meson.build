@@ -1,12 +1,26 @@
+# httrack overlay --video NAME.gif: giflib (Debian: libgif-dev), by its
+# pkg-config file or, on a system without one, as a plain library. Without
+# it the GIF option says so; videos through ffmpeg need nothing at build
+# time (ffmpeg is found on PATH when it runs).
+gif_dep = dependency('', required: false)
+if get_option('gif').allowed()
+  gif_dep = dependency('libgif', required: false)
+  if not gif_dep.found()
+    gif_dep = cc.find_library('gif', has_headers: ['gif_lib.h'], required: get_option('gif'))
+  endif
+endif
+summary({'GIF videos (httrack overlay --video NAME.gif)': gif_dep.found()}, bool_yn: true)
+
 # The CLI links the static library, so the binary stands alone; internal
 # headers (src/) are visible for the benchmarks.
 httrack_exe = executable('httrack',
-  'httrack.c', 'cli.c', 'seq.c', 'cmd_synth.c', 'cmd_track.c', 'results.c', 'track_opts.c', 'cmd_calibrate.c', 'cmd_eval.c', 'cmd_overlay.c', 'cmd_render.c', 'cmd_info.c',
+  'httrack.c', 'cli.c', 'seq.c', 'cmd_synth.c', 'cmd_track.c', 'results.c', 'track_opts.c', 'cmd_calibrate.c', 'cmd_eval.c', 'cmd_overlay.c', 'video.c', 'cmd_render.c', 'cmd_info.c',
   'cmd_volume.c', 'cmd_bench.c', 'bench_edt.c', 'bench_mds.c', 'bench_cost.c',
   include_directories: [inc, include_directories('../tests')],
-  c_args: ['-DHT_SHAPES_DIR="@0@"'.format(get_option('prefix') / shapes_install_dir)],
+  c_args: ['-DHT_SHAPES_DIR="@0@"'.format(get_option('prefix') / shapes_install_dir),
+           '-DHT_HAVE_GIFLIB=@0@'.format(gif_dep.found() ? 1 : 0)],
   link_with: libhandtrack.get_static_lib(),
-  dependencies: ext_deps,
+  dependencies: ext_deps + [gif_dep],
   install: true)
 
 # man pages: made from the --help texts at build time (tools/make_man.sh,
