@@ -121,7 +121,9 @@ def test_mp4_has_every_frame_in_order_at_one_even_size(cli, seq, tmp_path):
     assert len(frames) == n
     m = matches(frames, pictures)
     assert [k for k, _ in m] == list(range(n)), m
-    assert max(d for _, d in m) < 3, m  # H.264 at crf 18 is close
+    # H.264 at crf 18 with half-resolution colour (yuv420p): about 2.5 grey
+    # levels from its own picture, 12 and more from any other frame
+    assert max(d for _, d in m) < 5, m
     # the added row is the dark gap colour (32, 32, 32)
     assert np.abs(frames[:, -1] - 32).mean() < 4
     assert leftovers(tmp_path) == ["v.mp4"]  # no partial file beside it
