@@ -31,7 +31,7 @@ where the sequence has keypoints.csv and poses.csv, the errors that `httrack
 eval` prints: mean and worst keypoint error, frames whose largest keypoint
 error is under 20 mm, mean middle-PIP error. A sequence that fails is
 reported with httrack's message and the others go on; the exit status is 1
-when any failed.
+when any failed (2 when httrack refused the options of every one that did).
 
 Needs dask.distributed: pip install 'bindings/python[batch]'.
 """
@@ -476,6 +476,8 @@ def main(argv=None):
         sum(r["status"] == "skipped" for r in rows), len(failed),
         " (%s)" % ", ".join(failed) if failed else "",
         os.path.join(args.output, "summary.csv")))
+    if failed and all(r.get("rc") == 2 for r in rows if r["status"] == "failed"):
+        return 2  # httrack refused the options: the same misuse in every run
     return 1 if failed else 0
 
 

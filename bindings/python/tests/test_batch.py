@@ -184,6 +184,8 @@ def test_misuse_and_missing_things_are_clear(dataset, tmp_path):
     assert r.returncode == 1
     assert "cannot find httrack" in r.stderr and "HANDTRACK_CLI: %s" % (tmp_path / "no-httrack") \
         in r.stderr
+    r = run_batch(dataset / "data", "-o", tmp_path / "out2", "--workers", "1", "--no-such")
+    assert r.returncode == 2 and "unknown option '--no-such'" in r.stderr
     r = run_batch("--help")
     assert r.returncode == 0 and "example:" in r.stdout and "--scheduler" in r.stdout
 
