@@ -161,8 +161,10 @@ def _mask(ht, seq, i):
     path = os.path.join(seq.folder, "mask", "%06d.png" % i)
     if not os.path.exists(path):
         return None
-    from PIL import Image  # only for sequences that ship masks
-
+    try:
+        from PIL import Image  # only for sequences that ship masks
+    except ImportError:
+        raise RecordError("%s: reading mask files needs pillow (pip install pillow)" % path)
     m = np.asarray(Image.open(path).convert("L"))
     if m.shape != (seq.camera.height, seq.camera.width):
         raise RecordError("%s is %dx%d, the camera %dx%d" % (
@@ -293,7 +295,7 @@ def record(seq_dir, result_dir, out_path, frames=None, segment="auto", blueprint
             k = i - first
             if seq.has_frame(i):
                 try:
-                    hand, _how = observed_hand(ht, seq, i, segment, depth_range)
+                    hand, _ = observed_hand(ht, seq, i, segment, depth_range)
                     obs = cam.depth_to_points(hand, depth_range[0], depth_range[1])
                 except ht.HandtrackError as e:
                     obs = np.zeros((0, 3), np.float32)

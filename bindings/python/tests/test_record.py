@@ -156,6 +156,28 @@ def test_frames_records_a_part(run, tmp_path):
     assert sorted(data["/stats/cost"]) == [1, 2]
 
 
+def test_a_mask_file_limits_the_observed_points_as_in_httrack_track(run, tmp_path):
+    import shutil
+
+    seq, out = run
+    masked = tmp_path / "seq"
+    shutil.copytree(seq, masked)
+    (masked / "mask").mkdir()
+    z = np.asarray(Image.open(seq / "depth" / "000001.png"))
+    mask = np.zeros(z.shape, np.uint8)
+    mask[:, : z.shape[1] // 2 + 7] = 255  # the left part of the image only
+    Image.fromarray(mask).save(masked / "mask" / "000001.png")
+    record.record(str(masked), str(out), str(tmp_path / "m.rrd"), frames=(0, 2))
+    data = read_rrd(str(tmp_path / "m.rrd"))
+    want = numpy_cloud(seq, 1)
+    u = np.rint(want[:, 0] * 285.0 / want[:, 2] + 160.0)  # the pixel column back
+    want = want[u < z.shape[1] // 2 + 7]
+    assert 0 < len(want) < len(numpy_cloud(seq, 1))
+    np.testing.assert_allclose(np.array(data["/world/observed"][1]["positions"]), want,
+                               atol=0.01)
+    assert len(data["/world/observed"][0]["positions"]) == len(numpy_cloud(seq, 0))
+
+
 def python(*args):
     return subprocess.run([sys.executable, "-m", "handtrack.record", *map(str, args)],
                           capture_output=True, text=True)
