@@ -48,15 +48,15 @@ import time
 import numpy as np
 
 EPILOG = """\
-httrack track options (everything batch does not know) go to each run,
-e.g. --cost d2 --frames 50 --camera sr300; -o, --force and --resume are
-batch's own.
+DATASET_DIR comes first. httrack track options (everything batch does not
+know) go to each run, e.g. --cost d2 --frames 50 --camera sr300; -o,
+--force and --resume are batch's own.
 
 example:
   for i in 1 2 3 4; do httrack synth -o data/s$i -n 30 --motion-mm $i; done
   python -m handtrack.batch data -o out                 # one worker per core
   python -m handtrack.batch data -o out --workers 2 --cost d2
-  python -m handtrack.batch data -o out --scheduler tcp://10.0.0.5:8786
+  python -m handtrack.batch data -o out --scheduler tcp://HOST:8786
   # ^C, then the same command again: complete sequences are skipped
 """
 
