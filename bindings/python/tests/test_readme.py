@@ -146,8 +146,11 @@ def test_readme_blocks_run(cli, tmp_path):
     if shutil.which("cc") is None:
         pytest.skip("no C compiler for the README's C example")
     lib_dir = str(LIB.parent) if LIB is not None else ""
-    env = dict(os.environ, PATH=os.path.dirname(os.path.abspath(cli)) + os.pathsep
-               + os.environ.get("PATH", ""))
+    # PATH: the build's httrack, then this interpreter's bin/ (the README's
+    # `python -m handtrack.record` is the package under test)
+    env = dict(os.environ, PATH=os.pathsep.join([
+        os.path.dirname(os.path.abspath(cli)), os.path.dirname(sys.executable),
+        os.environ.get("PATH", "")]))
     if LIB is not None:
         env["HANDTRACK_LIBRARY"] = str(LIB)
         env["LD_LIBRARY_PATH"] = lib_dir + os.pathsep + os.environ.get("LD_LIBRARY_PATH", "")
@@ -195,6 +198,17 @@ def test_readme_blocks_run(cli, tmp_path):
     assert np.abs(ht.keypoints(ht.Pose(got[0])) - truth).max() < 25
     with Image.open(tmp_path / "mycam-pics" / "000000.png") as im:
         assert im.mode == "RGB" and im.width > 200 and im.height > 200
+    # "Seeing, sharing and scaling a run": a video of its 12 frames, a
+    # recording, and the batch's results the same as the run it repeats
+    n = len(ht.read_poses_csv(tmp_path / "walk-out" / "poses.csv"))
+    assert n == 12
+    with Image.open(tmp_path / "walk.gif") as im:
+        assert im.n_frames == n
+    assert (tmp_path / "walk.mp4").stat().st_size > 1000
+    assert (tmp_path / "walk.rrd").stat().st_size > 1000
+    for name in ("a", "b"):
+        assert ((tmp_path / "dataset-out" / name / "poses.csv").read_bytes() ==
+                (tmp_path / "walk-out" / "poses.csv").read_bytes())
 
 
 LINK = re.compile(r"!?\[[^\]]*\]\(([^)\s]+)\)")
