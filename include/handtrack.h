@@ -25,16 +25,19 @@
  *   files on one thread, where that matters (e.g. under ThreadSanitizer).
  * - One ht_tracker must not be used by two threads at once, including the
  *   const ht_tracker_last_error() while another call runs on it. Separate
- *   trackers share nothing mutable: each has its own renderer (OSMesa)
- *   context and its own OpenCL context and queue, and they may run in
+ *   trackers share nothing mutable: each has its own renderer (OSMesa or
+ *   EGL) context and its own OpenCL context and queue, and they may run in
  *   parallel on separate threads; tests/test_threads.c checks that two
  *   trackers tracking on two threads give the same bits as one after the
  *   other.
  * - A tracker may be created on one thread and used on another, one thread
- *   at a time. Calls that render make the tracker's OSMesa context current
- *   on the calling thread and leave no context current when they return: a
- *   host that keeps its own OSMesa context current on that thread must make
- *   it current again.
+ *   at a time. Calls that render make the tracker's OSMesa or EGL context
+ *   current on the calling thread and leave no context current when they
+ *   return: a host that keeps its own OSMesa or EGL (OpenGL API) context
+ *   current on that thread must make it current again. The EGL renderer
+ *   puts the thread's eglBindAPI() choice back, and initialises its EGL
+ *   display (surfaceless, else device platform) without ever terminating
+ *   it: a host must not eglTerminate() that display while a tracker lives.
  * - Determinism: the same inputs and options give the same output bits on
  *   every run (one process or several, any number of trackers); the plain-C
  *   and OpenCL backends are not promised to agree in the last bits.
@@ -78,7 +81,8 @@ extern "C" {
     X(HT_ERR_NO_HAND, -10, "no hand pixels in the frame")                      \
     X(HT_ERR_INFEASIBLE, -11, "start point outside the bounds")                \
     X(HT_ERR_CALLBACK, -12, "user callback reported an error")                 \
-    X(HT_ERR_STATE, -13, "object in the wrong state for this call")
+    X(HT_ERR_STATE, -13, "object in the wrong state for this call")            \
+    X(HT_ERR_UNSUPPORTED, -14, "not built into this library")
 
 typedef enum ht_status {
 #define HT_STATUS_ENUM_(name, value, text) name = value,
@@ -450,16 +454,25 @@ typedef enum ht_backend {
     HT_BACKEND_C         /* plain C, no OpenCL                            */
 } ht_backend;
 
-/* The depth renderer of the candidate poses. Both ray-cast the same
- * quadrics exactly, on the same float parameters; they agree to within
- * 0.001 mm on interior pixels (tests/test_render.c). */
+/* The depth renderer of the candidate poses. All ray-cast the same
+ * quadrics exactly, on the same float parameters; the OpenCL ray caster
+ * agrees with the GL shaders to within 0.001 mm on interior pixels, and
+ * OSMesa and EGL run the same shaders on the same Mesa, so they give the
+ * same bits there (tests/test_render.c). Which of OSMesa and EGL a build
+ * has depends on what was installed (meson options osmesa, egl);
+ * ht_renderer_built() says. */
 typedef enum ht_renderer {
     HT_RENDERER_OSMESA = 0, /* OSMesa (llvmpipe) fragment shaders           */
     HT_RENDERER_OPENCL,     /* the OpenCL ray caster (kernels/render.cl), on
                              * the tracker's OpenCL device                  */
-    HT_RENDERER_AUTO        /* default: OpenCL when the tracker's compute
+    HT_RENDERER_AUTO,       /* default: OpenCL when the tracker's compute
                              * backend is OpenCL and the ray caster opens
-                             * there, else OSMesa (ht_tracker_renderer())    */
+                             * there, else OSMesa, else (a build without
+                             * OSMesa) EGL (ht_tracker_renderer())           */
+    HT_RENDERER_EGL = 3     /* OSMesa's shaders on a headless EGL context
+                             * (EGL_MESA_platform_surfaceless, else
+                             * EGL_EXT_platform_device): for Mesa >= 25.1,
+                             * which has no OSMesa                          */
 } ht_renderer;
 
 typedef struct ht_options {
@@ -562,10 +575,17 @@ HT_API ht_status ht_tracker_set_shape(ht_tracker *t, const ht_hand_shape *shape)
  * Never NULL. */
 HT_API const char *ht_tracker_device(ht_tracker *t);
 
-/* The renderer of the candidate poses: "opencl" or "osmesa" (what
+/* The renderer of the candidate poses: "opencl", "osmesa" or "egl" (what
  * HT_RENDERER_AUTO chose). It is opened on first need, so this call opens
  * it; NULL when it cannot be opened (ht_tracker_last_error() says why). */
 HT_API const char *ht_tracker_renderer(ht_tracker *t);
+
+/* 1 when this library was built with that renderer, else 0 (also for a
+ * value that is not a renderer). HT_RENDERER_OPENCL and HT_RENDERER_AUTO
+ * are always built (whether an OpenCL device opens is a run-time matter);
+ * asking a tracker for a renderer that is not built fails with
+ * HT_ERR_UNSUPPORTED. */
+HT_API int ht_renderer_built(ht_renderer r);
 
 /* Renders the depth of `count` poses as full camera images, in mm with
  * 0 = no hand: count * width * height values. */

@@ -34,13 +34,29 @@ lib_clctx = static_library('ht_clctx', 'clctx.c',
 clctx_dep = declare_dependency(link_with: lib_clctx,
   dependencies: [util_dep, opencl_dep])
 
-# depth renderer behind render.h: the OSMesa backend and the OpenCL ray
-# caster (kernels/render.cl), on one packing of the primitives
-lib_render = static_library('ht_render', 'render.c', 'render_prims.c', 'render_osmesa.c',
-  'render_cl.c', kernel_headers,
-  dependencies: [model_dep, osmesa_dep, clctx_dep], kwargs: mod_kw)
-render_dep = declare_dependency(link_with: lib_render,
-  dependencies: [model_dep, osmesa_dep, clctx_dep])
+# depth renderer behind render.h: the GL backends that are built (OSMesa,
+# EGL: one shared GL half, render_gl.c) and the OpenCL ray caster
+# (kernels/render.cl), on one packing of the primitives. HT_HAVE_OSMESA and
+# HT_HAVE_EGL say which GL backends there are (render.c's table, and the
+# tests that compare them).
+render_src = ['render.c', 'render_prims.c', 'render_gl.c', 'render_cl.c']
+gl_deps = []
+gl_libs_private = []
+if osmesa_dep.found()
+  render_src += 'render_osmesa.c'
+  gl_deps += osmesa_dep
+  gl_libs_private += '-lOSMesa'
+endif
+if egl_dep.found()
+  render_src += 'render_egl.c'
+  gl_deps += egl_dep
+  gl_libs_private += '-lEGL'
+endif
+render_mod_kw = mod_kw + {'c_args': mod_kw['c_args'] + gl_defines}
+lib_render = static_library('ht_render', render_src, kernel_headers,
+  dependencies: [model_dep, gl_deps, clctx_dep], kwargs: render_mod_kw)
+render_dep = declare_dependency(link_with: lib_render, compile_args: gl_defines,
+  dependencies: [model_dep, gl_deps, clctx_dep])
 
 # observed cloud -> voxels -> Meijster EDT (OpenCL, and the C reference)
 lib_volume = static_library('ht_volume', 'volume.c', 'edt_ref.c', kernel_headers,
@@ -73,7 +89,7 @@ lib_init = static_library('ht_init', 'init.c',
 
 modules = [lib_util, lib_io, lib_segment, lib_model, lib_clctx, lib_render, lib_volume,
            lib_cost, lib_mds, lib_tracker, lib_calibrate, lib_init]
-ext_deps = [m_dep, thread_dep, osmesa_dep, opencl_dep, png_dep, cjson_dep]
+ext_deps = [m_dep, thread_dep, gl_deps, opencl_dep, png_dep, cjson_dep]
 
 libhandtrack = both_libraries('handtrack',
   link_whole: modules,
@@ -96,6 +112,6 @@ pkg = import('pkgconfig')
 pkg.generate(
   name: 'handtrack',
   filebase: 'handtrack',
-  description: 'Model-based 26-DOF hand tracking in depth images (OpenCL, OSMesa)',
+  description: 'Model-based 26-DOF hand tracking in depth images (OpenCL, OSMesa or EGL)',
   libraries: ['-L${libdir}', '-lhandtrack'],
-  libraries_private: ['-lOSMesa', '-lOpenCL', '-lpng16', '-lcjson', '-lm', '-pthread'])
+  libraries_private: gl_libs_private + ['-lOpenCL', '-lpng16', '-lcjson', '-lm', '-pthread'])

@@ -1,5 +1,6 @@
 /* Depth renderer front end: backend choice, tile layout and argument
- * checks. The drawing itself is the backend's (render_osmesa.c, render_cl.c). */
+ * checks. The drawing itself is the backend's (render_osmesa.c and render_egl.c
+ * on render_gl.c, render_cl.c). */
 #include "render.h"
 
 #include <math.h>
@@ -14,9 +15,40 @@ struct rd_renderer {
     int fb_w, fb_h;
 };
 
-static const rd_backend *const backends[] = {&rd_backend_osmesa, &rd_backend_cl};
+/* Every backend name, built or not, so that one asked for but not built
+ * gets HT_ERR_UNSUPPORTED rather than "unknown". NULL: not built. */
+static const struct {
+    const char *name;
+    const rd_backend *be;
+    const char *without; /* what the build lacked */
+} backends[] = {
+#ifdef HT_HAVE_OSMESA
+    {"osmesa", &rd_backend_osmesa, "OSMesa"},
+#else
+    {"osmesa", NULL, "OSMesa"},
+#endif
+#ifdef HT_HAVE_EGL
+    {"egl", &rd_backend_egl, "EGL"},
+#else
+    {"egl", NULL, "EGL"},
+#endif
+    {"opencl", &rd_backend_cl, "OpenCL"},
+};
 
 #define RD_NUM_BACKENDS (sizeof backends / sizeof backends[0])
+
+int rd_backend_built(const char *name)
+{
+    for (size_t i = 0; name && i < RD_NUM_BACKENDS; i++)
+        if (strcmp(name, backends[i].name) == 0)
+            return backends[i].be != NULL;
+    return 0;
+}
+
+const char *rd_default_gl_backend(void)
+{
+    return rd_backend_built("osmesa") ? "osmesa" : "egl";
+}
 
 ht_status rd_create(const char *backend, int fb_w, int fb_h, rd_renderer **out,
                     char *err, size_t err_len)
@@ -32,13 +64,19 @@ ht_status rd_create_on(const char *backend, const char *device, int fb_w, int fb
         return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "renderer output pointer is NULL");
     *out = NULL;
     if (!backend || !backend[0])
-        be = backends[0];
-    for (size_t i = 0; !be && i < RD_NUM_BACKENDS; i++)
-        if (strcmp(backend, backends[i]->name) == 0)
-            be = backends[i];
-    if (!be)
+        backend = rd_default_gl_backend();
+    size_t i = 0;
+    while (i < RD_NUM_BACKENDS && strcmp(backend, backends[i].name) != 0)
+        i++;
+    if (i == RD_NUM_BACKENDS)
         return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
-                       "unknown renderer backend '%s' (known: osmesa, opencl)", backend);
+                       "unknown renderer backend '%s' (known: osmesa, egl, opencl)",
+                       backend);
+    be = backends[i].be;
+    if (!be)
+        return ht_fail(err, err_len, HT_ERR_UNSUPPORTED,
+                       "renderer backend '%s': this libhandtrack was built without %s",
+                       backend, backends[i].without);
     if (fb_w <= 0 || fb_h <= 0)
         return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
                        "renderer framebuffer %dx%d must have positive sides", fb_w, fb_h);

@@ -30,9 +30,13 @@ typedef struct rd_layout {
 } rd_layout;
 
 /* Creates a renderer whose framebuffer is fixed at fb_w x fb_h pixels (the
- * largest tile grid it can draw). backend: NULL or "osmesa" (the default),
- * or "opencl" (the ray caster of kernels/render.cl, on the device that
- * HT_OPENCL_DEVICE names, else the first). */
+ * largest tile grid it can draw). backend: "osmesa", "egl" (the same
+ * shaders on a headless EGL context, render_egl.c), NULL for
+ * rd_default_gl_backend(), or "opencl" (the ray caster of
+ * kernels/render.cl, on the device that HT_OPENCL_DEVICE names, else the
+ * first). A known backend that this build lacks (meson -Dosmesa=disabled,
+ * -Degl=disabled, or its library missing at configure time):
+ * HT_ERR_UNSUPPORTED, "... built without OSMesa". */
 ht_status rd_create(const char *backend, int fb_w, int fb_h, rd_renderer **out,
                     char *err, size_t err_len);
 /* The same, on an OpenCL device for the "opencl" backend (the selector of
@@ -41,7 +45,14 @@ ht_status rd_create_on(const char *backend, const char *device, int fb_w, int fb
                        rd_renderer **out, char *err, size_t err_len);
 void rd_destroy(rd_renderer *r);
 
-/* Name of the renderer's backend ("osmesa"); the framebuffer size it was
+/* 1 when the backend of that name ("osmesa", "egl", "opencl") is built in,
+ * else 0 (also for unknown names). */
+int rd_backend_built(const char *name);
+/* The GL backend that NULL asks for: "osmesa" when built, else "egl" (a
+ * build has at least one of them). */
+const char *rd_default_gl_backend(void);
+
+/* Name of the renderer's backend ("osmesa", "egl", "opencl"); the framebuffer size it was
  * created with. */
 const char *rd_backend_name(const rd_renderer *r);
 void rd_framebuffer_size(const rd_renderer *r, int *fb_w, int *fb_h);
@@ -90,8 +101,7 @@ ht_status rd_render(rd_renderer *r, const ht_camera *cam, const rd_roi *roi,
                     const hm_geometry *geoms, size_t n, float *out,
                     char *err, size_t err_len);
 
-/* The backend behind the interface. A new backend (EGL surfaceless, say)
- * fills one of these. */
+/* The backend behind the interface; a new backend fills one of these. */
 typedef struct rd_backend {
     const char *name;
     ht_status (*create)(const char *device, int fb_w, int fb_h, void **state, char *err,
@@ -102,7 +112,12 @@ typedef struct rd_backend {
                         float *out, char *err, size_t err_len);
 } rd_backend;
 
+#ifdef HT_HAVE_OSMESA
 extern const rd_backend rd_backend_osmesa; /* "osmesa": OSMesa (llvmpipe) shaders */
+#endif
+#ifdef HT_HAVE_EGL
+extern const rd_backend rd_backend_egl;    /* "egl": the same shaders on EGL */
+#endif
 extern const rd_backend rd_backend_cl;     /* "opencl": kernels/render.cl */
 
 #endif

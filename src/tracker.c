@@ -153,7 +153,7 @@ ht_status ht_options_check(const ht_options *o, char *err, size_t len)
                        "options.coverage_mm %g must be finite and > 0, options.reinit_below "
                        "%g within [0, 1]", o->coverage_mm, o->reinit_below);
     if (o->renderer != HT_RENDERER_OSMESA && o->renderer != HT_RENDERER_OPENCL &&
-        o->renderer != HT_RENDERER_AUTO)
+        o->renderer != HT_RENDERER_AUTO && o->renderer != HT_RENDERER_EGL)
         return ht_fail(err, len, HT_ERR_INVALID_ARG, "options.renderer %d is not a renderer",
                        (int)o->renderer);
     if (o->opencl_device && strlen(o->opencl_device) >= 256)
@@ -311,10 +311,28 @@ const char *ht_tracker_device(ht_tracker *t)
     return t->device_text;
 }
 
+static const char *renderer_backend(ht_renderer r)
+{
+    switch (r) {
+    case HT_RENDERER_OSMESA: return "osmesa";
+    case HT_RENDERER_EGL: return "egl";
+    case HT_RENDERER_OPENCL: return "opencl";
+    default: return rd_default_gl_backend(); /* AUTO's fallback */
+    }
+}
+
+int ht_renderer_built(ht_renderer r)
+{
+    if (r != HT_RENDERER_OSMESA && r != HT_RENDERER_OPENCL && r != HT_RENDERER_AUTO &&
+        r != HT_RENDERER_EGL)
+        return 0;
+    return rd_backend_built(renderer_backend(r));
+}
+
 /* The renderer is made on first need, so that its errors reach last_error.
  * HT_RENDERER_AUTO: the OpenCL ray caster on the compute backend's device
  * when that is OpenCL, else (or when the ray caster does not open there)
- * OSMesa. */
+ * OSMesa, else (built without OSMesa) EGL. */
 static ht_status ensure_renderer(ht_tracker *t)
 {
     if (t->rd)
@@ -328,8 +346,8 @@ static ht_status ensure_renderer(ht_tracker *t)
             return HT_OK;
         t->err[0] = '\0';
     }
-    return rd_create_on(t->opt.renderer == HT_RENDERER_OPENCL ? "opencl" : "osmesa",
-                        t->device_sel, FB_SIDE, FB_SIDE, &t->rd, t->err, sizeof t->err);
+    return rd_create_on(renderer_backend(t->opt.renderer), t->device_sel, FB_SIDE, FB_SIDE,
+                        &t->rd, t->err, sizeof t->err);
 }
 
 const char *ht_tracker_renderer(ht_tracker *t)

@@ -53,7 +53,7 @@ static void temp_path(char *buf, size_t len, const char *name)
 static void test_status_names_never_null_out_of_range(void **state)
 {
     (void)state;
-    const int bad[] = {1, -14, -1000, 1000};
+    const int bad[] = {1, -15, -1000, 1000};
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
         const char *n = ht_status_name((ht_status)bad[i]);
         const char *s = ht_status_string((ht_status)bad[i]);
