@@ -15,7 +15,7 @@ libdir=$(meson introspect "$build" --buildoptions |
 root="$tmp$prefix"
 case "$libdir" in /*) lib="$tmp$libdir" ;; *) lib="$root/$libdir" ;; esac
 # Only handtrack.pc is visible, as on a machine with the runtime packages of
-# OSMesa, OpenCL, libpng and cJSON but none of their -dev packages (.pc files).
+# OSMesa or EGL, OpenCL, libpng and cJSON but none of their -dev packages (.pc files).
 export PKG_CONFIG_LIBDIR="$lib/pkgconfig"
 unset PKG_CONFIG_PATH
 # The .pc file names the real prefix; point pkg-config at the staged copy.

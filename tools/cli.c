@@ -52,8 +52,11 @@ int cli_parse_renderer(const char *cmd, const char *name, ht_renderer *out)
         *out = HT_RENDERER_OPENCL;
     else if (!strcmp(name, "osmesa"))
         *out = HT_RENDERER_OSMESA;
+    else if (!strcmp(name, "egl"))
+        *out = HT_RENDERER_EGL;
     else
-        return cli_usage_error(cmd, "--renderer is auto, opencl or osmesa, not '%s'", name);
+        return cli_usage_error(cmd, "--renderer is auto, opencl, osmesa or egl, not '%s'",
+                               name);
     return CLI_OK;
 }
 

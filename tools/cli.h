@@ -43,7 +43,7 @@ int cli_usage_error(const char *cmd, const char *fmt, ...)
  * value" (the word it stopped at, argv[optind - 1]); returns CLI_USAGE. */
 int cli_bad_option(const char *cmd, char **argv);
 
-/* --renderer NAME (auto, opencl, osmesa) into *out: CLI_OK, or the usage
+/* --renderer NAME (auto, opencl, osmesa, egl) into *out: CLI_OK, or the usage
  * error naming the three. */
 int cli_parse_renderer(const char *cmd, const char *name, ht_renderer *out);
 

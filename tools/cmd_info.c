@@ -1,4 +1,5 @@
-/* httrack info: version, OpenCL platforms and devices, and which is used. */
+/* httrack info: version, the renderers built, OpenCL platforms and devices,
+ * and which is used. */
 #define _GNU_SOURCE
 #include <getopt.h>
 #include <stdio.h>
@@ -13,7 +14,8 @@ static void usage(FILE *f)
     fprintf(f,
         "usage: httrack info [--device SEL]\n"
         "\n"
-        "Prints the library version, every OpenCL platform and device, and the\n"
+        "Prints the library version, the depth renderers it was built with (for\n"
+        "--renderer), every OpenCL platform and device, and the\n"
         "device that the tracker and 'httrack volume' would use. The choice is\n"
         "--device (here), else the HT_OPENCL_DEVICE environment variable, else the\n"
         "first device of the first platform; SEL is \"P:D\" (platform and device\n"
@@ -41,6 +43,21 @@ int cmd_info(int argc, char **argv)
         return cli_usage_error(cmd, "unexpected argument '%s'", argv[optind]);
 
     printf("httrack %s (libhandtrack %s)\n", HT_VERSION_STRING, ht_version_string());
+    /* the GL renderers depend on what was installed at build time; opencl
+     * is always built (whether it opens is the device's matter, below) */
+    static const struct {
+        ht_renderer r;
+        const char *name;
+    } renderers[] = {{HT_RENDERER_OSMESA, "osmesa"}, {HT_RENDERER_EGL, "egl"},
+                     {HT_RENDERER_OPENCL, "opencl"}};
+    char built[64] = "", missing[64] = "";
+    for (size_t i = 0; i < sizeof renderers / sizeof renderers[0]; i++) {
+        char *to = ht_renderer_built(renderers[i].r) ? built : missing;
+        snprintf(to + strlen(to), sizeof built - strlen(to), "%s%s", *to ? ", " : "",
+                 renderers[i].name);
+    }
+    printf("renderers built: %s%s%s%s\n", built, *missing ? " (not built: " : "", missing,
+           *missing ? ")" : "");
     static char buf[65536];
     ht_status s = clx_describe_all(buf, sizeof buf);
     if (s == HT_ERR_NO_PLATFORM) {

@@ -29,9 +29,10 @@ static void usage(FILE *f)
         "      --shape SHAPE    hand-shape JSON file, or a shipped shape's name (default,\n"
         "                       large; see httrack track --help) (default: default)\n"
         "      --renderer NAME  auto (default: opencl when an OpenCL device opens, else\n"
-        "                       osmesa), opencl (kernels/render.cl on the OpenCL\n"
-        "                       device) or osmesa (the same quadrics, depth within\n"
-        "                       0.001 mm)\n"
+        "                       osmesa, else egl), opencl (kernels/render.cl on the\n"
+        "                       OpenCL device), osmesa (the same quadrics, depth\n"
+        "                       within 0.001 mm) or egl (OSMesa's shaders on a\n"
+        "                       headless EGL context: the same depth bits)\n"
         "  -h, --help           this text\n"
         "\n"
         "Parameter names: httrack render --list-params\n");

@@ -558,7 +558,10 @@ int cmd_track(int argc, char **argv)
         if (ps != HT_OK) {
             cli_error(cmd, "the renderer: %s%s", ht_tracker_last_error(r.t),
                       tc.opt.renderer == HT_RENDERER_OPENCL
-                          ? " (--renderer osmesa needs no OpenCL)" : "");
+                          ? (ht_renderer_built(HT_RENDERER_OSMESA)
+                                 ? " (--renderer osmesa needs no OpenCL)"
+                                 : " (--renderer egl needs no OpenCL)")
+                          : "");
             goto done;
         }
     }

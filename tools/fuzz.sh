@@ -50,7 +50,8 @@ nice -n 19 clang -g -O1 -std=c11 -D_POSIX_C_SOURCE=200809L \
     -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
     -I "$ROOT/include" -I "$BUILD/include" -I "$ROOT/tests/fuzz" \
     "$ROOT/tests/fuzz/fuzz_$TARGET.c" "$BUILD/src/libhandtrack.a" \
-    $(pkg-config --libs osmesa OpenCL libpng libcjson zlib) -lm -pthread \
+    $(pkg-config --libs osmesa 2>/dev/null) $(pkg-config --libs egl 2>/dev/null) \
+    $(pkg-config --libs OpenCL libpng libcjson zlib) -lm -pthread \
     -o "$BUILD/fuzz_$TARGET"
 
 mkdir -p "$BUILD/corpus/$TARGET" "$BUILD/crashes/$TARGET"

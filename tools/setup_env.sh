@@ -11,8 +11,11 @@ BUILD_DIR=${BUILD_DIR:-build}
 case "$BUILD_DIR" in /*) ;; *) BUILD_DIR="$HT_ROOT/$BUILD_DIR" ;; esac
 export HT_ROOT BUILD_DIR
 
+# libosmesa6-dev and libegl-dev (+ libgl-dev for GL/glcorearb.h, Mesa's EGL
+# vendor and its swrast driver) give the two GL renderers; a Mesa without
+# OSMesa (25.1 and later) builds with EGL alone: drop libosmesa6-dev here.
 HT_DEBS="build-essential pkg-config meson ninja-build \
-libosmesa6-dev ocl-icd-opencl-dev opencl-headers pocl-opencl-icd clinfo \
+libosmesa6-dev libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri ocl-icd-opencl-dev opencl-headers pocl-opencl-icd clinfo \
 libcmocka-dev libpng-dev libcjson-dev python3 python3-venv python3-dev help2man groff-base"
 
 ht_install_debs() {

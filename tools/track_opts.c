@@ -154,10 +154,12 @@ void track_opts_help(FILE *f)
         "      --device SEL        OpenCL device: \"P:D\" or a name substring\n"
         "      --renderer NAME     depth renderer of the candidate poses: auto\n"
         "                          (default: opencl when the backend is OpenCL, else\n"
-        "                          osmesa), opencl (the ray caster of\n"
-        "                          kernels/render.cl on the OpenCL device) or osmesa\n"
+        "                          osmesa, else egl), opencl (the ray caster of\n"
+        "                          kernels/render.cl on the OpenCL device), osmesa\n"
         "                          (OSMesa's shaders; the same quadrics, depth within\n"
-        "                          0.001 mm)\n"
+        "                          0.001 mm) or egl (the same shaders on a headless\n"
+        "                          EGL context, for Mesa without OSMesa; httrack info\n"
+        "                          lists the renderers built)\n"
         "                          (default: $HT_OPENCL_DEVICE, then the first)\n");
 }
 

@@ -40,7 +40,13 @@ from ._errors import (  # noqa: E402
 )
 from ._libpath import LibraryNotFoundError  # noqa: E402
 from ._types import KEYPOINT_NAMES, PARAM_NAMES, Camera, HandShape, Pose, keypoints  # noqa: E402
-from ._tracker import DistanceVolume, Tracker, default_options, distance_volume  # noqa: E402
+from ._tracker import (  # noqa: E402
+    DistanceVolume,
+    Tracker,
+    default_options,
+    distance_volume,
+    renderers_built,
+)
 from ._mds import MdsResult, minimize_mds, minimize_mds_simplex  # noqa: E402
 from ._io import (  # noqa: E402
     CAMERA_PRESETS,
@@ -68,7 +74,7 @@ NUM_KEYPOINTS = _ffi.NUM_KEYPOINTS
 __all__ = [
     "Camera", "Pose", "HandShape", "Tracker", "Sequence", "DistanceVolume", "MdsResult",
     "HandtrackError", "InvalidArgumentError", "NoHandError", "LibraryNotFoundError",
-    "keypoints", "distance_volume", "minimize_mds", "minimize_mds_simplex", "default_options",
+    "keypoints", "distance_volume", "renderers_built", "minimize_mds", "minimize_mds_simplex", "default_options",
     "read_depth_png", "write_depth_png", "depth_png_size", "read_camera_json",
     "DepthFormat", "CAMERA_PRESETS", "camera_preset", "depth_size", "read_depth",
     "segment_hand",

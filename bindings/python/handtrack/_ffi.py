@@ -50,6 +50,7 @@ HT_ERR_NO_HAND = -10
 HT_ERR_INFEASIBLE = -11
 HT_ERR_CALLBACK = -12
 HT_ERR_STATE = -13
+HT_ERR_UNSUPPORTED = -14
 
 # enum ht_cost, ht_backend, ht_mds_mode, ht_mds_bounds
 # the CLI's cost names: d1 and d2 are the paper's direction (data to model)
@@ -59,7 +60,7 @@ COST_NAMES = {0: "f", 1: "f-nearest", 2: "d1-model", 3: "d2-model", 4: "silhouet
               5: "fd", 6: "d1", 7: "d2"}
 BACKENDS = {"auto": 0, "opencl": 1, "c": 2}
 BACKEND_NAMES = {v: k for k, v in BACKENDS.items()}
-RENDERERS = {"osmesa": 0, "opencl": 1, "auto": 2}
+RENDERERS = {"osmesa": 0, "opencl": 1, "auto": 2, "egl": 3}
 RENDERER_NAMES = {v: k for k, v in RENDERERS.items()}
 MDS_MODES = {"sequential": 0, "speculative": 1}
 MDS_BOUNDS = {"barrier": 0, "project": 1}
@@ -380,6 +381,7 @@ _SIGNATURES = {
     "ht_tracker_last_error": (c_char_p, [TrackerPtr]),
     "ht_tracker_device": (c_char_p, [TrackerPtr]),
     "ht_tracker_renderer": (c_char_p, [TrackerPtr]),
+    "ht_renderer_built": (c_int, [c_int]),
     "ht_render_depth": (_status, [TrackerPtr, _f64, c_size_t, _u16]),
     "ht_tracker_get_shape": (_status, [TrackerPtr, POINTER(HandShape_c)]),
     "ht_tracker_set_shape": (_status, [TrackerPtr, POINTER(HandShape_c)]),

@@ -32,6 +32,13 @@ def default_options():
     return _options_to_dict(c)
 
 
+def renderers_built():
+    """The renderer names this libhandtrack was built with, of "osmesa",
+    "egl", "opencl" (ht_renderer_built(); "auto" is always there)."""
+    return [n for n in ("osmesa", "egl", "opencl")
+            if _ffi.lib.ht_renderer_built(_ffi.RENDERERS[n])]
+
+
 # The options given by name: name -> value, and value -> name.
 _NAMED_OPTIONS = {"cost": (_ffi.COSTS, _ffi.COST_NAMES),
                   "backend": (_ffi.BACKENDS, _ffi.BACKEND_NAMES),
@@ -160,8 +167,9 @@ class Tracker:
 
     @property
     def renderer(self):
-        """The renderer in use, "opencl" or "osmesa" (what renderer="auto",
-        the default, chose); opens it. HandtrackError when it cannot."""
+        """The renderer in use, "opencl", "osmesa" or "egl" (what
+        renderer="auto", the default, chose); opens it. HandtrackError when
+        it cannot (also for a renderer this library was built without)."""
         name = _ffi.lib.ht_tracker_renderer(self._handle())
         if name is None:
             raise error(_ffi.HT_ERR_RENDER, self.last_error, "ht_tracker_renderer")
