@@ -29,10 +29,20 @@ unit_tests = {
 # suite and 40 s for the sanitized one on a 2-core machine.
 slow_first = {'test_tracker': 10, 'test_init': 9, 'test_calibrate': 7, 'test_threads': 6}
 
+unit_exes = {}
 foreach name, t : unit_tests
   exe = executable(name, t[0], dependencies: [t[1], cmocka_dep], include_directories: inc)
   test(name, exe, suite: 'unit', timeout: 300, priority: slow_first.get(name, 0))
+  unit_exes += {name: exe}
 endforeach
+
+# the renderer tests again with the EGL backend on EGL_EXT_platform_device
+# (its fallback when the surfaceless platform is missing) instead of
+# EGL_MESA_platform_surfaceless
+if egl_dep.found()
+  test('test_render_egl_device', unit_exes['test_render'],
+    env: {'HT_EGL_PLATFORM': 'device'}, suite: 'unit', timeout: 300)
+endif
 
 # clctx: the no-platform path, with the ICD loader pointed at a folder that
 # holds no ICD (ocl-icd then reports CL_PLATFORM_NOT_FOUND_KHR).

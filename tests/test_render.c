@@ -13,6 +13,10 @@
 
 #include <cmocka.h>
 
+#ifdef HT_HAVE_EGL
+#include <EGL/egl.h>
+#endif
+
 #include "hand_model.h"
 #include "render.h"
 #include "util.h"
@@ -226,8 +230,11 @@ static int geometry_ray(const hm_geometry *g, const double d[3], double *z,
 /* Fixtures and helpers                                                   */
 /* ---------------------------------------------------------------------- */
 
-/* The backend the group's tests run on (main() runs them on each). */
+/* The backend the group's tests run on (main() runs them on each that is
+ * built); the GL backends that this build has, the default one first. */
 static const char *g_backend = "osmesa";
+static const char *g_gl[2];
+static int g_n_gl;
 
 static int setup(void **state)
 {
@@ -825,7 +832,7 @@ static void test_two_renderers_render_in_parallel_threads(void **state)
     pthread_t th[2];
     for (int t = 0; t < 2; t++) {
         rd_layout l;
-        assert_int_equal(HT_OK, rd_create("osmesa", 1200, 600, &r[t], NULL, 0));
+        assert_int_equal(HT_OK, rd_create(g_backend, 1200, 600, &r[t], NULL, 0));
         expect[t] = render(r[t], &cam, &roi, g[t], N, &l);
         job[t] = (thread_job){r[t], g[t], N, expect[t], l.floats, 0};
     }
@@ -977,44 +984,63 @@ static void test_create_rejects_bad_arguments(void **state)
     assert_int_equal(HT_ERR_INVALID_ARG, rd_create(NULL, 0, 64, &r, err, sizeof err));
     assert_int_equal(HT_ERR_INVALID_ARG, rd_create(NULL, 64, -3, &r, err, sizeof err));
     assert_int_equal(HT_ERR_INVALID_ARG, rd_create(NULL, 64, 64, NULL, err, sizeof err));
-    assert_int_equal(HT_ERR_SIZE, rd_create("osmesa", 1 << 20, 64, &r, err, sizeof err));
-    assert_non_null(strstr(err, "over the OpenGL limits"));
-    assert_null(r);
-    assert_int_equal(HT_OK, rd_create("osmesa", 64, 32, &r, err, sizeof err));
-    assert_string_equal("osmesa", rd_backend_name(r));
-    int w = 0, h = 0;
-    rd_framebuffer_size(r, &w, &h);
-    assert_int_equal(64, w);
-    assert_int_equal(32, h);
+    for (int i = 0; i < g_n_gl; i++) {
+        assert_int_equal(HT_ERR_SIZE, rd_create(g_gl[i], 1 << 20, 64, &r, err, sizeof err));
+        assert_non_null(strstr(err, "over the OpenGL limits"));
+        assert_null(r);
+        assert_int_equal(HT_OK, rd_create(g_gl[i], 64, 32, &r, err, sizeof err));
+        assert_string_equal(g_gl[i], rd_backend_name(r));
+        int w = 0, h = 0;
+        rd_framebuffer_size(r, &w, &h);
+        assert_int_equal(64, w);
+        assert_int_equal(32, h);
+        rd_destroy(r);
+    }
+    /* NULL: OSMesa when built, else EGL */
+    assert_int_equal(HT_OK, rd_create(NULL, 64, 32, &r, err, sizeof err));
+    assert_string_equal(rd_backend_built("osmesa") ? "osmesa" : "egl", rd_backend_name(r));
     rd_destroy(r);
     rd_destroy(NULL);
+    assert_int_equal(1, rd_backend_built("opencl"));
+    assert_int_equal(0, rd_backend_built("vulkan"));
+    assert_int_equal(0, rd_backend_built(NULL));
+}
+
+/* A known backend that this build lacks: HT_ERR_UNSUPPORTED, naming what the
+ * build was without; one that is built opens. */
+static void test_backend_not_built_is_unsupported(void **state)
+{
+    (void)state;
+    static const struct {
+        const char *name, *without;
+    } gl[] = {{"osmesa", "built without OSMesa"}, {"egl", "built without EGL"}};
+    for (size_t i = 0; i < 2; i++) {
+        rd_renderer *r = (rd_renderer *)&r;
+        char err[256] = "";
+        const ht_status s = rd_create(gl[i].name, 64, 32, &r, err, sizeof err);
+        if (rd_backend_built(gl[i].name)) {
+            assert_int_equal(HT_OK, s);
+            rd_destroy(r);
+            continue;
+        }
+        print_message("this build has no %s renderer: %s\n", gl[i].name, err);
+        assert_int_equal(HT_ERR_UNSUPPORTED, s);
+        assert_null(r);
+        assert_non_null(strstr(err, gl[i].without));
+    }
 }
 
 /* ---------------------------------------------------------------------- */
 /* The two backends agree                                                 */
 /* ---------------------------------------------------------------------- */
 
-/* Random hand poses in a batch, rendered by OSMesa and by the OpenCL ray
- * caster: per pose, silhouette IoU >= 0.99 and, on interior pixels (the
- * pixel and its 4 neighbours covered in both), depth within 0.5 mm (the
- * issue's agreement targets). */
-static void test_opencl_backend_agrees_with_osmesa_on_hand_poses(void **state)
+/* n random hand poses (tz 450..750 mm, +-1 rad, 0..1.6 rad flexion), the
+ * same every run. */
+static void random_hand_batch(hm_geometry *g, size_t n, uint64_t seed)
 {
-    (void)state;
-    enum { N = 24 };
-    rd_renderer *r[2] = {NULL, NULL};
-    char err[512] = "";
-    assert_int_equal(HT_OK, rd_create("osmesa", FB_W, FB_H, &r[0], err, sizeof err));
-    ht_status s = rd_create("opencl", FB_W, FB_H, &r[1], err, sizeof err);
-    if (s != HT_OK)
-        print_error("rd_create(opencl): %s\n", err);
-    assert_int_equal(HT_OK, s);
-    assert_string_equal("opencl", rd_backend_name(r[1]));
     ht_hand_shape shape;
     ht_hand_shape_default(&shape);
-    hm_geometry g[N];
-    uint64_t seed = 12345;
-    for (int k = 0; k < N; k++) {
+    for (size_t k = 0; k < n; k++) {
         ht_pose p;
         ht_pose_default(&p);
         for (int i = 0; i < HT_POSE_DOF; i++) {
@@ -1029,6 +1055,28 @@ static void test_opencl_backend_agrees_with_osmesa_on_hand_poses(void **state)
         }
         assert_int_equal(HT_OK, hm_geometry_of(&shape, &p, &g[k]));
     }
+}
+
+/* Random hand poses in a batch, rendered by OSMesa and by the OpenCL ray
+ * caster: per pose, silhouette IoU >= 0.99 and, on interior pixels (the
+ * pixel and its 4 neighbours covered in both), depth within 0.5 mm (the
+ * issue's agreement targets). */
+static void test_opencl_backend_agrees_with_osmesa_on_hand_poses(void **state)
+{
+    (void)state;
+    enum { N = 24 };
+    rd_renderer *r[2] = {NULL, NULL};
+    char err[512] = "";
+    /* the default GL backend: OSMesa when built, else EGL (the same bits,
+     * test_egl_depth_is_bit_identical_to_osmesa) */
+    assert_int_equal(HT_OK, rd_create(g_gl[0], FB_W, FB_H, &r[0], err, sizeof err));
+    ht_status s = rd_create("opencl", FB_W, FB_H, &r[1], err, sizeof err);
+    if (s != HT_OK)
+        print_error("rd_create(opencl): %s\n", err);
+    assert_int_equal(HT_OK, s);
+    assert_string_equal("opencl", rd_backend_name(r[1]));
+    hm_geometry g[N];
+    random_hand_batch(g, N, 12345);
     ht_camera cam = default_camera();
     rd_roi roi;
     rd_roi_covering(&cam, g, N, &roi);
@@ -1074,6 +1122,139 @@ static void test_opencl_backend_agrees_with_osmesa_on_hand_poses(void **state)
     }
 }
 
+/* ---------------------------------------------------------------------- */
+/* EGL and OSMesa: the same shaders on the same Mesa                      */
+/* ---------------------------------------------------------------------- */
+
+/* The same batches through OSMesa and EGL give the same float bits (one
+ * shared GL half, render_gl.c, on llvmpipe both ways): a random hand batch
+ * on the whole image, the primitives' batch of make_batch() in an offset
+ * ROI, and a hand in the off-centre camera. Rendered in turn, twice, so
+ * that switching between the two contexts on one thread is covered too. */
+static void test_egl_depth_is_bit_identical_to_osmesa(void **state)
+{
+    (void)state;
+    if (!rd_backend_built("osmesa") || !rd_backend_built("egl")) {
+        print_message("this build lacks %s: nothing to compare EGL with\n",
+                      rd_backend_built("egl") ? "OSMesa" : "EGL");
+        skip();
+    }
+    enum { N = 24 };
+    rd_renderer *r[2] = {NULL, NULL};
+    char err[512] = "";
+    assert_int_equal(HT_OK, rd_create("osmesa", FB_W, FB_H, &r[0], err, sizeof err));
+    ht_status s = rd_create("egl", FB_W, FB_H, &r[1], err, sizeof err);
+    if (s != HT_OK)
+        print_error("rd_create(egl): %s\n", err);
+    assert_int_equal(HT_OK, s);
+    hm_geometry hands[N], prims[N];
+    random_hand_batch(hands, N, 12345);
+    make_batch(prims, N);
+    const ht_camera cams[3] = {default_camera(), default_camera(), off_centre_camera()};
+    rd_roi rois[3] = {{0}, {80, 40, 140, 150}, {0}};
+    const hm_geometry *batch[3] = {hands, prims, hands + 3};
+    size_t n[3] = {N, N, 1};
+    rd_roi_covering(&cams[0], hands, N, &rois[0]);
+    rd_roi_covering(&cams[2], hands + 3, 1, &rois[2]);
+    size_t covered_all = 0;
+    for (int c = 0; c < 3; c++) {
+        const size_t most = rd_max_tiles(r[0], &rois[c]);
+        n[c] = n[c] < most ? n[c] : most;
+        float *out[2][2];
+        rd_layout l[2][2];
+        for (int rep = 0; rep < 2; rep++)
+            for (int b = 0; b < 2; b++)
+                out[rep][b] = render(r[b], &cams[c], &rois[c], batch[c], n[c], &l[rep][b]);
+        size_t covered = 0, differ = 0;
+        double worst = 0;
+        for (size_t i = 0; i < l[0][0].floats; i++) {
+            covered += out[0][0][i] > 0;
+            differ += memcmp(&out[0][0][i], &out[0][1][i], sizeof(float)) != 0;
+            worst = fmax(worst, fabs((double)out[0][0][i] - out[0][1][i]));
+        }
+        print_message("case %d: %zu poses, ROI %dx%d, %zu covered pixels, %zu differ "
+                      "(worst %.3g mm)\n", c, n[c], rois[c].w, rois[c].h, covered, differ,
+                      worst);
+        covered_all += covered;
+        assert_true(covered > 500);
+        for (int rep = 0; rep < 2; rep++)
+            for (int b = 0; b < 2; b++) {
+                assert_int_equal(l[0][0].floats, l[rep][b].floats);
+                assert_memory_equal(out[0][0], out[rep][b], l[0][0].floats * sizeof(float));
+            }
+        for (int rep = 0; rep < 2; rep++)
+            for (int b = 0; b < 2; b++)
+                ht_aligned_free(out[rep][b]);
+    }
+    assert_true(covered_all > 10000);
+    for (int b = 0; b < 2; b++)
+        rd_destroy(r[b]);
+}
+
+#ifdef HT_HAVE_EGL
+/* A render leaves the calling thread's EGL API as it found it (EGL's
+ * default, OpenGL ES, here) and no context current. */
+static void test_egl_render_restores_the_threads_egl_state(void **state)
+{
+    (void)state;
+    rd_renderer *r = NULL;
+    char err[512] = "";
+    assert_int_equal(HT_OK, rd_create("egl", 256, 256, &r, err, sizeof err));
+    assert_int_equal(EGL_TRUE, eglBindAPI(EGL_OPENGL_ES_API));
+    hm_geometry g = {0};
+    add_sphere(&g, 0, 0, 400, 20);
+    ht_camera cam = default_camera();
+    const rd_roi roi = {100, 60, 120, 120};
+    rd_layout l;
+    float *out = render(r, &cam, &roi, &g, 1, &l);
+    assert_int_equal(EGL_OPENGL_ES_API, eglQueryAPI());
+    assert_true(eglGetCurrentContext() == EGL_NO_CONTEXT);
+    assert_int_equal(EGL_TRUE, eglBindAPI(EGL_OPENGL_API));
+    assert_true(eglGetCurrentContext() == EGL_NO_CONTEXT);
+    assert_float_equal(380.0, out[60 * l.pitch + 60], 1e-3); /* the sphere's nearest point */
+    ht_aligned_free(out);
+    rd_destroy(r);
+    assert_int_equal(EGL_OPENGL_API, eglQueryAPI());
+    assert_int_equal(EGL_TRUE, eglBindAPI(EGL_OPENGL_ES_API));
+}
+
+/* HT_EGL_PLATFORM other than surfaceless or device: HT_ERR_INVALID_ARG,
+ * naming the value. */
+static void test_egl_platform_variable_is_checked(void **state)
+{
+    (void)state;
+    const char *was = getenv("HT_EGL_PLATFORM");
+    char keep[64] = "";
+    if (was)
+        snprintf(keep, sizeof keep, "%s", was);
+    setenv("HT_EGL_PLATFORM", "x11", 1);
+    rd_renderer *r = (rd_renderer *)&r;
+    char err[256] = "";
+    assert_int_equal(HT_ERR_INVALID_ARG, rd_create("egl", 64, 64, &r, err, sizeof err));
+    assert_null(r);
+    assert_non_null(strstr(err, "HT_EGL_PLATFORM is 'x11'"));
+    if (was)
+        setenv("HT_EGL_PLATFORM", keep, 1);
+    else
+        unsetenv("HT_EGL_PLATFORM");
+    assert_int_equal(HT_OK, rd_create("egl", 64, 64, &r, err, sizeof err));
+    rd_destroy(r);
+}
+#endif
+
+/* The group of tests that every built backend of that name runs; a backend
+ * that this build lacks is said, not run. */
+static int run_group(const char *name, const struct CMUnitTest *tests, size_t n)
+{
+    if (!rd_backend_built(name)) {
+        print_message("[  SKIPPED ] group %s: this libhandtrack was built without it "
+                      "(meson -D%s=disabled, or its -dev package missing)\n", name, name);
+        return 0;
+    }
+    g_backend = name;
+    return _cmocka_run_group_tests(name, tests, n, setup, teardown);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1095,18 +1276,37 @@ int main(void)
         cmocka_unit_test(test_render_rejects_misuse_with_exact_statuses),
         cmocka_unit_test(test_degenerate_primitives_draw_nothing),
     };
+    /* per GL backend: they make their own renderers of g_backend */
+    const struct CMUnitTest per_gl[] = {
+        cmocka_unit_test(test_two_renderers_render_in_parallel_threads),
+    };
     /* once: they make their own renderers */
     const struct CMUnitTest once[] = {
-        cmocka_unit_test(test_two_renderers_render_in_parallel_threads),
         cmocka_unit_test(test_create_rejects_bad_arguments),
+        cmocka_unit_test(test_backend_not_built_is_unsupported),
         cmocka_unit_test(test_opencl_backend_agrees_with_osmesa_on_hand_poses),
+        cmocka_unit_test(test_egl_depth_is_bit_identical_to_osmesa),
+#ifdef HT_HAVE_EGL
+        cmocka_unit_test(test_egl_render_restores_the_threads_egl_state),
+        cmocka_unit_test(test_egl_platform_variable_is_checked),
+#endif
     };
+    const size_t n_tests = sizeof tests / sizeof tests[0];
+    g_n_gl = 0;
+    if (rd_backend_built("osmesa"))
+        g_gl[g_n_gl++] = "osmesa";
+    if (rd_backend_built("egl"))
+        g_gl[g_n_gl++] = "egl";
     int rc = 0;
-    g_backend = "osmesa";
-    rc |= cmocka_run_group_tests_name("osmesa", tests, setup, teardown);
-    g_backend = "opencl";
-    rc |= cmocka_run_group_tests_name("opencl", tests, setup, teardown);
-    g_backend = "osmesa";
-    rc |= cmocka_run_group_tests_name("both", once, setup, teardown);
+    rc |= run_group("osmesa", tests, n_tests);
+    rc |= run_group("egl", tests, n_tests);
+    rc |= run_group("opencl", tests, n_tests);
+    for (int i = 0; i < g_n_gl; i++) {
+        g_backend = g_gl[i];
+        rc |= _cmocka_run_group_tests(g_gl[i], per_gl, sizeof per_gl / sizeof per_gl[0],
+                                      NULL, NULL);
+    }
+    g_backend = g_gl[0];
+    rc |= cmocka_run_group_tests_name("once", once, NULL, NULL);
     return rc;
 }
