@@ -104,6 +104,12 @@ test('test_cli_results', find_program('bash'),
   args: [files('test_cli_results.sh'), httrack_exe],
   suite: 'unit', timeout: 300, priority: 8)
 
+# the GL renderers: httrack info lists them; one not built is one clear
+# error; OSMesa and EGL give the same render and track bytes.
+test('test_cli_renderers', find_program('bash'),
+  args: [files('test_cli_renderers.sh'), httrack_exe],
+  suite: 'unit', timeout: 300, priority: 5)
+
 # --shape NAME finds the shipped shapes from any folder (shapes/).
 test('test_cli_shapes', find_program('bash'),
   args: [files('test_cli_shapes.sh'), httrack_exe, meson.project_source_root() / 'shapes'],

@@ -307,23 +307,27 @@ rc=$?
 "$httrack" track "$tmp/seq" -o "$tmp/misuse" -q --renderer vulkan 2>"$tmp/err2"
 rc2=$?
 set -e
-[ "$rc" = 1 ] && [ "$(wc -l < "$tmp/err")" = 1 ] && grep -q "the renderer: .*pocl.*--renderer osmesa needs no OpenCL" "$tmp/err" &&
+# the GL renderer of this build: osmesa, else egl (httrack info says)
+gl=$("$httrack" info | sed -n 's/^renderers built: \([a-z]*\).*/\1/p')
+[ "$gl" = osmesa ] || [ "$gl" = egl ] || fail "httrack info names no GL renderer: '$gl'"
+[ "$rc" = 1 ] && [ "$(wc -l < "$tmp/err")" = 1 ] && grep -q "the renderer: .*pocl.*--renderer $gl needs no OpenCL" "$tmp/err" &&
     [ ! -e "$tmp/misuse" ] || fail "--renderer opencl without OpenCL: exit $rc: $(cat "$tmp/err")"
-[ "$rc2" = 2 ] && grep -q "renderer is auto, opencl or osmesa" "$tmp/err2" || fail "--renderer vulkan"
+[ "$rc2" = 2 ] && grep -q "renderer is auto, opencl, osmesa or egl" "$tmp/err2" || fail "--renderer vulkan"
 # the default renderer (auto): OpenCL's ray caster where the backend is
-# OpenCL, OSMesa without an OpenCL platform; the summary line names it
+# OpenCL, OSMesa (else EGL) without an OpenCL platform; the summary line
+# names it
 "$httrack" track "$tmp/seq" -o "$tmp/auto-cl" -q --frames 1 >"$tmp/out-cl"
 OCL_ICD_VENDORS="$tmp/no-vendors" "$httrack" track "$tmp/seq" -o "$tmp/auto-c" -q --frames 1 \
     >"$tmp/out-c" 2>/dev/null
 grep -q "; OpenCL: .*; renderer opencl$" "$tmp/out-cl" || fail "auto renderer: $(cat "$tmp/out-cl")"
-grep -q "; C (no OpenCL.*; renderer osmesa$" "$tmp/out-c" || fail "auto renderer, no OpenCL: $(cat "$tmp/out-c")"
+grep -q "; C (no OpenCL.*; renderer $gl$" "$tmp/out-c" || fail "auto renderer, no OpenCL: $(cat "$tmp/out-c")"
 # httrack render with each renderer: the same pixels, depth within 0.01 mm
 # (the PLY's float points, in pixel order)
-for r in osmesa opencl; do
+for r in "$gl" opencl; do
     "$httrack" render -o "$tmp/r-$r.png" --ply "$tmp/r-$r.ply" --renderer "$r" \
         -p middle_pip_flex=1.1 >/dev/null
 done
-python3 - "$tmp/r-osmesa.ply" "$tmp/r-opencl.ply" <<'PY' || fail "render --renderer: the backends differ"
+python3 - "$tmp/r-$gl.ply" "$tmp/r-opencl.ply" <<'PY' || fail "render --renderer: the backends differ"
 import struct, sys
 def points(path):
     data = open(path, "rb").read()

@@ -49,12 +49,12 @@ static int setup(void **state)
         truth_of_frame(i, &fx->truth[i]);
     const size_t npix = (size_t)fx->cam.width * fx->cam.height;
     fx->depth = malloc(FRAMES * npix * sizeof *fx->depth);
-    /* the frames from OSMesa's shaders, whatever the default renderer: the
-     * OpenCL runs below then fit the ray caster's model to another
-     * renderer's frames */
+    /* the frames from OSMesa's shaders (EGL's in a build without OSMesa:
+     * the same bits), whatever the default renderer: the OpenCL runs below
+     * then fit the ray caster's model to another renderer's frames */
     ht_options o;
     ht_options_default(&o);
-    o.renderer = HT_RENDERER_OSMESA;
+    o.renderer = ht_renderer_built(HT_RENDERER_OSMESA) ? HT_RENDERER_OSMESA : HT_RENDERER_EGL;
     ht_tracker *t = NULL;
     if (!fx->depth || ht_tracker_create(&fx->cam, NULL, &o, &t) != HT_OK ||
         ht_render_depth(t, fx->truth, FRAMES, fx->depth) != HT_OK) {
