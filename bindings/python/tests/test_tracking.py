@@ -113,33 +113,65 @@ def test_the_opencl_renderer_tracks_as_the_osmesa_one(synth):
     ground truth, and the poses agree closely (not bit for bit: the depths
     differ in the last float bits)."""
     out = {}
-    for r in ("osmesa", "opencl"):
+    gl = "osmesa" if "osmesa" in ht.renderers_built() else "egl"
+    for r in (gl, "opencl"):
         with ht.Tracker(synth.camera, renderer=r) as t:  # the default budgets
             assert t.options["renderer"] == r
             out[r] = t.track_sequence(synth)
         assert [s["status"] for s in out[r][2]] == ["HT_OK"] * len(synth)
     err = {r: np.linalg.norm(kps - synth.keypoints, axis=2).mean(axis=1)
            for r, (poses, kps, _) in out.items()}
-    d = np.linalg.norm(out["opencl"][1] - out["osmesa"][1], axis=2).mean(axis=1)
+    d = np.linalg.norm(out["opencl"][1] - out[gl][1], axis=2).mean(axis=1)
     print("keypoint error per frame (mm):", {r: np.round(e, 3) for r, e in err.items()},
           "difference between the renderers:", np.round(d, 3))
     for r, e in err.items():  # the paper table's "no frame over 5 mm"
         assert np.all(e < 5.0), r
-    assert err["opencl"].mean() < err["osmesa"].mean() + 0.5
+    assert err["opencl"].mean() < err[gl].mean() + 0.5
     assert np.all(d < 2.0)
     with pytest.raises(ValueError, match="renderer must be one of"):
         ht.Tracker(synth.camera, renderer="vulkan")
 
 
+def test_the_egl_renderer_tracks_as_the_osmesa_one_bit_for_bit(synth):
+    """renderer="egl" runs OSMesa's shaders on a headless EGL context, on
+    the same Mesa: the same depth bits, so the same poses, bit for bit."""
+    built = ht.renderers_built()
+    if "osmesa" not in built or "egl" not in built:
+        pytest.skip("this libhandtrack has %s only: nothing to compare" % built)
+    out = {}
+    for r in ("osmesa", "egl"):
+        with ht.Tracker(synth.camera, renderer=r, backend="c") as t:
+            assert t.renderer == r
+            out[r] = t.track_sequence(synth, frames=3)
+        assert [s["status"] for s in out[r][2]] == ["HT_OK"] * 3
+    np.testing.assert_array_equal(out["osmesa"][0], out["egl"][0])
+    np.testing.assert_array_equal(out["osmesa"][1], out["egl"][1])
+
+
+def test_a_renderer_not_built_is_a_clear_error(synth):
+    """A renderer this library was built without: HandtrackError naming it
+    (HT_ERR_UNSUPPORTED in ht_tracker_last_error())."""
+    missing = [r for r in ("osmesa", "egl") if r not in ht.renderers_built()]
+    if not missing:
+        pytest.skip("both GL renderers are built")
+    for r in missing:
+        with ht.Tracker(synth.camera, renderer=r) as t:
+            with pytest.raises(ht.HandtrackError, match="built without"):
+                t.renderer
+
+
 def test_the_default_renderer_follows_the_backend(synth):
     """renderer="auto" (the default) is the OpenCL ray caster when the
-    compute backend is OpenCL and OSMesa with the plain-C backend; the
-    renderer named explicitly is the one used."""
+    compute backend is OpenCL and OSMesa (else EGL) with the plain-C
+    backend; the renderer named explicitly is the one used."""
     assert ht.default_options()["renderer"] == "auto"
+    gl = "osmesa" if "osmesa" in ht.renderers_built() else "egl"
+    assert "opencl" in ht.renderers_built()
     with ht.Tracker(synth.camera) as t:
         assert t.device.startswith("OpenCL:")
         assert t.renderer == "opencl"
     with ht.Tracker(synth.camera, backend="c") as t:
-        assert t.renderer == "osmesa"
-    with ht.Tracker(synth.camera, renderer="osmesa") as t:
-        assert t.renderer == "osmesa"
+        assert t.renderer == gl
+    for r in ht.renderers_built():
+        with ht.Tracker(synth.camera, renderer=r) as t:
+            assert t.renderer == r
