@@ -116,7 +116,9 @@ typedef struct bench {
     vol_ctx *vol_cl, *vol_c;
     cost_volume cv_cl, cv_c;
     cost_cloud *cloud;
-    rd_renderer *rd, *rd_cl; /* OSMesa (the tiles every cost reads), the OpenCL ray caster */
+    /* the GL renderer (OSMesa, else EGL: the tiles every cost reads), the
+     * OpenCL ray caster, and EGL beside OSMesa when both are built */
+    rd_renderer *rd, *rd_cl, *rd_egl;
     rd_roi roi;
     rd_layout lay;
     hm_geometry *geoms;
@@ -128,6 +130,18 @@ typedef struct bench {
 } bench;
 
 enum { FB_SIDE = 2048 };
+/* renderers timed in turn: the GL one, the OpenCL ray caster, EGL beside
+ * OSMesa */
+enum { RD_COMPARED = 3 };
+
+/* v as a JSON number, or null when it was not measured (NaN); buf holds 32 */
+static const char *json_num(double v, char *buf)
+{
+    if (isnan(v))
+        return "null";
+    snprintf(buf, 32, "%.4g", v);
+    return buf;
+}
 
 static int observe(bench *b, const char *cmd)
 {
@@ -266,6 +280,7 @@ static void destroy(bench *b)
     clx_destroy(b->cl);
     rd_destroy(b->rd);
     rd_destroy(b->rd_cl);
+    rd_destroy(b->rd_egl);
     free(b->geoms);
     free(b->ts);
     free(b->tf);
@@ -334,10 +349,15 @@ int bench_cost(int argc, char **argv)
     synth_like_pose(&b->pose);
     const int reps = b->o.reps;
 
-    if (rd_create("osmesa", FB_SIDE, FB_SIDE, &b->rd, b->err, sizeof b->err) != HT_OK) {
+    if (rd_create(rd_default_gl_backend(), FB_SIDE, FB_SIDE, &b->rd, b->err, sizeof b->err) !=
+        HT_OK) {
         rc = cli_error(cmd, "renderer: %s", b->err);
         goto out;
     }
+    if (strcmp(rd_backend_name(b->rd), "egl") != 0 && rd_backend_built("egl") &&
+        rd_create("egl", FB_SIDE, FB_SIDE, &b->rd_egl, b->err, sizeof b->err) != HT_OK)
+        fprintf(stderr, "httrack bench cost: no EGL renderer (%s): its rows are left out\n",
+                b->err); /* b->rd_egl stays NULL */
     if (rd_create("opencl", FB_SIDE, FB_SIDE, &b->rd_cl, b->err, sizeof b->err) != HT_OK)
         fprintf(stderr, "httrack bench cost: no OpenCL renderer (%s): its rows are left out\n",
                 b->err); /* b->rd_cl stays NULL */
@@ -393,7 +413,7 @@ int bench_cost(int argc, char **argv)
     ht_pose *poses = malloc(n * sizeof *poses);
     b->geoms = malloc(n * sizeof *b->geoms);
     /* per-repetition times; destroy() frees them */
-    double *ts = b->ts = malloc(2 * (size_t)reps * sizeof *ts); /* two backends */
+    double *ts = b->ts = malloc(RD_COMPARED * (size_t)reps * sizeof *ts); /* each backend */
     double *tf = b->tf = malloc((size_t)reps * sizeof *tf);
     if (!poses || !b->geoms || !ts || !tf) {
         free(poses);
@@ -549,16 +569,20 @@ int bench_cost(int argc, char **argv)
         free(tfd);
     }
 
-    /* the renderer's backends on the same batch, in turn (OSMesa, then the
-     * OpenCL ray caster), each render followed by FD as in tracking; and
-     * how far apart their depths are */
-    double t_rd[2] = {NAN, NAN}, t_rdfd[2] = {NAN, NAN}, max_dz = NAN;
-    if (b->rd_cl) {
+    /* the renderer's backends on the same batch, in turn (OSMesa or EGL,
+     * the OpenCL ray caster, and EGL beside OSMesa), each render followed by
+     * FD as in tracking; and how far apart their depths are from the
+     * first's */
+    double t_rd[RD_COMPARED], t_rdfd[RD_COMPARED], max_dz[RD_COMPARED];
+    rd_renderer *rds[RD_COMPARED] = {b->rd, b->rd_cl, b->rd_egl};
+    for (int k = 0; k < RD_COMPARED; k++)
+        t_rd[k] = t_rdfd[k] = max_dz[k] = NAN;
+    if (b->rd_cl || b->rd_egl) {
         const cost_volume *cv = b->cost_cl ? &b->cv_cl : &b->cv_c;
         cost_observation obs = {cv, b->cloud, b->obs, b->cost_cl ? &b->dep_cl : &b->dep_c};
         float *ref = malloc(b->lay.floats * sizeof *ref);
         double *costs = malloc(n * sizeof *costs);
-        double *tb2 = malloc(2 * (size_t)reps * sizeof *tb2);
+        double *tb2 = malloc(RD_COMPARED * (size_t)reps * sizeof *tb2);
         if (!ref || !costs || !tb2) {
             free(ref);
             free(costs);
@@ -566,10 +590,10 @@ int bench_cost(int argc, char **argv)
             rc = cli_error(cmd, "out of memory");
             goto out;
         }
-        rd_renderer *rds[2] = {b->rd, b->rd_cl};
-        max_dz = 0;
-        for (int r = 0; r < reps; r++)
-            for (int k = 0; k < 2; k++) {
+        for (int r = 0; r < reps && rc == CLI_OK; r++)
+            for (int k = 0; k < RD_COMPARED && rc == CLI_OK; k++) {
+                if (!rds[k])
+                    continue;
                 const double ta = ht_now_s();
                 if (cost_tiles_acquire(own, &b->tiles, b->err, sizeof b->err) != HT_OK ||
                     rd_render(rds[k], &b->cam, &b->roi, b->geoms, n, b->tiles, b->err,
@@ -588,16 +612,23 @@ int bench_cost(int argc, char **argv)
                 tb2[r + k * reps] = ht_now_s() - ta;
                 if (k == 0 && r == 0)
                     memcpy(ref, b->tiles, b->lay.floats * sizeof *ref);
-                if (k == 1 && r == 0)
+                if (k > 0 && r == 0) {
+                    /* over the pixels either covers: a coverage difference
+                     * counts as the depth there (EGL vs OSMesa: 0 = the same
+                     * bits); the ray caster, over the pixels both cover */
+                    max_dz[k] = 0;
                     for (size_t i = 0; i < b->lay.floats; i++)
-                        if (ref[i] > 0 && b->tiles[i] > 0)
-                            max_dz = fmax(max_dz, fabs((double)ref[i] - b->tiles[i]));
+                        if (rds[k] == b->rd_egl ? (ref[i] > 0 || b->tiles[i] > 0)
+                                                : (ref[i] > 0 && b->tiles[i] > 0))
+                            max_dz[k] = fmax(max_dz[k], fabs((double)ref[i] - b->tiles[i]));
+                }
             }
         if (rc == CLI_OK)
-            for (int k = 0; k < 2; k++) {
-                t_rd[k] = median(ts + k * reps, reps) / (double)n;
-                t_rdfd[k] = median(tb2 + k * reps, reps) / (double)n;
-            }
+            for (int k = 0; k < RD_COMPARED; k++)
+                if (rds[k]) {
+                    t_rd[k] = median(ts + k * reps, reps) / (double)n;
+                    t_rdfd[k] = median(tb2 + k * reps, reps) / (double)n;
+                }
         free(ref);
         free(costs);
         free(tb2);
@@ -646,12 +677,19 @@ int bench_cost(int argc, char **argv)
         printf(" \"setup_s\": {\"volume_cl\": %.4g, \"volume_c\": %.4g, \"d1_d2_grid\": %.4g, "
                "\"observed_depth\": %.4g},\n",
                t_vol_cl, t_vol_c, t_cloud, t_depth);
-        printf(" \"renderer_backends_per_eval_median_s\": {\"osmesa_render\": %.4g, "
+        char j[3][32];
+        /* osmesa_*: the first GL renderer's (EGL's in a build without
+         * OSMesa, gl_renderer says); egl_*: EGL beside OSMesa (null when
+         * not both are built); max_depth_difference_mm: opencl vs it */
+        printf(" \"renderer_backends_per_eval_median_s\": {\"gl_renderer\": \"%s\", "
+               "\"osmesa_render\": %.4g, "
                "\"opencl_render\": %.4g, \"osmesa_render_fd\": %.4g, \"opencl_render_fd\": "
                "%.4g, \"render_speedup\": %.4g, \"render_fd_speedup\": %.4g, "
-               "\"max_depth_difference_mm\": %.4g},\n",
-               t_rd[0], t_rd[1], t_rdfd[0], t_rdfd[1], t_rd[0] / t_rd[1], t_rdfd[0] / t_rdfd[1],
-               max_dz);
+               "\"max_depth_difference_mm\": %.4g, \"egl_render\": %s, "
+               "\"egl_render_fd\": %s, \"egl_max_depth_difference_mm\": %s},\n",
+               rd_backend_name(b->rd), t_rd[0], t_rd[1], t_rdfd[0], t_rdfd[1],
+               t_rd[0] / t_rd[1], t_rdfd[0] / t_rdfd[1], max_dz[1], json_num(t_rd[2], j[0]),
+               json_num(t_rdfd[2], j[1]), json_num(max_dz[2], j[2]));
         printf(" \"cost_of_own_pose\": {\"f_trilinear\": %.4g, \"f_nearest\": %.4g, "
                "\"d1\": %.4g, \"d2\": %.4g, \"silhouette\": %.4g}}\n",
                ft_c.cost0, fn_c.cost0, d1.cost0, d2.cost0, sil.cost0);
@@ -701,10 +739,17 @@ int bench_cost(int argc, char **argv)
                1e3 * t_vol_cl, 1e3 * t_vol_c, 1e3 * t_cloud);
         if (!isnan(t_rd[1]))
             printf("renderer backends, per evaluation (median of %d, in turn): render %.1f us "
-                   "(osmesa) vs %.1f us (opencl) = %.2fx; render + FD %.1f vs %.1f us = "
+                   "(%s) vs %.1f us (opencl) = %.2fx; render + FD %.1f vs %.1f us = "
                    "%.2fx; depths differ by at most %.2g mm\n",
-                   reps, 1e6 * t_rd[0], 1e6 * t_rd[1], t_rd[0] / t_rd[1], 1e6 * t_rdfd[0],
-                   1e6 * t_rdfd[1], t_rdfd[0] / t_rdfd[1], max_dz);
+                   reps, 1e6 * t_rd[0], rd_backend_name(b->rd), 1e6 * t_rd[1],
+                   t_rd[0] / t_rd[1], 1e6 * t_rdfd[0], 1e6 * t_rdfd[1], t_rdfd[0] / t_rdfd[1],
+                   max_dz[1]);
+        if (!isnan(t_rd[2]))
+            printf("GL renderers, per evaluation (median of %d, in turn): render %.1f us "
+                   "(osmesa) vs %.1f us (egl) = %.2fx; render + FD %.1f vs %.1f us; depths "
+                   "differ by at most %.2g mm\n",
+                   reps, 1e6 * t_rd[0], 1e6 * t_rd[2], t_rd[0] / t_rd[2], 1e6 * t_rdfd[0],
+                   1e6 * t_rdfd[2], max_dz[2]);
         printf("cost of the frame's own pose: F_tri %.3f, F_near %.3f, d1 %.3f, d2 %.3f mm, "
                "silhouette %.4f\n",
                ft_c.cost0, fn_c.cost0, d1.cost0, d2.cost0, sil.cost0);
