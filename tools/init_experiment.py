@@ -89,7 +89,7 @@ def main():
     ap.add_argument("--seed", default="13", help="comma-separated seeds (default 13)")
     ap.add_argument("--max-deg", type=float, default=60.0)
     ap.add_argument("--within", type=float, default=10.0, help="mm (default 10)")
-    ap.add_argument("--renderer", default="auto", help="auto (default), opencl or osmesa")
+    ap.add_argument("--renderer", default="auto", help="auto (default), opencl, osmesa or egl")
     ap.add_argument("--csv", help="per-frame rows to this CSV")
     ap.add_argument("--readme")
     a = ap.parse_args()
