@@ -32,7 +32,7 @@ def table_names():
 def test_every_table_a_script_writes_has_its_markers_in_benchmarks_md():
     names = table_names()
     assert {"paper-table", "shape-table", "real-table", "peer-table", "segment-table",
-            "init-table", "init-synth-table", "evals-table"} <= names, names
+            "init-table", "init-synth-table", "evals-table", "outputs-table"} <= names, names
     doc, readme = BENCHMARKS.read_text(), (REPO / "README.md").read_text()
     for n in names:
         m0, m1 = "<!-- %s -->" % n, "<!-- /%s -->" % n
@@ -80,3 +80,24 @@ def test_a_tool_script_finds_the_build_trees_library(tmp_path):
     assert "Renderer: " in r.stdout
     text = doc.read_text()
     assert "old" not in text and rows[-1] in text and text.startswith("x\n<!-- init-synth")
+
+
+@pytest.mark.skipif(not BUILD_LIB.exists(), reason="no build/src/libhandtrack.so in this tree")
+def test_bench_outputs_measures_every_row_and_writes_its_table(cli, tmp_path):
+    pytest.importorskip("rerun")
+    pytest.importorskip("dask.distributed")
+    doc = tmp_path / "doc.md"
+    doc.write_text("x\n<!-- outputs-table -->\nold\n<!-- /outputs-table -->\ny\n")
+    r = subprocess.run([sys.executable, str(TOOLS / "bench_outputs.py"), "--frames", "3",
+                        "--sequences", "2", "--seq-frames", "2", "--reps", "1", "--out",
+                        str(tmp_path / "out"), "--httrack", cli, "--doc", str(doc)],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    rows = [line for line in r.stdout.splitlines() if line.startswith("| ") and
+            not line.startswith("| what")]
+    assert len(rows) == 7, r.stdout
+    assert [row.split(" | ")[1] for row in rows] == ["3"] * 4 + ["4"] * 3
+    assert all(row.split(" | ")[-1].strip(" |").endswith("KB") for row in rows[1:4])
+    assert sum("poses identical" in row for row in rows) == 2
+    text = doc.read_text()
+    assert "old" not in text and rows[-1] in text
