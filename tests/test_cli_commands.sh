@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Every httrack subcommand's exit codes (0 success, 1 failure, 2 misuse:
 # `httrack --help`) and the shape of what each writes or prints:
-#   - every command: --help exits 0 on stdout; an unknown option exits 2
+#   - every command: --help exits 0 on stdout, with an Example section that
+#     runs the command; an unknown option exits 2
 #     with the two lines "httrack CMD: unknown option ..." / "Try ...";
 #   - a failure (a file that is not there, a folder that cannot be made, a
 #     device that does not exist) exits 1 with one line naming it;
@@ -27,6 +28,10 @@ for c in synth render track calibrate eval overlay volume info "bench edt" "benc
     # shellcheck disable=SC2086
     "$httrack" $c --help >"$tmp/out" 2>"$tmp/err" || fail "$c --help: exit $?"
     grep -q "^usage: httrack $c" "$tmp/out" && [ ! -s "$tmp/err" ] || fail "$c --help: $(head -1 "$tmp/out")"
+    # --help teaches: an Example section whose first line runs this command
+    awk -v c="  httrack $c" '/^Examples?[ :,]/ { ex = 1; next }
+        ex && index($0, c) == 1 { ok = 1 } ex && /^$/ { ex = 0 } END { exit !ok }' "$tmp/out" ||
+        fail "$c --help: no Example section with a '  httrack $c' line"
     set +e
     # shellcheck disable=SC2086
     "$httrack" $c --bogus >"$tmp/out" 2>"$tmp/err"
@@ -37,6 +42,8 @@ for c in synth render track calibrate eval overlay volume info "bench edt" "benc
         grep -q "^Try 'httrack $c --help'.$" "$tmp/err" && [ ! -s "$tmp/out" ] ||
         fail "$c --bogus: $(cat "$tmp/err")"
 done
+"$httrack" --help >"$tmp/out" || fail "httrack --help: exit $?"
+grep -A1 "^Example:" "$tmp/out" | grep -q "^  httrack " || fail "httrack --help: no Example"
 set +e
 "$httrack" frobnicate >/dev/null 2>"$tmp/err"; rc=$?
 set -e

@@ -57,7 +57,11 @@ static void usage(FILE *f)
         "      --device SEL     OpenCL device (see httrack info); default: HT_OPENCL_DEVICE\n"
         "                       or the first\n"
         "      --json           one JSON object on stdout instead of the table\n"
-        "  -h, --help           this text\n");
+        "  -h, --help           this text\n"
+        "\n"
+        "Example:\n"
+        "  httrack bench cost --reps 3\n"
+        "  httrack synth -o seq && httrack bench cost --seq seq --frame 50 --json\n");
 }
 
 typedef struct opts {

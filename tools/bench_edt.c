@@ -32,7 +32,11 @@ static void usage(FILE *f)
         "      --dump DIR     write DIR/occ_2mm.npy and DIR/vol_2mm.npy (and 1mm):\n"
         "                     the occupancy grid (1 = feature voxel) and the C\n"
         "                     reference volume in mm, float32 [z][y][x]\n"
-        "  -h, --help         this text\n");
+        "  -h, --help         this text\n"
+        "\n"
+        "Example:\n"
+        "  httrack bench edt --repeat 5 --json > edt.json\n"
+        "  httrack bench edt --dump edt-grids   # then compare with scipy's EDT\n");
 }
 
 static int cmp_double(const void *a, const void *b)

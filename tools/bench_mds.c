@@ -161,7 +161,11 @@ static void bm_usage(FILE *f)
             "starts (steps 0.1 max(|x0_i|, 1)) and prints the evaluations and\n"
             "callback batches to the first f <= f* + tau (f(x0) - f*), tau = 1e-3\n"
             "and 1e-6; '-' when not reached within the budget of K (n + 1)\n"
-            "evaluations (default K = 20000).\n");
+            "evaluations (default K = 20000).\n"
+            "\n"
+            "Example:\n"
+            "  httrack bench mds --budget 2000\n"
+            "  httrack bench mds --json > mds.json\n");
 }
 
 int bench_mds(int argc, char **argv)

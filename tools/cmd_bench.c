@@ -19,7 +19,10 @@ static void usage(FILE *f)
     fprintf(f, "usage: httrack bench NAME [--json] [OPTIONS]\n\nBenchmarks:\n");
     for (size_t i = 0; i < sizeof benches / sizeof benches[0]; i++)
         fprintf(f, "  %-6s %s\n", benches[i].name, benches[i].summary);
-    fprintf(f, "\nRun 'httrack bench NAME --help' for its options.\n");
+    fprintf(f, "\nRun 'httrack bench NAME --help' for its options.\n"
+               "\nExample:\n"
+               "  httrack bench edt --repeat 5\n"
+               "  httrack bench mds --json > mds.json\n");
 }
 
 int cmd_bench(int argc, char **argv)

@@ -36,7 +36,12 @@ static void usage(FILE *f)
         "Options:\n"
         "      --json     print the whole evaluation as JSON instead\n"
         "      --partial  compare the frames that all four files hold, with a warning\n"
-        "  -h, --help     this text\n");
+        "  -h, --help     this text\n"
+        "\n"
+        "Example:\n"
+        "  httrack synth -o seq -n 10 && httrack track seq -o out\n"
+        "  httrack eval out seq              # out/eval.json, eval_*.csv\n"
+        "  httrack eval out seq --json > eval-copy.json\n");
 }
 
 static const double thresholds_mm[4] = {10, 20, 40, 80};

@@ -19,6 +19,11 @@ static void usage(FILE *f)
         "first device of the first platform; SEL is \"P:D\" (platform and device\n"
         "index) or a case-insensitive substring of the device or platform name.\n"
         "\n"
+        "Example:\n"
+        "  httrack info\n"
+        "  httrack info --device 0:0\n"
+        "  HT_OPENCL_DEVICE=pthread httrack info\n"
+        "\n"
         "Exit codes: 0 success (also without OpenCL: the plain-C backend is then\n"
         "used), 1 when the selected device cannot be opened, 2 misuse.\n");
 }

@@ -34,7 +34,11 @@ static void usage(FILE *f)
         "                       0.001 mm)\n"
         "  -h, --help           this text\n"
         "\n"
-        "Parameter names: httrack render --list-params\n");
+        "Parameter names: httrack render --list-params\n"
+        "\n"
+        "Example:\n"
+        "  httrack render -o pose.png --ply pose.ply -p palm_tz=450 -p middle_pip_flex=1.2\n"
+        "  httrack render -o big.png --shape large -p palm_tz=550 -p index_mcp_abd=0.2\n");
 }
 
 static int set_param(ht_pose *p, const char *spec)

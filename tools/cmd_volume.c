@@ -47,6 +47,10 @@ static void usage(FILE *f)
         "                         HT_OPENCL_DEVICE, then the first device)\n"
         "  -h, --help             this text\n"
         "\n"
+        "Example:\n"
+        "  httrack synth -o seq -n 1\n"
+        "  httrack volume seq/depth/000000.png -o vol.npy --voxel 1   # + vol.json\n"
+        "\n"
         "Exit codes: 0 success, 1 failure, 2 misuse.\n");
 }
 

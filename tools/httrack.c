@@ -30,7 +30,9 @@ static void usage(FILE *f)
     for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
         fprintf(f, "  %-10s %s\n", commands[i].name, commands[i].summary);
     fprintf(f, "\nRun 'httrack COMMAND --help' for a command's options.\n"
-               "Exit codes: 0 success, 1 failure, 2 misuse.\n");
+               "Exit codes: 0 success, 1 failure, 2 misuse.\n"
+               "\nExample:\n"
+               "  httrack synth -o seq && httrack track seq -o out && httrack eval out seq\n");
 }
 
 int main(int argc, char **argv)
