@@ -120,6 +120,13 @@ test('symbols_check', python3,
   args: [files('symbols_check.py'), libhandtrack.get_shared_lib(), files('handtrack.sym')],
   suite: 'unit')
 
+# The sanitizer suppressions: each with its reason, none matching handtrack's
+# own functions or files, TSan's only called_from_lib (docs/design.md).
+test('suppressions_check', python3,
+  args: [files('suppressions_check.py'), libhandtrack.get_shared_lib(),
+         meson.project_source_root(), files('sanitizers/lsan.supp', 'sanitizers/tsan.supp')],
+  suite: 'unit')
+
 # A user's program, built against the installed header and pkg-config only.
 test('external_client', find_program('bash'),
   args: [files('external_client.sh'), meson.project_build_root(), meson.current_source_dir()],
