@@ -24,7 +24,8 @@
 #  9. a bad option gives one line, and a folder that cannot be made says why;
 # 10. a named OpenCL device that is not there, a voxel size no hand fits,
 #     and --renderer opencl without an OpenCL platform are one error before
-#     frame 0, with no output folder made.
+#     frame 0, with no output folder made; --backend auto without one warns
+#     in one line; the progress bar shows on a terminal only, not with -q.
 #   test_cli_results.sh HTTRACK
 set -euo pipefail
 httrack=$1
@@ -314,9 +315,23 @@ set -e
 # OpenCL, OSMesa without an OpenCL platform; the summary line names it
 "$httrack" track "$tmp/seq" -o "$tmp/auto-cl" -q --frames 1 >"$tmp/out-cl"
 OCL_ICD_VENDORS="$tmp/no-vendors" "$httrack" track "$tmp/seq" -o "$tmp/auto-c" -q --frames 1 \
-    >"$tmp/out-c" 2>/dev/null
+    >"$tmp/out-c" 2>"$tmp/err-c"
 grep -q "; OpenCL: .*; renderer opencl$" "$tmp/out-cl" || fail "auto renderer: $(cat "$tmp/out-cl")"
 grep -q "; C (no OpenCL.*; renderer osmesa$" "$tmp/out-c" || fail "auto renderer, no OpenCL: $(cat "$tmp/out-c")"
+# --backend auto without a platform warns (one line) that it falls back to C
+[ "$(wc -l < "$tmp/err-c")" = 1 ] &&
+    grep -q "^httrack track: warning: .*no OpenCL platform.*plain-C fallback$" "$tmp/err-c" ||
+    fail "auto backend, no OpenCL: the warning: $(cat "$tmp/err-c")"
+
+# the progress bar: on standard error when it is a terminal (script(1) makes
+# one), with frames a second; not when it is a file, nor with -q
+script -qec "'$httrack' track '$tmp/seq' -o '$tmp/tty' --frames 2 ${fast[*]} >/dev/null" \
+    "$tmp/tty.log" >/dev/null || fail "track on a terminal: exit $?"
+grep -q "\] 2/2  [0-9.]* frames/s  cost " "$tmp/tty.log" || fail "no progress bar on a terminal: $(cat -v "$tmp/tty.log")"
+script -qec "'$httrack' track '$tmp/seq' -o '$tmp/tty-q' -q --frames 2 ${fast[*]} >/dev/null" \
+    "$tmp/tty-q.log" >/dev/null || fail "track -q on a terminal: exit $?"
+"$httrack" track "$tmp/seq" -o "$tmp/notty" --frames 2 "${fast[@]}" >/dev/null 2>"$tmp/err"
+! grep -q "frames/s" "$tmp/err" "$tmp/tty-q.log" || fail "a progress bar in a file or with -q"
 # httrack render with each renderer: the same pixels, depth within 0.01 mm
 # (the PLY's float points, in pixel order)
 for r in osmesa opencl; do
