@@ -20,6 +20,15 @@ export PKG_CONFIG_LIBDIR="$lib/pkgconfig"
 unset PKG_CONFIG_PATH
 # The .pc file names the real prefix; point pkg-config at the staged copy.
 flags=$(pkg-config --define-variable=prefix="$root" --cflags --libs handtrack)
+# a shared link needs -lhandtrack alone; --static adds the libraries under it
+# (docs/reference.md: OpenCL, libpng, cJSON and the renderer's)
+for l in $(pkg-config --libs-only-l handtrack); do
+    [ "$l" = -lhandtrack ] || { echo "pkg-config --libs: $l beside -lhandtrack" >&2; exit 1; }
+done
+static=" $(pkg-config --static --libs-only-l handtrack) "
+for l in -lhandtrack -lOpenCL -lpng16 -lcjson -lm; do
+    case "$static" in *" $l "*) ;; *) echo "pkg-config --static: no $l in$static" >&2; exit 1 ;; esac
+done
 cc -std=c11 -Wall -Wextra -Werror "$src/external/client.c" -o "$tmp/client" $flags
 LD_LIBRARY_PATH="$lib" "$tmp/client"
 # the example program builds the same way, as its comment says
