@@ -196,6 +196,13 @@ grep -q "^track: 8 frames (8 to 15)" "$tmp/out" || fail "--frames 8:16 summary: 
 [ "$(tail -n +2 "$tmp/range/poses.csv" | cut -d, -f1 | tr '\n' ' ')" = "8 9 10 11 12 13 14 15 " ] ||
     fail "--frames 8:16: the rows are not frames 8..15"
 grep -q '"first_frame":[[:space:]]*8,' "$tmp/range/run.json" || fail "run.json has no first_frame 8"
+# the open forms: A: runs to the end, :B is the first B frames
+"$httrack" track "$tmp/seq" -o "$tmp/range-open" -q --frames 21: "${fast[@]}" >/dev/null
+[ "$(tail -n +2 "$tmp/range-open/poses.csv" | cut -d, -f1 | tr '\n' ' ')" = "21 22 23 " ] ||
+    fail "--frames 21: are not frames 21..23"
+"$httrack" track "$tmp/seq" -o "$tmp/range-first" -q --frames :2 "${fast[@]}" >/dev/null
+[ "$(tail -n +2 "$tmp/range-first/poses.csv" | cut -d, -f1 | tr '\n' ' ')" = "0 1 " ] ||
+    fail "--frames :2 are not frames 0 and 1"
 "$httrack" eval "$tmp/range" "$tmp/seq" >"$tmp/out"
 grep -q "^eval: 8 frames (8 to 15)" "$tmp/out" || fail "eval of frames 8..15: $(cat "$tmp/out")"
 [ "$(tail -n +2 "$tmp/range/eval_angles.csv" | cut -d, -f1 | head -1)" = 8 ] ||
