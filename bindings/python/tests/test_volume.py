@@ -58,3 +58,33 @@ def test_distance_volume_rejects_bad_clouds(tracker):
     with pytest.raises(ht.HandtrackError) as ei:
         ht.distance_volume(np.array([[0, 0, 0], [1e5, 1e5, 1e5]]), voxel_mm=0.5, backend="c")
     assert ei.value.name == "HT_ERR_SIZE" and ei.value.message
+
+
+def test_cli_volume_file_is_the_documented_grid(cli, tracker, camera, tmp_path):
+    """`httrack volume` (docs/reference.md, "Distance volumes"): float32
+    .npy indexed [z][y][x], vol.json's origin_mm the corner of voxel 0 and
+    shape [nz, ny, nx]; checked against the frame's pixels back-projected
+    here by the pinhole formula, voxelized by the documented grid and
+    transformed by scipy."""
+    import json
+    import subprocess
+
+    depth = tracker.render_depth(ht.Pose(middle_pip_flex=0.8, index_mcp_abd=0.2))[0]
+    ht.write_depth_png(tmp_path / "d.png", depth)
+    subprocess.run([cli, "volume", str(tmp_path / "d.png"), "-o", str(tmp_path / "v.npy"),
+                    "--voxel", "3", "--margin", "12", "--backend", "c"],
+                   check=True, capture_output=True)
+    dist = np.load(tmp_path / "v.npy")
+    meta = json.loads((tmp_path / "v.json").read_text())
+    assert dist.dtype == np.float32 and list(dist.shape) == meta["shape"]
+    assert meta["order"] == "zyx" and meta["voxel_mm"] == 3
+    v, u = np.nonzero(depth)
+    z = depth[v, u].astype(np.float64)
+    pts = np.stack([(u - camera.cx) * z / camera.fx, (v - camera.cy) * z / camera.fy, z], 1)
+    pts = pts.astype(np.float32)  # the library's points are float32
+    assert meta["points"] == len(pts)
+    origin = np.array(meta["origin_mm"])
+    np.testing.assert_allclose(origin, pts.min(axis=0) - 12, atol=1e-3)
+    occ = occupancy(pts, (dist, origin, 3.0))
+    want = ndimage.distance_transform_edt(~occ, sampling=3.0)
+    np.testing.assert_allclose(dist, want, rtol=2e-7, atol=0)
