@@ -149,6 +149,14 @@ def test_other_options_on_the_same_output_are_refused(dataset, batch_run, tmp_pa
     r = run_batch(dataset / "data", "-o", out, "--cost", "d2")
     assert r.returncode == 2
     assert "--force" in r.stderr and "--cost d2" in r.stderr
+    # ... unless --force, which tracks the sequences again with them (one
+    # sequence here, to be quick)
+    one = tmp_path / "one"
+    shutil.copytree(dataset / "data" / "s1", one / "s1")
+    r = run_batch(one, "-o", out, "--force", "--workers", "1", *FAST, "--fd-weight", "0.5")
+    assert r.returncode == 0, r.stderr
+    assert "1 sequences, 1 tracked, 0 skipped, 0 failed" in r.stdout
+    assert "--fd-weight" in (out / "batch.json").read_text()
 
 
 def test_result_state_wants_every_row_and_the_same_sequence(dataset, tmp_path):
