@@ -40,6 +40,10 @@ def test_pose_arrays_are_checked(tracker):
     with pytest.raises(ht.InvalidArgumentError) as ei:
         tracker.render_depth(bad)
     assert ei.value.name == "HT_ERR_INVALID_ARG" and "pose 0" in ei.value.message
+    # the README: InvalidArgumentError is a HandtrackError and a ValueError
+    with pytest.raises(ValueError) as ev:
+        tracker.render_depth(bad)
+    assert isinstance(ev.value, ht.HandtrackError) and ev.value.status == -1
     # float32 and Fortran-order poses are converted, not refused
     p = np.asfortranarray(np.tile(ht.Pose().as_array(), (2, 1)).astype(np.float32))
     assert tracker.render_depth(p).shape == (2, 240, 320)

@@ -2,6 +2,7 @@
 
 import ctypes
 import os
+import pathlib
 import re
 import shutil
 import subprocess
@@ -113,6 +114,26 @@ def test_missing_library_raises_with_every_place_tried():
     assert r.returncode != 0
     assert "LibraryNotFoundError" in r.stderr
     assert "HANDTRACK_LIBRARY=/nonexistent/libhandtrack.so: no such file" in r.stderr
+
+
+def test_a_library_of_another_major_version_is_refused_at_import(tmp_path):
+    """bindings/python/README.md: the library's major version must be the
+    package's. A copy of the package that says it is 1.x (the library is
+    0.x) must not import; one that says 0.99.0 imports."""
+    pkg = pathlib.Path(ht.__file__).parent
+    major = int(ht.library_version().split(".")[0])
+    for version, ok in (("%d.1.0" % (major + 1), False), ("%d.99.0" % major, True)):
+        root = tmp_path / version
+        shutil.copytree(pkg, root / "handtrack", ignore=shutil.ignore_patterns("*.so*"))
+        (root / "handtrack" / "_version.py").write_text("__version__ = %r\n" % version)
+        env = dict(os.environ, PYTHONPATH=str(root), HANDTRACK_LIBRARY=str(LIB))
+        r = subprocess.run([sys.executable, "-c", "import handtrack; print(handtrack.__file__)"],
+                           env=env, capture_output=True, text=True, cwd=tmp_path)
+        if ok:
+            assert r.returncode == 0 and str(root) in r.stdout, r.stderr
+        else:
+            assert r.returncode != 0
+            assert "ImportError" in r.stderr and "needs major %d" % (major + 1) in r.stderr
 
 
 def test_lookup_order_is_env_then_package_then_system(tmp_path):
