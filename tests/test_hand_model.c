@@ -697,9 +697,9 @@ static int json_teardown(void **state)
 {
     (void)state;
     /* files a failed test may have left */
-    static const char *const left[] = {"bad.json", "partial.json"};
+    static const char *const left[] = {"bad.json", "partial.json", "written.json"};
     char path[512];
-    for (int i = 0; i < 2; i++) {
+    for (int i = 0; i < 3; i++) {
         snprintf(path, sizeof path, "%s/%s", tmpdir, left[i]);
         unlink(path);
     }
@@ -748,6 +748,37 @@ static void test_json_full_file_round_trips_the_default(void **state)
     if (st != HT_OK)
         fail_msg("%s: %s", path, err);
     assert_memory_equal(&d, &s, sizeof s);
+}
+
+/* reference.md: httrack calibrate (ht_hand_shape_write_json()) writes every
+ * key, numbers that read back bit for bit: read into a hand that differs in
+ * every field, the file gives back the written hand exactly. */
+static void test_json_writer_writes_every_key(void **state)
+{
+    (void)state;
+    char path[512], err[256] = "";
+    snprintf(path, sizeof path, "%s/written.json", tmpdir);
+    ht_hand_shape w, s;
+    ht_hand_shape_default(&w);
+    w.scale = 1.0 / 3.0; /* all 17 digits matter */
+    w.finger_length_mm[HT_RING][1] = 27.123456789012345;
+    assert_int_equal(HT_OK, ht_hand_shape_write_json(path, &w, err, sizeof err));
+    ht_hand_shape_default(&s);
+    s.scale = 2;
+    s.palm_width_mm = s.palm_length_mm = s.palm_thickness_mm = 33;
+    for (int f = 0; f < 5; f++) {
+        for (int i = 0; i < 3; i++) {
+            s.finger_base_mm[f][i] = 1;
+            s.finger_length_mm[f][i] = 2;
+        }
+        for (int i = 0; i < 4; i++)
+            s.finger_radius_mm[f][i] = 3;
+    }
+    const ht_status st = ht_hand_shape_read_json(path, &s, err, sizeof err);
+    if (st != HT_OK)
+        fail_msg("%s: %s", path, err);
+    assert_memory_equal(&w, &s, sizeof s);
+    unlink(path);
 }
 
 static void test_json_partial_file_changes_only_its_keys(void **state)
@@ -970,6 +1001,8 @@ int main(void)
         cmocka_unit_test(test_rotvec_matches_rodrigues),
         cmocka_unit_test_setup_teardown(test_json_full_file_round_trips_the_default,
                                         json_setup, json_teardown),
+        cmocka_unit_test_setup_teardown(test_json_writer_writes_every_key, json_setup,
+                                        json_teardown),
         cmocka_unit_test_setup_teardown(test_json_partial_file_changes_only_its_keys,
                                         json_setup, json_teardown),
         cmocka_unit_test_setup_teardown(test_json_bad_files_give_exact_status,
