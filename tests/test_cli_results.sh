@@ -8,6 +8,7 @@
 #     with the same frames and no temporary file; SIGINT/SIGTERM exit
 #     130/143 and say how many frames were kept; --resume then gives the
 #     same poses and keypoints, bit for bit, as a run never stopped;
+#     each row is one write() a file, synced every 64 frames or 5 s (strace);
 #  4. --resume with other options, or without run.json, is refused;
 #  5. a full disk (a 200 kB tmpfs; root only, else that part is skipped)
 #     exits 1 naming the file and "No space left on device", with the three
@@ -141,6 +142,48 @@ head -n 10 "$tmp/full/stats.csv" > "$tmp/cut/stats.csv"   # 9 frames
 "$httrack" track "$tmp/seq" -o "$tmp/cut" -q --resume "${fast[@]}" >/dev/null 2>"$tmp/err"
 grep -q "cut from 10 to 9 rows" "$tmp/err" || fail "no cut-back message: $(cat "$tmp/err")"
 cmp -s "$tmp/cut/poses.csv" "$tmp/full/poses.csv" || fail "cut-back resume: poses differ"
+
+# 3b. each frame's row is one write() to each file, and the three files are
+# synced every 64 frames or 5 s (and once at the start and the end): strace
+# on 130 frames with no hand in them (fast: each fails at once)
+if strace -o /dev/null true 2>/dev/null; then
+    "$httrack" synth -q -o "$tmp/nohand" -n 130 >/dev/null
+    python3 - "$tmp/nohand/depth" <<'PY'
+import os, struct, sys, zlib
+def chunk(t, d):
+    return struct.pack(">I", len(d)) + t + d + struct.pack(">I", zlib.crc32(t + d))
+png = (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", 320, 240, 16, 0, 0, 0, 0))
+       + chunk(b"IDAT", zlib.compress(b"\0" * (241 * 640))) + chunk(b"IEND", b""))
+for f in os.listdir(sys.argv[1]):
+    open(os.path.join(sys.argv[1], f), "wb").write(png)
+PY
+    strace -f -ttt -y -e trace=write,fdatasync,fsync -o "$tmp/strace.txt" \
+        "$httrack" track "$tmp/nohand" -o "$tmp/nohand-out" -q >/dev/null
+    python3 - "$tmp/strace.txt" "$tmp/nohand-out" <<'PY' || fail "writes and syncs of the three files"
+import re, sys
+log, out = sys.argv[1], sys.argv[2]
+for name in ("poses.csv", "keypoints.csv", "stats.csv"):
+    path = "%s/%s>" % (out, name)
+    writes, syncs = 0, []  # syncs: (rows written before it, time)
+    for line in open(log):
+        m = re.match(r"\d+ +([\d.]+) (\w+)\(\d+<(.*?)>", line)
+        if not m or m.group(3) + ">" != path:
+            continue
+        if m.group(2) == "write":
+            writes += 1
+        elif m.group(2) in ("fdatasync", "fsync"):
+            syncs.append((writes - 1, float(m.group(1))))
+    assert writes == 131, "%s: %d write() calls for a header and 130 rows" % (name, writes)
+    assert syncs and syncs[0][0] == 0 and syncs[-1][0] == 130, (name, syncs)
+    for (r0, t0), (r1, t1) in zip(syncs, syncs[1:-1]):
+        assert r1 - r0 == 64 or t1 - t0 >= 4.9, "%s: synced after %d rows, %.1f s" % (
+            name, r1 - r0, t1 - t0)
+    assert 64 in [r for r, _ in syncs] or syncs[1][1] - syncs[0][1] >= 4.9, (name, syncs)
+print("one write() a row; synced after rows %s" % [r for r, _ in syncs])
+PY
+else
+    echo "note: strace cannot trace here: the write()/sync part is skipped" >&2
+fi
 
 # 4. --resume refuses another run's results
 set +e

@@ -14,7 +14,7 @@ export HT_ROOT BUILD_DIR
 HT_DEBS="build-essential pkg-config meson ninja-build \
 libosmesa6-dev ocl-icd-opencl-dev opencl-headers pocl-opencl-icd clinfo \
 libcmocka-dev libpng-dev libcjson-dev python3 python3-venv python3-dev help2man groff-base \
-ffmpeg libgif-dev"
+ffmpeg libgif-dev strace"
 
 ht_install_debs() {
     local missing=""
