@@ -13,6 +13,7 @@ import handtrack as ht
 
 MAGENTA = (255, 0, 255)
 GREEN = (0, 220, 0)
+NO_DATA = (255, 210, 0)  # yellow
 GAP = 4
 
 
@@ -113,6 +114,38 @@ def test_full_frame_outline_is_the_model_silhouette_edge(cli, seq, tmp_path):
         disc = (xx + 0.5 - x) ** 2 + (yy + 0.5 - y) ** 2 <= 9
         colours = {tuple(c) for c in img[:, :cam.width][disc]}
         assert colours <= {GREEN, (0, 255, 255)}, colours
+
+
+def test_the_model_over_no_data_is_yellow(cli, seq, tmp_path):
+    """reference.md: the right panel is yellow where the model covers no
+    data: a hole cut in the frame under the model."""
+    s = ht.Sequence(seq)
+    holed = tmp_path / "seq"
+    shutil.copytree(seq, holed)
+    depth = s[1].copy()
+    with ht.Tracker(s.camera, backend="c") as t:
+        model = t.render_depth([s.pose(1)])[0]
+    pts = [project(s.camera, ht.keypoints(s.pose(1))),
+           project(s.camera, np.asarray(s.keypoints[1]).reshape(21, 3))]
+    covered = near_segments(model.shape, pts[0], 4.5) | near_segments(model.shape, pts[1], 4.5)
+    free = (model > 0) & ~edge(model > 0) & ~covered
+    # the hole: the free model pixels nearest to the one farthest inside
+    from scipy import ndimage
+    inside = ndimage.distance_transform_edt(free)
+    v, u = np.unravel_index(np.argmax(inside), inside.shape)
+    yy, xx = np.mgrid[0:model.shape[0], 0:model.shape[1]]
+    depth[free & ((yy - v) ** 2 + (xx - u) ** 2 <= 36)] = 0
+    ht.write_depth_png(holed / "depth" / "000001.png", depth)
+    res = results(tmp_path / "res", np.stack([s.pose(i).as_array() for i in range(3)]))
+    run(cli, holed, res, "-o", tmp_path / "pic", "--full", "--zoom", "1", "--frames", "1")
+    img = np.asarray(Image.open(tmp_path / "pic" / "000001.png").convert("RGB"))
+    right = img[:, s.camera.width + GAP:]
+    hole = free & (depth == 0)
+    assert hole.sum() > 20, hole.sum()
+    assert np.all(right[hole] == NO_DATA), {tuple(c) for c in right[hole]}
+    # and only there: the model's pixels over data are not yellow
+    over_data = free & (depth > 0)
+    assert not np.any(np.all(right[over_data] == NO_DATA, axis=-1))
 
 
 def test_crop_and_zoom_follow_the_model(cli, seq, tmp_path):
