@@ -188,6 +188,44 @@ static void test_calibration_keeps_the_right_shape(void **state)
     ht_tracker_destroy(t);
 }
 
+/* design.md: calibration scores by FD whatever the tracking cost: trackers
+ * made with F, the silhouette or FD give the same shape, poses and costs,
+ * bit for bit (a short calibration: one round, few evaluations). */
+static void test_calibration_scores_by_fd_whatever_the_tracking_cost(void **state)
+{
+    const fixture *fx = *state;
+    const uint16_t *frames[FRAMES];
+    frames_of(fx, frames);
+    ht_calibrate_options co;
+    ht_calibrate_options_default(&co);
+    co.rounds = 1;
+    co.max_evals = 40;
+    const ht_cost costs[3] = {HT_COST_FD, HT_COST_F_TRILINEAR, HT_COST_SILHOUETTE};
+    ht_hand_shape fit[3];
+    ht_pose poses[3][FRAMES];
+    ht_calibrate_stats st[3];
+    for (int k = 0; k < 3; k++) {
+        ht_options o;
+        ht_options_default(&o);
+        o.cost = costs[k];
+        ht_tracker *t = NULL;
+        assert_int_equal(HT_OK, ht_tracker_create(&fx->cam, NULL, &o, &t));
+        memcpy(poses[k], fx->poses, sizeof poses[k]);
+        assert_int_equal(HT_OK,
+                         ht_calibrate_shape(t, frames, FRAMES, poses[k], &co, &fit[k], &st[k]));
+        ht_tracker_destroy(t);
+    }
+    for (int k = 1; k < 3; k++) {
+        assert_memory_equal(&fit[0], &fit[k], sizeof fit[0]);
+        assert_memory_equal(poses[0], poses[k], sizeof poses[0]);
+        assert_true(st[0].cost_start == st[k].cost_start && st[0].cost_end == st[k].cost_end);
+    }
+    /* and it did calibrate: the shape moved off the default */
+    ht_hand_shape d;
+    ht_hand_shape_default(&d);
+    assert_true(fit[0].scale != d.scale);
+}
+
 /* Misuse is refused with exact statuses and the shape left as it was; a
  * frame with no hand near its pose is HT_ERR_NO_HAND, shape unchanged. */
 static void test_calibration_misuse(void **state)
@@ -286,6 +324,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_calibration_finds_a_larger_hand),
         cmocka_unit_test(test_calibration_keeps_the_right_shape),
+        cmocka_unit_test(test_calibration_scores_by_fd_whatever_the_tracking_cost),
         cmocka_unit_test(test_calibration_misuse),
         cmocka_unit_test(test_shape_json_round_trip),
     };
