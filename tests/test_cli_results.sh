@@ -7,7 +7,8 @@
 #  3. SIGINT, SIGTERM and SIGKILL at a random moment leave the three files
 #     with the same frames and no temporary file; SIGINT/SIGTERM exit
 #     130/143 and say how many frames were kept; --resume then gives the
-#     same poses and keypoints, bit for bit, as a run never stopped;
+#     same poses and keypoints, bit for bit, as a run never stopped; a
+#     signal while the sequence opens says nothing was written;
 #     each row is one write() a file, synced every 64 frames or 5 s (strace);
 #  4. --resume with other options, or without run.json, is refused;
 #  5. a full disk (a 200 kB tmpfs; root only, else that part is skipped)
@@ -142,6 +143,35 @@ head -n 10 "$tmp/full/stats.csv" > "$tmp/cut/stats.csv"   # 9 frames
 "$httrack" track "$tmp/seq" -o "$tmp/cut" -q --resume "${fast[@]}" >/dev/null 2>"$tmp/err"
 grep -q "cut from 10 to 9 rows" "$tmp/err" || fail "no cut-back message: $(cat "$tmp/err")"
 cmp -s "$tmp/cut/poses.csv" "$tmp/full/poses.csv" || fail "cut-back resume: poses differ"
+
+# 3a. a signal before frame 0, while the sequence opens (its camera.json a
+# FIFO that nobody writes, so that the open blocks): the message, the exit
+# status, and no output folder
+mkdir -p "$tmp/fifo-seq"
+cp -r "$tmp/seq/depth" "$tmp/seq/poses.csv" "$tmp/fifo-seq/"
+mkfifo "$tmp/fifo-seq/camera.json"
+for sig in INT TERM; do
+    "$httrack" track "$tmp/fifo-seq" -o "$tmp/fifo-out" -q 2>"$tmp/err" &
+    pid=$!
+    for _ in $(seq 100); do # until it waits in the FIFO's open (or 10 s)
+        [ "$(cat "/proc/$pid/wchan" 2>/dev/null)" = wait_for_partner ] && break
+        sleep 0.1
+    done
+    kill -"$sig" "$pid"
+    for _ in $(seq 100); do # a signal it does not act on would leave it blocked
+        kill -0 "$pid" 2>/dev/null || break
+        sleep 0.1
+    done
+    kill -0 "$pid" 2>/dev/null && { kill -KILL "$pid"; fail "SIG$sig while the sequence opens: ignored"; }
+    set +e
+    wait "$pid"
+    rc=$?
+    set -e
+    [ "$sig" = INT ] && want=130 || want=143
+    [ "$rc" = "$want" ] && [ "$(wc -l < "$tmp/err")" = 1 ] &&
+        grep -q "(SIG$sig): stopped before frame 0; nothing written to $tmp/fifo-out$" "$tmp/err" &&
+        [ ! -e "$tmp/fifo-out" ] || fail "SIG$sig while the sequence opens: exit $rc: $(cat "$tmp/err")"
+done
 
 # 3b. each frame's row is one write() to each file, and the three files are
 # synced every 64 frames or 5 s (and once at the start and the end): strace
