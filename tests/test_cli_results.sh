@@ -93,8 +93,16 @@ for sig in INT TERM KILL; do
     part="$tmp/part-$sig"
     "$httrack" track "$tmp/seq" -o "$part" -q "${fast[@]}" >/dev/null 2>"$tmp/err-$sig" &
     pid=$!
-    # a random moment within the first two thirds of the run
-    sleep "$(awk -v s="$RANDOM" 'BEGIN { srand(s); printf "%.2f", 0.3 + 2.5 * rand() }')"
+    # a random moment after a random number of frames (1..16 of 24), so that
+    # the stop lands inside the run however loaded the machine (3a stops
+    # one before frame 0)
+    k=$((RANDOM % 16 + 1))
+    for _ in $(seq 600); do
+        [ -f "$part/poses.csv" ] && [ "$(rows "$part/poses.csv")" -ge "$k" ] && break
+        kill -0 "$pid" 2>/dev/null || break
+        sleep 0.05
+    done
+    sleep "$(awk -v s="$RANDOM" 'BEGIN { srand(s); printf "%.2f", 0.2 * rand() }')"
     kill -s "$sig" "$pid" 2>/dev/null || true
     set +e
     wait "$pid"
