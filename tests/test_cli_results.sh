@@ -7,7 +7,9 @@
 #  3. SIGINT, SIGTERM and SIGKILL at a random moment leave the three files
 #     with the same frames and no temporary file; SIGINT/SIGTERM exit
 #     130/143 and say how many frames were kept; --resume then gives the
-#     same poses and keypoints, bit for bit, as a run never stopped;
+#     same poses and keypoints, bit for bit, as a run never stopped; a
+#     signal while the sequence opens says nothing was written;
+#     each row is one write() a file, synced every 64 frames or 5 s (strace);
 #  4. --resume with other options, or without run.json, is refused;
 #  5. a full disk (a 200 kB tmpfs; root only, else that part is skipped)
 #     exits 1 naming the file and "No space left on device", with the three
@@ -24,7 +26,8 @@
 #  9. a bad option gives one line, and a folder that cannot be made says why;
 # 10. a named OpenCL device that is not there, a voxel size no hand fits,
 #     and --renderer opencl without an OpenCL platform are one error before
-#     frame 0, with no output folder made.
+#     frame 0, with no output folder made; --backend auto without one warns
+#     in one line; the progress bar shows on a terminal only, not with -q.
 #   test_cli_results.sh HTTRACK
 set -euo pipefail
 httrack=$1
@@ -90,8 +93,16 @@ for sig in INT TERM KILL; do
     part="$tmp/part-$sig"
     "$httrack" track "$tmp/seq" -o "$part" -q "${fast[@]}" >/dev/null 2>"$tmp/err-$sig" &
     pid=$!
-    # a random moment within the first two thirds of the run
-    sleep "$(awk -v s="$RANDOM" 'BEGIN { srand(s); printf "%.2f", 0.3 + 2.5 * rand() }')"
+    # a random moment after a random number of frames (1..16 of 24), so that
+    # the stop lands inside the run however loaded the machine (3a stops
+    # one before frame 0)
+    k=$((RANDOM % 16 + 1))
+    for _ in $(seq 600); do
+        [ -f "$part/poses.csv" ] && [ "$(rows "$part/poses.csv")" -ge "$k" ] && break
+        kill -0 "$pid" 2>/dev/null || break
+        sleep 0.05
+    done
+    sleep "$(awk -v s="$RANDOM" 'BEGIN { srand(s); printf "%.2f", 0.2 * rand() }')"
     kill -s "$sig" "$pid" 2>/dev/null || true
     set +e
     wait "$pid"
@@ -140,6 +151,77 @@ head -n 10 "$tmp/full/stats.csv" > "$tmp/cut/stats.csv"   # 9 frames
 "$httrack" track "$tmp/seq" -o "$tmp/cut" -q --resume "${fast[@]}" >/dev/null 2>"$tmp/err"
 grep -q "cut from 10 to 9 rows" "$tmp/err" || fail "no cut-back message: $(cat "$tmp/err")"
 cmp -s "$tmp/cut/poses.csv" "$tmp/full/poses.csv" || fail "cut-back resume: poses differ"
+
+# 3a. a signal before frame 0, while the sequence opens (its camera.json a
+# FIFO that nobody writes, so that the open blocks): the message, the exit
+# status, and no output folder
+mkdir -p "$tmp/fifo-seq"
+cp -r "$tmp/seq/depth" "$tmp/seq/poses.csv" "$tmp/fifo-seq/"
+mkfifo "$tmp/fifo-seq/camera.json"
+for sig in INT TERM; do
+    "$httrack" track "$tmp/fifo-seq" -o "$tmp/fifo-out" -q 2>"$tmp/err" &
+    pid=$!
+    for _ in $(seq 100); do # until it waits in the FIFO's open (or 10 s)
+        [ "$(cat "/proc/$pid/wchan" 2>/dev/null)" = wait_for_partner ] && break
+        sleep 0.1
+    done
+    kill -"$sig" "$pid"
+    for _ in $(seq 100); do # a signal it does not act on would leave it blocked
+        kill -0 "$pid" 2>/dev/null || break
+        sleep 0.1
+    done
+    kill -0 "$pid" 2>/dev/null && { kill -KILL "$pid"; fail "SIG$sig while the sequence opens: ignored"; }
+    set +e
+    wait "$pid"
+    rc=$?
+    set -e
+    [ "$sig" = INT ] && want=130 || want=143
+    [ "$rc" = "$want" ] && [ "$(wc -l < "$tmp/err")" = 1 ] &&
+        grep -q "(SIG$sig): stopped before frame 0; nothing written to $tmp/fifo-out$" "$tmp/err" &&
+        [ ! -e "$tmp/fifo-out" ] || fail "SIG$sig while the sequence opens: exit $rc: $(cat "$tmp/err")"
+done
+
+# 3b. each frame's row is one write() to each file, and the three files are
+# synced every 64 frames or 5 s (and once at the start and the end): strace
+# on 130 frames with no hand in them (fast: each fails at once)
+if strace -o /dev/null true 2>/dev/null; then
+    "$httrack" synth -q -o "$tmp/nohand" -n 130 >/dev/null
+    python3 - "$tmp/nohand/depth" <<'PY'
+import os, struct, sys, zlib
+def chunk(t, d):
+    return struct.pack(">I", len(d)) + t + d + struct.pack(">I", zlib.crc32(t + d))
+png = (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", 320, 240, 16, 0, 0, 0, 0))
+       + chunk(b"IDAT", zlib.compress(b"\0" * (241 * 640))) + chunk(b"IEND", b""))
+for f in os.listdir(sys.argv[1]):
+    open(os.path.join(sys.argv[1], f), "wb").write(png)
+PY
+    strace -f -ttt -y -e trace=write,fdatasync,fsync -o "$tmp/strace.txt" \
+        "$httrack" track "$tmp/nohand" -o "$tmp/nohand-out" -q >/dev/null
+    python3 - "$tmp/strace.txt" "$tmp/nohand-out" <<'PY' || fail "writes and syncs of the three files"
+import re, sys
+log, out = sys.argv[1], sys.argv[2]
+for name in ("poses.csv", "keypoints.csv", "stats.csv"):
+    path = "%s/%s>" % (out, name)
+    writes, syncs = 0, []  # syncs: (rows written before it, time)
+    for line in open(log):
+        m = re.match(r"\d+ +([\d.]+) (\w+)\(\d+<(.*?)>", line)
+        if not m or m.group(3) + ">" != path:
+            continue
+        if m.group(2) == "write":
+            writes += 1
+        elif m.group(2) in ("fdatasync", "fsync"):
+            syncs.append((writes - 1, float(m.group(1))))
+    assert writes == 131, "%s: %d write() calls for a header and 130 rows" % (name, writes)
+    assert syncs and syncs[0][0] == 0 and syncs[-1][0] == 130, (name, syncs)
+    for (r0, t0), (r1, t1) in zip(syncs, syncs[1:-1]):
+        assert r1 - r0 == 64 or t1 - t0 >= 4.9, "%s: synced after %d rows, %.1f s" % (
+            name, r1 - r0, t1 - t0)
+    assert 64 in [r for r, _ in syncs] or syncs[1][1] - syncs[0][1] >= 4.9, (name, syncs)
+print("one write() a row; synced after rows %s" % [r for r, _ in syncs])
+PY
+else
+    echo "note: strace cannot trace here: the write()/sync part is skipped" >&2
+fi
 
 # 4. --resume refuses another run's results
 set +e
@@ -195,6 +277,13 @@ grep -q "^track: 8 frames (8 to 15)" "$tmp/out" || fail "--frames 8:16 summary: 
 [ "$(tail -n +2 "$tmp/range/poses.csv" | cut -d, -f1 | tr '\n' ' ')" = "8 9 10 11 12 13 14 15 " ] ||
     fail "--frames 8:16: the rows are not frames 8..15"
 grep -q '"first_frame":[[:space:]]*8,' "$tmp/range/run.json" || fail "run.json has no first_frame 8"
+# the open forms: A: runs to the end, :B is the first B frames
+"$httrack" track "$tmp/seq" -o "$tmp/range-open" -q --frames 21: "${fast[@]}" >/dev/null
+[ "$(tail -n +2 "$tmp/range-open/poses.csv" | cut -d, -f1 | tr '\n' ' ')" = "21 22 23 " ] ||
+    fail "--frames 21: are not frames 21..23"
+"$httrack" track "$tmp/seq" -o "$tmp/range-first" -q --frames :2 "${fast[@]}" >/dev/null
+[ "$(tail -n +2 "$tmp/range-first/poses.csv" | cut -d, -f1 | tr '\n' ' ')" = "0 1 " ] ||
+    fail "--frames :2 are not frames 0 and 1"
 "$httrack" eval "$tmp/range" "$tmp/seq" >"$tmp/out"
 grep -q "^eval: 8 frames (8 to 15)" "$tmp/out" || fail "eval of frames 8..15: $(cat "$tmp/out")"
 [ "$(tail -n +2 "$tmp/range/eval_angles.csv" | cut -d, -f1 | head -1)" = 8 ] ||
@@ -318,9 +407,23 @@ gl=$("$httrack" info | sed -n 's/^renderers built: \([a-z]*\).*/\1/p')
 # names it
 "$httrack" track "$tmp/seq" -o "$tmp/auto-cl" -q --frames 1 >"$tmp/out-cl"
 OCL_ICD_VENDORS="$tmp/no-vendors" "$httrack" track "$tmp/seq" -o "$tmp/auto-c" -q --frames 1 \
-    >"$tmp/out-c" 2>/dev/null
+    >"$tmp/out-c" 2>"$tmp/err-c"
 grep -q "; OpenCL: .*; renderer opencl$" "$tmp/out-cl" || fail "auto renderer: $(cat "$tmp/out-cl")"
 grep -q "; C (no OpenCL.*; renderer $gl$" "$tmp/out-c" || fail "auto renderer, no OpenCL: $(cat "$tmp/out-c")"
+# --backend auto without a platform warns (one line) that it falls back to C
+[ "$(wc -l < "$tmp/err-c")" = 1 ] &&
+    grep -q "^httrack track: warning: .*no OpenCL platform.*plain-C fallback$" "$tmp/err-c" ||
+    fail "auto backend, no OpenCL: the warning: $(cat "$tmp/err-c")"
+
+# the progress bar: on standard error when it is a terminal (script(1) makes
+# one), with frames a second; not when it is a file, nor with -q
+script -qec "'$httrack' track '$tmp/seq' -o '$tmp/tty' --frames 2 ${fast[*]} >/dev/null" \
+    "$tmp/tty.log" >/dev/null || fail "track on a terminal: exit $?"
+grep -q "\] 2/2  [0-9.]* frames/s  cost " "$tmp/tty.log" || fail "no progress bar on a terminal: $(cat -v "$tmp/tty.log")"
+script -qec "'$httrack' track '$tmp/seq' -o '$tmp/tty-q' -q --frames 2 ${fast[*]} >/dev/null" \
+    "$tmp/tty-q.log" >/dev/null || fail "track -q on a terminal: exit $?"
+"$httrack" track "$tmp/seq" -o "$tmp/notty" --frames 2 "${fast[@]}" >/dev/null 2>"$tmp/err"
+! grep -q "frames/s" "$tmp/err" "$tmp/tty-q.log" || fail "a progress bar in a file or with -q"
 # httrack render with each renderer: the same pixels, depth within 0.01 mm
 # (the PLY's float points, in pixel order)
 for r in "$gl" opencl; do
