@@ -424,7 +424,7 @@ script -qec "'$httrack' track '$tmp/seq' -o '$tmp/tty-q' -q --frames 2 ${fast[*]
     "$tmp/tty-q.log" >/dev/null || fail "track -q on a terminal: exit $?"
 "$httrack" track "$tmp/seq" -o "$tmp/notty" --frames 2 "${fast[@]}" >/dev/null 2>"$tmp/err"
 ! grep -q "frames/s" "$tmp/err" "$tmp/tty-q.log" || fail "a progress bar in a file or with -q"
-# httrack render with each renderer: the same pixels, depth within 0.01 mm
+# httrack render with each renderer: the same pixels, depth within 0.001 mm
 # (the PLY's float points, in pixel order)
 for r in "$gl" opencl; do
     "$httrack" render -o "$tmp/r-$r.png" --ply "$tmp/r-$r.ply" --renderer "$r" \
@@ -440,6 +440,6 @@ def points(path):
 a, b = points(sys.argv[1]), points(sys.argv[2])
 worst = max(abs(p[2] - q[2]) for p, q in zip(a, b)) if len(a) == len(b) else float("inf")
 print("render: %d and %d points, depth differs by at most %.3g mm" % (len(a), len(b), worst))
-sys.exit(0 if len(a) > 3000 and len(a) == len(b) and worst <= 0.01 else 1)
+sys.exit(0 if len(a) > 3000 and len(a) == len(b) and worst <= 0.001 else 1)
 PY
 echo "ok"

@@ -860,9 +860,11 @@ static void random_hand_batch(hm_geometry *g, size_t n, uint64_t seed)
 }
 
 /* Random hand poses in a batch, rendered by OSMesa and by the OpenCL ray
- * caster: per pose, silhouette IoU >= 0.99 and, on interior pixels (the
- * pixel and its 4 neighbours covered in both), depth within 0.5 mm (the
- * issue's agreement targets). */
+ * caster: per pose the silhouette IoU and, on interior pixels (the pixel
+ * and its 4 neighbours covered in both), the depth difference. Issue 15's
+ * agreement targets were IoU >= 0.99 and 0.5 mm; measured: IoU 1.00000 and
+ * at most 0.0002-0.0004 mm (float arithmetic in another order). Bounds:
+ * IoU >= 0.999 (a dozen pixels of the 12 hands) and 0.002 mm. */
 static void test_opencl_backend_agrees_with_osmesa_on_hand_poses(void **state)
 {
     (void)state;
@@ -916,8 +918,8 @@ static void test_opencl_backend_agrees_with_osmesa_on_hand_poses(void **state)
     print_message("opencl vs osmesa over %zu hand poses (ROI %dx%d): worst silhouette IoU "
                   "%.5f, worst interior depth difference %.3g mm\n", n, roi.w, roi.h, worst_iou,
                   worst_dz);
-    assert_true(worst_iou >= 0.99);
-    assert_true(worst_dz <= 0.5);
+    assert_true(worst_iou >= 0.999);
+    assert_true(worst_dz <= 0.002);
     for (int b = 0; b < 2; b++) {
         ht_aligned_free(out[b]);
         rd_destroy(r[b]);

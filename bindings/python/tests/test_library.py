@@ -163,3 +163,22 @@ def test_a_copy_in_the_package_folder_is_found(tmp_path):
     assert path == str(tmp_path / "libhandtrack.so")
     lib.ht_version_string.restype = ctypes.c_char_p
     assert lib.ht_version_string().decode() == ht.library_version()
+
+
+def test_the_library_never_calls_osmesa_get_depth_buffer():
+    """design.md: the GL renderers read depth with glReadPixels and never call
+    OSMesaGetDepthBuffer (on Debian 12 it goes wrong once the context has
+    grown): no call in src/, and the built library imports no such symbol
+    (while it does import OSMesa's context calls where OSMesa is built, so
+    that the symbol check can see an OSMesa import at all)."""
+    calls = [str(p) for p in (REPO / "src").glob("*.[ch]")
+             if re.search(r"OSMesaGetDepthBuffer\s*\(", p.read_text())]
+    assert calls == [], calls
+    if LIB is None or shutil.which("nm") is None:
+        pytest.skip("no built library or no nm to list its imports")
+    r = subprocess.run(["nm", "-D", "--undefined-only", str(LIB)], capture_output=True,
+                       text=True, check=True)
+    imports = set(re.findall(r"\bU (\S+)", r.stdout))
+    assert "OSMesaGetDepthBuffer" not in imports
+    if "osmesa" in ht.renderers_built():
+        assert "OSMesaMakeCurrent" in imports, sorted(i for i in imports if "OSMesa" in i)
