@@ -195,6 +195,9 @@ png = (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", 320, 240, 1
 for f in os.listdir(sys.argv[1]):
     open(os.path.join(sys.argv[1], f), "wb").write(png)
 PY
+    # LeakSanitizer cannot run under ptrace: the sanitized suite's leak check
+    # is off for this one traced run (every other run here keeps it)
+    ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0" \
     strace -f -ttt -y -e trace=write,fdatasync,fsync -o "$tmp/strace.txt" \
         "$httrack" track "$tmp/nohand" -o "$tmp/nohand-out" -q >/dev/null
     python3 - "$tmp/strace.txt" "$tmp/nohand-out" <<'PY' || fail "writes and syncs of the three files"
