@@ -35,10 +35,12 @@ ht_status ht_depth_to_points(const ht_camera *cam, const uint16_t *depth_mm, dou
             if (z < min_mm || (upper && z > max_mm))
                 continue;
             if (n < capacity) {
+                double q[3];
+                pc_back_project(cam, u, v, z, q);
                 float *p = points_xyz + 3 * n;
-                p[0] = (float)(((double)u - cam->cx) * z / cam->fx);
-                p[1] = (float)(((double)v - cam->cy) * z / cam->fy);
-                p[2] = (float)z;
+                p[0] = (float)q[0];
+                p[1] = (float)q[1];
+                p[2] = (float)q[2];
             }
             n++;
         }

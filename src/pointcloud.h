@@ -9,6 +9,18 @@
 
 #include "handtrack.h"
 
+/* The one back-projection of the observed frame (ht_depth_to_points(), the
+ * tracker's segmentation, ht_segment_hand()): pixel (u, v) at camera depth
+ * z mm is p = ((u - cx) z / fx, (v - cy) z / fy, z), in double, so that
+ * every stage that turns pixels into points agrees to the bit. */
+static inline void pc_back_project(const ht_camera *cam, double u, double v, double z,
+                                   double p[3])
+{
+    p[0] = (u - cam->cx) * z / cam->fx;
+    p[1] = (v - cam->cy) * z / cam->fy;
+    p[2] = z;
+}
+
 typedef enum io_ply_format {
     IO_PLY_ASCII = 0,     /* "%.9g" per coordinate: reads back bit-exact */
     IO_PLY_BINARY_LE = 1  /* float32 little-endian, whatever the host   */

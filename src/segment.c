@@ -23,6 +23,7 @@
 #include <string.h>
 
 #include "handtrack.h"
+#include "pointcloud.h"
 #include "util.h"
 
 void ht_segment_options_default(ht_segment_options *o)
@@ -163,9 +164,7 @@ static void point_of(const seg *s, size_t i, double p[3])
 {
     const double z = s->depth[i];
     const int x = (int)(i % (size_t)s->w), y = (int)(i / (size_t)s->w);
-    p[0] = (x - s->cam->cx) * z / s->cam->fx;
-    p[1] = (y - s->cam->cy) * z / s->cam->fy;
-    p[2] = z;
+    pc_back_project(s->cam, x, y, z, p);
 }
 
 /* Per blob: pixel count, surface (mm^2: a pixel at depth z covers

@@ -11,6 +11,7 @@
 #include "cost.h"
 #include "hand_model.h"
 #include "handtrack.h"
+#include "pointcloud.h"
 #include "render.h"
 #include "tracker.h"
 #include "util.h"
@@ -510,13 +511,14 @@ static size_t segment(ht_tracker *t, const uint16_t *depth, const double lo[3],
             t->mask[i] = 0;
             if (z <= 0 || z < dmin || (dmax > 0 && z > dmax))
                 continue;
-            const double X = (u - c->cx) * z / c->fx, Y = (v - c->cy) * z / c->fy;
-            if (m > 0 && (X < lo[0] - m || X > hi[0] + m || Y < lo[1] - m ||
-                          Y > hi[1] + m || z < lo[2] - m || z > hi[2] + m))
+            double q[3];
+            pc_back_project(c, u, v, z, q);
+            if (m > 0 && (q[0] < lo[0] - m || q[0] > hi[0] + m || q[1] < lo[1] - m ||
+                          q[1] > hi[1] + m || z < lo[2] - m || z > hi[2] + m))
                 continue;
             t->mask[i] = depth[i];
-            t->points[3 * n + 0] = (float)X;
-            t->points[3 * n + 1] = (float)Y;
+            t->points[3 * n + 0] = (float)q[0];
+            t->points[3 * n + 1] = (float)q[1];
             t->points[3 * n + 2] = (float)z;
             n++;
         }
