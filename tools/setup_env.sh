@@ -106,3 +106,33 @@ ht_thread_sanitized_suite() {
     TSAN_OPTIONS="halt_on_error=1:abort_on_error=1:exitcode=66:second_deadlock_stack=1:suppressions=$HT_ROOT/tests/sanitizers/tsan.supp" \
         meson test -C "$dir" --no-rebuild --print-errorlogs --timeout-multiplier 4 test_threads
 }
+
+# The build with one GL renderer missing (design.md: either of OSMesa and
+# EGL can be left out, e.g. on a Mesa without OSMesa): for each, a build of
+# httrack with it disabled (build-noosmesa, build-noegl), whose `info` lists
+# the renderers without it, whose `render` works with the other GL renderer
+# and gives the same PNG as the main build, and which refuses the missing
+# one with "built without" (exit 1).
+ht_one_gl_renderer_builds() {
+    local x other dir
+    cd "$HT_ROOT"
+    for x in osmesa egl; do
+        other=$([ "$x" = osmesa ] && echo egl || echo osmesa)
+        dir="$HT_ROOT/build-no$x"
+        if [ ! -f "$dir/build.ninja" ]; then
+            meson setup "$dir" -Dwerror=true -Dtests=disabled -Dman=disabled "-D$x=disabled" >/dev/null
+        fi
+        ninja -C "$dir" tools/httrack >/dev/null
+        "$dir/tools/httrack" info | grep -q "^renderers built: .*(not built: $x)" ||
+            { echo "build-no$x: httrack info: $("$dir/tools/httrack" info | head -2)" >&2; return 1; }
+        "$dir/tools/httrack" render --renderer "$other" -o "$dir/hand.png" -p index_pip_flex=0.7 >/dev/null
+        "$BUILD_DIR/tools/httrack" render --renderer "$other" -o "$dir/hand-main.png" -p index_pip_flex=0.7 >/dev/null
+        cmp -s "$dir/hand.png" "$dir/hand-main.png" ||
+            { echo "build-no$x: render --renderer $other differs from the main build's" >&2; return 1; }
+        local rc=0
+        "$dir/tools/httrack" render --renderer "$x" -o "$dir/none.png" 2>"$dir/err.txt" >/dev/null || rc=$?
+        [ "$rc" = 1 ] && grep -q "built without" "$dir/err.txt" && [ ! -e "$dir/none.png" ] ||
+            { echo "build-no$x: --renderer $x: exit $rc: $(cat "$dir/err.txt")" >&2; return 1; }
+        echo "build-no$x: built; renders with $other as the main build does; refuses $x (exit 1, built without)"
+    done
+}
