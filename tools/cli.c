@@ -86,6 +86,26 @@ int cli_parse_int(const char *s, int *out)
     return 0;
 }
 
+int cli_write_all(int fd, const void *buf, size_t n)
+{
+    const char *p = buf;
+    while (n > 0) {
+        const ssize_t w = write(fd, p, n);
+        if (w < 0) {
+            if (errno == EINTR)
+                continue;
+            return -1;
+        }
+        if (w == 0) {
+            errno = ENOSPC;
+            return -1;
+        }
+        p += w;
+        n -= (size_t)w;
+    }
+    return 0;
+}
+
 int cli_mkdir_p(const char *path)
 {
     char buf[4096];

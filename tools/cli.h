@@ -55,6 +55,10 @@ int cli_parse_int(const char *s, int *out);
 /* mkdir -p; returns 0 on success, else -1 with errno set. */
 int cli_mkdir_p(const char *path);
 
+/* Writes all n bytes of buf to fd, again after EINTR and short writes: 0,
+ * or -1 with errno (ENOSPC when write() wrote nothing). */
+int cli_write_all(int fd, const void *buf, size_t n);
+
 /* --shape ARG: ARG is a hand-shape JSON file (a path with a '/' or a
  * ".json"), or the NAME of a shape that ships with handtrack: NAME.json
  * in the folders of $HANDTRACK_SHAPE_PATH (':'-separated), then

@@ -118,26 +118,6 @@ int results_prepare(const char *cmd, const char *seq_dir, const char *out, int f
     return CLI_OK;
 }
 
-/* Writes all n bytes at the end of fd; 0, or -1 with errno. */
-static int write_all(int fd, const char *buf, size_t n)
-{
-    while (n > 0) {
-        ssize_t w = write(fd, buf, n);
-        if (w < 0) {
-            if (errno == EINTR)
-                continue;
-            return -1;
-        }
-        if (w == 0) {
-            errno = ENOSPC;
-            return -1;
-        }
-        buf += w;
-        n -= (size_t)w;
-    }
-    return 0;
-}
-
 static int fail_errno(char *err, size_t len, const char *what, const char *path, int e)
 {
     snprintf(err, len, "cannot %s %s: %s", what, path, strerror(e));
@@ -173,7 +153,7 @@ int results_create(results *r, const char *out, size_t first, char *err, size_t 
         if (r->fd[i] < 0)
             return fail_errno(err, len, "create", r->path[i], errno);
         const size_t n = header(i, buf, sizeof buf);
-        if (write_all(r->fd[i], buf, n))
+        if (cli_write_all(r->fd[i], buf, n))
             return fail_errno(err, len, "write", r->path[i], errno);
         r->len[i] = (off_t)n;
     }
@@ -351,7 +331,7 @@ int results_append(results *r, const ht_pose *pose, const double *kp, const fram
         st->time_optimizer_s, st->time_total_s, st->coverage_data, st->coverage_model,
         st->reinitialized);
     for (int i = 0; i < RES_FILES; i++) {
-        if (write_all(r->fd[i], buf[i], n[i]) == 0)
+        if (cli_write_all(r->fd[i], buf[i], n[i]) == 0)
             continue;
         const int e = errno;
         /* a full disk: back to the frames all three hold */

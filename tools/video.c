@@ -14,6 +14,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "cli.h"
+
 #if HT_HAVE_GIFLIB
 #include <gif_lib.h>
 #endif
@@ -103,20 +105,6 @@ static void log_tail(FILE *f, char *out, size_t n)
     size_t len = 0;
     for (int i = 0; i < k && len + 1 < n; i++)
         len += (size_t)snprintf(out + len, n - len, "%s%s", i ? " / " : "", lines[i]);
-}
-
-static int write_all(int fd, const uint8_t *p, size_t n)
-{
-    while (n) {
-        const ssize_t w = write(fd, p, n);
-        if (w < 0 && errno == EINTR)
-            continue;
-        if (w <= 0)
-            return -1;
-        p += w;
-        n -= (size_t)w;
-    }
-    return 0;
 }
 
 static int start_ffmpeg(video *v, char *err, size_t errsz)
@@ -418,7 +406,7 @@ int video_add(video *v, const uint8_t *rgb, char *err, size_t errsz)
                    3 * (size_t)v->w);
         frame = v->pad;
     }
-    if (write_all(v->pipe_fd, frame, (size_t)v->fw * (size_t)v->fh * 3)) {
+    if (cli_write_all(v->pipe_fd, frame, (size_t)v->fw * (size_t)v->fh * 3)) {
         /* ffmpeg has ended, or soon will: its own account of why */
         v->broken = 1;
         end_ffmpeg(v, 0, err, errsz);
