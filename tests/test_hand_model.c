@@ -725,6 +725,23 @@ static void shape_file(const char *name, char *path, size_t n)
     snprintf(path, n, "%.*s/../shapes/%s", dir_len, slash ? file : ".", name);
 }
 
+/* A valid hand that differs from the default in every field, to read a
+ * file into: what the file does not set shows. */
+static void other_hand(ht_hand_shape *s)
+{
+    ht_hand_shape_default(s);
+    s->scale = 2;
+    s->palm_width_mm = s->palm_length_mm = s->palm_thickness_mm = 33;
+    for (int f = 0; f < 5; f++) {
+        for (int i = 0; i < 3; i++) {
+            s->finger_base_mm[f][i] = 1;
+            s->finger_length_mm[f][i] = 2;
+        }
+        for (int i = 0; i < 4; i++)
+            s->finger_radius_mm[f][i] = 3;
+    }
+}
+
 static void test_json_full_file_round_trips_the_default(void **state)
 {
     (void)state;
@@ -733,17 +750,7 @@ static void test_json_full_file_round_trips_the_default(void **state)
     ht_hand_shape s, d;
     ht_hand_shape_default(&d);
     /* start from a different (valid) hand: every value must come from the file */
-    ht_hand_shape_default(&s);
-    s.scale = 2;
-    s.palm_width_mm = s.palm_length_mm = s.palm_thickness_mm = 33;
-    for (int f = 0; f < 5; f++) {
-        for (int i = 0; i < 3; i++) {
-            s.finger_base_mm[f][i] = 1;
-            s.finger_length_mm[f][i] = 2;
-        }
-        for (int i = 0; i < 4; i++)
-            s.finger_radius_mm[f][i] = 3;
-    }
+    other_hand(&s);
     ht_status st = ht_hand_shape_read_json(path, &s, err, sizeof err);
     if (st != HT_OK)
         fail_msg("%s: %s", path, err);
@@ -763,17 +770,7 @@ static void test_json_writer_writes_every_key(void **state)
     w.scale = 1.0 / 3.0; /* all 17 digits matter */
     w.finger_length_mm[HT_RING][1] = 27.123456789012345;
     assert_int_equal(HT_OK, ht_hand_shape_write_json(path, &w, err, sizeof err));
-    ht_hand_shape_default(&s);
-    s.scale = 2;
-    s.palm_width_mm = s.palm_length_mm = s.palm_thickness_mm = 33;
-    for (int f = 0; f < 5; f++) {
-        for (int i = 0; i < 3; i++) {
-            s.finger_base_mm[f][i] = 1;
-            s.finger_length_mm[f][i] = 2;
-        }
-        for (int i = 0; i < 4; i++)
-            s.finger_radius_mm[f][i] = 3;
-    }
+    other_hand(&s);
     const ht_status st = ht_hand_shape_read_json(path, &s, err, sizeof err);
     if (st != HT_OK)
         fail_msg("%s: %s", path, err);
