@@ -358,11 +358,16 @@ typedef struct ht_segment_options {
 typedef struct ht_segment_info {
     size_t pixels;           /* hand pixels kept                             */
     double centroid_mm[3];   /* their centroid                               */
-    double axis[3];          /* the principal axis, from the wrist to the tip */
-    double normal[3];        /* the blob's smallest axis (sign arbitrary)    */
+    double axis[3];          /* the kept hand's principal axis, from the
+                                wrist to the tip                            */
+    double normal[3];        /* its smallest axis (sign arbitrary)           */
     double length_mm;        /* from the tip to the farthest pixel kept      */
     double wrist_mm;         /* from the tip to the wrist; NaN: not found    */
-    double tip_mm[3];        /* the axis's point level with the tip          */
+    double tip_mm[3];        /* the axis's point level with the tip; length
+                                and wrist are measured along the whole
+                                blob's axis, where the forearm was cut      */
+    size_t forearm_pixels;   /* the blob's pixels cut off past the wrist: 0
+                                when it ends at the hand (no forearm seen) */
 } ht_segment_info;
 
 HT_API void ht_segment_options_default(ht_segment_options *opt);

@@ -468,7 +468,7 @@ ht_status ht_segment_hand(const ht_camera *cam, const uint16_t *depth_mm,
                 break;
             }
         }
-    size_t kept = 0;
+    size_t kept = 0, cut_off = 0;
     double sum[3] = {0, 0, 0}, length = 0;
     n = 0;
     for (size_t i = 0; i < npix; i++)
@@ -481,20 +481,49 @@ ht_status ht_segment_hand(const ht_camera *cam, const uint16_t *depth_mm,
                     sum[k] += p[k];
                 length = fmax(length, tip - t[n]);
                 kept++;
+            } else {
+                in[i] = 0;
+                cut_off++;
             }
             n++;
         }
     if (info) {
+        /* the hand's own axes and tip (a forearm cut off pulled the blob's
+         * aside), the same way round; the length and the wrist stay
+         * measured along the blob's axis, where the cut was made */
+        double axis[3] = {sign * ax[0][0], sign * ax[1][0], sign * ax[2][0]};
+        double normal[3] = {ax[0][2], ax[1][2], ax[2][2]};
+        if (cut_off && kept > 3) {
+            double hc[3], hax[3][3], hext;
+            blob_axes(&s, in, hc, hax, &hext);
+            const double d = hax[0][0] * axis[0] + hax[1][0] * axis[1] + hax[2][0] * axis[2];
+            double hi_t = -INFINITY;
+            for (int k = 0; k < 3; k++) {
+                axis[k] = (d < 0 ? -1.0 : 1.0) * hax[k][0];
+                normal[k] = hax[k][2];
+                c[k] = hc[k];
+            }
+            for (size_t i = 0; i < npix; i++)
+                if (in[i]) {
+                    double p[3];
+                    point_of(&s, i, p);
+                    const double tt = (p[0] - c[0]) * axis[0] + (p[1] - c[1]) * axis[1] +
+                                      (p[2] - c[2]) * axis[2];
+                    hi_t = fmax(hi_t, tt);
+                }
+            tip = hi_t;
+        }
         info->pixels = kept;
         for (int k = 0; k < 3; k++) {
             info->centroid_mm[k] = sum[k] / (double)(kept ? kept : 1);
-            info->axis[k] = sign * ax[k][0];
-            info->normal[k] = ax[k][2];
+            info->axis[k] = axis[k];
+            info->normal[k] = normal[k];
         }
         info->length_mm = length;
         info->wrist_mm = wrist;
+        info->forearm_pixels = cut_off;
         for (int k = 0; k < 3; k++)
-            info->tip_mm[k] = c[k] + sign * ax[k][0] * tip;
+            info->tip_mm[k] = c[k] + axis[k] * tip;
     }
     st = HT_OK;
 done:

@@ -179,6 +179,44 @@ static void test_the_hand_and_no_more_of_the_forearm(void **state)
     free(s);
 }
 
+/* A wrist bent 35 degrees: the forearm runs down and to the right. The
+ * axis reported is the kept pixels' (measured 12.5 degrees from the hand's
+ * own, up the image: the 45 mm of forearm kept pull it), not the whole
+ * blob's, which the forearm pulls over by 27.6 degrees (measured with the
+ * recomputation removed); bound 16. */
+static void test_a_bent_wrist_keeps_the_hands_axis(void **state)
+{
+    (void)state;
+    scene *s = malloc(sizeof *s);
+    draw_hand(s, 450.0, 0, 0);
+    const int cu = 160, cv = 110;
+    const double slant = tan(35.0 * 3.14159265358979 / 180.0);
+    for (size_t i = 0; i < (size_t)W * H; i++)
+        if (s->what[i] == FOREARM) {
+            s->depth[i] = 0;
+            s->what[i] = BG;
+        }
+    for (int v = cv; v < H; v++)
+        for (int du = -18; du < 18; du++) {
+            const int u = cu + du + (int)lrint(slant * (v - cv));
+            const double z = 450.0 - 8.0 + 0.6 * fmax(0.0, v - (cv + 25));
+            put(s, u, v, z, FOREARM);
+        }
+    uint16_t *hand = malloc(sizeof s->depth);
+    ht_segment_info info;
+    assert_int_equal(HT_OK, ht_segment_hand(&s->cam, s->depth, NULL, hand, &info, NULL, 0));
+    const double off = acos(fmin(1.0, -info.axis[1] / sqrt(info.axis[0] * info.axis[0] +
+                                                             info.axis[1] * info.axis[1]))) *
+                       180.0 / 3.14159265358979;
+    print_message("bent wrist: %zu kept, %zu cut off, axis (%.2f, %.2f, %.2f), %.1f degrees "
+                  "from the hand's\n", info.pixels, info.forearm_pixels, info.axis[0],
+                  info.axis[1], info.axis[2], off);
+    assert_true(info.forearm_pixels > 500);
+    assert_true(off < 16.0);
+    free(hand);
+    free(s);
+}
+
 /* An arm that joins the body in depth: one blob of hand, arm and body; its
  * part near the camera is the hand. */
 static void test_an_arm_joined_to_the_body(void **state)
@@ -275,6 +313,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_the_hand_and_no_more_of_the_forearm),
         cmocka_unit_test(test_an_arm_joined_to_the_body),
+        cmocka_unit_test(test_a_bent_wrist_keeps_the_hands_axis),
         cmocka_unit_test(test_a_finger_in_front_is_merged),
         cmocka_unit_test(test_no_hand_and_misuse),
     };

@@ -239,6 +239,7 @@ class SegmentInfo_c(Structure):
         ("length_mm", c_double),
         ("wrist_mm", c_double),
         ("tip_mm", c_double * 3),
+        ("forearm_pixels", c_size_t),
     ]
 
 

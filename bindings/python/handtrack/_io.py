@@ -138,7 +138,8 @@ def read_depth(path, camera=None, depth_format=None):
 def segment_hand(camera, depth_mm, **options):
     """The hand in a whole frame (ht_segment_hand()): returns (hand depth,
     (height, width) uint16 mm, 0 off the hand; info dict: pixels,
-    centroid_mm, axis (wrist to tip), normal, length_mm, wrist_mm, tip_mm).
+    centroid_mm, axis (wrist to tip), normal, length_mm, wrist_mm, tip_mm,
+    forearm_pixels: the blob's pixels cut off past the wrist).
     options: ht_segment_options' fields by name (depth_min_mm=, ...)."""
     from ._types import check_depth
 
@@ -154,7 +155,8 @@ def segment_hand(camera, depth_mm, **options):
     err = _ffi.err_buffer()
     check(_ffi.lib.ht_segment_hand(ctypes.byref(camera._to_c()), depth, ctypes.byref(o), out,
                                    ctypes.byref(info), err, len(err)), err, "ht_segment_hand")
-    d = {"pixels": int(info.pixels), "length_mm": info.length_mm, "wrist_mm": info.wrist_mm}
+    d = {"pixels": int(info.pixels), "length_mm": info.length_mm, "wrist_mm": info.wrist_mm,
+         "forearm_pixels": int(info.forearm_pixels)}
     for k in ("centroid_mm", "axis", "normal", "tip_mm"):
         d[k] = np.array(getattr(info, k)[:])
     return out, d
