@@ -95,13 +95,14 @@ static void turn(const double v[3], const double u[3], double angle, double out[
 
 /* The hypotheses: the palm frame's y axis along the hand's axis (the
  * fingers at -y) from either end (the segmentation's choice of the hand's
- * end, and the other: a hand seen without its forearm has no telling end),
+ * end, and the other: a hand seen without its forearm has no telling end;
+ * ends = 1: the segmentation's alone, when it cut a forearm off the other),
  * its z axis (the back of the hand) either way along the blob's normal,
  * then turned about the axis (roll, rad) and about the palm's x axis
  * (tilt, rad); the palm's centre at one of the distances (mm) from the tip
  * along the axis, 10 mm behind the surface; each with every finger set.
  * Palm-major: hypothesis k is palm k / N_FINGER_SETS, and its end and side
- * are group k / (N_HYP / 4). (Turns about the palm's normal and sideways
+ * are group k / (m / (ends * N_SIGNS)). (Turns about the palm's normal and sideways
  * shifts of 12 mm, tried as well, did not pay for their time.) */
 static const double rolls[] = {-0.6, -0.3, 0.0, 0.3, 0.6}, tilts[] = {-0.3, 0.0, 0.3},
                     dists[] = {95, 115, 135, 155, 175};
@@ -111,10 +112,17 @@ enum { N_ENDS = 2, N_SIGNS = 2 };
 #define N_HYP (N_PALMS * N_FINGER_SETS)
 
 /* How many of the best palms go through the finger sweeps and the palm
- * step (the trade-off measured in docs/benchmarks.md), and how much a last
- * sweep must lower the winner's cost (share) to earn another refinement. */
-enum { N_CANDIDATES = 8 };
+ * step (the trade-off measured in docs/benchmarks.md; fewer when the
+ * hypotheses come from one end alone), and how much a last sweep must
+ * lower the winner's cost (share) to earn another refinement. */
+enum { N_CANDIDATES = 8, N_CANDIDATES_ONE_END = 6 };
 #define POLISH_GAIN 0.03
+
+/* A forearm was cut off when the segmentation left out at least this share
+ * of the hand's pixels past the wrist (hadjust_user1's raw frames: 27-85%;
+ * the model's own frames, which have no forearm: at most 1%, a fingertip
+ * past the blob's narrowest slice). */
+#define FOREARM_SHARE 0.1
 
 /* The palm's rotation vector for the hand's axis ax (unit, towards the
  * fingertips) and the back of the hand along n (unit, normal to ax), rolled
@@ -133,10 +141,10 @@ static void palm_rotation(const double ax[3], const double n[3], double roll, do
     rotvec_of(r, rv);
 }
 
-static size_t make_hypotheses(const ht_segment_info *info, ht_pose *out)
+static size_t make_hypotheses(const ht_segment_info *info, int ends, ht_pose *out)
 {
     size_t m = 0;
-    for (int end = 0; end < N_ENDS; end++) {
+    for (int end = 0; end < ends; end++) {
         double ax[3], n[3], tip[3];
         memcpy(ax, info->axis, sizeof ax);
         memcpy(n, info->normal, sizeof n);
@@ -169,6 +177,26 @@ static size_t make_hypotheses(const ht_segment_info *info, ht_pose *out)
         }
     }
     return m;
+}
+
+/* Step 5's turns of the winner about its palm's normal (rad): the
+ * hypotheses take the palm's in-plane angle from the blob's principal axis,
+ * which a thumb or little finger spread wide pulls aside. */
+static const double turns[] = {-0.3, -0.15, 0.15, 0.3};
+
+/* *p's palm turned by angle about its own normal (the palm frame's z
+ * axis), about the palm's centre. */
+static void turn_in_plane(ht_pose *p, double angle)
+{
+    double r[3][3], out[3][3];
+    hm_rotvec_to_matrix(&p->p[HT_PALM_RX], r);
+    const double c = cos(angle), s = sin(angle);
+    for (int i = 0; i < 3; i++) { /* out = r Rz(angle) */
+        out[i][0] = r[i][0] * c + r[i][1] * s;
+        out[i][1] = -r[i][0] * s + r[i][1] * c;
+        out[i][2] = r[i][2];
+    }
+    rotvec_of((const double(*)[3])out, &p->p[HT_PALM_RX]);
 }
 
 /* The finger sweep's grid: every combination of these values of one
@@ -252,6 +280,18 @@ static ht_status sweep_fingers(ht_tracker *t, const tk_frame *fr, const ht_hand_
     return HT_OK;
 }
 
+/* A candidate's refinement: its fingers swept, the palm step alone, the
+ * fingers swept again. */
+static ht_status refine_candidate(ht_tracker *t, const tk_frame *fr, const ht_hand_shape *shape,
+                                  ht_pose *pose, double *cost, const sweep_room *w)
+{
+    ht_status s;
+    if ((s = sweep_fingers(t, fr, shape, pose, cost, w)) != HT_OK ||
+        (s = tk_fit_params(t, fr, pose, HT_PALM_TX, 6, cost)) != HT_OK)
+        return s;
+    return sweep_fingers(t, fr, shape, pose, cost, w);
+}
+
 ht_status ht_initialize(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
                         ht_init_stats *stats)
 {
@@ -293,8 +333,12 @@ ht_status ht_initialize(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
     }
     if ((s = tk_frame_make(t, HT_COST_FD, hand, NULL, &f)) != HT_OK)
         goto done;
-    /* 2. the hypotheses, scored in batches */
-    const size_t m = make_hypotheses(&info, hyp);
+    /* 2. the hypotheses, scored in batches: from both ends of the hand's
+     * axis, or from the tip's end alone when the segmentation cut a forearm
+     * off the other */
+    const int ends =
+        (double)info.forearm_pixels >= FOREARM_SHARE * (double)info.pixels ? 1 : N_ENDS;
+    const size_t m = make_hypotheses(&info, ends, hyp);
     for (size_t k = 0; k < m; k++)
         if ((s = hm_geometry_of(&shape, &hyp[k], &geoms[k])) != HT_OK) {
             tk_fail(t, s, "ht_initialize: a hypothesis has no geometry");
@@ -310,11 +354,12 @@ ht_status ht_initialize(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
     double rc[N_CANDIDATES];
     int chosen[N_CANDIDATES];
     int nchosen = 0;
-    const size_t per_group = m / (N_ENDS * N_SIGNS);
-    for (int r = 0; r < N_CANDIDATES; r++) {
+    const size_t per_group = m / ((size_t)ends * N_SIGNS);
+    const int ncand = ends == 1 ? N_CANDIDATES_ONE_END : N_CANDIDATES;
+    for (int r = 0; r < ncand; r++) {
         int best = -1;
         for (size_t k = 0; k < m; k++) {
-            int taken = r < N_ENDS * N_SIGNS && k / per_group != (size_t)r;
+            int taken = r < ends * N_SIGNS && k / per_group != (size_t)r;
             for (int q = 0; q < nchosen; q++)
                 taken |= chosen[q] / N_FINGER_SETS == (int)k / N_FINGER_SETS;
             if (!taken && isfinite(cost[k]) && (best < 0 || cost[k] < cost[best]))
@@ -334,9 +379,7 @@ ht_status ht_initialize(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
     const sweep_room sw = {hyp, geoms, cost}; /* the hypotheses are done with */
     int win = 0;
     for (int q = 0; q < nchosen; q++) {
-        if ((s = sweep_fingers(t, f, &shape, &rp[q], &rc[q], &sw)) != HT_OK ||
-            (s = tk_fit_params(t, f, &rp[q], HT_PALM_TX, 6, &rc[q])) != HT_OK ||
-            (s = sweep_fingers(t, f, &shape, &rp[q], &rc[q], &sw)) != HT_OK)
+        if ((s = refine_candidate(t, f, &shape, &rp[q], &rc[q], &sw)) != HT_OK)
             goto done;
         if (rc[q] < rc[win])
             win = q;
@@ -357,6 +400,36 @@ ht_status ht_initialize(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
         if (c < best_cost) {
             best_cost = c;
             best_pose = p;
+        }
+    }
+    /* 5. the winner turned about its palm's normal, scored as one batch;
+     * the best turn refined as the candidates were, and kept if it costs
+     * less */
+    {
+        for (size_t k = 0; k < LEN(turns); k++) {
+            hyp[k] = best_pose;
+            turn_in_plane(&hyp[k], turns[k]);
+            if ((s = hm_geometry_of(&shape, &hyp[k], &geoms[k])) != HT_OK) {
+                tk_fail(t, s, "ht_initialize: a turned palm has no geometry");
+                goto done;
+            }
+        }
+        if ((s = tk_score(t, f, geoms, LEN(turns), cost)) != HT_OK)
+            goto done;
+        size_t bt = 0;
+        for (size_t k = 1; k < LEN(turns); k++)
+            if (cost[k] < cost[bt])
+                bt = k;
+        p = hyp[bt];
+        c = cost[bt];
+        if (isfinite(c)) {
+            if ((s = refine_candidate(t, f, &shape, &p, &c, &sw)) != HT_OK ||
+                (s = tk_fit_pose(t, f, &p, &c)) != HT_OK)
+                goto done;
+            if (c < best_cost) {
+                best_cost = c;
+                best_pose = p;
+            }
         }
     }
     *pose = best_pose;

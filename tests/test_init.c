@@ -174,6 +174,130 @@ static void test_a_hand_that_leaves_and_comes_back_elsewhere(void **state)
     ht_tracker_destroy(t);
 }
 
+/* pose's depth (rendered by t) with a forearm drawn on: a strip 56 mm wide
+ * from the wrist keypoint away from the middle finger's knuckle, down to the
+ * image's edge, leaving the camera 0.4 mm a pixel, joined to the palm's
+ * depth where it starts; nearer surfaces win. */
+static void add_forearm(const ht_camera *cam, const ht_pose *pose, uint16_t *depth)
+{
+    double kp[HT_NUM_KEYPOINTS * 3];
+    assert_int_equal(HT_OK, ht_pose_keypoints(NULL, pose, kp));
+    const double *w = &kp[0], *m = &kp[9 * 3]; /* wrist, middle_mcp */
+    const double uw = cam->fx * w[0] / w[2] + cam->cx, vw = cam->fy * w[1] / w[2] + cam->cy;
+    const double um = cam->fx * m[0] / m[2] + cam->cx, vm = cam->fy * m[1] / m[2] + cam->cy;
+    double du = uw - um, dv = vw - vm;
+    const double n = sqrt(du * du + dv * dv);
+    du /= n;
+    dv /= n;
+    const double half_px = 28.0 * cam->fx / w[2];
+    /* the palm's depth where the strip starts, or the wrist's behind it */
+    double z0 = w[2] - 10.0;
+    const int u0 = (int)lrint(uw - 3 * du), v0 = (int)lrint(vw - 3 * dv);
+    if (u0 >= 0 && v0 >= 0 && u0 < cam->width && v0 < cam->height &&
+        depth[(size_t)v0 * cam->width + u0])
+        z0 = depth[(size_t)v0 * cam->width + u0];
+    for (double s = -3; s < cam->width + cam->height; s += 0.5)
+        for (double q = -half_px; q <= half_px; q += 0.5) {
+            const int u = (int)lrint(uw + s * du - q * dv), v = (int)lrint(vw + s * dv + q * du);
+            if (u < 0 || v < 0 || u >= cam->width || v >= cam->height)
+                continue;
+            const uint16_t z = (uint16_t)lrint(z0 + 0.4 * fmax(0.0, s));
+            uint16_t *d = &depth[(size_t)v * cam->width + u];
+            if (*d == 0 || *d > z)
+                *d = z;
+        }
+}
+
+/* The angle (degrees) between a's and b's wrist-to-middle-knuckle axes. */
+static double axis_angle_deg(const ht_pose *a, const ht_pose *b)
+{
+    double ka[HT_NUM_KEYPOINTS * 3], kb[HT_NUM_KEYPOINTS * 3];
+    assert_int_equal(HT_OK, ht_pose_keypoints(NULL, a, ka));
+    assert_int_equal(HT_OK, ht_pose_keypoints(NULL, b, kb));
+    double dot = 0, na = 0, nb = 0;
+    for (int k = 0; k < 3; k++) {
+        const double x = ka[27 + k] - ka[k], y = kb[27 + k] - kb[k];
+        dot += x * y;
+        na += x * x;
+        nb += y * y;
+    }
+    return acos(fmax(-1.0, fmin(1.0, dot / sqrt(na * nb)))) * 180.0 / 3.14159265358979;
+}
+
+/* A fist seen from the front has no telling end by its shape; with its
+ * forearm in view the segmentation cuts the forearm off (forearm_pixels:
+ * exactly the drawn pixels it did not keep) and the hypotheses come from
+ * the fingers' end alone (600, not 1200, and 6 palms refined, not 8);
+ * without the forearm, from both. The model's own frames have no
+ * forearm. Measured: the axis 8.6 degrees off without the forearm, 6.9
+ * with it; the largest
+ * keypoint error 14 mm without the forearm, 34 mm with it (the model slides
+ * down over the 45 mm of forearm the segmentation keeps, which it does
+ * not have: docs/benchmarks.md, "With no pose given"). */
+static ht_pose a_fist(void)
+{
+    ht_pose p;
+    ht_pose_default(&p);
+    p.p[HT_PALM_TZ] = 480;
+    p.p[HT_PALM_RZ] = 0.3;
+    for (int f = HT_INDEX; f <= HT_LITTLE; f++) {
+        p.p[HT_FINGER_PARAM(f) + 0] = 1.2;
+        p.p[HT_FINGER_PARAM(f) + 2] = 1.3;
+        p.p[HT_FINGER_PARAM(f) + 3] = 0.9;
+    }
+    p.p[HT_THUMB_CMC_FLEX] = 0.5;
+    p.p[HT_THUMB_MCP_FLEX] = 0.5;
+    return p;
+}
+
+static void test_a_forearm_tells_the_fingers_end(void **state)
+{
+    (void)state;
+    ht_camera cam;
+    ht_camera_default(&cam);
+    const ht_pose truth = a_fist();
+    ht_tracker *t = NULL;
+    const size_t npix = (size_t)cam.width * cam.height;
+    uint16_t *depth = render_hands(&cam, &truth, 1, &t);
+    uint16_t *arm = malloc(npix * sizeof *arm), *hand = malloc(npix * sizeof *hand);
+    assert_non_null(arm);
+    assert_non_null(hand);
+    memcpy(arm, depth, npix * sizeof *arm);
+    add_forearm(&cam, &truth, arm);
+    ht_segment_info info;
+    assert_int_equal(HT_OK, ht_segment_hand(&cam, depth, NULL, hand, &info, NULL, 0));
+    assert_int_equal(0, info.forearm_pixels);
+    assert_int_equal(HT_OK, ht_segment_hand(&cam, arm, NULL, hand, &info, NULL, 0));
+    size_t drawn = 0, kept = 0;
+    for (size_t i = 0; i < npix; i++) {
+        drawn += arm[i] > 0;
+        kept += hand[i] > 0;
+    }
+    assert_int_equal(kept, info.pixels);
+    assert_int_equal(drawn - kept, info.forearm_pixels);
+    assert_true(info.forearm_pixels > 1000);
+    const uint16_t *frames[2] = {depth, arm};
+    for (int k = 0; k < 2; k++) {
+        ht_pose found;
+        ht_init_stats st;
+        if (ht_initialize(t, frames[k], &found, &st) != HT_OK)
+            fail_msg("%s", ht_tracker_last_error(t));
+        const double e = ts_max_keypoint_error_mm(&found, &truth);
+        const double turn = axis_angle_deg(&found, &truth);
+        print_message("fist %s its forearm: %zu hypotheses, %zu refined, wrist-to-knuckle "
+                      "axis %.1f deg off, largest keypoint error %.2f mm, cost %.2f, %.1f s\n",
+                      k ? "with" : "without", st.hypotheses, st.refined, turn, e, st.cost,
+                      st.time_s);
+        assert_int_equal(k ? 600 : 1200, st.hypotheses);
+        assert_int_equal(k ? 6 : 8, st.refined);
+        assert_true(turn < 20.0); /* the fingers at their own end */
+    }
+    free(arm);
+    free(hand);
+    free(depth);
+    ht_tracker_destroy(t);
+}
+
 static void test_initialisation_without_a_hand_and_misuse(void **state)
 {
     (void)state;
@@ -205,6 +329,7 @@ int main(void)
         cmocka_unit_test(test_initialisation_finds_the_pose_alone),
         cmocka_unit_test(test_initialisation_finds_bent_fingers),
         cmocka_unit_test(test_a_hand_that_leaves_and_comes_back_elsewhere),
+        cmocka_unit_test(test_a_forearm_tells_the_fingers_end),
         cmocka_unit_test(test_initialisation_without_a_hand_and_misuse),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
