@@ -550,6 +550,14 @@ typedef struct ht_options {
     double reinit_below;
     /* The renderer of the candidate poses (default HT_RENDERER_AUTO). */
     ht_renderer renderer;
+    /* 1: ht_track_frame() finds the hand in each whole frame first
+     * (ht_segment_hand() within depth_min_mm..depth_max_mm: the arm, the
+     * body and other objects left out) and tracks that, while its
+     * re-initialisation sees the whole frame, so that a forearm cut off
+     * tells it the fingers' end (ht_initialize()); a frame with no
+     * hand-sized blob is a frame without hand. 0 (default): the frame as
+     * given, segmented by the previous pose's box alone. */
+    int segment_frame;
 } ht_options;
 
 HT_API void ht_options_default(ht_options *opt);

@@ -40,6 +40,7 @@ struct ht_tracker {
 
     /* per-frame scratch, grown on demand and kept */
     uint16_t *mask;     /* segmented depth, camera size */
+    uint16_t *hand;     /* opt.segment_frame: the frame's hand, camera size */
     float *points;      /* observed cloud A, xyz */
     size_t points_cap;  /* points */
     hm_geometry *geoms; /* opt.max_batch */
@@ -157,6 +158,9 @@ ht_status ht_options_check(const ht_options *o, char *err, size_t len)
         o->renderer != HT_RENDERER_AUTO && o->renderer != HT_RENDERER_EGL)
         return ht_fail(err, len, HT_ERR_INVALID_ARG, "options.renderer %d is not a renderer",
                        (int)o->renderer);
+    if (o->segment_frame != 0 && o->segment_frame != 1)
+        return ht_fail(err, len, HT_ERR_INVALID_ARG, "options.segment_frame %d is not 0 or 1",
+                       o->segment_frame);
     if (o->opencl_device && strlen(o->opencl_device) >= 256)
         return ht_fail(err, len, HT_ERR_INVALID_ARG,
                        "options.opencl_device is longer than 255 characters");
@@ -217,6 +221,7 @@ void ht_tracker_destroy(ht_tracker *t)
     rd_destroy(t->rd);
     ht_aligned_free(t->tiles);
     free(t->mask);
+    free(t->hand);
     free(t->points);
     free(t->geoms);
     free(t->batch_poses);
@@ -550,11 +555,12 @@ static ht_status reserve_frame(ht_tracker *t)
     const size_t npix = (size_t)t->cam.width * t->cam.height;
     if (!t->mask) {
         t->mask = malloc(npix * sizeof *t->mask);
+        t->hand = malloc(npix * sizeof *t->hand);
         t->points = malloc(npix * 3 * sizeof *t->points);
         t->geoms = malloc((size_t)t->opt.max_batch * sizeof *t->geoms);
         t->batch_poses = malloc((size_t)t->opt.max_batch * sizeof *t->batch_poses);
         t->points_cap = npix;
-        if (!t->mask || !t->points || !t->geoms || !t->batch_poses)
+        if (!t->mask || !t->hand || !t->points || !t->geoms || !t->batch_poses)
             return set_error(t, HT_ERR_NO_MEMORY, "cannot allocate the frame buffers");
     }
     if (!t->mds_work) {
@@ -981,7 +987,18 @@ ht_status ht_track_frame(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
     if ((s = ensure_frame(t)) != HT_OK)
         return s;
 
-    /* 1. segmentation around the previous pose */
+    /* 1. the hand in the whole frame (opt.segment_frame), then the pixels
+     * around the previous pose */
+    const uint16_t *frame = depth_mm;
+    if (t->opt.segment_frame) {
+        ht_segment_options so;
+        ht_segment_options_default(&so);
+        so.depth_min_mm = t->opt.depth_min_mm;
+        so.depth_max_mm = t->opt.depth_max_mm;
+        if (ht_segment_hand(&t->cam, depth_mm, &so, t->hand, NULL, NULL, 0) != HT_OK)
+            memset(t->hand, 0, (size_t)t->cam.width * t->cam.height * sizeof *t->hand);
+        frame = t->hand;
+    }
     double lo[3], hi[3];
     if ((s = pose_box(t, "ht_track_frame", pose, lo, hi)) != HT_OK)
         return s;
@@ -990,7 +1007,7 @@ ht_status ht_track_frame(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
     frame_obs fo;
     ht_pose cur = *pose;
     double f = HUGE_VAL;
-    s = observe(t, t->opt.cost, depth_mm, lo, hi, t->opt.segment_margin_mm, 0, &fo, st);
+    s = observe(t, t->opt.cost, frame, lo, hi, t->opt.segment_margin_mm, 0, &fo, st);
     if (s == HT_ERR_NO_HAND) {
         /* nothing near the previous pose: the hand may be elsewhere */
         if (!(t->opt.reinit_below > 0) || !reinitialize(t, depth_mm, &cur, 0, st))

@@ -298,6 +298,76 @@ static void test_a_forearm_tells_the_fingers_end(void **state)
     ht_tracker_destroy(t);
 }
 
+/* options.segment_frame: the tracker finds the hand in the whole frame and
+ * tracks that, exactly as it tracks the frame segmented beforehand, and
+ * its re-initialisation sees the whole frame (the forearm's end): a fist
+ * 200 mm from the previous pose is re-initialised to exactly
+ * ht_initialize()'s pose on the whole frame (600 hypotheses), not to its
+ * pose on the segmented frame (1200: on this frame they differ in their
+ * last bits only, which is enough to tell them apart). */
+static void test_segment_frame_tracks_the_hand_and_reinitialises_on_the_frame(void **state)
+{
+    (void)state;
+    ht_camera cam;
+    ht_camera_default(&cam);
+    const ht_pose truth = a_fist();
+    ht_tracker *t = NULL;
+    const size_t npix = (size_t)cam.width * cam.height;
+    uint16_t *raw = render_hands(&cam, &truth, 1, &t);
+    add_forearm(&cam, &truth, raw);
+    for (size_t i = 0; i < npix; i++)
+        if (!raw[i])
+            raw[i] = 900; /* a body behind */
+    uint16_t *hand = malloc(npix * sizeof *hand);
+    assert_non_null(hand);
+    assert_int_equal(HT_OK, ht_segment_hand(&cam, raw, NULL, hand, NULL, NULL, 0));
+    ht_options o;
+    ht_options_default(&o);
+    o.segment_frame = 1;
+    ht_tracker *ts = NULL;
+    assert_int_equal(HT_OK, ht_tracker_create(&cam, NULL, &o, &ts));
+    /* from the true pose: the same pose and points as on the segmented frame */
+    ht_pose a = truth, b = truth, c = truth;
+    ht_frame_stats sa, sb, sc;
+    assert_int_equal(HT_OK, ht_track_frame(t, raw, &a, &sa));
+    assert_int_equal(HT_OK, ht_track_frame(ts, raw, &b, &sb));
+    assert_int_equal(HT_OK, ht_tracker_set_history(t, NULL, 0));
+    assert_int_equal(HT_OK, ht_track_frame(t, hand, &c, &sc));
+    print_message("observed points: the whole frame %zu, segment_frame %zu, segmented before "
+                  "%zu\n", sa.observed_points, sb.observed_points, sc.observed_points);
+    assert_memory_equal(&b, &c, sizeof b);
+    assert_int_equal(sb.observed_points, sc.observed_points);
+    assert_true(sa.observed_points > sb.observed_points + 100); /* the forearm leaks in */
+    /* from 200 mm away: nothing near, re-initialised on the whole frame */
+    ht_pose far = truth;
+    far.p[HT_PALM_TX] += 200;
+    assert_int_equal(HT_OK, ht_tracker_set_history(ts, NULL, 0));
+    assert_int_equal(HT_OK, ht_track_frame(ts, raw, &far, &sb));
+    assert_int_equal(1, sb.reinitialized);
+    ht_pose on_raw, on_hand;
+    ht_init_stats ir, ih;
+    assert_int_equal(HT_OK, ht_initialize(t, raw, &on_raw, &ir));
+    assert_int_equal(HT_OK, ht_initialize(t, hand, &on_hand, &ih));
+    print_message("re-initialised: %.2f mm from ht_initialize() on the frame (%zu hypotheses), "
+                  "%.2f mm from it on the segmented frame (%zu)\n",
+                  ts_max_keypoint_error_mm(&far, &on_raw), ir.hypotheses,
+                  ts_max_keypoint_error_mm(&far, &on_hand), ih.hypotheses);
+    assert_int_equal(600, ir.hypotheses);
+    assert_int_equal(1200, ih.hypotheses);
+    assert_memory_equal(&far, &on_raw, sizeof far);
+    assert_memory_not_equal(&on_raw, &on_hand, sizeof on_raw); /* so the test can tell */
+    /* a frame with nothing hand-sized in range is a frame without hand */
+    for (size_t i = 0; i < npix; i++)
+        raw[i] = 3000;
+    ht_pose kept = far;
+    assert_int_equal(HT_ERR_NO_HAND, ht_track_frame(ts, raw, &far, &sb));
+    assert_memory_equal(&far, &kept, sizeof far);
+    free(hand);
+    free(raw);
+    ht_tracker_destroy(ts);
+    ht_tracker_destroy(t);
+}
+
 static void test_initialisation_without_a_hand_and_misuse(void **state)
 {
     (void)state;
@@ -330,6 +400,7 @@ int main(void)
         cmocka_unit_test(test_initialisation_finds_bent_fingers),
         cmocka_unit_test(test_a_hand_that_leaves_and_comes_back_elsewhere),
         cmocka_unit_test(test_a_forearm_tells_the_fingers_end),
+        cmocka_unit_test(test_segment_frame_tracks_the_hand_and_reinitialises_on_the_frame),
         cmocka_unit_test(test_initialisation_without_a_hand_and_misuse),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

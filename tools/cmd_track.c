@@ -172,7 +172,7 @@ static int track_frames(track_run *r, size_t from, size_t n, ht_pose pose, int n
             fprintf(stderr, "%shttrack track: frame %zu skipped: %s\n", r->tty ? "\n" : "", i,
                     err);
             goto row;
-        } else if (r->tc->segment) {
+        } else if (r->tc->segment && !r->tc->opt.segment_frame) {
             /* the hand in the whole frame; none found: a frame without hand */
             ht_segment_options so;
             ht_segment_options_default(&so);
@@ -541,6 +541,10 @@ int cmd_track(int argc, char **argv)
     if (rc != CLI_OK)
         goto done;
     rc = CLI_FAIL;
+    /* --segment on a sequence without masks: the tracker finds the hand in
+     * each whole frame, and its re-initialisation sees the whole frame;
+     * with masks, frames without one are segmented here */
+    tc.opt.segment_frame = tc.segment && !seq.has_masks;
     ht_status s = ht_tracker_create(&seq.cam, &shape, &tc.opt, &r.t);
     if (s != HT_OK) {
         cli_error(cmd, "cannot create the tracker: %s", ht_status_string(s));

@@ -126,6 +126,7 @@ class Options_c(Structure):
         ("coverage_mm", c_double),
         ("reinit_below", c_double),
         ("renderer", c_int),
+        ("segment_frame", c_int),
     ]
 
 

@@ -198,3 +198,55 @@ def test_cli_tracks_without_a_start_pose(cli, tmp_path):
     assert "frame 1: start pose found" in r.stderr and "1 without hand" in r.stdout
     kp = ht.read_keypoints_csv(tmp_path / "out2" / "keypoints.csv")
     assert np.linalg.norm(kp[1] - kp_truth[0], axis=1).max() < 5.0
+
+
+def hand_with_forearm(t, pose):
+    """pose's depth with a forearm drawn down from the wrist to the image's
+    bottom edge (52 mm wide, leaving the camera 0.4 mm a row) and a wall at
+    1500 mm behind: (frame, the hand and forearm's pixels)."""
+    cam = t.camera
+    d = t.render_depth([pose])[0].astype(np.float64)
+    w = t.keypoints(pose)[0]
+    u0, v0 = cam.fx * w[0] / w[2] + cam.cx, cam.fy * w[1] / w[2] + cam.cy
+    half = 26.0 * cam.fx / w[2]
+    vv, uu = np.mgrid[0:cam.height, 0:cam.width]
+    arm = (np.abs(uu - u0) <= half) & (vv >= v0 - 3)
+    z0 = d[int(round(v0)) - 3, int(round(u0))] or w[2] - 10
+    za = z0 + 0.4 * np.maximum(0, vv - v0)
+    d = np.where(arm & ((d == 0) | (d > za)), za, d)
+    body = d > 0
+    return np.where(body, d, 1500).round().astype(np.uint16), body
+
+
+def test_segment_frame_tracks_the_segmented_hand_and_counts_the_forearm(cli, tmp_path):
+    """segment_hand()'s forearm_pixels is exactly the hand-and-forearm blob's
+    pixels it did not keep; Tracker(segment_frame=True) on the whole frame
+    gives the pose that the default tracker gives on segment_hand()'s hand;
+    `httrack track --segment on` gives it too."""
+    cam = ht.Camera.default()
+    truth = ht.Pose(palm_tz=470.0, palm_rz=0.2, index_mcp_flex=0.5, ring_pip_flex=0.7)
+    with ht.Tracker(cam) as t:
+        frame, body = hand_with_forearm(t, truth)
+        hand, info = ht.segment_hand(cam, frame)
+        kept = hand > 0
+        assert not np.any(kept & ~body)
+        assert info["forearm_pixels"] == int(body.sum() - kept.sum()) > 1000
+        assert info["pixels"] == int(kept.sum())
+        want, st_want = t.track(hand, truth)
+        _, st_whole = t.track(frame, truth)
+    with ht.Tracker(cam, segment_frame=True) as ts:
+        assert ts.options["segment_frame"] is True
+        got, st = ts.track(frame, truth)
+    np.testing.assert_array_equal(np.array(got), np.array(want))
+    assert st["observed_points"] == st_want["observed_points"]
+    assert st_whole["observed_points"] > st["observed_points"]  # the forearm leaks in
+    with pytest.raises(TypeError):
+        ht.Tracker(cam, segment_fram=True)
+    seq = ht.Sequence.write(tmp_path / "s", cam, frame[None])
+    ht.write_poses_csv(tmp_path / "init.csv", [truth])
+    r = subprocess.run([cli, "track", seq.folder, "-o", str(tmp_path / "out"), "-q", "--init",
+                        str(tmp_path / "init.csv"), "--segment", "on"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    np.testing.assert_allclose(ht.read_poses_csv(tmp_path / "out" / "poses.csv")[0],
+                               np.array(want), atol=1e-6)
