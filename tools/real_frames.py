@@ -52,9 +52,15 @@ explains the data both ways. Subcommands:
                       sequence folders under OUT and tracked with `httrack
                       track` and no pose given, and drawn by `httrack overlay`
                       (--picture PNG: the best two and worst two frames by
-                      coverage in one picture); --doc FILE: the tables into
+                      coverage in one picture); and, per hadjust_user1 frame,
+                      how far both runs' keypoints are from the matching sphere
+                      centres of the hmodel fit (HMODEL_KEYPOINTS: by name, the
+                      wrist at the midpoint of the two wrist spheres that join
+                      the palm), placed in the camera by one translation fitted
+                      to the 8 frames' masked data, and how much of that data
+                      hmodel's own mesh explains; --doc FILE: the tables into
                       FILE (docs/benchmarks.md) between its "<!-- init-table -->"
-                      markers.
+                      and "<!-- peer-keypoint-table -->" markers.
   run       SRC OUT   prepare, start, track frames 1..N (--frames, default 4) in
                       order with --cost (default fd) and --calibrate N, and
                       print the coverage table (--doc FILE: into FILE,
@@ -159,6 +165,105 @@ HMODEL_CHAINS = {"little": (0, 1, 2, 3), "ring": (4, 5, 6, 7), "middle": (8, 9, 
                  "index": (12, 13, 14, 15), "thumb": (16, 17, 18, 19)}
 
 
+# Our 21 keypoints (ht.KEYPOINT_NAMES' order) as hmodel sphere indices, by
+# name: each finger's chain base to tip (for the thumb: base, bottom,
+# middle, top against our CMC, MCP, IP, tip); our wrist, the palm's base,
+# against the midpoint of hmodel's two wrist spheres that join the palm (34
+# and 35; the wrist's other two, 36 and 37, lie some 40 mm down the forearm:
+# B.txt's last blocks are (36, 35, 34) and (37, 36, 35)).
+HMODEL_KEYPOINTS = [(34, 35)] + [(HMODEL_CHAINS[name][3 - j],) for name in FINGERS
+                                 for j in range(4)]
+
+
+def blocks_of(src, k):
+    """Frame k's hmodel blocks (B.txt): index triples, 32767 = a pair."""
+    v = np.array(open(os.path.join(src, str(k), "B.txt")).read().split(), dtype=np.int64)
+    return v[1:1 + int(v[0]) * 3].reshape(-1, 3)
+
+
+def hmodel_surface(c, r, blocks, n=24):
+    """hmodel's sphere-mesh as dense spheres: each block (a pair: a capsule of
+    linearly varying radius; a triple: a wedge) sampled by interpolating its
+    centres and radii; the distance to it is min(|p - c| - r)."""
+    cs, rs = [], []
+    for b in blocks:
+        if b[2] == 32767:
+            w = np.linspace(0, 1, n)[:, None]
+            cs.append((1 - w) * c[b[0]] + w * c[b[1]])
+            rs.append(((1 - w) * r[b[0]] + w * r[b[1]]).ravel())
+        else:
+            g = np.linspace(0, 1, n // 2)
+            w = np.array([(1 - u - v, u, v) for u in g for v in g if u + v <= 1])
+            cs.append(w @ c[b])
+            rs.append(w @ r[b])
+    return np.concatenate(cs), np.concatenate(rs)
+
+
+def surface_distance(points, cs, rs, chunk=4096):
+    out = np.empty(len(points))
+    for i in range(0, len(points), chunk):
+        p = points[i:i + chunk]
+        out[i:i + chunk] = (np.linalg.norm(p[:, None, :] - cs[None], axis=2) - rs).min(1)
+    return out
+
+
+def hmodel_placement(src):
+    """hmodel's centres are in htrack's world frame, a fixed translation from
+    the camera's (y up): the translation (mm) that puts the 8 frames'
+    sphere-meshes on their masked data, fitted once (Nelder-Mead on the mean
+    |distance| of every 8th masked point to the surface), and each frame's
+    masked points (camera, y up) with their distances to the placed mesh."""
+    from scipy.optimize import minimize
+
+    frames = []
+    for k in range(1, 9):
+        c, r = hmodel(src, k)
+        d = read_png(os.path.join(src, str(k), "depth.png")).astype(np.float64)
+        m = read_png(os.path.join(src, str(k), "mask.png"))
+        v, u = np.nonzero((m > 0) & (d > 0))
+        z = d[v, u]
+        pts = np.stack([(u - 159.0) / 287.26 * z, -(v - 119.0) / 287.26 * z, z], 1)
+        frames.append((pts,) + hmodel_surface(c, r, blocks_of(src, k)))
+
+    def mean_abs(t):
+        return np.mean([np.mean(np.abs(surface_distance(p[::8], cs + t, rs)))
+                        for p, cs, rs in frames])
+    x0 = np.array([0.0, 0.0, 400.0])
+    res = minimize(mean_abs, x0, method="Nelder-Mead",
+                   options=dict(xatol=0.05, fatol=1e-4,
+                                initial_simplex=[x0] + [x0 + 20 * e for e in np.eye(3)]))
+    return res.x, [surface_distance(p, cs + res.x, rs) for p, cs, rs in frames]
+
+
+def peer_keypoint_table(src, runs, mm=10.0):
+    """Per frame, how far our keypoints are from hmodel's matching sphere
+    centres (HMODEL_KEYPOINTS), for each run in runs ((label, 8 poses));
+    and how much of the masked data hmodel's own mesh explains."""
+    offset, dist = hmodel_placement(src)
+    flip = np.array([1.0, -1.0, 1.0])  # htrack's y up -> our y down
+    peer = []
+    for k in range(1, 9):
+        c = (hmodel(src, k)[0] + offset) * flip
+        peer.append(np.array([c[list(ix)].mean(0) for ix in HMODEL_KEYPOINTS]))
+    tips = [4, 8, 12, 16, 20]
+    lines = ["| hadjust_user1 frame | hmodel: masked data within %g mm of its mesh |" % mm
+             + "".join(" %s: keypoints from hmodel's, mean (mm) | wrist, MCPs, tips (mm) | "
+                       "fingertips nearest hmodel's own |" % label for label, _ in runs),
+             "|---|---|" + "---|---|---|" * len(runs)]
+    for k in range(1, 9):
+        row = "| %d | %.0f%% |" % (k, 100 * np.mean(np.abs(dist[k - 1]) <= mm))
+        for _, poses in runs:
+            kp = ht.keypoints(ht.Pose(poses[k - 1]))
+            e = np.linalg.norm(kp - peer[k - 1], axis=1)
+            mcps = [1] + [5, 9, 13, 17]
+            own = sum(int(np.argmin(np.linalg.norm(peer[k - 1][tips] - kp[tp], axis=1)) == i)
+                      for i, tp in enumerate(tips))
+            row += " %.1f | %.0f, %.0f, %.0f | %d of 5 |" % (
+                e.mean(), e[0], e[mcps].mean(), e[tips].mean(), own)
+        lines.append(row)
+    return lines, offset
+
+
 def peer_table(src, shape):
     c, r = hmodel(src, 1)
     same = all(np.allclose(hmodel(src, k)[1], r) for k in range(2, 9))
@@ -254,10 +359,12 @@ def initialisation(src, sr305, out, httrack, mm=10.0, picture=None):
     lines = ["| hadjust_user1 frame, alone | segmented hand within %g mm of the model | model "
              "within %g mm of the data | model pixels | time (s) |" % (mm, mm),
              "|---|---|---|---|---|"]
+    alone = []
     with ht.Tracker(HADJUST_CAMERA) as t:
         for k in range(1, 9):
             d = read_png(os.path.join(src, str(k), "depth.png")).astype(np.uint16)
             pose, st = t.initialize(d)
+            alone.append(np.array(pose))
             hand, _ = ht.segment_hand(HADJUST_CAMERA, d)
             h = HADJUST_CAMERA.depth_to_points(hand).astype(np.float64)
             da, db, nb = model_coverage(t, HADJUST_CAMERA, h, h, pose, mm)
@@ -286,8 +393,13 @@ def initialisation(src, sr305, out, httrack, mm=10.0, picture=None):
             da, db, _ = model_coverage(t, HADJUST_CAMERA, h, h, ht.Pose(p), mm)
             lines.append("| %d | %.0f%% | %.0f%% | %s |" % (
                 i + 1, 100 * da, 100 * db, "yes" if stats[i].split(",")[-1] == "1" else "no"))
+    peer_lines, offset = peer_keypoint_table(src, [("each frame alone", alone),
+                                                   ("tracked in order", poses)], mm)
+    peer_text = "\n".join(peer_lines) + (
+        "\n\nhmodel's centres placed by the translation (%.1f, %.1f, %.1f) mm from htrack's "
+        "world to the camera (y up), fitted once to the 8 frames' masked data." % tuple(offset))
     if not sr305:
-        return "\n".join(lines)
+        return "\n".join(lines), peer_text
     cam, fmt = ht.camera_preset("sr305")
     lines += ["", "| sr305_ondris, tracked with no pose given | frame | model within %g mm of "
               "the data | segmented hand within %g mm of the model | model pixels |" % (mm, mm),
@@ -324,7 +436,7 @@ def initialisation(src, sr305, out, httrack, mm=10.0, picture=None):
                                "the model %.0f%%" % (100 * db, 100 * da)))
     if picture:
         overlay_montage(scored, picture)
-    return "\n".join(lines)
+    return "\n".join(lines), peer_text
 
 
 def overlay_montage(scored, picture):
@@ -385,10 +497,11 @@ def main():
     elif a.command == "coverage":
         print("\n".join(coverage_lines(coverage(a.a, a.b, a.mm, a.shape), a.mm)))
     elif a.command == "init":
-        text = initialisation(a.a, a.sr305, a.b, a.httrack, picture=a.picture)
-        print(text)
+        text, peer_text = initialisation(a.a, a.sr305, a.b, a.httrack, picture=a.picture)
+        print(text + "\n\n" + peer_text)
         if a.doc:
             write_between(a.doc, "init-table", text)
+            write_between(a.doc, "peer-keypoint-table", peer_text)
     elif a.command == "segment":
         text = segmentation(a.a, a.sr305, a.b)
         print(text)

@@ -10,6 +10,7 @@ import re
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from conftest import REPO
@@ -101,3 +102,72 @@ def test_bench_outputs_measures_every_row_and_writes_its_table(cli, tmp_path):
     assert sum("poses identical" in row for row in rows) == 2
     text = doc.read_text()
     assert "old" not in text and rows[-1] in text
+
+
+def capsule_distance(p, a, b, r):
+    """Exact signed distance from points p to a capsule of radius r."""
+    ab = b - a
+    s = np.clip(((p - a) @ ab) / (ab @ ab), 0, 1)
+    return np.linalg.norm(p - (a + s[:, None] * ab), axis=1) - r
+
+
+def write_hmodel_frames(folder, offset, rng):
+    """8 frames of a two-block sphere-mesh in real_frames.py's hadjust layout
+    (C.txt, R.txt, B.txt in htrack's world, y up; depth.png and mask.png of
+    its surface ray-cast exactly at the hadjust camera, 0-based centre
+    (159, 119), f = 287.26): a capsule of radius 9 mm and a cone from 12 to
+    6 mm, moved about from frame to frame."""
+    from PIL import Image
+
+    f, cx, cy = 287.26, 159.0, 119.0
+    v, u = np.mgrid[0:240, 0:320]
+    rays = np.stack([(u - cx) / f, -(v - cy) / f, np.ones_like(u, dtype=float)], -1)
+    for k in range(1, 9):
+        c = np.array([[0, 0, 0], [0, 60, 0], [30, -20, 5], [30, 40, 10]], float)
+        c += rng.uniform(-30, 30, size=3) * [1, 1, 0.5]
+        r = np.array([9.0, 9.0, 12.0, 6.0])
+        blocks = [(0, 1, 32767), (2, 3, 32767)]
+        world = c  # htrack's world: camera = world + offset
+        cam = world + offset
+        depth = np.full(rays.shape[:2], np.inf)
+        for a, b, _ in blocks:  # dense spheres along each block, ray-cast exactly
+            for w in np.linspace(0, 1, 400):
+                cc, rr = (1 - w) * cam[a] + w * cam[b], (1 - w) * r[a] + w * r[b]
+                # |t d - cc|^2 = rr^2 with d the ray (z = 1): t = depth
+                dd = (rays ** 2).sum(-1)
+                bq = (rays @ cc)
+                disc = bq ** 2 - dd * (cc @ cc - rr ** 2)
+                t = np.where(disc >= 0, (bq - np.sqrt(np.maximum(disc, 0))) / dd, np.inf)
+                depth = np.minimum(depth, t)
+        d = np.where(np.isfinite(depth), np.round(depth), 0).astype(np.uint16)
+        out = folder / str(k)
+        out.mkdir(parents=True)
+        Image.fromarray(d).save(out / "depth.png")
+        Image.fromarray(((d > 0) * 255).astype(np.uint8)).save(out / "mask.png")
+        (out / "C.txt").write_text("4\n" + " ".join("%.6f" % x for x in world.ravel()))
+        (out / "R.txt").write_text("4\n" + " ".join("%.6f" % x for x in r))
+        (out / "B.txt").write_text("2\n" + " ".join("%d" % x for b in blocks for x in b))
+
+
+def test_real_frames_peer_placement_finds_a_known_translation(tmp_path):
+    """real_frames.py's sphere-mesh distance against the exact distance to a
+    capsule, and its placement of htrack's world in the camera: from frames
+    ray-cast here at a known translation, it finds that translation within
+    0.5 mm, and the ray-cast surface lies on the placed mesh."""
+    sys.path.insert(0, str(TOOLS))
+    import real_frames as rf
+
+    rng = np.random.default_rng(5)
+    c = np.array([[0, 0, 0], [0, 60, 0]], float)
+    cs, rs = rf.hmodel_surface(c, np.array([9.0, 9.0]), np.array([[0, 1, 32767]]))
+    p = rng.uniform(-40, 100, size=(2000, 3))
+    got, want = rf.surface_distance(p, cs, rs), capsule_distance(p, c[0], c[1], 9.0)
+    outside = want > 0
+    assert np.abs(got[outside] - want[outside]).max() < 0.1
+    offset = np.array([3.0, -70.0, 400.0])
+    write_hmodel_frames(tmp_path, offset, rng)
+    found, dist = rf.hmodel_placement(str(tmp_path))
+    print("placement found", found, "mean |d| per frame", [round(float(np.abs(d).mean()), 3)
+                                                           for d in dist])
+    assert np.abs(found - offset).max() < 0.5
+    assert all(np.mean(np.abs(d) <= 1.5) > 0.95 for d in dist)
