@@ -102,8 +102,9 @@ static void turn(const double v[3], const double u[3], double angle, double out[
  * (tilt, rad); the palm's centre at one of the distances (mm) from the tip
  * along the axis, 10 mm behind the surface; each with every finger set.
  * Palm-major: hypothesis k is palm k / N_FINGER_SETS, and its end and side
- * are group k / (m / (ends * N_SIGNS)). (Turns about the palm's normal and sideways
- * shifts of 12 mm, tried as well, did not pay for their time.) */
+ * are group k / (m / (ends * N_SIGNS)). (Turns about the palm's normal and
+ * sideways shifts of 12 mm among the hypotheses, tried as well, did not
+ * pay for their time; step 5 turns the winner instead.) */
 static const double rolls[] = {-0.6, -0.3, 0.0, 0.3, 0.6}, tilts[] = {-0.3, 0.0, 0.3},
                     dists[] = {95, 115, 135, 155, 175};
 #define LEN(a) (sizeof(a) / sizeof(a)[0])
@@ -120,8 +121,9 @@ enum { N_CANDIDATES = 8, N_CANDIDATES_ONE_END = 6 };
 
 /* A forearm was cut off when the segmentation left out at least this share
  * of the hand's pixels past the wrist (hadjust_user1's raw frames: 27-85%;
- * the model's own frames, which have no forearm: at most 1%, a fingertip
- * past the blob's narrowest slice). */
+ * the model's own frames, which have no forearm: 0 on 93 of 100 random
+ * ones, 11% and 18% on two, where the base of a long palm seen at a slant
+ * was cut: the wrist's end, so the end is right there too). */
 #define FOREARM_SHARE 0.1
 
 /* The palm's rotation vector for the hand's axis ax (unit, towards the
@@ -180,8 +182,8 @@ static size_t make_hypotheses(const ht_segment_info *info, int ends, ht_pose *ou
 }
 
 /* Step 5's turns of the winner about its palm's normal (rad): the
- * hypotheses take the palm's in-plane angle from the blob's principal axis,
- * which a thumb or little finger spread wide pulls aside. */
+ * hypotheses take the palm's in-plane angle from the hand's principal
+ * axis, which a thumb or little finger spread wide pulls aside. */
 static const double turns[] = {-0.3, -0.15, 0.15, 0.3};
 
 /* *p's palm turned by angle about its own normal (the palm frame's z

@@ -250,15 +250,22 @@ static ht_pose a_fist(void)
     return p;
 }
 
+/* The default camera, a_fist() and its depth rendered by a new tracker. */
+static uint16_t *render_a_fist(ht_camera *cam, ht_pose *truth, ht_tracker **t)
+{
+    ht_camera_default(cam);
+    *truth = a_fist();
+    return render_hands(cam, truth, 1, t);
+}
+
 static void test_a_forearm_tells_the_fingers_end(void **state)
 {
     (void)state;
     ht_camera cam;
-    ht_camera_default(&cam);
-    const ht_pose truth = a_fist();
+    ht_pose truth;
     ht_tracker *t = NULL;
+    uint16_t *depth = render_a_fist(&cam, &truth, &t);
     const size_t npix = (size_t)cam.width * cam.height;
-    uint16_t *depth = render_hands(&cam, &truth, 1, &t);
     uint16_t *arm = malloc(npix * sizeof *arm), *hand = malloc(npix * sizeof *hand);
     assert_non_null(arm);
     assert_non_null(hand);
@@ -309,11 +316,10 @@ static void test_segment_frame_tracks_the_hand_and_reinitialises_on_the_frame(vo
 {
     (void)state;
     ht_camera cam;
-    ht_camera_default(&cam);
-    const ht_pose truth = a_fist();
+    ht_pose truth;
     ht_tracker *t = NULL;
+    uint16_t *raw = render_a_fist(&cam, &truth, &t);
     const size_t npix = (size_t)cam.width * cam.height;
-    uint16_t *raw = render_hands(&cam, &truth, 1, &t);
     add_forearm(&cam, &truth, raw);
     for (size_t i = 0; i < npix; i++)
         if (!raw[i])

@@ -46,7 +46,8 @@ explains the data both ways. Subcommands:
   init      SRC OUT   no pose given: each hadjust_user1 frame (raw depth, no mask)
                       initialised on its own (ht_initialize()), the share of
                       the segmented hand within 10 mm of the model and of the
-                      model within 10 mm of the data, and the time; the same
+                      model within 10 mm of the data, and the time (after one
+                      untimed call, which opens the tracker's OpenCL device); the same
                       8 raw frames tracked in order by `httrack track`; then the
                       two sr305_ondris sequences (--sr305 DIR) turned into
                       sequence folders under OUT and tracked with `httrack
@@ -361,6 +362,9 @@ def initialisation(src, sr305, out, httrack, mm=10.0, picture=None):
              "|---|---|---|---|---|"]
     alone = []
     with ht.Tracker(HADJUST_CAMERA) as t:
+        # one untimed call first: the tracker builds its OpenCL programs and
+        # opens its renderer on first use, which frame 1's time would carry
+        t.initialize(read_png(os.path.join(src, "1", "depth.png")).astype(np.uint16))
         for k in range(1, 9):
             d = read_png(os.path.join(src, str(k), "depth.png")).astype(np.uint16)
             pose, st = t.initialize(d)
