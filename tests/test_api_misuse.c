@@ -289,6 +289,8 @@ static void test_options_check_rejects_out_of_range_counts(void **state)
     OPT_BAD(step_shrink, 1.5, "step_shrink");
     OPT_BAD(restarts, -1, "restarts");
     OPT_BAD(restarts, 101, "restarts");
+    OPT_BAD(segment_frame, 2, "segment_frame");
+    OPT_BAD(segment_frame, -1, "segment_frame");
 #undef OPT_BAD
     char longname[300];
     memset(longname, 'x', sizeof longname - 1);
@@ -303,6 +305,7 @@ static void test_options_check_rejects_out_of_range_counts(void **state)
     o.restarts = 100;
     o.max_evals_palm = 7;
     o.max_evals_fingers = 21;
+    o.segment_frame = 1;
     assert_int_equal(HT_OK, ht_options_check(&o, err, sizeof err));
 }
 
