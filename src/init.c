@@ -307,10 +307,8 @@ ht_status ht_initialize(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
     if (s != HT_OK)
         return s;
     ht_camera cam;
-    ht_options opt;
     ht_hand_shape shape;
     tk_camera(t, &cam);
-    tk_options(t, &opt);
     ht_tracker_get_shape(t, &shape);
     const size_t npix = (size_t)cam.width * (size_t)cam.height;
     uint16_t *hand = malloc(npix * sizeof *hand);
@@ -324,9 +322,7 @@ ht_status ht_initialize(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
     }
     /* 1. the hand in the whole frame */
     ht_segment_options so;
-    ht_segment_options_default(&so);
-    so.depth_min_mm = opt.depth_min_mm;
-    so.depth_max_mm = opt.depth_max_mm;
+    tk_segment_options(t, &so);
     ht_segment_info info;
     char err[512];
     if ((s = ht_segment_hand(&cam, depth_mm, &so, hand, &info, err, sizeof err)) != HT_OK) {
@@ -407,31 +403,29 @@ ht_status ht_initialize(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
     /* 5. the winner turned about its palm's normal, scored as one batch;
      * the best turn refined as the candidates were, and kept if it costs
      * less */
-    {
-        for (size_t k = 0; k < LEN(turns); k++) {
-            hyp[k] = best_pose;
-            turn_in_plane(&hyp[k], turns[k]);
-            if ((s = hm_geometry_of(&shape, &hyp[k], &geoms[k])) != HT_OK) {
-                tk_fail(t, s, "ht_initialize: a turned palm has no geometry");
-                goto done;
-            }
-        }
-        if ((s = tk_score(t, f, geoms, LEN(turns), cost)) != HT_OK)
+    for (size_t k = 0; k < LEN(turns); k++) {
+        hyp[k] = best_pose;
+        turn_in_plane(&hyp[k], turns[k]);
+        if ((s = hm_geometry_of(&shape, &hyp[k], &geoms[k])) != HT_OK) {
+            tk_fail(t, s, "ht_initialize: a turned palm has no geometry");
             goto done;
-        size_t bt = 0;
-        for (size_t k = 1; k < LEN(turns); k++)
-            if (cost[k] < cost[bt])
-                bt = k;
-        p = hyp[bt];
-        c = cost[bt];
-        if (isfinite(c)) {
-            if ((s = refine_candidate(t, f, &shape, &p, &c, &sw)) != HT_OK ||
-                (s = tk_fit_pose(t, f, &p, &c)) != HT_OK)
-                goto done;
-            if (c < best_cost) {
-                best_cost = c;
-                best_pose = p;
-            }
+        }
+    }
+    if ((s = tk_score(t, f, geoms, LEN(turns), cost)) != HT_OK)
+        goto done;
+    size_t bt = 0;
+    for (size_t k = 1; k < LEN(turns); k++)
+        if (cost[k] < cost[bt])
+            bt = k;
+    p = hyp[bt];
+    c = cost[bt];
+    if (isfinite(c)) {
+        if ((s = refine_candidate(t, f, &shape, &p, &c, &sw)) != HT_OK ||
+            (s = tk_fit_pose(t, f, &p, &c)) != HT_OK)
+            goto done;
+        if (c < best_cost) {
+            best_cost = c;
+            best_pose = p;
         }
     }
     *pose = best_pose;

@@ -992,9 +992,7 @@ ht_status ht_track_frame(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
     const uint16_t *frame = depth_mm;
     if (t->opt.segment_frame) {
         ht_segment_options so;
-        ht_segment_options_default(&so);
-        so.depth_min_mm = t->opt.depth_min_mm;
-        so.depth_max_mm = t->opt.depth_max_mm;
+        tk_segment_options(t, &so);
         if (ht_segment_hand(&t->cam, depth_mm, &so, t->hand, NULL, NULL, 0) != HT_OK)
             memset(t->hand, 0, (size_t)t->cam.width * t->cam.height * sizeof *t->hand);
         frame = t->hand;
@@ -1132,6 +1130,13 @@ void tk_camera(const ht_tracker *t, ht_camera *cam)
 void tk_options(const ht_tracker *t, ht_options *opt)
 {
     *opt = t->opt;
+}
+
+void tk_segment_options(const ht_tracker *t, ht_segment_options *so)
+{
+    ht_segment_options_default(so);
+    so->depth_min_mm = t->opt.depth_min_mm;
+    so->depth_max_mm = t->opt.depth_max_mm;
 }
 
 ht_status tk_ready(ht_tracker *t)

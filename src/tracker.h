@@ -43,6 +43,10 @@ ht_status tk_fit_params(ht_tracker *t, const tk_frame *f, ht_pose *pose, int fir
 ht_status tk_score(ht_tracker *t, const tk_frame *f, const hm_geometry *geoms, size_t n,
                    double *costs);
 
+/* ht_segment_hand()'s defaults within the tracker's depth range: how both
+ * ht_initialize() and options.segment_frame find the hand in a frame. */
+void tk_segment_options(const ht_tracker *t, ht_segment_options *so);
+
 /* The tracker's camera and options (copies). */
 void tk_camera(const ht_tracker *t, ht_camera *cam);
 void tk_options(const ht_tracker *t, ht_options *opt);
