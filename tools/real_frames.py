@@ -219,11 +219,10 @@ def hmodel_placement(src):
     frames = []
     for k in range(1, 9):
         c, r = hmodel(src, k)
-        d = read_png(os.path.join(src, str(k), "depth.png")).astype(np.float64)
+        d = read_png(os.path.join(src, str(k), "depth.png")).astype(np.uint16)
         m = read_png(os.path.join(src, str(k), "mask.png"))
-        v, u = np.nonzero((m > 0) & (d > 0))
-        z = d[v, u]
-        pts = np.stack([(u - 159.0) / 287.26 * z, -(v - 119.0) / 287.26 * z, z], 1)
+        pts = HADJUST_CAMERA.depth_to_points(np.where(m > 0, d, 0).astype(np.uint16))
+        pts = pts.astype(np.float64) * [1.0, -1.0, 1.0]  # htrack's y up
         frames.append((pts,) + hmodel_surface(c, r, blocks_of(src, k)))
 
     def mean_abs(t):
