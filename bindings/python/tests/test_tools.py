@@ -171,3 +171,72 @@ def test_real_frames_peer_placement_finds_a_known_translation(tmp_path):
                                                            for d in dist])
     assert np.abs(found - offset).max() < 0.5
     assert all(np.mean(np.abs(d) <= 1.5) > 0.95 for d in dist)
+
+
+def test_init_experiment_forearm_is_the_exact_capsule_and_sends_init_to_one_end():
+    """init_experiment.py --forearm's capsule against the exact distance to
+    it: every depth it returns lies on the capsule and nothing of it lies
+    nearer along the ray; every ray it misses passes farther than the
+    radius from the axis; the side and an end cap both show. A frame with
+    the forearm merged in makes ht_initialize() take its hypotheses from
+    the fingers' end alone (600 of them). A hand axis that leads towards
+    the camera bends the forearm into the image's plane, unless any_way."""
+    sys.path.insert(0, str(TOOLS))
+    import handtrack as ht
+    import init_experiment as ie
+
+    cam = ht.Camera(80, 60, 200.0, 200.0, 40.0, 30.0)
+    a, b, r = np.array([-30.0, -10.0, 400.0]), np.array([40.0, 25.0, 470.0]), 20.0
+    z = ie.capsule_depth(cam, a, b, r).ravel()
+    v, u = np.mgrid[0:60, 0:80]
+    rays = np.stack([(u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, np.ones(u.shape)],
+                    -1).reshape(-1, 3)
+    hit = z > 0
+    p = rays[hit] * z[hit, None]
+    assert hit.sum() > 300 and (~hit).sum() > 300
+    assert np.abs(capsule_distance(p, a, b, r)).max() < 1e-6
+    assert (capsule_distance(p * (1 - 1e-4), a, b, r) > 0).all()  # 0.04 mm nearer: outside
+    s = ((p - a) @ (b - a)) / ((b - a) @ (b - a))
+    assert (s < 0).any() and ((s > 0) & (s < 1)).any()  # a cap and the side
+    dirs = rays[~hit] / np.linalg.norm(rays[~hit], axis=1, keepdims=True)
+    seg = a + np.linspace(0, 1, 2001)[:, None] * (b - a)
+    along = seg @ dirs.T  # (2001, misses): each axis point's distance to each missed ray
+    off = np.sqrt(np.maximum((seg ** 2).sum(1)[:, None] - along ** 2, 0))
+    assert off.min() > r - 0.01
+
+    cam = ht.Camera.default()
+    # a hand whose axis (middle MCP to wrist) leads towards the camera: the
+    # forearm bends into the image's plane (no point of it nearer than the
+    # wrist by more than the radius), unless any_way
+    for rx in (0.8, -0.8):
+        arr = ht.Pose().as_array().copy()  # the default pose turned about x
+        arr[3] = rx
+        tilted = ht.Pose(arr)
+        k = ht.keypoints(tilted)
+        wrist = k[ht.KEYPOINT_NAMES.index("wrist")]
+        if (wrist - k[ht.KEYPOINT_NAMES.index("middle_mcp")])[2] < -20:
+            break
+    else:
+        raise AssertionError("no tilt leads towards the camera")
+    empty = np.zeros((cam.height, cam.width), np.uint16)
+    for any_way in (False, True):
+        arm = ie.with_forearm(cam, empty, tilted, any_way)
+        z = arm[arm > 0].astype(float)
+        print("forearm any_way=%s: %d pixels, nearest %.0f mm, wrist at %.0f mm"
+              % (any_way, z.size, z.min(), wrist[2]))
+        assert z.size > 500
+        if any_way:
+            assert z.min() < wrist[2] - ie.FOREARM_RADIUS_MM - 50
+        else:
+            assert z.min() >= wrist[2] - ie.FOREARM_RADIUS_MM - 1
+
+    pose = ht.Pose()
+    with ht.Tracker(cam) as t:
+        depth = t.render_depth([pose])[0]
+        framed = ie.with_forearm(cam, depth, pose)
+        assert ((framed > 0) & (depth == 0)).sum() > 500  # the forearm shows
+        assert (framed[depth > 0] <= depth[depth > 0]).all()
+        _, info = ht.segment_hand(cam, framed)
+        assert info["forearm_pixels"] >= 0.1 * info["pixels"]
+        _, st = t.initialize(framed)
+        assert st["hypotheses"] == 600
