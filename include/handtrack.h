@@ -336,8 +336,10 @@ HT_API const char *ht_camera_preset_name(int i);
  *   3. pieces of the hand that a depth step cut off (a finger crossing in
  *      front of the others): smaller blobs beside it within merge_mm;
  *   4. the forearm cut: along the blob's principal axis, the hand's end is
- *      the nearer one (when the ends differ by more than 30 mm), else the
- *      one farther from the image border; from the tip, the blob's width in
+ *      the one that does not touch the image border when the other does
+ *      (the arm leaves the image), else the nearer one (when the ends
+ *      differ by more than 30 mm), else the one farther from the border;
+ *      from the tip, the blob's width in
  *      10 mm slices; the wrist is the first slice past 100 mm as narrow as
  *      1.25 times the forearm (the median width from 230 mm on), and
  *      forearm_keep_mm of forearm beyond it is kept (htrack's wristband

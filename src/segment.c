@@ -10,8 +10,10 @@
  *      front of the others): smaller blobs with a pixel within merge_mm in
  *      3D of a hand pixel;
  *   4. the forearm cut: the blob's principal axis; the hand's end is the
- *      nearer end when the two ends' depths differ by more than 30 mm, else
- *      the end farther from the image border (the arm leaves the image);
+ *      one that does not touch the image border when the other does (the
+ *      arm leaves the image), else the nearer end when the two ends'
+ *      depths differ by more than 30 mm, else the end farther from the
+ *      border;
  *      from the tip, the blob's width across the axis in 10 mm slices: the
  *      wrist is the first slice past 100 mm as narrow as 1.25 times the
  *      forearm (the median width from 230 mm on), and forearm_keep_mm
@@ -25,6 +27,10 @@
 #include "handtrack.h"
 #include "pointcloud.h"
 #include "util.h"
+
+/* An end of the blob touches the image border when one of its pixels is
+ * this close to it (pixels). */
+#define BORDER_PX 2
 
 void ht_segment_options_default(ht_segment_options *o)
 {
@@ -415,8 +421,11 @@ ht_status ht_segment_hand(const ht_camera *cam, const uint16_t *depth_mm,
             n++;
         }
     const double dz = zhi / (double)(nhi ? nhi : 1) - zlo / (double)(nlo ? nlo : 1);
-    /* the hand at the low end of t: flip so that the hand is at +t */
-    const int hand_low = fabs(dz) > 30.0 ? dz > 0 : blo > bhi;
+    /* the hand at the low end of t: flip so that the hand is at +t. An arm
+     * that comes towards the camera is the blob's nearer end, so the border
+     * decides first where it can */
+    const int touch_lo = blo <= BORDER_PX, touch_hi = bhi <= BORDER_PX;
+    const int hand_low = touch_lo != touch_hi ? touch_hi : fabs(dz) > 30.0 ? dz > 0 : blo > bhi;
     const double sign = hand_low ? -1.0 : 1.0;
     double tip = -INFINITY;
     for (size_t k = 0; k < n; k++) {

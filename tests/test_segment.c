@@ -217,6 +217,47 @@ static void test_a_bent_wrist_keeps_the_hands_axis(void **state)
     free(s);
 }
 
+/* An arm that comes towards the camera (0.5 mm a pixel below the palm: its
+ * end at the image's bottom edge 50 mm nearer than the hand) is the blob's
+ * nearer end, but it leaves the image and the hand does not: the hand is
+ * the end away from the border (with the nearer end taken as the hand,
+ * the forearm is kept and the fingers are cut off). With the frame
+ * cropped above the forearm's end, so that neither end touches the
+ * border, the nearer end is taken: the forearm. */
+static void test_an_arm_towards_the_camera_is_not_the_hand(void **state)
+{
+    (void)state;
+    scene *s = malloc(sizeof *s);
+    draw_hand(s, 450.0, 0, 0);
+    const int cv = 110, r = 30;
+    for (size_t i = 0; i < (size_t)W * H; i++)
+        if (s->what[i] == FOREARM) {
+            const int v = (int)(i / W);
+            s->depth[i] = (uint16_t)lrint(450.0 - 8.0 - 0.5 * fmax(0.0, v - (cv + r - 5)));
+        }
+    uint16_t *hand = malloc(sizeof s->depth);
+    ht_segment_info info;
+    assert_int_equal(HT_OK, ht_segment_hand(&s->cam, s->depth, NULL, hand, &info, NULL, 0));
+    ht_segment_options def;
+    ht_segment_options_default(&def);
+    const tally t = count(s, hand, def.forearm_keep_mm);
+    print_message("arm towards the camera: hand %d/%d kept, forearm near %d, far %d; wrist "
+                  "%.0f mm, axis (%.2f, %.2f, %.2f)\n", t.hand_kept, t.hand, t.forearm_near_kept,
+                  t.forearm_far_kept, info.wrist_mm, info.axis[0], info.axis[1], info.axis[2]);
+    assert_int_equal(t.hand_kept, t.hand);
+    assert_true(t.forearm_near_kept > 100 && t.forearm_far_kept == 0 && t.other_kept == 0);
+    assert_true(info.axis[1] < -0.8 && info.forearm_pixels > 500);
+    for (size_t i = (size_t)(H - 3) * W; i < (size_t)W * H; i++) { /* off the bottom edge */
+        s->depth[i] = 0;
+        s->what[i] = BG;
+    }
+    assert_int_equal(HT_OK, ht_segment_hand(&s->cam, s->depth, NULL, hand, &info, NULL, 0));
+    print_message("cropped: axis (%.2f, %.2f, %.2f)\n", info.axis[0], info.axis[1], info.axis[2]);
+    assert_true(info.axis[1] > 0.8); /* the hand's end taken at the bottom */
+    free(hand);
+    free(s);
+}
+
 /* An arm that joins the body in depth: one blob of hand, arm and body; its
  * part near the camera is the hand. */
 static void test_an_arm_joined_to_the_body(void **state)
@@ -314,6 +355,7 @@ int main(void)
         cmocka_unit_test(test_the_hand_and_no_more_of_the_forearm),
         cmocka_unit_test(test_an_arm_joined_to_the_body),
         cmocka_unit_test(test_a_bent_wrist_keeps_the_hands_axis),
+        cmocka_unit_test(test_an_arm_towards_the_camera_is_not_the_hand),
         cmocka_unit_test(test_a_finger_in_front_is_merged),
         cmocka_unit_test(test_no_hand_and_misuse),
     };
