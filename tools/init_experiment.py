@@ -16,8 +16,8 @@ The random poses (seeded, --seed):
     abduction uniform in 0.6 x its limits (the model's ht_pose_limits()).
 
 --forearm adds a forearm to every frame: a capsule of radius 24 mm from the
-wrist keypoint to the elbow, 300 mm, ray-cast exactly here (numpy) and merged with
-the hand's depth (the nearer surface wins), so that the initialisation cuts
+wrist keypoint to the elbow, 300 mm, ray-cast exactly here (numpy) and
+merged with the hand's depth (the nearer surface wins), so that the initialisation cuts
 it off at the wrist and takes the fingers' end from it, as on a real
 camera's frames. It runs along the hand's axis (middle finger's MCP to
 wrist) where that leads away from the camera or parallel to the image; an
@@ -38,8 +38,8 @@ table into FILE (docs/benchmarks.md) between its "<!-- init-synth-table -->"
 markers (--readme FILE: the old name);
 --csv keeps the per-frame rows.
 
-usage: init_experiment.py [--frames N] [--seed S[,S...]] [--max-deg D] [--forearm]
-                          [--doc docs/benchmarks.md]
+usage: init_experiment.py [--frames N] [--seed S[,S...]] [--max-deg D]
+                          [--forearm | --forearm-any-way] [--doc docs/benchmarks.md]
 Needs numpy and scipy (build/venv has them).
 """
 import argparse
@@ -161,9 +161,10 @@ def main():
     ap.add_argument("--max-deg", type=float, default=60.0)
     ap.add_argument("--within", type=float, default=10.0, help="mm (default 10)")
     ap.add_argument("--forearm", action="store_true",
-                    help="add a forearm past the wrist to every frame (see above)")
+                    help="add a forearm to every frame: a 300 mm capsule from the wrist, bent "
+                         "into the image's plane where the hand's axis leads towards the camera")
     ap.add_argument("--forearm-any-way", action="store_true",
-                    help="the same, on the hand's axis whichever way it leads")
+                    help="the same, kept on the hand's axis whichever way it leads")
     ap.add_argument("--renderer", default="auto", help="auto (default), opencl, osmesa or egl")
     ap.add_argument("--csv", help="per-frame rows to this CSV")
     add_doc_option(ap)
