@@ -120,9 +120,11 @@ static tally count(const scene *s, const uint16_t *hand, double keep_mm)
 }
 
 /* The hand kept whole, some forearm next to it, nothing far down the
- * forearm, nothing else; the axis up the image (-y) to the fingers.
- * Returns the forearm pixels kept near the palm. */
-static int expect_the_hand(const scene *s, const ht_segment_options *o, const char *what)
+ * forearm, nothing else; the axis up the image (-y) to the fingers; the
+ * wrist 100 to wrist_max_mm from the tip. info (may be NULL) receives the
+ * segmentation's info. Returns the forearm pixels kept near the palm. */
+static int expect_the_hand(const scene *s, const ht_segment_options *o, const char *what,
+                           double wrist_max_mm, ht_segment_info *info_out)
 {
     uint16_t *hand = malloc(sizeof s->depth);
     ht_segment_info info;
@@ -146,7 +148,9 @@ static int expect_the_hand(const scene *s, const ht_segment_options *o, const ch
         kept += hand[i] > 0;
     assert_int_equal(kept, info.pixels);
     assert_true(info.axis[1] < -0.8); /* from the wrist up to the fingers: -y */
-    assert_true(isfinite(info.wrist_mm) && info.wrist_mm > 100 && info.wrist_mm < 160);
+    assert_true(isfinite(info.wrist_mm) && info.wrist_mm > 100 && info.wrist_mm < wrist_max_mm);
+    if (info_out)
+        *info_out = info;
     free(hand);
     return t.forearm_near_kept;
 }
@@ -156,13 +160,13 @@ static void test_the_hand_and_no_more_of_the_forearm(void **state)
     (void)state;
     scene *s = malloc(sizeof *s);
     draw_hand(s, 450.0, 0, 0);
-    expect_the_hand(s, NULL, "hand and forearm");
+    expect_the_hand(s, NULL, "hand and forearm", 160.0, NULL);
     /* a body behind, a small object nearer than the hand (under
      * min_area_mm2), a larger one beside and farther */
     draw_hand(s, 450.0, 1, 0);
     draw_box(s, 10, 10, 12, 12, 300.0);  /* 19 x 19 mm at 300 mm */
     draw_box(s, 240, 60, 40, 50, 700.0); /* 98 x 123 mm at 700 mm */
-    const int near45 = expect_the_hand(s, NULL, "with a body and objects");
+    const int near45 = expect_the_hand(s, NULL, "with a body and objects", 160.0, NULL);
     /* forearm_keep_mm moves the cut: at 0 the cut is at the wrist, where
      * the round palm has narrowed to the forearm's width */
     ht_segment_options o;
@@ -235,18 +239,12 @@ static void test_an_arm_towards_the_camera_is_not_the_hand(void **state)
             const int v = (int)(i / W);
             s->depth[i] = (uint16_t)lrint(450.0 - 8.0 - 0.5 * fmax(0.0, v - (cv + r - 5)));
         }
-    uint16_t *hand = malloc(sizeof s->depth);
+    /* the wrist is found farther from the tip here (165 mm measured): the
+     * nearer forearm is narrower in mm */
     ht_segment_info info;
-    assert_int_equal(HT_OK, ht_segment_hand(&s->cam, s->depth, NULL, hand, &info, NULL, 0));
-    ht_segment_options def;
-    ht_segment_options_default(&def);
-    const tally t = count(s, hand, def.forearm_keep_mm);
-    print_message("arm towards the camera: hand %d/%d kept, forearm near %d, far %d; wrist "
-                  "%.0f mm, axis (%.2f, %.2f, %.2f)\n", t.hand_kept, t.hand, t.forearm_near_kept,
-                  t.forearm_far_kept, info.wrist_mm, info.axis[0], info.axis[1], info.axis[2]);
-    assert_int_equal(t.hand_kept, t.hand);
-    assert_true(t.forearm_near_kept > 100 && t.forearm_far_kept == 0 && t.other_kept == 0);
-    assert_true(info.axis[1] < -0.8 && info.forearm_pixels > 500);
+    expect_the_hand(s, NULL, "arm towards the camera", 200.0, &info);
+    assert_true(info.forearm_pixels > 500);
+    uint16_t *hand = malloc(sizeof s->depth);
     for (size_t i = (size_t)(H - 3) * W; i < (size_t)W * H; i++) { /* off the bottom edge */
         s->depth[i] = 0;
         s->what[i] = BG;
@@ -265,7 +263,7 @@ static void test_an_arm_joined_to_the_body(void **state)
     (void)state;
     scene *s = malloc(sizeof *s);
     draw_hand(s, 450.0, 1, 1);
-    assert_true(expect_the_hand(s, NULL, "arm joined to the body") > 100);
+    assert_true(expect_the_hand(s, NULL, "arm joined to the body", 160.0, NULL) > 100);
     free(s);
 }
 
@@ -285,7 +283,7 @@ static void test_a_finger_in_front_is_merged(void **state)
         }
     }
     assert_true(moved > 100);
-    expect_the_hand(s, NULL, "a finger 25 mm in front");
+    expect_the_hand(s, NULL, "a finger 25 mm in front", 160.0, NULL);
     ht_segment_options o;
     ht_segment_options_default(&o);
     o.merge_mm = 10; /* within 10 mm: no longer merged */
