@@ -250,6 +250,30 @@ static size_t finger_grid(int f, const ht_pose *base, ht_pose *out)
     return m;
 }
 
+/* The n poses' geometries into geoms and their costs against fr into
+ * costs, as one scored batch; `what` names the poses in the error. */
+static ht_status score_poses(ht_tracker *t, const tk_frame *fr, const ht_hand_shape *shape,
+                             const ht_pose *poses, size_t n, hm_geometry *geoms, double *costs,
+                             const char *what)
+{
+    for (size_t j = 0; j < n; j++) {
+        const ht_status s = hm_geometry_of(shape, &poses[j], &geoms[j]);
+        if (s != HT_OK)
+            return tk_fail(t, s, "ht_initialize: %s has no geometry", what);
+    }
+    return tk_score(t, fr, geoms, n, costs);
+}
+
+/* The index of the lowest of costs[0 .. n - 1] (the first of equals). */
+static size_t lowest(const double *costs, size_t n)
+{
+    size_t best = 0;
+    for (size_t j = 1; j < n; j++)
+        if (costs[j] < costs[best])
+            best = j;
+    return best;
+}
+
 /* Room for one finger's grid, its geometries and costs. */
 typedef struct {
     ht_pose *cand;
@@ -266,16 +290,11 @@ static ht_status sweep_fingers(ht_tracker *t, const tk_frame *fr, const ht_hand_
     static const int order[5] = {HT_INDEX, HT_MIDDLE, HT_RING, HT_LITTLE, HT_THUMB};
     for (int k = 0; k < 5; k++) {
         const size_t m = finger_grid(order[k], pose, w->cand);
-        ht_status s;
-        for (size_t j = 0; j < m; j++)
-            if ((s = hm_geometry_of(shape, &w->cand[j], &w->geoms[j])) != HT_OK)
-                return tk_fail(t, s, "ht_initialize: a finger pose has no geometry");
-        if ((s = tk_score(t, fr, w->geoms, m, w->costs)) != HT_OK)
+        const ht_status s =
+            score_poses(t, fr, shape, w->cand, m, w->geoms, w->costs, "a finger pose");
+        if (s != HT_OK)
             return s;
-        size_t best = 0;
-        for (size_t j = 1; j < m; j++)
-            if (w->costs[j] < w->costs[best])
-                best = j;
+        const size_t best = lowest(w->costs, m);
         *pose = w->cand[best];
         *cost = w->costs[best];
     }
@@ -337,12 +356,7 @@ ht_status ht_initialize(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
     const int ends =
         (double)info.forearm_pixels >= FOREARM_SHARE * (double)info.pixels ? 1 : N_ENDS;
     const size_t m = make_hypotheses(&info, ends, hyp);
-    for (size_t k = 0; k < m; k++)
-        if ((s = hm_geometry_of(&shape, &hyp[k], &geoms[k])) != HT_OK) {
-            tk_fail(t, s, "ht_initialize: a hypothesis has no geometry");
-            goto done;
-        }
-    if ((s = tk_score(t, f, geoms, m, cost)) != HT_OK)
+    if ((s = score_poses(t, f, &shape, hyp, m, geoms, cost, "a hypothesis")) != HT_OK)
         goto done;
     /* 3. the best palms, each with its best finger set: first the best of
      * each end and side (a curled hand seen edge-on often scores better
@@ -406,17 +420,10 @@ ht_status ht_initialize(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
     for (size_t k = 0; k < LEN(turns); k++) {
         hyp[k] = best_pose;
         turn_in_plane(&hyp[k], turns[k]);
-        if ((s = hm_geometry_of(&shape, &hyp[k], &geoms[k])) != HT_OK) {
-            tk_fail(t, s, "ht_initialize: a turned palm has no geometry");
-            goto done;
-        }
     }
-    if ((s = tk_score(t, f, geoms, LEN(turns), cost)) != HT_OK)
+    if ((s = score_poses(t, f, &shape, hyp, LEN(turns), geoms, cost, "a turned palm")) != HT_OK)
         goto done;
-    size_t bt = 0;
-    for (size_t k = 1; k < LEN(turns); k++)
-        if (cost[k] < cost[bt])
-            bt = k;
+    const size_t bt = lowest(cost, LEN(turns));
     p = hyp[bt];
     c = cost[bt];
     if (isfinite(c)) {
