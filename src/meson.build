@@ -104,6 +104,11 @@ libhandtrack = both_libraries('handtrack',
 handtrack_dep = declare_dependency(link_with: libhandtrack.get_shared_lib(),
   include_directories: inc, sources: version_h)
 
+# White-box tests of the modules behind the tracker (tracker.h): the static
+# library, whose internal symbols the shared one hides.
+handtrack_internal_dep = declare_dependency(link_with: libhandtrack.get_static_lib(),
+  dependencies: ext_deps, include_directories: inc, sources: version_h)
+
 # A user of the shared library needs none of its dependencies' -dev
 # packages, so the .pc file names no Requires.private (pkg-config would
 # demand their .pc files even for --cflags): static linking gets their -l

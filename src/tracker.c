@@ -500,13 +500,12 @@ ht_status ht_distance_volume(ht_tracker *t, const float *points_xyz, size_t coun
 /* ht_track_frame                                                           */
 /* ------------------------------------------------------------------------ */
 
-/* Keeps the pixels within the depth range and, when the margin is positive,
- * inside the previous pose's box grown by it; writes the mask image and the
- * observed cloud. */
-static size_t segment(ht_tracker *t, const uint16_t *depth, const double lo[3],
-                      const double hi[3], double m)
+/* Keeps the pixels of depth (camera c's size, at most the tracker's) within
+ * the depth range and, when the margin is positive, inside the previous
+ * pose's box grown by it; writes the mask image and the observed cloud. */
+static size_t segment(ht_tracker *t, const ht_camera *c, const uint16_t *depth,
+                      const double lo[3], const double hi[3], double m)
 {
-    const ht_camera *c = &t->cam;
     const double dmin = t->opt.depth_min_mm, dmax = t->opt.depth_max_mm;
     size_t n = 0;
     for (int v = 0; v < c->height; v++)
@@ -582,6 +581,7 @@ static ht_status reserve_frame(ht_tracker *t)
  * with its own copies. */
 struct tk_frame {
     ht_cost kind;
+    ht_camera cam;       /* the tracker's, or a subsampled one (tk_frame_make_coarse()) */
     double lo[3], hi[3]; /* the model box the segmentation grew by its margin */
     uint16_t *own_mask;  /* kept frames: a copy of the segmented depth */
     vol_kept kept;       /* kept frames: a copy of the volume */
@@ -610,21 +610,23 @@ static int cost_reads_volume(ht_cost c)
 /* Segments the frame (depth range, and the box lo..hi grown by margin when
  * margin > 0), then builds what cost `kind` needs: the distance volume for
  * F and FD, the observed depth for FD, the exact index for d1 and d2, the
- * mask for the silhouette. keep: copy the mask and the volume, so that the
- * observation outlives the next one. */
-static ht_status observe(ht_tracker *t, ht_cost kind, const uint16_t *depth,
-                         const double lo[3], const double hi[3], double margin, int keep,
-                         frame_obs *fo, ht_frame_stats *st)
+ * mask for the silhouette. cam: the frame's camera (the tracker's, or one
+ * no larger); the poses are rendered with it. keep: copy the mask and the
+ * volume, so that the observation outlives the next one. */
+static ht_status observe(ht_tracker *t, const ht_camera *cam, ht_cost kind,
+                         const uint16_t *depth, const double lo[3], const double hi[3],
+                         double margin, int keep, frame_obs *fo, ht_frame_stats *st)
 {
     ht_status s;
     const double t0 = ht_now_s();
     memset(fo, 0, sizeof *fo);
     fo->kind = kind;
+    fo->cam = *cam;
     for (int i = 0; i < 3; i++) {
         fo->lo[i] = lo[i];
         fo->hi[i] = hi[i];
     }
-    const size_t na = segment(t, depth, lo, hi, margin);
+    const size_t na = segment(t, cam, depth, lo, hi, margin);
     st->observed_points = na;
     const double t1 = ht_now_s();
     st->time_segment_s = t1 - t0;
@@ -638,7 +640,7 @@ static ht_status observe(ht_tracker *t, ht_cost kind, const uint16_t *depth,
     }
     const uint16_t *mask = t->mask;
     if (keep) {
-        const size_t npix = (size_t)t->cam.width * t->cam.height;
+        const size_t npix = (size_t)cam->width * cam->height;
         if (!(fo->own_mask = malloc(npix * sizeof *fo->own_mask)))
             return set_error(t, HT_ERR_NO_MEMORY, "cannot allocate a frame's mask");
         memcpy(fo->own_mask, t->mask, npix * sizeof *fo->own_mask);
@@ -663,7 +665,7 @@ static ht_status observe(ht_tracker *t, ht_cost kind, const uint16_t *depth,
         fo->obs.volume = &fo->cv;
         if (kind == HT_COST_FD) {
             /* the segmented depth goes to the device once per frame */
-            if ((s = cost_depth_make(t->cost, &t->cam, mask, &fo->depth, t->err,
+            if ((s = cost_depth_make(t->cost, cam, mask, &fo->depth, t->err,
                                      sizeof t->err)) != HT_OK)
                 goto fail;
             fo->obs.depth = &fo->depth;
@@ -716,7 +718,7 @@ static void eval_init(eval_ctx *e, ht_tracker *t, const frame_obs *fo, ht_frame_
     e->t = t;
     e->fo = fo;
     e->st = st;
-    e->roi = roi_of_box(&t->cam, lo, hi, margin);
+    e->roi = roi_of_box(&fo->cam, lo, hi, margin);
     e->max_tiles = (size_t)t->opt.max_batch;
     if (e->max_tiles > cost_max_batch(t->cost))
         e->max_tiles = cost_max_batch(t->cost);
@@ -736,17 +738,18 @@ static ht_status score_chunk(eval_ctx *e, const hm_geometry *geoms, size_t *m, d
      * observation's pixels, so it keeps the frame's region. */
     rd_roi roi = e->roi;
     if (e->fo->kind != HT_COST_SILHOUETTE)
-        rd_roi_covering(&t->cam, geoms, *m, &roi);
+        rd_roi_covering(&e->fo->cam, geoms, *m, &roi);
     *m = tiles_that_fit(t, &roi, *m); /* the region still covers the first m */
     float *tiles = NULL;
     rd_layout lay;
     ht_status s;
     if ((s = cost_tiles_acquire(t->cost, &tiles, t->err, sizeof t->err)) != HT_OK ||
         (s = rd_layout_for(t->rd, &roi, *m, &lay, t->err, sizeof t->err)) != HT_OK ||
-        (s = rd_render(t->rd, &t->cam, &roi, geoms, *m, tiles, t->err, sizeof t->err)) != HT_OK)
+        (s = rd_render(t->rd, &e->fo->cam, &roi, geoms, *m, tiles, t->err, sizeof t->err)) !=
+            HT_OK)
         return s;
     const double tc = ht_now_s();
-    const cost_batch b = {&t->cam, roi, lay, tiles, *m};
+    const cost_batch b = {&e->fo->cam, roi, lay, tiles, *m};
     if ((s = cost_eval(t->cost, e->fo->kind, &e->fo->obs, &b, f, t->err, sizeof t->err)) != HT_OK)
         return s;
     const double te = ht_now_s();
@@ -1005,7 +1008,7 @@ ht_status ht_track_frame(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
     frame_obs fo;
     ht_pose cur = *pose;
     double f = HUGE_VAL;
-    s = observe(t, t->opt.cost, frame, lo, hi, t->opt.segment_margin_mm, 0, &fo, st);
+    s = observe(t, &t->cam, t->opt.cost, frame, lo, hi, t->opt.segment_margin_mm, 0, &fo, st);
     if (s == HT_ERR_NO_HAND) {
         /* nothing near the previous pose: the hand may be elsewhere */
         if (!(t->opt.reinit_below > 0) || !reinitialize(t, depth_mm, &cur, 0, st))
@@ -1104,7 +1107,7 @@ ht_status ht_evaluate_costs(ht_tracker *t, const uint16_t *observed_depth_mm,
         }
     }
     frame_obs fo;
-    if ((s = observe(t, t->opt.cost, observed_depth_mm, lo, hi, 0.0, 0, &fo, st)) != HT_OK)
+    if ((s = observe(t, &t->cam, t->opt.cost, observed_depth_mm, lo, hi, 0.0, 0, &fo, st)) != HT_OK)
         return s;
     eval_ctx e;
     eval_init(&e, t, &fo, st, lo, hi, 0.0);
@@ -1163,12 +1166,62 @@ ht_status tk_frame_make(ht_tracker *t, ht_cost kind, const uint16_t *depth,
         return set_error(t, HT_ERR_NO_MEMORY, "cannot allocate a frame");
     ht_frame_stats st;
     memset(&st, 0, sizeof st);
-    if ((s = observe(t, kind, depth, lo, hi, margin, 1, f, &st)) != HT_OK) {
+    if ((s = observe(t, &t->cam, kind, depth, lo, hi, margin, 1, f, &st)) != HT_OK) {
         free(f);
         return s;
     }
     *out = f;
     return HT_OK;
+}
+
+ht_status tk_frame_make_coarse(ht_tracker *t, ht_cost kind, const uint16_t *depth, int step,
+                               tk_frame **out)
+{
+    ht_status s;
+    *out = NULL;
+    if (step < 1)
+        return set_error(t, HT_ERR_INVALID_ARG, "tk_frame_make_coarse: step %d", step);
+    if ((s = tk_frame_make(t, kind, depth, NULL, out)) != HT_OK || step == 1)
+        return s;
+    tk_frame *f = *out;
+    /* pixel (u, v) of the coarse camera is pixel (step u, step v) of the
+     * tracker's: its centre projects to u = fx / step X / Z + cx / step */
+    ht_camera c = t->cam;
+    c.width = (t->cam.width + step - 1) / step;
+    c.height = (t->cam.height + step - 1) / step;
+    c.fx /= step;
+    c.fy /= step;
+    c.cx /= step;
+    c.cy /= step;
+    uint16_t *sub = malloc((size_t)c.width * c.height * sizeof *sub);
+    if (!sub) {
+        tk_frame_destroy(f);
+        *out = NULL;
+        return set_error(t, HT_ERR_NO_MEMORY, "cannot allocate a coarse frame");
+    }
+    for (int v = 0; v < c.height; v++)
+        for (int u = 0; u < c.width; u++)
+            sub[(size_t)v * c.width + u] = f->own_mask[(size_t)(step * v) * t->cam.width +
+                                                       (size_t)(step * u)];
+    free(f->own_mask);
+    f->own_mask = sub;
+    f->obs.mask_depth_mm = sub;
+    f->cam = c;
+    if (kind == HT_COST_FD) {
+        cost_depth_release(&f->depth);
+        if ((s = cost_depth_make(t->cost, &c, sub, &f->depth, t->err, sizeof t->err)) != HT_OK) {
+            tk_frame_destroy(f);
+            *out = NULL;
+            return s;
+        }
+        f->obs.depth = &f->depth;
+    }
+    return HT_OK;
+}
+
+void tk_frame_camera(const tk_frame *f, ht_camera *cam)
+{
+    *cam = f->cam;
 }
 
 void tk_frame_destroy(tk_frame *f)

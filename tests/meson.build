@@ -15,6 +15,7 @@ unit_tests = {
   'test_segment': ['test_segment.c', [handtrack_dep, m_dep]],
   'test_segment_margin': ['test_segment_margin.c', [handtrack_dep, model_dep, m_dep]],
   'test_init': ['test_init.c', [handtrack_dep, m_dep]],
+  'test_coarse_frame': ['test_coarse_frame.c', [handtrack_internal_dep, m_dep]],
   'test_hand_model': ['test_hand_model.c', model_dep],
   'test_volume': ['test_volume.c', [volume_dep, render_dep, io_dep]],
   'test_clctx': ['test_clctx.c', clctx_dep],

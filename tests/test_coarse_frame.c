@@ -1,0 +1,146 @@
+/* tk_frame_make_coarse() (tracker.h), white-box: the coarse frame's camera
+ * against an independent render at full resolution, and its costs against
+ * the full frame's. Links the static library for the internal header. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "handtrack.h"
+#include "tracker.h"
+
+enum { STEP = 2 };
+
+static void hand_pose(ht_pose *p)
+{
+    ht_pose_default(p);
+    p->p[HT_PALM_TX] = 12;
+    p->p[HT_PALM_TY] = -8;
+    p->p[HT_PALM_TZ] = 420;
+    p->p[HT_PALM_RY] = 0.4;
+    p->p[HT_INDEX_MCP_FLEX] = 0.5;
+    p->p[HT_THUMB_CMC_ABD] = 0.4;
+}
+
+/* The coarse camera renders every STEP-th pixel of the full image: a
+ * second tracker on tk_frame_camera()'s camera draws the pose, and its
+ * depth must be the full render's at (STEP u, STEP v). A camera off by
+ * half a coarse pixel (cx / STEP - 0.5) moves the model by one full pixel:
+ * measured 94 of 1522 silhouette pixels changed and 283 depths off by more
+ * than 1 mm, against none of either here. */
+static void test_the_coarse_camera_samples_every_other_pixel(void **state)
+{
+    (void)state;
+    ht_camera cam;
+    ht_camera_default(&cam);
+    ht_tracker *t = NULL, *tc = NULL;
+    assert_int_equal(HT_OK, ht_tracker_create(&cam, NULL, NULL, &t));
+    ht_pose pose;
+    hand_pose(&pose);
+    const size_t npix = (size_t)cam.width * cam.height;
+    uint16_t *full = malloc(npix * sizeof *full);
+    assert_non_null(full);
+    assert_int_equal(HT_OK, ht_render_depth(t, &pose, 1, full));
+
+    tk_frame *f = NULL;
+    assert_int_equal(HT_ERR_INVALID_ARG, tk_frame_make_coarse(t, HT_COST_FD, full, 0, &f));
+    assert_null(f);
+    assert_int_equal(HT_OK, tk_frame_make_coarse(t, HT_COST_FD, full, STEP, &f));
+    ht_camera cc;
+    tk_frame_camera(f, &cc);
+    assert_int_equal(cam.width / STEP, cc.width);
+    assert_int_equal(cam.height / STEP, cc.height);
+
+    assert_int_equal(HT_OK, ht_tracker_create(&cc, NULL, NULL, &tc));
+    uint16_t *coarse = malloc((size_t)cc.width * cc.height * sizeof *coarse);
+    assert_non_null(coarse);
+    assert_int_equal(HT_OK, ht_render_depth(tc, &pose, 1, coarse));
+    size_t hand = 0, differ = 0, depth_off = 0;
+    for (int v = 0; v < cc.height; v++)
+        for (int u = 0; u < cc.width; u++) {
+            const uint16_t a = coarse[(size_t)v * cc.width + u];
+            const uint16_t b = full[(size_t)(STEP * v) * cam.width + (size_t)(STEP * u)];
+            hand += b > 0;
+            differ += (a > 0) != (b > 0);
+            depth_off += a > 0 && b > 0 && abs((int)a - (int)b) > 1;
+        }
+    assert_true(hand > 500);
+    /* the same rays, up to float rounding at a grazing edge */
+    assert_true(differ <= hand / 200);
+    assert_int_equal(0, depth_off);
+    free(coarse);
+    tk_frame_destroy(f);
+    ht_tracker_destroy(tc);
+    free(full);
+    ht_tracker_destroy(t);
+}
+
+/* Against the coarse frame a pose costs about what it costs against the
+ * frame itself (F's lookups in the same volume, the data term over a
+ * quarter of the observed pixels): within 5% here (measured: at most 1.7%),
+ * and the pose that made the frame is the cheapest on both. A data term
+ * counted over the full frame's observed pixels would put about 3/4 tau
+ * (19 mm) on every pose. */
+static void test_coarse_costs_follow_the_full_frames(void **state)
+{
+    (void)state;
+    ht_camera cam;
+    ht_camera_default(&cam);
+    ht_tracker *t = NULL;
+    assert_int_equal(HT_OK, ht_tracker_create(&cam, NULL, NULL, &t));
+    ht_pose truth;
+    hand_pose(&truth);
+    const size_t npix = (size_t)cam.width * cam.height;
+    uint16_t *depth = malloc(npix * sizeof *depth);
+    assert_non_null(depth);
+    assert_int_equal(HT_OK, ht_render_depth(t, &truth, 1, depth));
+    tk_frame *f = NULL, *fc = NULL;
+    assert_int_equal(HT_OK, tk_frame_make(t, HT_COST_FD, depth, NULL, &f));
+    assert_int_equal(HT_OK, tk_frame_make_coarse(t, HT_COST_FD, depth, STEP, &fc));
+
+    enum { N = 7 };
+    ht_pose poses[N];
+    hm_geometry geoms[N];
+    ht_hand_shape shape;
+    ht_tracker_get_shape(t, &shape);
+    for (int k = 0; k < N; k++) {
+        poses[k] = truth;
+        if (k == 1) poses[k].p[HT_PALM_TX] += 6;
+        if (k == 2) poses[k].p[HT_PALM_TZ] += 10;
+        if (k == 3) poses[k].p[HT_PALM_RZ] += 0.2;
+        if (k == 4) poses[k].p[HT_INDEX_MCP_FLEX] += 0.6;
+        if (k == 5) poses[k].p[HT_THUMB_CMC_ABD] -= 0.5;
+        if (k == 6) poses[k].p[HT_PALM_TY] -= 15;
+        assert_int_equal(HT_OK, hm_geometry_of(&shape, &poses[k], &geoms[k]));
+    }
+    double full[N], coarse[N];
+    assert_int_equal(HT_OK, tk_score(t, f, geoms, N, full));
+    assert_int_equal(HT_OK, tk_score(t, fc, geoms, N, coarse));
+    for (int k = 0; k < N; k++) {
+        print_message("pose %d: full %.3f coarse %.3f\n", k, full[k], coarse[k]);
+        assert_true(isfinite(full[k]) && isfinite(coarse[k]));
+        assert_true(fabs(coarse[k] - full[k]) <= 0.05 * full[k]);
+        if (k > 0) {
+            assert_true(full[k] > full[0]);
+            assert_true(coarse[k] > coarse[0]);
+        }
+    }
+    tk_frame_destroy(fc);
+    tk_frame_destroy(f);
+    free(depth);
+    ht_tracker_destroy(t);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_the_coarse_camera_samples_every_other_pixel),
+        cmocka_unit_test(test_coarse_costs_follow_the_full_frames),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
