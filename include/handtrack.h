@@ -932,13 +932,20 @@ HT_API ht_status ht_calibrate_shape(ht_tracker *t, const uint16_t *const *depth_
  *      95..175 mm from the tip (5 steps), and four finger sets (straight,
  *      spread, relaxed, a fist); they are scored in batches by the
  *      two-sided cost;
- *   3. the eight best palms (first the best of each end and side) each get
- *      a finger sweep (every finger in turn set to the best of a grid of
- *      its angles, 60 or 81 poses scored as one batch), the palm step alone
- *      and a second sweep;
+ *      (600, from the tip's end alone, when the segmentation cut a forearm
+ *      off the other);
+ *   3. the eight best palms (six from one end; first the best of each end
+ *      and side) each get a finger sweep (every finger in turn set to the
+ *      best of a grid of its angles, 60 or 81 poses scored as one batch),
+ *      the palm step alone and a second sweep;
  *   4. the best of those is refined by ht_track_frame()'s palm and finger
  *      steps, swept once more and, if that lowered its cost by 3% or more,
- *      refined again.
+ *      refined again;
+ *   5. that pose is turned about its palm's normal by +-0.15 and +-0.3 rad;
+ *      the best turn is swept, stepped and refined as in 3 and 4 against
+ *      the frame on every other pixel (a quarter of the pixels a pose),
+ *      refined once more against the frame itself, and kept if it costs
+ *      less there.
  * The cost is always HT_COST_FD: a pose that renders almost nothing cannot
  * win it. HT_ERR_NO_HAND when no hand-sized blob is in range. */
 typedef struct ht_init_stats {

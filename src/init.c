@@ -186,6 +186,21 @@ static size_t make_hypotheses(const ht_segment_info *info, int ends, ht_pose *ou
  * axis, which a thumb or little finger spread wide pulls aside. */
 static const double turns[] = {-0.3, -0.15, 0.15, 0.3};
 
+/* Step 5 refines its turn against the frame on every COARSE_STEP-th pixel
+ * before the frame itself: a fit from a turned palm can take all six of
+ * the tracker's rounds (hadjust_user1 frame 1: 7100 evaluations at full
+ * resolution), and a quarter of the pixels a pose makes those rounds
+ * cheaper; the last fit at full resolution starts near its end (the
+ * measurements are in docs/benchmarks.md). */
+enum { COARSE_STEP = 2 };
+
+/* ... and against the frame itself only when its cost on the coarse frame
+ * is at most this share above the winner's there: the last fit moved that
+ * share by at most 3.5% (points) on hadjust_user1's eight frames, the
+ * turns that won came in 13-19% below, and those above 5% lost by 8% or
+ * more after the fit. */
+#define TURN_GATE 0.05
+
 /* *p's palm turned by angle about its own normal (the palm frame's z
  * axis), about the palm's centre. */
 static void turn_in_plane(ht_pose *p, double angle)
@@ -334,7 +349,7 @@ ht_status ht_initialize(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
     ht_pose *hyp = malloc(N_HYP * sizeof *hyp);
     hm_geometry *geoms = malloc(N_HYP * sizeof *geoms);
     double *cost = malloc(N_HYP * sizeof *cost);
-    tk_frame *f = NULL;
+    tk_frame *f = NULL, *coarse = NULL;
     if (!hand || !hyp || !geoms || !cost) {
         s = tk_fail(t, HT_ERR_NO_MEMORY, "ht_initialize: out of memory");
         goto done;
@@ -348,7 +363,8 @@ ht_status ht_initialize(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
         tk_fail(t, s, "ht_initialize: %s", err);
         goto done;
     }
-    if ((s = tk_frame_make(t, HT_COST_FD, hand, NULL, &f)) != HT_OK)
+    if ((s = tk_frame_make(t, HT_COST_FD, hand, NULL, &f)) != HT_OK ||
+        (s = tk_frame_make_coarse(t, HT_COST_FD, hand, COARSE_STEP, &coarse)) != HT_OK)
         goto done;
     /* 2. the hypotheses, scored in batches: from both ends of the hand's
      * axis, or from the tip's end alone when the segmentation cut a forearm
@@ -414,25 +430,35 @@ ht_status ht_initialize(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
             best_pose = p;
         }
     }
-    /* 5. the winner turned about its palm's normal, scored as one batch;
-     * the best turn refined as the candidates were, and kept if it costs
-     * less */
+    /* 5. the winner turned about its palm's normal, scored as one batch
+     * against the coarse frame; the best turn refined there as the
+     * candidates were and fitted, then, if it comes near the winner there,
+     * fitted against the frame itself, and kept if it costs less there */
     for (size_t k = 0; k < LEN(turns); k++) {
         hyp[k] = best_pose;
         turn_in_plane(&hyp[k], turns[k]);
     }
-    if ((s = score_poses(t, f, &shape, hyp, LEN(turns), geoms, cost, "a turned palm")) != HT_OK)
+    if ((s = score_poses(t, coarse, &shape, hyp, LEN(turns), geoms, cost, "a turned palm")) !=
+        HT_OK)
         goto done;
     const size_t bt = lowest(cost, LEN(turns));
     p = hyp[bt];
     c = cost[bt];
     if (isfinite(c)) {
-        if ((s = refine_candidate(t, f, &shape, &p, &c, &sw)) != HT_OK ||
-            (s = tk_fit_pose(t, f, &p, &c)) != HT_OK)
+        hm_geometry g;
+        double winner = HUGE_VAL; /* the winner's cost on the coarse frame */
+        if ((s = refine_candidate(t, coarse, &shape, &p, &c, &sw)) != HT_OK ||
+            (s = tk_fit_pose(t, coarse, &p, &c)) != HT_OK ||
+            (s = score_poses(t, coarse, &shape, &best_pose, 1, &g, &winner, "the winner")) !=
+                HT_OK)
             goto done;
-        if (c < best_cost) {
-            best_cost = c;
-            best_pose = p;
+        if (c <= (1.0 + TURN_GATE) * winner) {
+            if ((s = tk_fit_pose(t, f, &p, &c)) != HT_OK)
+                goto done;
+            if (c < best_cost) {
+                best_cost = c;
+                best_pose = p;
+            }
         }
     }
     *pose = best_pose;
@@ -446,6 +472,7 @@ ht_status ht_initialize(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
     s = HT_OK;
 done:
     tk_frame_destroy(f);
+    tk_frame_destroy(coarse);
     free(hand);
     free(hyp);
     free(geoms);
