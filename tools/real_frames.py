@@ -62,6 +62,16 @@ explains the data both ways. Subcommands:
                       hmodel's own mesh explains; --doc FILE: the tables into
                       FILE (docs/benchmarks.md) between its "<!-- init-table -->"
                       and "<!-- peer-keypoint-table -->" markers.
+  init-ab   SRC LIB   the initialisation's time per hadjust_user1 frame (as init
+                      measures it) with this build's library and with LIB (a
+                      baseline libhandtrack.so, e.g. another checkout's build),
+                      in alternating processes, --rounds times each (default
+                      3): per frame the median and range of each, the ratio
+                      of the medians and the share of the segmented hand
+                      within 10 mm of the model with each; --doc FILE: into
+                      FILE between its "<!-- init-ab-table -->" markers.
+  init-times SRC -    one process of init-ab: the 8 frames' times and
+                      coverage, one line each.
   run       SRC OUT   prepare, start, track frames 1..N (--frames, default 4) in
                       order with --cost (default fd) and --calibrate N, and
                       print the coverage table (--doc FILE: into FILE,
@@ -352,6 +362,54 @@ def model_coverage(t, cam, data_points, hand_points, pose, mm):
             float(np.mean(cKDTree(data_points).query(b)[0] <= mm)), len(b))
 
 
+def init_times(src, mm=10.0):
+    """The init-times subcommand: (frame, seconds, hand covered, model
+    covered) for the 8 frames, each initialised alone after one untimed call."""
+    rows = []
+    with ht.Tracker(HADJUST_CAMERA) as t:
+        t.initialize(read_png(os.path.join(src, "1", "depth.png")).astype(np.uint16))
+        for k in range(1, 9):
+            d = read_png(os.path.join(src, str(k), "depth.png")).astype(np.uint16)
+            pose, st = t.initialize(d)
+            hand, _ = ht.segment_hand(HADJUST_CAMERA, d)
+            h = HADJUST_CAMERA.depth_to_points(hand).astype(np.float64)
+            da, db, _ = model_coverage(t, HADJUST_CAMERA, h, h, pose, mm)
+            rows.append((k, st["time_s"], da, db))
+    return rows
+
+
+def init_ab(src, baseline_lib, rounds):
+    """The init-ab subcommand's table: this build against baseline_lib, in
+    alternating processes."""
+    import statistics
+    import subprocess
+
+    libs = {"now": os.environ["HANDTRACK_LIBRARY"], "baseline": os.path.abspath(baseline_lib)}
+    runs = {"now": [], "baseline": []}
+    for _ in range(rounds):
+        for name in ("baseline", "now"):
+            env = dict(os.environ, HANDTRACK_LIBRARY=libs[name])
+            out = subprocess.run([sys.executable, os.path.abspath(__file__), "init-times", src,
+                                  "-"], env=env, check=True, capture_output=True, text=True)
+            runs[name].append([tuple(float(x) for x in line.split())
+                               for line in out.stdout.splitlines() if line.strip()])
+    lines = ["| hadjust_user1 frame | baseline: time (s), median (range) | now: time (s), median "
+             "(range) | now / baseline | hand within 10 mm, baseline / now |",
+             "|---|---|---|---|---|"]
+    for k in range(8):
+        med = {}
+        cells = []
+        for name in ("baseline", "now"):
+            ts = [r[k][1] for r in runs[name]]
+            med[name] = statistics.median(ts)
+            cells.append("%.2f (%.2f-%.2f)" % (med[name], min(ts), max(ts)))
+        lines.append("| %d | %s | %s | %.2f | %.0f%% / %.0f%% |" % (
+            k + 1, cells[0], cells[1], med["now"] / med["baseline"],
+            100 * runs["baseline"][0][k][2], 100 * runs["now"][0][k][2]))
+    lines += ["", "%d alternating runs of each; baseline %s." % (rounds, libs["baseline"])]
+    return "\n".join(lines)
+
+
 def initialisation(src, sr305, out, httrack, mm=10.0, picture=None):
     """The init subcommand; returns docs/benchmarks.md's tables."""
     import glob
@@ -477,7 +535,7 @@ def coverage_lines(rows, mm):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("command", choices=["prepare", "start", "coverage", "peer", "segment", "init",
-                                        "run"])
+                                        "init-ab", "init-times", "run"])
     ap.add_argument("a")
     ap.add_argument("b")
     ap.add_argument("--httrack", default=os.environ.get("HTTRACK", default_httrack()))
@@ -490,6 +548,7 @@ def main():
     add_doc_option(ap)
     ap.add_argument("--sr305", help="the sr305_ondris folder (segment, init)")
     ap.add_argument("--picture", help="init: the SR305 overlay montage PNG to write")
+    ap.add_argument("--rounds", type=int, default=3, help="init-ab: runs of each library")
     a = ap.parse_args()
     if a.command == "prepare":
         print("%d frames in %s" % (prepare(a.a, a.b), a.b))
@@ -505,6 +564,18 @@ def main():
         if a.doc:
             write_between(a.doc, "init-table", text)
             write_between(a.doc, "peer-keypoint-table", peer_text)
+    elif a.command == "init-times":
+        for k, dt, da, db in init_times(a.a):
+            print("%d %.4f %.4f %.4f" % (k, dt, da, db), flush=True)
+    elif a.command == "init-ab":
+        if a.rounds < 1:
+            ap.error("--rounds must be at least 1")
+        if not os.path.isfile(a.b):
+            ap.error("init-ab: %s is not a file (the baseline libhandtrack.so)" % a.b)
+        text = init_ab(a.a, a.b, a.rounds)
+        print(text)
+        if a.doc:
+            write_between(a.doc, "init-ab-table", text)
     elif a.command == "segment":
         text = segmentation(a.a, a.sr305, a.b)
         print(text)

@@ -240,3 +240,52 @@ def test_init_experiment_forearm_is_the_exact_capsule_and_sends_init_to_one_end(
         assert info["forearm_pixels"] >= 0.1 * info["pixels"]
         _, st = t.initialize(framed)
         assert st["hypotheses"] == 600
+
+
+def test_real_frames_init_ab_times_two_libraries_on_the_same_frames(tmp_path):
+    """init-ab on 8 frames of the model in the hadjust layout, this build
+    against itself as the baseline: a row per frame with both medians, their
+    ratio and the coverage (the model's own frames: at least 90% of the
+    hand within 10 mm), the table between its markers; a baseline that is
+    not a file and --rounds 0 are refused before anything runs."""
+    import handtrack as ht
+    from PIL import Image
+
+    sys.path.insert(0, str(TOOLS))
+    import real_frames as rf
+
+    lib = os.environ.get("HANDTRACK_LIBRARY") or str(BUILD_LIB)
+    if not os.path.isfile(lib):
+        pytest.skip("no library to time")
+    rng = np.random.default_rng(5)
+    with ht.Tracker(rf.HADJUST_CAMERA) as t:
+        for k in range(1, 9):
+            x, y = rng.uniform(-20, 20, 2)
+            p = ht.Pose(palm_tx=x, palm_ty=y, palm_tz=rng.uniform(380, 460),
+                        index_mcp_flex=rng.uniform(0, 0.8))
+            (tmp_path / str(k)).mkdir()
+            Image.fromarray(t.render_depth([p])[0]).save(tmp_path / str(k) / "depth.png")
+    doc = tmp_path / "doc.md"
+    doc.write_text("x\n<!-- init-ab-table -->\nold\n<!-- /init-ab-table -->\ny\n")
+    script = str(TOOLS / "real_frames.py")
+    env = dict(os.environ, HANDTRACK_LIBRARY=lib)
+    for bad, what in ((["init-ab", str(tmp_path), str(tmp_path / "none.so")], "not a file"),
+                      (["init-ab", str(tmp_path), lib, "--rounds", "0"], "--rounds")):
+        r = subprocess.run([sys.executable, script] + bad, capture_output=True, text=True,
+                           env=env, timeout=60)
+        assert r.returncode == 2 and what in r.stderr, r.stderr
+    r = subprocess.run([sys.executable, script, "init-ab", str(tmp_path), lib, "--rounds", "1",
+                        "--doc", str(doc)], capture_output=True, text=True, env=env, timeout=600)
+    assert r.returncode == 0, r.stderr
+    rows = [line for line in r.stdout.splitlines() if re.match(r"\| [1-8] \|", line)]
+    assert len(rows) == 8, r.stdout
+    for row in rows:
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        base, now = (float(c.split()[0]) for c in cells[1:3])
+        assert base > 0 and now > 0
+        assert float(cells[3]) == pytest.approx(now / base, abs=0.006)
+        covered = [float(x.rstrip("%")) for x in cells[4].split(" / ")]
+        assert min(covered) >= 90, row
+    assert "1 alternating runs of each" in r.stdout
+    text = doc.read_text()
+    assert "old" not in text and rows[0] in text
