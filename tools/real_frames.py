@@ -362,9 +362,11 @@ def model_coverage(t, cam, data_points, hand_points, pose, mm):
             float(np.mean(cKDTree(data_points).query(b)[0] <= mm)), len(b))
 
 
-def init_times(src, mm=10.0):
-    """The init-times subcommand: (frame, seconds, hand covered, model
-    covered) for the 8 frames, each initialised alone after one untimed call."""
+def init_alone(src, mm=10.0):
+    """Each of the 8 hadjust_user1 frames initialised alone, after one
+    untimed call (the tracker builds its OpenCL programs and opens its
+    renderer on first use, which frame 1's time would carry): rows of
+    (frame, pose, seconds, hand covered, model covered, model pixels)."""
     rows = []
     with ht.Tracker(HADJUST_CAMERA) as t:
         t.initialize(read_png(os.path.join(src, "1", "depth.png")).astype(np.uint16))
@@ -373,8 +375,8 @@ def init_times(src, mm=10.0):
             pose, st = t.initialize(d)
             hand, _ = ht.segment_hand(HADJUST_CAMERA, d)
             h = HADJUST_CAMERA.depth_to_points(hand).astype(np.float64)
-            da, db, _ = model_coverage(t, HADJUST_CAMERA, h, h, pose, mm)
-            rows.append((k, st["time_s"], da, db))
+            da, db, nb = model_coverage(t, HADJUST_CAMERA, h, h, pose, mm)
+            rows.append((k, np.array(pose), st["time_s"], da, db, nb))
     return rows
 
 
@@ -406,7 +408,7 @@ def init_ab(src, baseline_lib, rounds):
         lines.append("| %d | %s | %s | %.2f | %.0f%% / %.0f%% |" % (
             k + 1, cells[0], cells[1], med["now"] / med["baseline"],
             100 * runs["baseline"][0][k][2], 100 * runs["now"][0][k][2]))
-    lines += ["", "%d alternating runs of each; baseline %s." % (rounds, libs["baseline"])]
+    lines += ["", "%d alternating runs of each; baseline %s." % (rounds, baseline_lib)]
     return "\n".join(lines)
 
 
@@ -418,19 +420,9 @@ def initialisation(src, sr305, out, httrack, mm=10.0, picture=None):
              "within %g mm of the data | model pixels | time (s) |" % (mm, mm),
              "|---|---|---|---|---|"]
     alone = []
-    with ht.Tracker(HADJUST_CAMERA) as t:
-        # one untimed call first: the tracker builds its OpenCL programs and
-        # opens its renderer on first use, which frame 1's time would carry
-        t.initialize(read_png(os.path.join(src, "1", "depth.png")).astype(np.uint16))
-        for k in range(1, 9):
-            d = read_png(os.path.join(src, str(k), "depth.png")).astype(np.uint16)
-            pose, st = t.initialize(d)
-            alone.append(np.array(pose))
-            hand, _ = ht.segment_hand(HADJUST_CAMERA, d)
-            h = HADJUST_CAMERA.depth_to_points(hand).astype(np.float64)
-            da, db, nb = model_coverage(t, HADJUST_CAMERA, h, h, pose, mm)
-            lines.append("| %d | %.0f%% | %.0f%% | %d | %.1f |" % (k, 100 * da, 100 * db, nb,
-                                                                  st["time_s"]))
+    for k, pose, dt, da, db, nb in init_alone(src, mm):
+        alone.append(pose)
+        lines.append("| %d | %.0f%% | %.0f%% | %d | %.1f |" % (k, 100 * da, 100 * db, nb, dt))
     # the same frames, raw and in order, tracked with no pose given
     raw = os.path.join(out, "hadjust_user1-raw")
     os.makedirs(os.path.join(raw, "depth"), exist_ok=True)
@@ -565,7 +557,7 @@ def main():
             write_between(a.doc, "init-table", text)
             write_between(a.doc, "peer-keypoint-table", peer_text)
     elif a.command == "init-times":
-        for k, dt, da, db in init_times(a.a):
+        for k, _, dt, da, db, _ in init_alone(a.a):
             print("%d %.4f %.4f %.4f" % (k, dt, da, db), flush=True)
     elif a.command == "init-ab":
         if a.rounds < 1:
