@@ -27,6 +27,19 @@ static void hand_pose(ht_pose *p)
     p->p[HT_THUMB_CMC_ABD] = 0.4;
 }
 
+/* A tracker on the default camera *cam and the depth of hand_pose() *pose
+ * rendered by it (malloc'd). */
+static uint16_t *render_hand(ht_camera *cam, ht_tracker **t, ht_pose *pose)
+{
+    ht_camera_default(cam);
+    assert_int_equal(HT_OK, ht_tracker_create(cam, NULL, NULL, t));
+    hand_pose(pose);
+    uint16_t *depth = malloc((size_t)cam->width * cam->height * sizeof *depth);
+    assert_non_null(depth);
+    assert_int_equal(HT_OK, ht_render_depth(*t, pose, 1, depth));
+    return depth;
+}
+
 /* The coarse camera renders every STEP-th pixel of the full image: a
  * second tracker on tk_frame_camera()'s camera draws the pose, and its
  * depth must be the full render's at (STEP u, STEP v). A camera off by
@@ -37,15 +50,9 @@ static void test_the_coarse_camera_samples_every_other_pixel(void **state)
 {
     (void)state;
     ht_camera cam;
-    ht_camera_default(&cam);
     ht_tracker *t = NULL, *tc = NULL;
-    assert_int_equal(HT_OK, ht_tracker_create(&cam, NULL, NULL, &t));
     ht_pose pose;
-    hand_pose(&pose);
-    const size_t npix = (size_t)cam.width * cam.height;
-    uint16_t *full = malloc(npix * sizeof *full);
-    assert_non_null(full);
-    assert_int_equal(HT_OK, ht_render_depth(t, &pose, 1, full));
+    uint16_t *full = render_hand(&cam, &t, &pose);
 
     tk_frame *f = NULL;
     assert_int_equal(HT_ERR_INVALID_ARG, tk_frame_make_coarse(t, HT_COST_FD, full, 0, &f));
@@ -90,15 +97,9 @@ static void test_coarse_costs_follow_the_full_frames(void **state)
 {
     (void)state;
     ht_camera cam;
-    ht_camera_default(&cam);
     ht_tracker *t = NULL;
-    assert_int_equal(HT_OK, ht_tracker_create(&cam, NULL, NULL, &t));
     ht_pose truth;
-    hand_pose(&truth);
-    const size_t npix = (size_t)cam.width * cam.height;
-    uint16_t *depth = malloc(npix * sizeof *depth);
-    assert_non_null(depth);
-    assert_int_equal(HT_OK, ht_render_depth(t, &truth, 1, depth));
+    uint16_t *depth = render_hand(&cam, &t, &truth);
     tk_frame *f = NULL, *fc = NULL;
     assert_int_equal(HT_OK, tk_frame_make(t, HT_COST_FD, depth, NULL, &f));
     assert_int_equal(HT_OK, tk_frame_make_coarse(t, HT_COST_FD, depth, STEP, &fc));
