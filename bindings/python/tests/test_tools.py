@@ -283,7 +283,10 @@ def test_real_frames_init_ab_times_two_libraries_on_the_same_frames(tmp_path):
         cells = [c.strip() for c in row.strip("|").split("|")]
         base, now = (float(c.split()[0]) for c in cells[1:3])
         assert base > 0 and now > 0
-        assert float(cells[3]) == pytest.approx(now / base, abs=0.006)
+        # the ratio of the unrounded medians: within what the cells' rounding
+        # to 0.01 s, and its own to 0.01, allow
+        lo, hi = (now - 0.005) / (base + 0.005), (now + 0.005) / (base - 0.005)
+        assert lo - 0.005 <= float(cells[3]) <= hi + 0.005, row
         covered = [float(x.rstrip("%")) for x in cells[4].split(" / ")]
         assert min(covered) >= 90, row
     assert "1 alternating runs of each" in r.stdout
