@@ -364,7 +364,7 @@ ht_status ht_initialize(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
         goto done;
     }
     if ((s = tk_frame_make(t, HT_COST_FD, hand, NULL, &f)) != HT_OK ||
-        (s = tk_frame_make_coarse(t, HT_COST_FD, hand, COARSE_STEP, &coarse)) != HT_OK)
+        (s = tk_frame_make_coarse(t, f, COARSE_STEP, &coarse)) != HT_OK)
         goto done;
     /* 2. the hypotheses, scored in batches: from both ends of the hand's
      * axis, or from the tip's end alone when the segmentation cut a forearm
@@ -471,8 +471,8 @@ ht_status ht_initialize(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
     }
     s = HT_OK;
 done:
+    tk_frame_destroy(coarse); /* it borrows f's volume */
     tk_frame_destroy(f);
-    tk_frame_destroy(coarse);
     free(hand);
     free(hyp);
     free(geoms);

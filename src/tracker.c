@@ -1174,16 +1174,14 @@ ht_status tk_frame_make(ht_tracker *t, ht_cost kind, const uint16_t *depth,
     return HT_OK;
 }
 
-ht_status tk_frame_make_coarse(ht_tracker *t, ht_cost kind, const uint16_t *depth, int step,
-                               tk_frame **out)
+ht_status tk_frame_make_coarse(ht_tracker *t, const tk_frame *full, int step, tk_frame **out)
 {
     ht_status s;
     *out = NULL;
-    if (step < 1)
-        return set_error(t, HT_ERR_INVALID_ARG, "tk_frame_make_coarse: step %d", step);
-    if ((s = tk_frame_make(t, kind, depth, NULL, out)) != HT_OK || step == 1)
-        return s;
-    tk_frame *f = *out;
+    if (step < 1 || full->cam.width != t->cam.width || full->cam.height != t->cam.height)
+        return set_error(t, HT_ERR_INVALID_ARG,
+                         "tk_frame_make_coarse: step %d of a %dx%d frame (the tracker's: %dx%d)",
+                         step, full->cam.width, full->cam.height, t->cam.width, t->cam.height);
     /* pixel (u, v) of the coarse camera is pixel (step u, step v) of the
      * tracker's: its centre projects to u = fx / step X / Z + cx / step */
     ht_camera c = t->cam;
@@ -1193,29 +1191,35 @@ ht_status tk_frame_make_coarse(ht_tracker *t, ht_cost kind, const uint16_t *dept
     c.fy /= step;
     c.cx /= step;
     c.cy /= step;
+    tk_frame *f = calloc(1, sizeof *f);
     uint16_t *sub = malloc((size_t)c.width * c.height * sizeof *sub);
-    if (!sub) {
-        tk_frame_destroy(f);
-        *out = NULL;
+    if (!f || !sub) {
+        free(f);
+        free(sub);
         return set_error(t, HT_ERR_NO_MEMORY, "cannot allocate a coarse frame");
     }
     for (int v = 0; v < c.height; v++)
         for (int u = 0; u < c.width; u++)
-            sub[(size_t)v * c.width + u] = f->own_mask[(size_t)(step * v) * t->cam.width +
-                                                       (size_t)(step * u)];
-    free(f->own_mask);
-    f->own_mask = sub;
-    f->obs.mask_depth_mm = sub;
+            sub[(size_t)v * c.width + u] = full->own_mask[(size_t)(step * v) * t->cam.width +
+                                                          (size_t)(step * u)];
+    /* full's volume and cloud, borrowed: f owns its mask and depth alone */
+    f->kind = full->kind;
     f->cam = c;
-    if (kind == HT_COST_FD) {
-        cost_depth_release(&f->depth);
+    memcpy(f->lo, full->lo, sizeof f->lo);
+    memcpy(f->hi, full->hi, sizeof f->hi);
+    f->own_mask = sub;
+    f->cv = full->cv;
+    f->obs = full->obs;
+    f->obs.volume = full->obs.volume ? &f->cv : NULL;
+    f->obs.mask_depth_mm = sub;
+    if (f->kind == HT_COST_FD) {
         if ((s = cost_depth_make(t->cost, &c, sub, &f->depth, t->err, sizeof t->err)) != HT_OK) {
             tk_frame_destroy(f);
-            *out = NULL;
             return s;
         }
         f->obs.depth = &f->depth;
     }
+    *out = f;
     return HT_OK;
 }
 

@@ -25,14 +25,15 @@ ht_status tk_ready(ht_tracker *t);
  * pixel is kept. */
 ht_status tk_frame_make(ht_tracker *t, ht_cost kind, const uint16_t *depth,
                         const ht_pose *around, tk_frame **out);
-/* The same without a pose (around NULL), on every step-th pixel of depth
- * in both directions: the frame's camera is the tracker's subsampled (its
- * pixel (u, v) is the tracker's (step u, step v), the intrinsics divided by
- * step), and every pose scored or fitted against it is rendered with that
- * camera: about step^2 fewer pixels a pose. Costs against a coarse frame
- * compare only with costs against the same frame. */
-ht_status tk_frame_make_coarse(ht_tracker *t, ht_cost kind, const uint16_t *depth, int step,
-                               tk_frame **out);
+/* Frame `full` (from tk_frame_make(), the tracker's camera) on every
+ * step-th pixel in both directions: the frame's camera is the tracker's
+ * subsampled (its pixel (u, v) is the tracker's (step u, step v), the
+ * intrinsics divided by step), and every pose scored or fitted against it
+ * is rendered with that camera: about step^2 fewer pixels a pose. It
+ * borrows full's distance volume (and cloud), so it must be destroyed
+ * before full; nothing is segmented or built again. Costs against a coarse
+ * frame compare only with costs against the same frame. */
+ht_status tk_frame_make_coarse(ht_tracker *t, const tk_frame *full, int step, tk_frame **out);
 void tk_frame_destroy(tk_frame *f);
 
 /* The camera that f's poses are rendered with (the tracker's, or the

@@ -55,9 +55,11 @@ static void test_the_coarse_camera_samples_every_other_pixel(void **state)
     uint16_t *full = render_hand(&cam, &t, &pose);
 
     tk_frame *f = NULL;
-    assert_int_equal(HT_ERR_INVALID_ARG, tk_frame_make_coarse(t, HT_COST_FD, full, 0, &f));
+    tk_frame *whole = NULL;
+    assert_int_equal(HT_OK, tk_frame_make(t, HT_COST_FD, full, NULL, &whole));
+    assert_int_equal(HT_ERR_INVALID_ARG, tk_frame_make_coarse(t, whole, 0, &f));
     assert_null(f);
-    assert_int_equal(HT_OK, tk_frame_make_coarse(t, HT_COST_FD, full, STEP, &f));
+    assert_int_equal(HT_OK, tk_frame_make_coarse(t, whole, STEP, &f));
     ht_camera cc;
     tk_frame_camera(f, &cc);
     assert_int_equal(cam.width / STEP, cc.width);
@@ -82,6 +84,7 @@ static void test_the_coarse_camera_samples_every_other_pixel(void **state)
     assert_int_equal(0, depth_off);
     free(coarse);
     tk_frame_destroy(f);
+    tk_frame_destroy(whole);
     ht_tracker_destroy(tc);
     free(full);
     ht_tracker_destroy(t);
@@ -102,7 +105,7 @@ static void test_coarse_costs_follow_the_full_frames(void **state)
     uint16_t *depth = render_hand(&cam, &t, &truth);
     tk_frame *f = NULL, *fc = NULL;
     assert_int_equal(HT_OK, tk_frame_make(t, HT_COST_FD, depth, NULL, &f));
-    assert_int_equal(HT_OK, tk_frame_make_coarse(t, HT_COST_FD, depth, STEP, &fc));
+    assert_int_equal(HT_OK, tk_frame_make_coarse(t, f, STEP, &fc));
 
     enum { N = 7 };
     ht_pose poses[N];
