@@ -279,16 +279,6 @@ static ht_status score_poses(ht_tracker *t, const tk_frame *fr, const ht_hand_sh
     return tk_score(t, fr, geoms, n, costs);
 }
 
-/* The index of the lowest of costs[0 .. n - 1] (the first of equals). */
-static size_t lowest(const double *costs, size_t n)
-{
-    size_t best = 0;
-    for (size_t j = 1; j < n; j++)
-        if (costs[j] < costs[best])
-            best = j;
-    return best;
-}
-
 /* Room for one finger's grid, its geometries and costs. */
 typedef struct {
     ht_pose *cand;
@@ -309,7 +299,7 @@ static ht_status sweep_fingers(ht_tracker *t, const tk_frame *fr, const ht_hand_
             score_poses(t, fr, shape, w->cand, m, w->geoms, w->costs, "a finger pose");
         if (s != HT_OK)
             return s;
-        const size_t best = lowest(w->costs, m);
+        const size_t best = ht_argmin(w->costs, m);
         *pose = w->cand[best];
         *cost = w->costs[best];
     }
@@ -441,7 +431,7 @@ ht_status ht_initialize(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
     if ((s = score_poses(t, coarse, &shape, hyp, LEN(turns), geoms, cost, "a turned palm")) !=
         HT_OK)
         goto done;
-    const size_t bt = lowest(cost, LEN(turns));
+    const size_t bt = ht_argmin(cost, LEN(turns));
     p = hyp[bt];
     c = cost[bt];
     if (isfinite(c)) {

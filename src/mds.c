@@ -244,21 +244,11 @@ static int mds_eval(mds_run *r, double *pts, size_t k, double *f)
     return MDS_EVAL_OK;
 }
 
-/* Index of the smallest of f[0..k); the first one on ties. */
-static size_t mds_argmin(const double *f, size_t k)
-{
-    size_t b = 0;
-    for (size_t i = 1; i < k; i++)
-        if (f[i] < f[b])
-            b = i;
-    return b;
-}
-
 /* Moves the best vertex to row 0; v0 stays on ties (it is row 0). */
 static void mds_pivot(mds_run *r)
 {
     const size_t n = r->n;
-    size_t b = mds_argmin(r->fV, n + 1);
+    size_t b = ht_argmin(r->fV, n + 1);
     if (b == 0)
         return;
     double *a = r->V, *c = r->V + b * n;
@@ -499,21 +489,21 @@ static ht_status mds_loop(mds_run *r, double *x_best, ht_mds_result *res, char *
             rc = mds_eval(r, R, 3 * n, fR);
             if (rc != MDS_EVAL_OK)
                 goto eval_stopped;
-            double br = fR[mds_argmin(fR, n)];
+            double br = fR[ht_argmin(fR, n)];
             if (br < r->fV[0])
-                accept = fE[mds_argmin(fE, n)] < br ? 2 : 1;
+                accept = fE[ht_argmin(fE, n)] < br ? 2 : 1;
             else
                 accept = 0;
         } else {
             rc = mds_eval(r, R, n, fR);
             if (rc != MDS_EVAL_OK)
                 goto eval_stopped;
-            double br = fR[mds_argmin(fR, n)];
+            double br = fR[ht_argmin(fR, n)];
             if (br < r->fV[0]) {
                 rc = mds_eval(r, E, n, fE);
                 if (rc != MDS_EVAL_OK)
                     goto eval_stopped;
-                accept = fE[mds_argmin(fE, n)] < br ? 2 : 1;
+                accept = fE[ht_argmin(fE, n)] < br ? 2 : 1;
             } else {
                 rc = mds_eval(r, C, n, fC);
                 if (rc != MDS_EVAL_OK)

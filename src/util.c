@@ -53,3 +53,12 @@ const char *ht_strerror(int errnum, char *buf, size_t len)
         snprintf(buf, len, "error %d", errnum);
     return buf;
 }
+
+size_t ht_argmin(const double *v, size_t n)
+{
+    size_t best = 0;
+    for (size_t i = 1; i < n; i++)
+        if (v[i] < v[best])
+            best = i;
+    return best;
+}

@@ -29,6 +29,10 @@ void ht_aligned_free(void *p);
  * strerror); returns buf. */
 const char *ht_strerror(int errnum, char *buf, size_t len);
 
+/* The index of the smallest of v[0 .. n - 1] (n >= 1), the first of
+ * equals. */
+size_t ht_argmin(const double *v, size_t n);
+
 /* Monotonic clock in seconds. */
 double ht_now_s(void);
 
