@@ -937,7 +937,8 @@ HT_API ht_status ht_calibrate_shape(ht_tracker *t, const uint16_t *const *depth_
  *   3. the eight best palms (six from one end; first the best of each end
  *      and side) each get a finger sweep (every finger in turn set to the
  *      best of a grid of its angles, 60 or 81 poses scored as one batch),
- *      the palm step alone and a second sweep;
+ *      and the palm step alone; the three cheapest of them then get a
+ *      second sweep;
  *   4. the best of those is refined by ht_track_frame()'s palm and finger
  *      steps, swept once more and, if that lowered its cost by 3% or more,
  *      refined again;

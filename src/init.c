@@ -119,6 +119,12 @@ enum { N_ENDS = 2, N_SIGNS = 2 };
 enum { N_CANDIDATES = 8, N_CANDIDATES_ONE_END = 6 };
 #define POLISH_GAIN 0.03
 
+/* How many of them, the cheapest after their first sweep and palm step,
+ * get the second sweep: on hadjust_user1 the palm that wins was first or
+ * second by then on all eight frames, on 200 synthetic frames (with and
+ * without a forearm) third or better on 195 (docs/benchmarks.md). */
+enum { N_SECOND_SWEEP = 3 };
+
 /* A forearm was cut off when the segmentation left out at least this share
  * of the hand's pixels past the wrist (hadjust_user1's raw frames: 27-85%;
  * the model's own frames, which have no forearm: 0 on 93 of 100 random
@@ -306,16 +312,21 @@ static ht_status sweep_fingers(ht_tracker *t, const tk_frame *fr, const ht_hand_
     return HT_OK;
 }
 
-/* A candidate's refinement: its fingers swept, the palm step alone, the
- * fingers swept again. */
+/* A candidate's first refinement: its fingers swept, then the palm step
+ * alone. */
+static ht_status sweep_and_step(ht_tracker *t, const tk_frame *fr, const ht_hand_shape *shape,
+                                ht_pose *pose, double *cost, const sweep_room *w)
+{
+    const ht_status s = sweep_fingers(t, fr, shape, pose, cost, w);
+    return s != HT_OK ? s : tk_fit_params(t, fr, pose, HT_PALM_TX, 6, cost);
+}
+
+/* A candidate's whole refinement: that, and the fingers swept again. */
 static ht_status refine_candidate(ht_tracker *t, const tk_frame *fr, const ht_hand_shape *shape,
                                   ht_pose *pose, double *cost, const sweep_room *w)
 {
-    ht_status s;
-    if ((s = sweep_fingers(t, fr, shape, pose, cost, w)) != HT_OK ||
-        (s = tk_fit_params(t, fr, pose, HT_PALM_TX, 6, cost)) != HT_OK)
-        return s;
-    return sweep_fingers(t, fr, shape, pose, cost, w);
+    const ht_status s = sweep_and_step(t, fr, shape, pose, cost, w);
+    return s != HT_OK ? s : sweep_fingers(t, fr, shape, pose, cost, w);
 }
 
 ht_status ht_initialize(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
@@ -367,7 +378,8 @@ ht_status ht_initialize(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
     /* 3. the best palms, each with its best finger set: first the best of
      * each end and side (a curled hand seen edge-on often scores better
      * the wrong way round), then the next best; each with its fingers
-     * swept, the palm step alone, the fingers swept again */
+     * swept and the palm step alone, and the cheapest few of them with
+     * their fingers swept again */
     ht_pose rp[N_CANDIDATES];
     double rc[N_CANDIDATES];
     int chosen[N_CANDIDATES];
@@ -395,9 +407,20 @@ ht_status ht_initialize(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
         rc[q] = cost[chosen[q]];
     }
     const sweep_room sw = {hyp, geoms, cost}; /* the hypotheses are done with */
+    for (int q = 0; q < nchosen; q++)
+        if ((s = sweep_and_step(t, f, &shape, &rp[q], &rc[q], &sw)) != HT_OK)
+            goto done;
+    int second[N_CANDIDATES] = {0}; /* 1: one of the N_SECOND_SWEEP cheapest */
+    for (int r = 0; r < N_SECOND_SWEEP && r < nchosen; r++) {
+        int best = -1;
+        for (int q = 0; q < nchosen; q++)
+            if (!second[q] && (best < 0 || rc[q] < rc[best]))
+                best = q;
+        second[best] = 1;
+    }
     int win = 0;
     for (int q = 0; q < nchosen; q++) {
-        if ((s = refine_candidate(t, f, &shape, &rp[q], &rc[q], &sw)) != HT_OK)
+        if (second[q] && (s = sweep_fingers(t, f, &shape, &rp[q], &rc[q], &sw)) != HT_OK)
             goto done;
         if (rc[q] < rc[win])
             win = q;
