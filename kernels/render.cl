@@ -19,7 +19,14 @@
  * shaders' q0..q3), then the pixel box x0, y0, x1, y1 (inclusive, tile
  * pixel coordinates), then the kind (0 sphere, 1 cone, 2 patch) and 3
  * floats of padding. tile_first[k] .. tile_first[k + 1] - 1 are tile k's
- * primitives. */
+ * primitives.
+ *
+ * A batch whose poses share primitives (a finger sweep moves one finger, a
+ * finger step leaves the palm) is drawn in two launches: first the shared
+ * primitives alone into one base tile, then each tile's own primitives
+ * over that base (base_pitch > 0: every tile starts from the base's depth
+ * instead of no hit). The nearest hit of a pixel is the same float either
+ * way. */
 
 #define RD_CL_FLOATS 24
 #define RD_BLOCK_ROWS 4
@@ -105,9 +112,11 @@ static void patch16(__global const float *p, vf dx, float dy, vf dd, vf *z)
 
 /* Global size (ceil(w / 16), ceil(h / RD_BLOCK_ROWS), tiles).
  * cam: fx, fy, cx, cy (image pixels); roi: u0, v0, w, h; grid: cols,
- * pitch (floats per output row). */
+ * pitch (floats per output row); base: the base tile (w x h, base_pitch
+ * floats a row, 0 = no hit), read when base_pitch > 0. */
 __kernel void render_tiles(__global const float *prims, __global const int *tile_first,
                            const float4 cam, const int4 roi, const int2 grid,
+                           __global const float *base, const int base_pitch,
                            __global float *out)
 {
     const int bx = (int)get_global_id(0) * 16, by = (int)get_global_id(1) * RD_BLOCK_ROWS;
@@ -140,6 +149,19 @@ __kernel void render_tiles(__global const float *prims, __global const int *tile
         const float dy = ((float)(roi.y + y) - cam.w) / cam.y;
         const vf dd = dx2 + (dy * dy + 1.0f);
         vf z = (vf)INFINITY;
+        if (base_pitch > 0) {
+            __global const float *b = base + (size_t)y * (size_t)base_pitch + bx;
+            vf zb;
+            if (bx + 16 <= w) {
+                zb = vload16(0, b);
+            } else {
+                float zz[16];
+                for (int x = 0; x < 16; x++)
+                    zz[x] = bx + x < w ? b[x] : 0.0f;
+                zb = vload16(0, zz);
+            }
+            z = select(zb, z, zb == 0.0f);
+        }
         const int n = overflow ? p1 - p0 : nk;
         for (int j = 0; j < n; j++) {
             const int i = overflow ? p0 + j : kept[j];

@@ -8,6 +8,10 @@
  * every tile of the grid (cells past the batch come out empty), and the
  * depth lands in the caller's `out`, which backs the output buffer
  * (CL_MEM_USE_HOST_PTR: no copy on a CPU device such as PoCL). The
+ * primitives that every pose of the batch draws alike (a finger sweep's
+ * palm and other fingers, a finger step's palm) go up once instead, and a
+ * first launch draws them into a base tile that every tile starts from:
+ * the same depth, bit for bit, for fewer ray tests. The
  * backend has its own OpenCL context, on the device it is given (the
  * tracker's), else the one HT_OPENCL_DEVICE names, else the first. */
 #include <math.h>
@@ -34,6 +38,15 @@ typedef struct rd_cl {
     size_t prims_cap, first_cap;
     float *rec;          /* host records, prims_cap of them */
     int *tile_first;     /* first_cap ints */
+    /* the shared primitives' records, their tile offsets {0, count} and
+     * the base tile they are drawn into (device only), grown as needed */
+    cl_mem base_prims, base_first, base_tile;
+    size_t base_prims_cap, base_first_cap, base_tile_cap;
+    float *base_rec;
+    int *base_first_host;
+    float *base_tile_host; /* never read: grow() keeps a host twin */
+    unsigned char *present; /* prims_cap flags: slot drawn in its tile */
+    size_t present_cap;
     int cpu;             /* a CPU device (PoCL): one work-item a work-group */
 } rd_cl;
 
@@ -46,6 +59,10 @@ static void cl_destroy(void *state)
         clReleaseMemObject(st->prims);
     if (st->first)
         clReleaseMemObject(st->first);
+    cl_mem base[3] = {st->base_prims, st->base_first, st->base_tile};
+    for (int i = 0; i < 3; i++)
+        if (base[i])
+            clReleaseMemObject(base[i]);
     if (st->kernel)
         clReleaseKernel(st->kernel);
     if (st->prog)
@@ -53,6 +70,10 @@ static void cl_destroy(void *state)
     clx_destroy(st->cl);
     free(st->rec);
     free(st->tile_first);
+    free(st->base_rec);
+    free(st->base_first_host);
+    free(st->base_tile_host);
+    free(st->present);
     free(st);
 }
 
@@ -90,9 +111,11 @@ static ht_status cl_create(const char *device, int fb_w, int fb_h, void **state,
 }
 
 /* A host array and its device buffer, grown together (doubling from
- * `start`) to hold at least n elements of `size` bytes. */
-static ht_status grow(rd_cl *st, void **host, cl_mem *dev, size_t *cap, size_t n, size_t size,
-                      size_t start, const char *what, char *err, size_t err_len)
+ * `start`) to hold at least n elements of `size` bytes; the device buffer
+ * read-only (the kernel's input) unless `written`. */
+static ht_status grow_buffer(rd_cl *st, void **host, cl_mem *dev, size_t *cap, size_t n,
+                             size_t size, size_t start, int written, const char *what,
+                             char *err, size_t err_len)
 {
     if (n <= *cap)
         return HT_OK;
@@ -106,7 +129,8 @@ static ht_status grow(rd_cl *st, void **host, cl_mem *dev, size_t *cap, size_t n
     if (*dev)
         clReleaseMemObject(*dev);
     cl_int rc;
-    *dev = clCreateBuffer(st->cl->context, CL_MEM_READ_ONLY, c * size, NULL, &rc);
+    *dev = clCreateBuffer(st->cl->context, written ? CL_MEM_READ_WRITE : CL_MEM_READ_ONLY,
+                          c * size, NULL, &rc);
     if (rc != CL_SUCCESS) {
         *dev = NULL;
         *cap = 0;
@@ -116,6 +140,12 @@ static ht_status grow(rd_cl *st, void **host, cl_mem *dev, size_t *cap, size_t n
     }
     *cap = c;
     return HT_OK;
+}
+
+static ht_status grow(rd_cl *st, void **host, cl_mem *dev, size_t *cap, size_t n, size_t size,
+                      size_t start, const char *what, char *err, size_t err_len)
+{
+    return grow_buffer(st, host, dev, cap, n, size, start, 0, what, err, err_len);
 }
 
 /* One record: the instance's parameters, its quad's pixel box (the pixels
@@ -140,6 +170,89 @@ static void put_record(float *r, const rd_inst *in, int kind, const rd_roi *roi)
     r[21] = r[22] = r[23] = 0.0f;
 }
 
+/* The batch's records into st->rec, tile by tile (st->tile_first[g] is
+ * pose g's first); returns their count. Primitives that every pose of the
+ * batch draws with the same record (the same slot: kind and index) go
+ * once into st->base_rec instead, *nb of them, when the batch has two
+ * poses or more. st->rec holds n * per_pose records, st->present as many
+ * flags, st->base_rec per_pose records. */
+static size_t pack_batch(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
+                         const hm_geometry *geoms, size_t n, size_t *nb)
+{
+    enum { PER_POSE = HM_MAX_SPHERES + HM_MAX_CONES + HM_MAX_PATCHES };
+    const rd_view vw = rd_view_of(cam, roi);
+    int slots = 0; /* pose 0's; a pose with another count shares nothing */
+    for (int k = 0; k < RD_KINDS; k++)
+        slots += rd_prim_count(&geoms[0], k);
+    int same_slots = n >= 2;
+    for (size_t g = 0; g < n; g++) { /* every slot, pose by pose */
+        int j = 0;
+        for (int k = 0; k < RD_KINDS; k++)
+            for (int i = 0; i < rd_prim_count(&geoms[g], k); i++, j++) {
+                rd_inst in;
+                memset(&in, 0, sizeof in); /* a kind's unused parameters compare equal */
+                const size_t at = g * PER_POSE + (size_t)j;
+                st->present[at] = (unsigned char)rd_fill(&in, &geoms[g], k, i, (int)g, &vw);
+                if (st->present[at])
+                    put_record(st->rec + at * RD_CL_FLOATS, &in, k, roi);
+            }
+        same_slots &= j == slots;
+        memset(st->present + g * PER_POSE + j, 0, (size_t)(PER_POSE - j));
+    }
+    unsigned char shared[PER_POSE] = {0};
+    *nb = 0;
+    for (int j = 0; same_slots && j < slots; j++) {
+        shared[j] = st->present[j];
+        const float *r0 = st->rec + (size_t)j * RD_CL_FLOATS;
+        for (size_t g = 1; g < n && shared[j]; g++) {
+            const size_t at = g * PER_POSE + (size_t)j;
+            shared[j] = st->present[at] &&
+                        !memcmp(st->rec + at * RD_CL_FLOATS, r0, RD_CL_FLOATS * sizeof(float));
+        }
+        if (shared[j])
+            memcpy(st->base_rec + (*nb)++ * RD_CL_FLOATS, r0, RD_CL_FLOATS * sizeof(float));
+    }
+    size_t m = 0; /* the rest, packed down in place (m never passes the slot read) */
+    for (size_t g = 0; g < n; g++) {
+        st->tile_first[g] = (int)m;
+        for (int j = 0; j < PER_POSE; j++) {
+            const size_t at = g * PER_POSE + (size_t)j;
+            if (!shared[j] && st->present[at]) {
+                if (m != at)
+                    memcpy(st->rec + m * RD_CL_FLOATS, st->rec + at * RD_CL_FLOATS,
+                           RD_CL_FLOATS * sizeof(float));
+                m++;
+            }
+        }
+    }
+    return m;
+}
+
+/* One launch of render_tiles over `tiles` tiles of the ROI. */
+static cl_int launch(rd_cl *st, cl_mem prims, cl_mem first, cl_float4 camv, cl_int4 roiv,
+                     cl_int2 grid, cl_mem base, cl_int base_pitch, cl_mem dst, size_t tiles)
+{
+    cl_uint a = 0;
+    cl_int rc = clSetKernelArg(st->kernel, a++, sizeof prims, &prims);
+    rc |= clSetKernelArg(st->kernel, a++, sizeof first, &first);
+    rc |= clSetKernelArg(st->kernel, a++, sizeof camv, &camv);
+    rc |= clSetKernelArg(st->kernel, a++, sizeof roiv, &roiv);
+    rc |= clSetKernelArg(st->kernel, a++, sizeof grid, &grid);
+    rc |= clSetKernelArg(st->kernel, a++, sizeof base, &base);
+    rc |= clSetKernelArg(st->kernel, a++, sizeof base_pitch, &base_pitch);
+    rc |= clSetKernelArg(st->kernel, a++, sizeof dst, &dst);
+    if (rc != CL_SUCCESS)
+        return CL_INVALID_KERNEL_ARGS;
+    /* on a CPU device, one work-item a work-group: PoCL compiles a kernel
+     * for each local size it runs, and left to choose, it picks one per ROI
+     * and batch (and each block is work enough); elsewhere the driver's */
+    static const size_t one[3] = {1, 1, 1};
+    const size_t gs[3] = {(size_t)(roiv.s[2] + 15) / 16,
+                          (size_t)(roiv.s[3] + RD_CL_BLOCK_ROWS - 1) / RD_CL_BLOCK_ROWS, tiles};
+    return clEnqueueNDRangeKernel(st->cl->queue, st->kernel, 3, NULL, gs, st->cpu ? one : NULL,
+                                  0, NULL, NULL);
+}
+
 static ht_status cl_render(void *state, const ht_camera *cam, const rd_roi *roi,
                            const rd_layout *layout, const hm_geometry *geoms, size_t n,
                            float *out, char *err, size_t err_len)
@@ -158,20 +271,38 @@ static ht_status cl_render(void *state, const ht_camera *cam, const rd_roi *roi,
     st->tile_first = first;
     if (s != HT_OK)
         return s;
-    const rd_view vw = rd_view_of(cam, roi);
-    size_t m = 0;
-    for (size_t g = 0; g < n; g++) {
-        const hm_geometry *geo = &geoms[g];
-        st->tile_first[g] = (int)m;
-        for (int k = 0; k < RD_KINDS; k++)
-            for (int i = 0; i < rd_prim_count(geo, k); i++) {
-                rd_inst in;
-                if (rd_fill(&in, geo, k, i, (int)g, &vw))
-                    put_record(st->rec + m++ * RD_CL_FLOATS, &in, k, roi);
-            }
+    void *base = st->base_rec;
+    s = grow(st, &base, &st->base_prims, &st->base_prims_cap, per_pose,
+             RD_CL_FLOATS * sizeof(float), per_pose, "shared primitives", err, err_len);
+    st->base_rec = base;
+    if (s == HT_OK && st->present_cap < n * per_pose) {
+        unsigned char *pr = realloc(st->present, n * per_pose);
+        if (!pr)
+            return ht_fail(err, err_len, HT_ERR_NO_MEMORY, "out of memory for the renderer");
+        st->present = pr;
+        st->present_cap = n * per_pose;
     }
+    if (s != HT_OK)
+        return s;
+    size_t nb = 0;
+    const size_t m = pack_batch(st, cam, roi, geoms, n, &nb);
     for (size_t g = n; g <= cells; g++) /* the grid's empty cells, and the end */
         st->tile_first[g] = (int)m;
+    if (nb) {
+        void *bf = st->base_first_host, *bt = st->base_tile_host;
+        s = grow(st, &bf, &st->base_first, &st->base_first_cap, 2, sizeof(int), 2,
+                 "shared tile offsets", err, err_len);
+        st->base_first_host = bf;
+        if (s == HT_OK)
+            s = grow_buffer(st, &bt, &st->base_tile, &st->base_tile_cap,
+                            (size_t)roi->w * (size_t)roi->h, sizeof(float), 4096, 1,
+                            "base tile", err, err_len);
+        st->base_tile_host = bt;
+        if (s != HT_OK)
+            return s;
+        st->base_first_host[0] = 0;
+        st->base_first_host[1] = (int)nb;
+    }
 
     cl_command_queue q = st->cl->queue;
     const size_t bytes = layout->floats * sizeof(float);
@@ -186,31 +317,26 @@ static ht_status cl_render(void *state, const ht_camera *cam, const rd_roi *roi,
     if (rc == CL_SUCCESS)
         rc = clEnqueueWriteBuffer(q, st->first, CL_FALSE, 0, (cells + 1) * sizeof(int),
                                   st->tile_first, 0, NULL, NULL);
+    if (rc == CL_SUCCESS && nb)
+        rc = clEnqueueWriteBuffer(q, st->base_prims, CL_FALSE, 0,
+                                  nb * RD_CL_FLOATS * sizeof(float), st->base_rec, 0, NULL, NULL);
+    if (rc == CL_SUCCESS && nb)
+        rc = clEnqueueWriteBuffer(q, st->base_first, CL_FALSE, 0, 2 * sizeof(int),
+                                  st->base_first_host, 0, NULL, NULL);
     const cl_float4 camv = {{(float)cam->fx, (float)cam->fy, (float)cam->cx, (float)cam->cy}};
     const cl_int4 roiv = {{roi->u0, roi->v0, roi->w, roi->h}};
-    const cl_int2 grid = {{layout->cols, layout->pitch}};
-    cl_uint a = 0;
-    if (rc == CL_SUCCESS)
-        rc = clSetKernelArg(st->kernel, a++, sizeof st->prims, &st->prims);
-    if (rc == CL_SUCCESS)
-        rc = clSetKernelArg(st->kernel, a++, sizeof st->first, &st->first);
-    if (rc == CL_SUCCESS)
-        rc = clSetKernelArg(st->kernel, a++, sizeof camv, &camv);
-    if (rc == CL_SUCCESS)
-        rc = clSetKernelArg(st->kernel, a++, sizeof roiv, &roiv);
-    if (rc == CL_SUCCESS)
-        rc = clSetKernelArg(st->kernel, a++, sizeof grid, &grid);
-    if (rc == CL_SUCCESS)
-        rc = clSetKernelArg(st->kernel, a++, sizeof dst, &dst);
-    /* on a CPU device, one work-item a work-group: PoCL compiles a kernel
-     * for each local size it runs, and left to choose, it picks one per ROI
-     * and batch (and each block is work enough); elsewhere the driver's */
-    static const size_t one[3] = {1, 1, 1};
-    const size_t gs[3] = {(size_t)(roi->w + 15) / 16,
-                          (size_t)(roi->h + RD_CL_BLOCK_ROWS - 1) / RD_CL_BLOCK_ROWS, cells};
-    if (rc == CL_SUCCESS)
-        rc = clEnqueueNDRangeKernel(q, st->kernel, 3, NULL, gs, st->cpu ? one : NULL, 0, NULL,
-                                    NULL);
+    /* the shared primitives into the base tile (a grid of one), then every
+     * tile's own over it */
+    if (rc == CL_SUCCESS && nb) {
+        const cl_int2 one_tile = {{1, roi->w}};
+        rc = launch(st, st->base_prims, st->base_first, camv, roiv, one_tile, st->prims, 0,
+                    st->base_tile, 1);
+    }
+    if (rc == CL_SUCCESS) {
+        const cl_int2 grid = {{layout->cols, layout->pitch}};
+        rc = launch(st, st->prims, st->first, camv, roiv, grid, nb ? st->base_tile : st->prims,
+                    nb ? roi->w : 0, dst, cells);
+    }
     if (rc != CL_SUCCESS) {
         clReleaseMemObject(dst);
         return clx_fail(err, err_len, "render_tiles", rc);

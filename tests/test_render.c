@@ -382,6 +382,60 @@ static void test_batch_tiles_equal_single_renders_bit_for_bit(void **state)
     ht_aligned_free(batch);
 }
 
+/* A batch like the initialisation's finger sweep: one pose with its index
+ * finger's angles changed tile by tile, so that the palm and the other
+ * fingers are the same in every tile (the OpenCL backend draws what every
+ * pose shares once, into a base tile the others start from), one tile
+ * with its little finger bent too; then with one more tile whose palm
+ * moved by 0.5 mm, so that no primitive is shared. Every tile equals the
+ * pose rendered alone, bit for bit, on every backend. */
+static void test_batch_sharing_primitives_equals_single_renders_bit_for_bit(void **state)
+{
+    enum { N = 13 };
+    ht_hand_shape shape;
+    ht_hand_shape_default(&shape);
+    hm_geometry g[N];
+    for (size_t k = 0; k < N; k++) {
+        ht_pose p;
+        ht_pose_default(&p);
+        p.p[HT_PALM_RX] = 0.3;
+        const int q = HT_FINGER_PARAM(HT_INDEX);
+        p.p[q + 0] = 0.1 * (double)k;
+        p.p[q + 1] = 0.02 * (double)(k % 3) - 0.02;
+        p.p[q + 2] = 0.12 * (double)k;
+        if (k == 7)
+            p.p[HT_FINGER_PARAM(HT_LITTLE) + 2] = 0.9;
+        if (k == 11)
+            p.p[HT_PALM_TX] += 0.5;
+        assert_int_equal(HT_OK, hm_geometry_of(&shape, &p, &g[k]));
+    }
+    for (int pass = 0; pass < 2; pass++) { /* the first nine, then all thirteen */
+        const size_t n = pass ? N : 9;
+        ht_camera cam = default_camera();
+        rd_roi roi;
+        rd_roi_covering(&cam, g, n, &roi);
+        rd_layout lb;
+        float *batch = render(*state, &cam, &roi, g, n, &lb);
+        int covered = 0;
+        for (size_t k = 0; k < n; k++) {
+            rd_layout l1;
+            float *one = render(*state, &cam, &roi, &g[k], 1, &l1);
+            for (int y = 0; y < roi.h; y++)
+                for (int x = 0; x < roi.w; x++) {
+                    float a = tile_px(batch, &lb, &roi, k, x, y);
+                    float b = tile_px(one, &l1, &roi, 0, x, y);
+                    if (memcmp(&a, &b, sizeof a) != 0)
+                        fail_msg("%zu poses, tile %zu pixel (%d, %d): batch %.9g, alone %.9g",
+                                 n, k, x, y, (double)a, (double)b);
+                    covered += b != 0.0f;
+                }
+            ht_aligned_free(one);
+        }
+        assert_true(covered > (int)n * 2000);
+        ht_aligned_free(batch);
+    }
+}
+
 static void test_roi_crop_of_full_frame_equals_cropped_render(void **state)
 {
     enum { N = 3 };
@@ -1071,6 +1125,7 @@ int main(void)
         cmocka_unit_test(test_truncated_ellipsoid_alone_is_exact),
         cmocka_unit_test(test_nearest_surface_wins_where_primitives_overlap),
         cmocka_unit_test(test_batch_tiles_equal_single_renders_bit_for_bit),
+        cmocka_unit_test(test_batch_sharing_primitives_equals_single_renders_bit_for_bit),
         cmocka_unit_test(test_roi_crop_of_full_frame_equals_cropped_render),
         cmocka_unit_test(test_every_tile_of_a_batch_matches_the_oracle),
         cmocka_unit_test(test_hand_pose_renders_pinhole_silhouette_inside_bounds),
