@@ -348,6 +348,30 @@ static void make_batch(hm_geometry *g, size_t n)
     }
 }
 
+/* Fails unless every tile k of `batch` (n tiles, layout lb) equals g[k]
+ * rendered alone, bit for bit; returns the covered pixels. */
+static size_t tiles_equal_single_renders(rd_renderer *r, const ht_camera *cam,
+                                         const rd_roi *roi, const hm_geometry *g, size_t n,
+                                         const float *batch, const rd_layout *lb)
+{
+    size_t covered = 0;
+    for (size_t k = 0; k < n; k++) {
+        rd_layout l1;
+        float *one = render(r, cam, roi, &g[k], 1, &l1);
+        for (int y = 0; y < roi->h; y++)
+            for (int x = 0; x < roi->w; x++) {
+                float a = tile_px(batch, lb, roi, k, x, y);
+                float b = tile_px(one, &l1, roi, 0, x, y);
+                if (memcmp(&a, &b, sizeof a) != 0)
+                    fail_msg("%zu poses, tile %zu pixel (%d, %d): batch %.9g, alone %.9g", n,
+                             k, x, y, (double)a, (double)b);
+                covered += b != 0.0f;
+            }
+        ht_aligned_free(one);
+    }
+    return covered;
+}
+
 static void test_batch_tiles_equal_single_renders_bit_for_bit(void **state)
 {
     enum { N = 11 };
@@ -358,22 +382,7 @@ static void test_batch_tiles_equal_single_renders_bit_for_bit(void **state)
     rd_layout lb;
     float *batch = render(*state, &cam, &roi, g, N, &lb);
     assert_true(lb.rows > 1); /* the grid wraps: rows and columns both tested */
-    int covered = 0;
-    for (size_t k = 0; k < N; k++) {
-        rd_layout l1;
-        float *one = render(*state, &cam, &roi, &g[k], 1, &l1);
-        for (int y = 0; y < roi.h; y++)
-            for (int x = 0; x < roi.w; x++) {
-                float a = tile_px(batch, &lb, &roi, k, x, y);
-                float b = tile_px(one, &l1, &roi, 0, x, y);
-                if (memcmp(&a, &b, sizeof a) != 0)
-                    fail_msg("tile %zu pixel (%d, %d): batch %.9g, alone %.9g", k, x, y,
-                             (double)a, (double)b);
-                covered += b != 0.0f;
-            }
-        ht_aligned_free(one);
-    }
-    assert_true(covered > N * 500);
+    assert_true(tiles_equal_single_renders(*state, &cam, &roi, g, N, batch, &lb) > N * 500);
     /* tiles past n in the last row are cleared */
     for (size_t k = N; k < (size_t)(lb.cols * lb.rows); k++)
         for (int y = 0; y < roi.h; y++)
@@ -416,22 +425,8 @@ static void test_batch_sharing_primitives_equals_single_renders_bit_for_bit(void
         rd_roi_covering(&cam, g, n, &roi);
         rd_layout lb;
         float *batch = render(*state, &cam, &roi, g, n, &lb);
-        int covered = 0;
-        for (size_t k = 0; k < n; k++) {
-            rd_layout l1;
-            float *one = render(*state, &cam, &roi, &g[k], 1, &l1);
-            for (int y = 0; y < roi.h; y++)
-                for (int x = 0; x < roi.w; x++) {
-                    float a = tile_px(batch, &lb, &roi, k, x, y);
-                    float b = tile_px(one, &l1, &roi, 0, x, y);
-                    if (memcmp(&a, &b, sizeof a) != 0)
-                        fail_msg("%zu poses, tile %zu pixel (%d, %d): batch %.9g, alone %.9g",
-                                 n, k, x, y, (double)a, (double)b);
-                    covered += b != 0.0f;
-                }
-            ht_aligned_free(one);
-        }
-        assert_true(covered > (int)n * 2000);
+        assert_true(tiles_equal_single_renders(*state, &cam, &roi, g, n, batch, &lb) >
+                    (size_t)n * 2000);
         ht_aligned_free(batch);
     }
 }
