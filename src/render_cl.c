@@ -44,7 +44,6 @@ typedef struct rd_cl {
     size_t base_prims_cap, base_first_cap, base_tile_cap;
     float *base_rec;
     int *base_first_host;
-    float *base_tile_host; /* never read: grow() keeps a host twin */
     unsigned char *present; /* prims_cap flags: slot drawn in its tile */
     size_t present_cap;
     int cpu;             /* a CPU device (PoCL): one work-item a work-group */
@@ -72,7 +71,6 @@ static void cl_destroy(void *state)
     free(st->tile_first);
     free(st->base_rec);
     free(st->base_first_host);
-    free(st->base_tile_host);
     free(st->present);
     free(st);
 }
@@ -112,7 +110,8 @@ static ht_status cl_create(const char *device, int fb_w, int fb_h, void **state,
 
 /* A host array and its device buffer, grown together (doubling from
  * `start`) to hold at least n elements of `size` bytes; the device buffer
- * read-only (the kernel's input) unless `written`. */
+ * read-only (the kernel's input) unless `written`; host NULL: the device
+ * buffer alone. */
 static ht_status grow_buffer(rd_cl *st, void **host, cl_mem *dev, size_t *cap, size_t n,
                              size_t size, size_t start, int written, const char *what,
                              char *err, size_t err_len)
@@ -122,10 +121,12 @@ static ht_status grow_buffer(rd_cl *st, void **host, cl_mem *dev, size_t *cap, s
     size_t c = *cap ? *cap : start;
     while (c < n)
         c *= 2;
-    void *h = realloc(*host, c * size);
-    if (!h)
-        return ht_fail(err, err_len, HT_ERR_NO_MEMORY, "out of memory for %zu %s", c, what);
-    *host = h;
+    if (host) {
+        void *h = realloc(*host, c * size);
+        if (!h)
+            return ht_fail(err, err_len, HT_ERR_NO_MEMORY, "out of memory for %zu %s", c, what);
+        *host = h;
+    }
     if (*dev)
         clReleaseMemObject(*dev);
     cl_int rc;
@@ -289,15 +290,14 @@ static ht_status cl_render(void *state, const ht_camera *cam, const rd_roi *roi,
     for (size_t g = n; g <= cells; g++) /* the grid's empty cells, and the end */
         st->tile_first[g] = (int)m;
     if (nb) {
-        void *bf = st->base_first_host, *bt = st->base_tile_host;
+        void *bf = st->base_first_host;
         s = grow(st, &bf, &st->base_first, &st->base_first_cap, 2, sizeof(int), 2,
                  "shared tile offsets", err, err_len);
         st->base_first_host = bf;
         if (s == HT_OK)
-            s = grow_buffer(st, &bt, &st->base_tile, &st->base_tile_cap,
+            s = grow_buffer(st, NULL, &st->base_tile, &st->base_tile_cap,
                             (size_t)roi->w * (size_t)roi->h, sizeof(float), 4096, 1,
                             "base tile", err, err_len);
-        st->base_tile_host = bt;
         if (s != HT_OK)
             return s;
         st->base_first_host[0] = 0;
