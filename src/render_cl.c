@@ -30,6 +30,9 @@
 #define RD_CL_FLOATS 24
 #define RD_CL_BLOCK_ROWS 4
 
+/* The most primitives a pose has (its slots: kind by kind, index by index) */
+enum { PER_POSE = HM_MAX_SPHERES + HM_MAX_CONES + HM_MAX_PATCHES };
+
 typedef struct rd_cl {
     clx_ctx *cl;
     cl_program prog;
@@ -38,12 +41,13 @@ typedef struct rd_cl {
     size_t prims_cap, first_cap;
     float *rec;          /* host records, prims_cap of them */
     int *tile_first;     /* first_cap ints */
-    /* the shared primitives' records, their tile offsets {0, count} and
-     * the base tile they are drawn into (device only), grown as needed */
+    /* the shared primitives' records and their tile offsets {0, count}
+     * (made with the renderer), and the base tile they are drawn into
+     * (device only, grown as needed) */
     cl_mem base_prims, base_first, base_tile;
-    size_t base_prims_cap, base_first_cap, base_tile_cap;
-    float *base_rec;
-    int *base_first_host;
+    size_t base_tile_cap;
+    float base_rec[PER_POSE * RD_CL_FLOATS];
+    int base_first_host[2];
     unsigned char *present; /* prims_cap flags: slot drawn in its tile */
     size_t present_cap;
     int cpu;             /* a CPU device (PoCL): one work-item a work-group */
@@ -69,8 +73,6 @@ static void cl_destroy(void *state)
     clx_destroy(st->cl);
     free(st->rec);
     free(st->tile_first);
-    free(st->base_rec);
-    free(st->base_first_host);
     free(st->present);
     free(st);
 }
@@ -99,6 +101,16 @@ static ht_status cl_create(const char *device, int fb_w, int fb_h, void **state,
         st->kernel = clCreateKernel(st->prog, "render_tiles", &rc);
         if (rc != CL_SUCCESS)
             s = clx_fail(err, err_len, "clCreateKernel(render_tiles)", rc);
+    }
+    if (s == HT_OK) {
+        cl_int rc, rc2;
+        st->base_prims = clCreateBuffer(st->cl->context, CL_MEM_READ_ONLY, sizeof st->base_rec,
+                                        NULL, &rc);
+        st->base_first = clCreateBuffer(st->cl->context, CL_MEM_READ_ONLY,
+                                        sizeof st->base_first_host, NULL, &rc2);
+        if (rc != CL_SUCCESS || rc2 != CL_SUCCESS)
+            s = clx_fail(err, err_len, "clCreateBuffer(shared primitives)",
+                         rc != CL_SUCCESS ? rc : rc2);
     }
     if (s != HT_OK) {
         cl_destroy(st);
@@ -175,12 +187,11 @@ static void put_record(float *r, const rd_inst *in, int kind, const rd_roi *roi)
  * pose g's first); returns their count. Primitives that every pose of the
  * batch draws with the same record (the same slot: kind and index) go
  * once into st->base_rec instead, *nb of them, when the batch has two
- * poses or more. st->rec holds n * per_pose records, st->present as many
- * flags, st->base_rec per_pose records. */
+ * poses or more. st->rec holds n * PER_POSE records, st->present as many
+ * flags. */
 static size_t pack_batch(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
                          const hm_geometry *geoms, size_t n, size_t *nb)
 {
-    enum { PER_POSE = HM_MAX_SPHERES + HM_MAX_CONES + HM_MAX_PATCHES };
     const rd_view vw = rd_view_of(cam, roi);
     int slots = 0; /* pose 0's; a pose with another count shares nothing */
     for (int k = 0; k < RD_KINDS; k++)
@@ -260,7 +271,7 @@ static ht_status cl_render(void *state, const ht_camera *cam, const rd_roi *roi,
 {
     rd_cl *st = state;
     const size_t cells = (size_t)layout->cols * (size_t)layout->rows;
-    const size_t per_pose = HM_MAX_SPHERES + HM_MAX_CONES + HM_MAX_PATCHES;
+    const size_t per_pose = PER_POSE;
     /* room for every primitive of the batch and cells + 1 tile offsets */
     void *rec = st->rec, *first = st->tile_first;
     ht_status s = grow(st, &rec, &st->prims, &st->prims_cap, n * per_pose,
@@ -272,32 +283,21 @@ static ht_status cl_render(void *state, const ht_camera *cam, const rd_roi *roi,
     st->tile_first = first;
     if (s != HT_OK)
         return s;
-    void *base = st->base_rec;
-    s = grow(st, &base, &st->base_prims, &st->base_prims_cap, per_pose,
-             RD_CL_FLOATS * sizeof(float), per_pose, "shared primitives", err, err_len);
-    st->base_rec = base;
-    if (s == HT_OK && st->present_cap < n * per_pose) {
+    if (st->present_cap < n * per_pose) {
         unsigned char *pr = realloc(st->present, n * per_pose);
         if (!pr)
             return ht_fail(err, err_len, HT_ERR_NO_MEMORY, "out of memory for the renderer");
         st->present = pr;
         st->present_cap = n * per_pose;
     }
-    if (s != HT_OK)
-        return s;
     size_t nb = 0;
     const size_t m = pack_batch(st, cam, roi, geoms, n, &nb);
     for (size_t g = n; g <= cells; g++) /* the grid's empty cells, and the end */
         st->tile_first[g] = (int)m;
     if (nb) {
-        void *bf = st->base_first_host;
-        s = grow(st, &bf, &st->base_first, &st->base_first_cap, 2, sizeof(int), 2,
-                 "shared tile offsets", err, err_len);
-        st->base_first_host = bf;
-        if (s == HT_OK)
-            s = grow_buffer(st, NULL, &st->base_tile, &st->base_tile_cap,
-                            (size_t)roi->w * (size_t)roi->h, sizeof(float), 4096, 1,
-                            "base tile", err, err_len);
+        s = grow_buffer(st, NULL, &st->base_tile, &st->base_tile_cap,
+                        (size_t)roi->w * (size_t)roi->h, sizeof(float), 4096, 1, "base tile",
+                        err, err_len);
         if (s != HT_OK)
             return s;
         st->base_first_host[0] = 0;
