@@ -807,8 +807,11 @@ typedef struct ht_frame_stats {
     size_t batches;              /* render + cost launches                   */
     double time_segment_s;       /* segmentation and the observed cloud      */
     double time_volume_s;        /* voxelization + EDT (or the d1/d2 index)  */
-    double time_render_s;        /* forward kinematics + rendering           */
-    double time_cost_s;          /* cost reduction                           */
+    double time_render_s;        /* forward kinematics + rendering; with the
+                                  * OpenCL ray caster scoring in its kernel
+                                  * (F, FD, silhouette), the reduction too  */
+    double time_cost_s;          /* cost reduction on the depth tiles (0
+                                  * when the ray caster scores)             */
     double time_optimizer_s;     /* Torczon's own bookkeeping                */
     double time_total_s;
     /* How well the returned pose explains the frame, pixel by pixel: the

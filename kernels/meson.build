@@ -3,7 +3,7 @@
 # #line directive, so compiler messages point at the real .cl file.
 embed_cl = files('../tools/embed_cl.py')
 kernel_headers = []
-foreach k : ['edt', 'cost', 'render']
+foreach k : ['edt', 'lookup', 'cost', 'render']
   kernel_headers += custom_target(k + '_cl_h',
     input: k + '.cl',
     output: k + '_cl.h',

@@ -26,7 +26,20 @@
  * primitives alone into one base tile, then each tile's own primitives
  * over that base (base_pitch > 0: every tile starts from the base's depth
  * instead of no hit). The nearest hit of a pixel is the same float either
- * way. */
+ * way.
+ *
+ * Scoring (mode > 0): instead of writing depth, each block looks its model
+ * pixels up in the distance volume where it finds them (the lookups of
+ * kernels/lookup.cl, which this file follows in the program) and writes
+ * one partial (F's sum, the model pixel count, the data sum or the pixels
+ * both show, 0) per block: no depth tile is stored or read back. The host
+ * adds a tile's partials in double. The per-pixel values are those of the
+ * cost kernels (kernels/cost.cl) on the depth this kernel writes in mode
+ * 0, operation for operation; only the order of the sums differs. */
+
+/* lookup.cl turned contraction off; the ray tests are built with it on
+ * (OpenCL's default), as they always were */
+#pragma OPENCL FP_CONTRACT ON
 
 #define RD_CL_FLOATS 24
 #define RD_BLOCK_ROWS 4
@@ -110,20 +123,47 @@ static void patch16(__global const float *p, vf dx, float dy, vf dd, vf *z)
     *z = select(*z, t, hit);
 }
 
+/* What a scoring launch reduces (mode): F with nearest or trilinear
+ * lookups, FD (trilinear, plus the data term against the observed depth),
+ * the silhouette's pixel counts. Mode 0 writes depth. As src/render_cl.c. */
+#define RD_MODE_DEPTH 0
+#define RD_MODE_F_NEAREST 1
+#define RD_MODE_F_TRILINEAR 2
+#define RD_MODE_FD 3
+#define RD_MODE_SILHOUETTE 4
+
 /* Global size (ceil(w / 16), ceil(h / RD_BLOCK_ROWS), tiles).
  * cam: fx, fy, cx, cy (image pixels); roi: u0, v0, w, h; grid: cols,
  * pitch (floats per output row); base: the base tile (w x h, base_pitch
- * floats a row, 0 = no hit), read when base_pitch > 0. */
+ * floats a row, 0 = no hit), read when base_pitch > 0; out: the depth
+ * tiles (mode 0).
+ * Scoring (mode > 0) reads: inv_f (1 / fx, 1 / fy, as float, the cost
+ * kernels' cam.zw), the volume vol and its box (lo_inv, hi, dims: as
+ * cost.cl's), the observed depth obs (the whole image, obs_w a row, mm,
+ * 0 = no hand; FD and the silhouette), tau (FD's truncation, mm); it
+ * writes block b of tile k's partial at parts[k * blocks + b], blocks =
+ * the launch's first two global sizes' product, b = id1 * size0 + id0:
+ * (sum of lookups, the model pixel count's bits, FD's data sum or the
+ * silhouette's pixels that both show, as bits, 0). */
 __kernel void render_tiles(__global const float *prims, __global const int *tile_first,
                            const float4 cam, const int4 roi, const int2 grid,
                            __global const float *base, const int base_pitch,
-                           __global float *out)
+                           __global float *out, const int mode, const float2 inv_f,
+                           __global const float *vol, const float4 lo_inv, const float4 hi,
+                           const int4 dims, __global const ushort *obs, const int obs_w,
+                           const float tau, __global float4 *parts)
 {
     const int bx = (int)get_global_id(0) * 16, by = (int)get_global_id(1) * RD_BLOCK_ROWS;
     const int k = (int)get_global_id(2);
     const int w = roi.z, h = roi.w;
-    if (bx >= w || by >= h)
+    const size_t blocks = get_global_size(0) * get_global_size(1);
+    const size_t part = (size_t)k * blocks + get_global_id(1) * get_global_size(0) +
+                        get_global_id(0);
+    if (bx >= w || by >= h) {
+        if (mode != RD_MODE_DEPTH)
+            parts[part] = (float4)(0.0f, as_float(0), 0.0f, 0.0f);
         return;
+    }
     const int bx1 = bx + 15, by1 = by + RD_BLOCK_ROWS - 1;
 
     /* this block's primitives */
@@ -145,6 +185,14 @@ __kernel void render_tiles(__global const float *prims, __global const int *tile
     const vf dx = ((float)(roi.x + bx) + lane - cam.z) / cam.x;
     const vf dx2 = dx * dx;
     const int col = k % grid.x, row = k / grid.x;
+    /* scoring: the lanes inside the ROI, the volume, the accumulators */
+    const vi inside = lane < (float)(w - bx);
+    const vparams vp = {lo_inv.x, lo_inv.y, lo_inv.z, hi.x, hi.y, hi.z,
+                        lo_inv.w, dims.x, dims.y, dims.z, dims.w};
+    const float8 lane8 = lane.lo;
+    float8 s8 = 0.0f;
+    vf d16 = 0.0f;
+    int count = 0, both = 0;
     for (int y = by; y <= by1 && y < h; y++) {
         const float dy = ((float)(roi.y + y) - cam.w) / cam.y;
         const vf dd = dx2 + (dy * dy + 1.0f);
@@ -177,14 +225,62 @@ __kernel void render_tiles(__global const float *prims, __global const int *tile
                 patch16(p, dx, dy, dd, &z);
         }
         z = select(z, (vf)0.0f, isinf(z));
-        __global float *o = out + (size_t)(row * h + y) * grid.y + col * w + bx;
-        if (bx + 16 <= w) {
-            vstore16(z, 0, o);
-        } else {
-            float zz[16];
-            vstore16(z, 0, zz);
-            for (int x = 0; bx + x < w; x++)
-                o[x] = zz[x];
+        if (mode == RD_MODE_DEPTH) {
+            __global float *o = out + (size_t)(row * h + y) * grid.y + col * w + bx;
+            if (bx + 16 <= w) {
+                vstore16(z, 0, o);
+            } else {
+                float zz[16];
+                vstore16(z, 0, zz);
+                for (int x = 0; bx + x < w; x++)
+                    o[x] = zz[x];
+            }
+            continue;
+        }
+        const vi m = (z > 0.0f) & inside;
+        const int nm = lanes_set8(m.lo) + lanes_set8(m.hi);
+        if (nm == 0)
+            continue;
+        count += nm;
+        if (mode == RD_MODE_FD || mode == RD_MODE_SILHOUETTE) {
+            __global const ushort *orow =
+                obs + (size_t)(roi.y + y) * (size_t)obs_w + (size_t)(roi.x + bx);
+            vf zo;
+            if (bx + 16 <= w) {
+                zo = convert_float16(vload16(0, orow));
+            } else {
+                float zz[16];
+                for (int x = 0; x < 16; x++)
+                    zz[x] = bx + x < w ? (float)orow[x] : 0.0f;
+                zo = vload16(0, zz);
+            }
+            const vi mo = m & (zo > 0.0f);
+            if (mode == RD_MODE_SILHOUETTE) {
+                both += lanes_set8(mo.lo) + lanes_set8(mo.hi);
+                continue;
+            }
+            d16 += select((vf)0.0f, fmax(tau - fabs(zo - z), 0.0f), mo);
+        }
+        /* back-projection as cost.cl's: (u - cx) z / fx, (v - cy) z / fy */
+        const float fy = (float)(roi.y + y) - cam.w;
+        for (int hf = 0; hf < 2; hf++) {
+            const int8 mh = hf ? m.hi : m.lo;
+            if (lanes_set8(mh) == 0)
+                continue;
+            const float8 zh = hf ? z.hi : z.lo;
+            const float8 u = (float)(roi.x + bx + 8 * hf) + lane8;
+            const float8 px = (u - cam.z) * zh * inv_f.x;
+            const float8 py = fy * zh * inv_f.y;
+            const float8 v = mode == RD_MODE_F_NEAREST ? lookup_nearest8(&vp, vol, px, py, zh, mh)
+                                                       : lookup_trilinear8(&vp, vol, px, py, zh, mh);
+            s8 += select((float8)0.0f, v, mh);
         }
     }
+    if (mode == RD_MODE_DEPTH)
+        return;
+    const float s = ((s8.s0 + s8.s1) + (s8.s2 + s8.s3)) + ((s8.s4 + s8.s5) + (s8.s6 + s8.s7));
+    const float8 d8 = d16.lo + d16.hi;
+    const float ds = ((d8.s0 + d8.s1) + (d8.s2 + d8.s3)) + ((d8.s4 + d8.s5) + (d8.s6 + d8.s7));
+    parts[part] = (float4)(s, as_float(count), mode == RD_MODE_SILHOUETTE ? as_float(both) : ds,
+                           0.0f);
 }

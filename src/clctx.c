@@ -366,16 +366,26 @@ void clx_destroy(clx_ctx *c)
 ht_status clx_build(clx_ctx *c, const char *source, const char *options,
                     cl_program *out, char *err, size_t err_len)
 {
+    return clx_build_sources(c, &source, 1, options, out, err, err_len);
+}
+
+ht_status clx_build_sources(clx_ctx *c, const char *const *sources, unsigned count,
+                            const char *options, cl_program *out, char *err, size_t err_len)
+{
     cl_int e;
     char *log = NULL;
     ht_status s;
     if (!out)
         return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "clx_build: out is NULL");
     *out = NULL;
-    if (!c || !source)
+    int missing = !sources || count == 0;
+    for (unsigned i = 0; !missing && i < count; i++)
+        missing = !sources[i];
+    if (!c || missing)
         return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "clx_build: %s is NULL",
                        c ? "source" : "context");
-    cl_program prog = clCreateProgramWithSource(c->context, 1, &source, NULL, &e);
+    cl_program prog =
+        clCreateProgramWithSource(c->context, count, (const char **)sources, NULL, &e);
     if (!prog)
         return ht_fail(err, err_len, HT_ERR_OPENCL, "clCreateProgramWithSource: %s (%d)",
                        clx_error_name(e), (int)e);

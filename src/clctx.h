@@ -35,6 +35,10 @@ void clx_destroy(clx_ctx *c);
  * CL_PROGRAM_BUILD_LOG. */
 ht_status clx_build(clx_ctx *c, const char *source, const char *options,
                     cl_program *out, char *err, size_t err_len);
+/* The same from several sources, compiled as one text in that order (each
+ * embedded kernel file starts with its own #line directive). */
+ht_status clx_build_sources(clx_ctx *c, const char *const *sources, unsigned count,
+                            const char *options, cl_program *out, char *err, size_t err_len);
 
 /* "CL_OUT_OF_RESOURCES" for -5, ... */
 const char *clx_error_name(cl_int code);

@@ -7,7 +7,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "cost_cl.h"
+#include "cost_cl.h"   /* kernels/cost.cl as ht_kernel_cost (build tree) */
+#include "lookup_cl.h" /* kernels/lookup.cl as ht_kernel_lookup */
 #include "util.h"
 
 struct cost_ctx {
@@ -25,6 +26,7 @@ struct cost_ctx {
     double *sums;
     long *counts;
     double *data_sums;
+    rd_score_sums *score_sums; /* max_batch, for a scoring renderer */
     int have_last, have_last_data;
     /* the two-sided cost: C = F + weight * D, D truncated at tau_mm */
     double fd_weight, fd_tau_mm;
@@ -51,6 +53,7 @@ void cost_destroy(cost_ctx *c)
     free(c->sums);
     free(c->counts);
     free(c->data_sums);
+    free(c->score_sums);
     free(c->scratch);
     free(c);
 }
@@ -74,7 +77,8 @@ static ht_status setup_cl(cost_ctx *c, char *err, size_t err_len)
 {
     clx_ctx *cl = c->cl;
     cl_int rc;
-    ht_status s = clx_build(cl, ht_kernel_cost, "-cl-std=CL1.2", &c->prog, err, err_len);
+    const char *const src[2] = {ht_kernel_lookup, ht_kernel_cost};
+    ht_status s = clx_build_sources(cl, src, 2, "-cl-std=CL1.2", &c->prog, err, err_len);
     if (s != HT_OK)
         return s;
     c->k_nearest = clCreateKernel(c->prog, "cost_f_nearest", &rc);
@@ -141,9 +145,10 @@ ht_status cost_create(clx_ctx *cl, size_t max_batch, size_t tile_floats, cost_ct
     c->sums = malloc(max_batch * sizeof *c->sums);
     c->counts = malloc(max_batch * sizeof *c->counts);
     c->data_sums = malloc(max_batch * sizeof *c->data_sums);
+    c->score_sums = malloc(max_batch * sizeof *c->score_sums);
     c->fd_weight = 1.0;
     c->fd_tau_mm = 25.0;
-    if (!c->tiles || !c->sums || !c->counts || !c->data_sums) {
+    if (!c->tiles || !c->sums || !c->counts || !c->data_sums || !c->score_sums) {
         cost_destroy(c);
         return ht_fail(err, err_len, HT_ERR_NO_MEMORY,
                        "cost_create: out of memory for %zu tile floats", tile_floats);
@@ -449,6 +454,21 @@ static ht_status eval_volume_costs(cost_ctx *c, ht_cost kind, const cost_volume 
     return HT_OK;
 }
 
+/* F or FD (depth != NULL) of n poses from c->sums, counts and data_sums. */
+static void volume_costs(cost_ctx *c, const cost_depth *depth, size_t n, double *costs)
+{
+    c->have_last = 1;
+    c->have_last_data = depth != NULL;
+    /* D = (tau |O| - S) / |O|: every observed pixel costs tau unless a
+     * model pixel at it, inside the ROI, says less */
+    const double tau = c->fd_tau_mm, w = c->fd_weight, no = (double)(depth ? depth->count : 0);
+    for (size_t k = 0; k < n; k++) {
+        costs[k] = c->counts[k] > 0 ? c->sums[k] / (double)c->counts[k] : INFINITY;
+        if (depth && no > 0)
+            costs[k] += w * ((tau * no - c->data_sums[k]) / no);
+    }
+}
+
 ht_status cost_eval(cost_ctx *c, ht_cost kind, const cost_observation *obs,
                     const cost_batch *b, double *costs, char *err, size_t err_len)
 {
@@ -483,16 +503,7 @@ ht_status cost_eval(cost_ctx *c, ht_cost kind, const cost_observation *obs,
         }
         if ((s = eval_volume_costs(c, kind, obs->volume, depth, b, err, err_len)) != HT_OK)
             return s;
-        c->have_last = 1;
-        c->have_last_data = depth != NULL;
-        /* D = (tau |O| - S) / |O|: every observed pixel costs tau unless a
-         * model pixel at it, inside the ROI, says less */
-        const double tau = c->fd_tau_mm, w = c->fd_weight, no = (double)(depth ? depth->count : 0);
-        for (size_t k = 0; k < n; k++) {
-            costs[k] = c->counts[k] > 0 ? c->sums[k] / (double)c->counts[k] : INFINITY;
-            if (depth && no > 0)
-                costs[k] += w * ((tau * no - c->data_sums[k]) / no);
-        }
+        volume_costs(c, depth, n, costs);
         return HT_OK;
     }
     case HT_COST_D1_MODEL:
@@ -538,4 +549,92 @@ ht_status cost_eval(cost_ctx *c, ht_cost kind, const cost_observation *obs,
     }
     }
     return HT_ERR_INVALID_ARG;
+}
+
+/* The renderer's scoring mode for kind, when kind has one and its
+ * observation is on this context's device; 0 when it does not. */
+static rd_score_mode score_mode(const cost_ctx *c, ht_cost kind, const cost_observation *obs)
+{
+    if (!c->cl)
+        return 0;
+    const int device_volume = obs->volume && obs->volume->device;
+    const int device_depth = obs->depth && obs->depth->device;
+    switch (kind) {
+    case HT_COST_F_NEAREST: return device_volume ? RD_SCORE_F_NEAREST : 0;
+    case HT_COST_F_TRILINEAR: return device_volume ? RD_SCORE_F_TRILINEAR : 0;
+    case HT_COST_FD: return device_volume && device_depth ? RD_SCORE_FD : 0;
+    case HT_COST_SILHOUETTE: return device_depth ? RD_SCORE_SILHOUETTE : 0;
+    default: return 0;
+    }
+}
+
+ht_status cost_eval_poses(cost_ctx *c, rd_renderer *r, ht_cost kind,
+                          const cost_observation *obs, const ht_camera *cam, const rd_roi *roi,
+                          const hm_geometry *geoms, size_t n, double *costs, double *render_s,
+                          int *scored, char *err, size_t err_len)
+{
+    if (!c || !r || !obs || !cam || !roi || !geoms || !costs)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "cost_eval_poses: NULL argument");
+    if (n == 0 || n > c->max_batch)
+        return ht_fail(err, err_len, n ? HT_ERR_SIZE : HT_ERR_INVALID_ARG,
+                       "cost_eval_poses: batch of %zu poses (1..%zu)", n, c->max_batch);
+    const double t0 = ht_now_s();
+    const rd_score_mode mode = rd_can_score(r, c->cl) ? score_mode(c, kind, obs) : 0;
+    if (scored)
+        *scored = mode != 0;
+    ht_status s;
+    if (mode) {
+        rd_score_args a;
+        memset(&a, 0, sizeof a);
+        a.mode = mode;
+        a.cl = c->cl;
+        if (mode != RD_SCORE_SILHOUETTE) {
+            const vol_grid *g = &obs->volume->grid;
+            if ((s = check_volume(kind, obs->volume, err, err_len)) != HT_OK)
+                return s;
+            if ((size_t)g->pitch * (size_t)g->ny * (size_t)g->nz > (size_t)INT32_MAX)
+                return ht_fail(err, err_len, HT_ERR_SIZE,
+                               "cost_eval_poses: volume %dx%dx%d (pitch %d) over the kernel's "
+                               "int indices", g->nx, g->ny, g->nz, g->pitch);
+            cost_vparams p;
+            cost_vparams_of(g, &p);
+            a.volume = obs->volume->device;
+            memcpy(a.lo, p.lo, sizeof a.lo);
+            memcpy(a.hi, p.hi, sizeof a.hi);
+            a.inv_voxel = p.inv_voxel;
+            memcpy(a.n, p.n, sizeof a.n);
+            a.pitch = p.pitch;
+        }
+        if (mode == RD_SCORE_FD || mode == RD_SCORE_SILHOUETTE)
+            a.observed = obs->depth->device;
+        a.tau_mm = (float)c->fd_tau_mm;
+        rd_score_sums *sums = c->score_sums;
+        s = rd_score(r, cam, roi, geoms, n, &a, sums, err, err_len);
+        if (s == HT_OK) {
+            for (size_t k = 0; k < n; k++) {
+                c->sums[k] = sums[k].sum;
+                c->counts[k] = sums[k].count;
+                c->data_sums[k] = sums[k].data;
+            }
+            if (mode == RD_SCORE_SILHOUETTE)
+                for (size_t k = 0; k < n; k++)
+                    costs[k] = cost_silhouette_of((size_t)sums[k].count, (size_t)sums[k].data,
+                                                  obs->depth->count);
+            else
+                volume_costs(c, mode == RD_SCORE_FD ? obs->depth : NULL, n, costs);
+        }
+        if (render_s)
+            *render_s = ht_now_s() - t0;
+        return s;
+    }
+    float *tiles = NULL;
+    rd_layout lay;
+    if ((s = cost_tiles_acquire(c, &tiles, err, err_len)) != HT_OK ||
+        (s = rd_layout_for(r, roi, n, &lay, err, err_len)) != HT_OK ||
+        (s = rd_render(r, cam, roi, geoms, n, tiles, err, err_len)) != HT_OK)
+        return s;
+    if (render_s)
+        *render_s = ht_now_s() - t0;
+    const cost_batch b = {cam, *roi, lay, tiles, n};
+    return cost_eval(c, kind, obs, &b, costs, err, err_len);
 }

@@ -191,6 +191,24 @@ size_t cost_max_batch(const cost_ctx *c);
 ht_status cost_eval(cost_ctx *c, ht_cost kind, const cost_observation *obs,
                     const cost_batch *batch, double *costs, char *err, size_t err_len);
 
+/* Costs of n poses' geometry under `kind`, rendered by r over the ROI, into
+ * costs[0..n-1]. Where the renderer can score in this context's OpenCL
+ * context (rd_can_score(): the ray caster made with rd_create_in() on the
+ * context given to cost_create()) and the kind is F, FD or the silhouette
+ * with their buffers on the device, it does, and no depth tile is made:
+ * the same per-pixel values, summed in another order. Otherwise the poses
+ * are rendered into the context's tile buffer and scored by cost_eval().
+ * n: at most cost_max_batch() and the tiles of roi size that the
+ * renderer's framebuffer holds. The silhouette reads obs->depth when it is
+ * set (its count and device copy), else mask_depth_mm. *render_s (may be
+ * NULL) receives the seconds spent rendering, apart from the costs; a
+ * scoring renderer's time is all render. Returns 1 in *scored (may be
+ * NULL) when the renderer scored. */
+ht_status cost_eval_poses(cost_ctx *c, rd_renderer *r, ht_cost kind,
+                          const cost_observation *obs, const ht_camera *cam, const rd_roi *roi,
+                          const hm_geometry *geoms, size_t n, double *costs, double *render_s,
+                          int *scored, char *err, size_t err_len);
+
 /* The observed depth of a frame for HT_COST_FD: counts its hand pixels and,
  * with an OpenCL backend, copies it to a device buffer once (the kernel
  * then reads it for every pose of every batch). `mask` (cam size) must
@@ -272,6 +290,10 @@ const float *cost_cloud_points(const cost_cloud *c);
 /* Silhouette cost of tile k against the observed mask (the whole image). */
 double cost_silhouette_tile_ref(const cost_batch *b, size_t k,
                                 const uint16_t *mask_depth_mm, size_t observed_total);
+/* The silhouette cost of a pose with `model` model pixels, `both` of them
+ * observed, against `observed_total` observed pixels in all; +INFINITY
+ * when model is 0. */
+double cost_silhouette_of(size_t model, size_t both, size_t observed_total);
 /* Pixels > 0 in the whole segmented image. */
 size_t cost_mask_count(const ht_camera *cam, const uint16_t *mask_depth_mm);
 

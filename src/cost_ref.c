@@ -516,6 +516,11 @@ double cost_silhouette_tile_ref(const cost_batch *b, size_t k, const uint16_t *m
             both += (size_t)(m & o);
         }
     }
+    return cost_silhouette_of(model, both, observed_total);
+}
+
+double cost_silhouette_of(size_t model, size_t both, size_t observed_total)
+{
     if (model == 0)
         return INFINITY;
     /* |M xor O| = |M| + |O| - 2 |M and O|, |M or O| = |M| + |O| - |M and O|,

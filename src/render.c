@@ -56,8 +56,23 @@ ht_status rd_create(const char *backend, int fb_w, int fb_h, rd_renderer **out,
     return rd_create_on(backend, NULL, fb_w, fb_h, out, err, err_len);
 }
 
+static ht_status create(const char *backend, const char *device, clx_ctx *cl, int fb_w,
+                        int fb_h, rd_renderer **out, char *err, size_t err_len);
+
 ht_status rd_create_on(const char *backend, const char *device, int fb_w, int fb_h,
                        rd_renderer **out, char *err, size_t err_len)
+{
+    return create(backend, device, NULL, fb_w, fb_h, out, err, err_len);
+}
+
+ht_status rd_create_in(const char *backend, clx_ctx *cl, int fb_w, int fb_h,
+                       rd_renderer **out, char *err, size_t err_len)
+{
+    return create(backend, NULL, cl, fb_w, fb_h, out, err, err_len);
+}
+
+static ht_status create(const char *backend, const char *device, clx_ctx *cl, int fb_w,
+                        int fb_h, rd_renderer **out, char *err, size_t err_len)
 {
     const rd_backend *be = NULL;
     if (!out)
@@ -87,7 +102,8 @@ ht_status rd_create_on(const char *backend, const char *device, int fb_w, int fb
     r->backend = be;
     r->fb_w = fb_w;
     r->fb_h = fb_h;
-    ht_status s = be->create(device, fb_w, fb_h, &r->state, err, err_len);
+    ht_status s = cl && be->create_in ? be->create_in(cl, fb_w, fb_h, &r->state, err, err_len)
+                                      : be->create(device, fb_w, fb_h, &r->state, err, err_len);
     if (s != HT_OK) {
         free(r);
         return s;
@@ -255,17 +271,10 @@ static ht_status check_geometry(const hm_geometry *g, size_t idx, char *err,
     return HT_OK;
 }
 
-ht_status rd_render(rd_renderer *r, const ht_camera *cam, const rd_roi *roi,
-                    const hm_geometry *geoms, size_t n, float *out, char *err,
-                    size_t err_len)
+/* rd_render()'s and rd_score()'s checks of the camera, ROI and geometry. */
+static ht_status check_batch(const ht_camera *cam, const rd_roi *roi, const hm_geometry *geoms,
+                             size_t n, char *err, size_t err_len)
 {
-    if (!r || !cam || !roi || !geoms || !out)
-        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "rd_render: %s is NULL",
-                       !r     ? "renderer"
-                       : !cam ? "camera"
-                       : !roi ? "roi"
-                       : !geoms ? "geometry"
-                                : "output");
     if (n == 0)
         return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "batch of 0 poses");
     ht_status s = ht_camera_check(cam, err, err_len);
@@ -281,9 +290,63 @@ ht_status rd_render(rd_renderer *r, const ht_camera *cam, const rd_roi *roi,
         if (s != HT_OK)
             return s;
     }
+    return HT_OK;
+}
+
+ht_status rd_render(rd_renderer *r, const ht_camera *cam, const rd_roi *roi,
+                    const hm_geometry *geoms, size_t n, float *out, char *err,
+                    size_t err_len)
+{
+    if (!r || !cam || !roi || !geoms || !out)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "rd_render: %s is NULL",
+                       !r     ? "renderer"
+                       : !cam ? "camera"
+                       : !roi ? "roi"
+                       : !geoms ? "geometry"
+                                : "output");
+    ht_status s = check_batch(cam, roi, geoms, n, err, err_len);
+    if (s != HT_OK)
+        return s;
     rd_layout layout;
     s = rd_layout_for(r, roi, n, &layout, err, err_len);
     if (s != HT_OK)
         return s;
     return r->backend->render(r->state, cam, roi, &layout, geoms, n, out, err, err_len);
+}
+
+int rd_can_score(const rd_renderer *r, const clx_ctx *cl)
+{
+    return r && cl && r->backend->scores_in && r->backend->scores_in(r->state, cl);
+}
+
+ht_status rd_score(rd_renderer *r, const ht_camera *cam, const rd_roi *roi,
+                   const hm_geometry *geoms, size_t n, const rd_score_args *a,
+                   rd_score_sums *out, char *err, size_t err_len)
+{
+    if (!r || !cam || !roi || !geoms || !a || !out)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "rd_score: %s is NULL",
+                       !r       ? "renderer"
+                       : !cam   ? "camera"
+                       : !roi   ? "roi"
+                       : !geoms ? "geometry"
+                       : !a     ? "arguments"
+                                : "output");
+    if (!rd_can_score(r, a->cl))
+        return ht_fail(err, err_len, HT_ERR_UNSUPPORTED,
+                       "rd_score: the %s renderer cannot score in that OpenCL context",
+                       r->backend->name);
+    const int reads_volume = a->mode != RD_SCORE_SILHOUETTE;
+    const int reads_depth = a->mode == RD_SCORE_FD || a->mode == RD_SCORE_SILHOUETTE;
+    if (a->mode < RD_SCORE_F_NEAREST || a->mode > RD_SCORE_SILHOUETTE)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "rd_score: unknown mode %d",
+                       (int)a->mode);
+    if ((reads_volume && (!a->volume || a->n[0] <= 0 || a->n[1] <= 0 || a->n[2] <= 0 ||
+                          a->pitch < a->n[0])) ||
+        (reads_depth && !a->observed))
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "rd_score: mode %d without its %s",
+                       (int)a->mode, reads_depth && !a->observed ? "observed depth" : "volume");
+    ht_status s = check_batch(cam, roi, geoms, n, err, err_len);
+    if (s != HT_OK)
+        return s;
+    return r->backend->score(r->state, cam, roi, geoms, n, a, out, err, err_len);
 }

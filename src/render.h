@@ -14,6 +14,7 @@
 
 #include <stddef.h>
 
+#include "clctx.h"
 #include "hand_model.h"
 #include "handtrack.h"
 
@@ -42,6 +43,12 @@ ht_status rd_create(const char *backend, int fb_w, int fb_h, rd_renderer **out,
 /* The same, on an OpenCL device for the "opencl" backend (the selector of
  * clx_create(): NULL or "" for HT_OPENCL_DEVICE, then the first). */
 ht_status rd_create_on(const char *backend, const char *device, int fb_w, int fb_h,
+                       rd_renderer **out, char *err, size_t err_len);
+/* The same in an OpenCL context that the caller owns (borrowed: it must
+ * outlive the renderer), for a backend that can use one ("opencl"); the
+ * renderer can then score batches against buffers of that context
+ * (rd_score()). Other backends, or cl NULL: rd_create_on(backend, NULL). */
+ht_status rd_create_in(const char *backend, clx_ctx *cl, int fb_w, int fb_h,
                        rd_renderer **out, char *err, size_t err_len);
 void rd_destroy(rd_renderer *r);
 
@@ -101,15 +108,72 @@ ht_status rd_render(rd_renderer *r, const ht_camera *cam, const rd_roi *roi,
                     const hm_geometry *geoms, size_t n, float *out,
                     char *err, size_t err_len);
 
+/* Scoring in the renderer: a backend that can (the OpenCL ray caster, made
+ * with rd_create_in()) looks every model pixel it finds up in the distance
+ * volume of the observed cloud, or compares it with the observed depth,
+ * and reduces them per pose on the device, so that a batch's costs need no
+ * depth tiles at all. What is reduced per pose (cost.h has the costs made
+ * of them):
+ *   RD_SCORE_F_NEAREST, RD_SCORE_F_TRILINEAR: sum = the lookups' sum over
+ *       the model pixels (cost.h's lookups, the same float operations as
+ *       the cost kernels), count = the model pixels, data = 0;
+ *   RD_SCORE_FD: as trilinear, and data = the sum over the model pixels
+ *       where the observed depth O > 0 of max(tau - |z_O - z_B|, 0);
+ *   RD_SCORE_SILHOUETTE: count = the model pixels, data = those of them
+ *       where O > 0; sum = 0.
+ * The buffers belong to the context `cl` the renderer was made in. */
+typedef enum rd_score_mode {
+    RD_SCORE_F_NEAREST = 1,
+    RD_SCORE_F_TRILINEAR = 2,
+    RD_SCORE_FD = 3,
+    RD_SCORE_SILHOUETTE = 4
+} rd_score_mode;
+
+typedef struct rd_score_args {
+    rd_score_mode mode;
+    const clx_ctx *cl;  /* the context of the buffers                     */
+    cl_mem volume;      /* the distance volume, padded layout (F, FD)     */
+    float lo[3], hi[3]; /* its box, as cost_vparams: origin, far corner   */
+    float inv_voxel;
+    int n[3], pitch;
+    cl_mem observed;    /* the segmented depth, camera size, uint16 mm (FD, silhouette) */
+    float tau_mm;       /* FD's truncation                                */
+} rd_score_args;
+
+typedef struct rd_score_sums {
+    double sum;
+    long count;
+    double data;
+} rd_score_sums;
+
+/* 1 when r can score against buffers of context cl, else 0. */
+int rd_can_score(const rd_renderer *r, const clx_ctx *cl);
+
+/* Scores n poses' geometry over the ROI into out[0..n-1]. The checks of
+ * rd_render(); HT_ERR_UNSUPPORTED when rd_can_score(r, a->cl) is 0,
+ * HT_ERR_INVALID_ARG for a mode without its buffer. n is not limited by
+ * the framebuffer. */
+ht_status rd_score(rd_renderer *r, const ht_camera *cam, const rd_roi *roi,
+                   const hm_geometry *geoms, size_t n, const rd_score_args *a,
+                   rd_score_sums *out, char *err, size_t err_len);
+
 /* The backend behind the interface; a new backend fills one of these. */
 typedef struct rd_backend {
     const char *name;
     ht_status (*create)(const char *device, int fb_w, int fb_h, void **state, char *err,
                         size_t err_len);
+    /* optional: the same in the caller's context */
+    ht_status (*create_in)(clx_ctx *cl, int fb_w, int fb_h, void **state, char *err,
+                           size_t err_len);
     void (*destroy)(void *state);
     ht_status (*render)(void *state, const ht_camera *cam, const rd_roi *roi,
                         const rd_layout *layout, const hm_geometry *geoms, size_t n,
                         float *out, char *err, size_t err_len);
+    /* optional: scoring (rd_score()) */
+    int (*scores_in)(const void *state, const clx_ctx *cl);
+    ht_status (*score)(void *state, const ht_camera *cam, const rd_roi *roi,
+                       const hm_geometry *geoms, size_t n, const rd_score_args *a,
+                       rd_score_sums *out, char *err, size_t err_len);
 } rd_backend;
 
 #ifdef HT_HAVE_OSMESA

@@ -11,9 +11,17 @@
  * primitives that every pose of the batch draws alike (a finger sweep's
  * palm and other fingers, a finger step's palm) go up once instead, and a
  * first launch draws them into a base tile that every tile starts from:
- * the same depth, bit for bit, for fewer ray tests. The
- * backend has its own OpenCL context, on the device it is given (the
- * tracker's), else the one HT_OPENCL_DEVICE names, else the first. */
+ * the same depth, bit for bit, for fewer ray tests.
+ *
+ * Scoring (cl_score(), rd_score()): the same launch in a scoring mode looks
+ * every hit up in the distance volume and reduces it per block, so that a
+ * batch's costs come back as a few partial sums a tile instead of its depth
+ * tiles; the volume and the observed depth are the caller's buffers, so the
+ * renderer must live in the caller's OpenCL context (rd_create_in()).
+ *
+ * The backend has its own OpenCL context, on the device it is given (the
+ * tracker's), else the one HT_OPENCL_DEVICE names, else the first; or it
+ * borrows the context it is created in. */
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -22,19 +30,22 @@
 
 #include "clctx.h"
 #include "render.h"
-#include "render_cl.h" /* kernels/render.cl as ht_kernel_render (build tree) */
+#include "lookup_cl.h" /* kernels/lookup.cl as ht_kernel_lookup (build tree) */
+#include "render_cl.h" /* kernels/render.cl as ht_kernel_render */
 #include "render_prims.h"
 #include "util.h"
 
 /* As kernels/render.cl */
 #define RD_CL_FLOATS 24
 #define RD_CL_BLOCK_ROWS 4
+#define RD_CL_MODE_DEPTH 0
 
 /* The most primitives a pose has (its slots: kind by kind, index by index) */
 enum { PER_POSE = HM_MAX_SPHERES + HM_MAX_CONES + HM_MAX_PATCHES };
 
 typedef struct rd_cl {
     clx_ctx *cl;
+    int borrowed;        /* cl is the creator's (rd_create_in()) */
     cl_program prog;
     cl_kernel kernel;
     cl_mem prims, first; /* grown as needed */
@@ -51,6 +62,10 @@ typedef struct rd_cl {
     unsigned char *present; /* prims_cap flags: slot drawn in its tile */
     size_t present_cap;
     int cpu;             /* a CPU device (PoCL): one work-item a work-group */
+    /* scoring: the partials (grown as needed) and their host copy */
+    cl_mem parts;
+    size_t parts_cap;
+    cl_float4 *parts_host;
 } rd_cl;
 
 static void cl_destroy(void *state)
@@ -62,37 +77,34 @@ static void cl_destroy(void *state)
         clReleaseMemObject(st->prims);
     if (st->first)
         clReleaseMemObject(st->first);
-    cl_mem base[3] = {st->base_prims, st->base_first, st->base_tile};
-    for (int i = 0; i < 3; i++)
+    cl_mem base[4] = {st->base_prims, st->base_first, st->base_tile, st->parts};
+    for (int i = 0; i < 4; i++)
         if (base[i])
             clReleaseMemObject(base[i]);
     if (st->kernel)
         clReleaseKernel(st->kernel);
     if (st->prog)
         clReleaseProgram(st->prog);
-    clx_destroy(st->cl);
+    if (!st->borrowed)
+        clx_destroy(st->cl);
+    free(st->parts_host);
     free(st->rec);
     free(st->tile_first);
     free(st->present);
     free(st);
 }
 
-static ht_status cl_create(const char *device, int fb_w, int fb_h, void **state, char *err,
-                           size_t err_len)
+/* The renderer's program, kernel and fixed buffers, on st->cl. */
+static ht_status cl_setup(rd_cl *st, char *err, size_t err_len)
 {
-    (void)fb_w;
-    (void)fb_h;
-    rd_cl *st = calloc(1, sizeof *st);
-    if (!st)
-        return ht_fail(err, err_len, HT_ERR_NO_MEMORY, "out of memory for the renderer");
-    ht_status s = clx_create(device, &st->cl, err, err_len);
-    if (s == HT_OK)
-        /* -w (an OpenCL build option): PoCL's compiler otherwise prints "22
-         * warnings generated." on stderr at the first build, every one
-         * clang's ABI note on float16 arguments without AVX-512 (-Wpsabi),
-         * which the inlined helpers never pass across a call; the library
-         * prints nothing (test_quiet.py) */
-        s = clx_build(st->cl, ht_kernel_render, "-cl-mad-enable -w", &st->prog, err, err_len);
+    /* lookup.cl first: the scoring mode calls its lookups.
+     * -w (an OpenCL build option): PoCL's compiler otherwise prints "22
+     * warnings generated." on stderr at the first build, every one
+     * clang's ABI note on float16 arguments without AVX-512 (-Wpsabi),
+     * which the inlined helpers never pass across a call; the library
+     * prints nothing (test_quiet.py) */
+    const char *const src[2] = {ht_kernel_lookup, ht_kernel_render};
+    ht_status s = clx_build_sources(st->cl, src, 2, "-cl-mad-enable -w", &st->prog, err, err_len);
     if (s == HT_OK) {
         cl_int rc;
         cl_device_type type = 0;
@@ -112,6 +124,39 @@ static ht_status cl_create(const char *device, int fb_w, int fb_h, void **state,
             s = clx_fail(err, err_len, "clCreateBuffer(shared primitives)",
                          rc != CL_SUCCESS ? rc : rc2);
     }
+    return s;
+}
+
+static ht_status cl_create(const char *device, int fb_w, int fb_h, void **state, char *err,
+                           size_t err_len)
+{
+    (void)fb_w;
+    (void)fb_h;
+    rd_cl *st = calloc(1, sizeof *st);
+    if (!st)
+        return ht_fail(err, err_len, HT_ERR_NO_MEMORY, "out of memory for the renderer");
+    ht_status s = clx_create(device, &st->cl, err, err_len);
+    if (s == HT_OK)
+        s = cl_setup(st, err, err_len);
+    if (s != HT_OK) {
+        cl_destroy(st);
+        return s;
+    }
+    *state = st;
+    return HT_OK;
+}
+
+static ht_status cl_create_in(clx_ctx *cl, int fb_w, int fb_h, void **state, char *err,
+                              size_t err_len)
+{
+    (void)fb_w;
+    (void)fb_h;
+    rd_cl *st = calloc(1, sizeof *st);
+    if (!st)
+        return ht_fail(err, err_len, HT_ERR_NO_MEMORY, "out of memory for the renderer");
+    st->cl = cl;
+    st->borrowed = 1;
+    ht_status s = cl_setup(st, err, err_len);
     if (s != HT_OK) {
         cl_destroy(st);
         return s;
@@ -240,10 +285,39 @@ static size_t pack_batch(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
     return m;
 }
 
+static cl_float4 cam_vec(const ht_camera *cam)
+{
+    const cl_float4 v = {{(float)cam->fx, (float)cam->fy, (float)cam->cx, (float)cam->cy}};
+    return v;
+}
+
+static cl_int4 roi_vec(const rd_roi *roi)
+{
+    const cl_int4 v = {{roi->u0, roi->v0, roi->w, roi->h}};
+    return v;
+}
+
+/* The scoring arguments of a launch; a depth launch (mode 0) passes the
+ * primitives' buffer wherever the kernel wants one it does not read. */
+typedef struct score_launch {
+    cl_int mode;
+    cl_float2 inv_f;
+    cl_mem vol, obs, parts;
+    cl_float4 lo_inv, hi;
+    cl_int4 dims;
+    cl_int obs_w;
+    cl_float tau;
+} score_launch;
+
 /* One launch of render_tiles over `tiles` tiles of the ROI. */
 static cl_int launch(rd_cl *st, cl_mem prims, cl_mem first, cl_float4 camv, cl_int4 roiv,
-                     cl_int2 grid, cl_mem base, cl_int base_pitch, cl_mem dst, size_t tiles)
+                     cl_int2 grid, cl_mem base, cl_int base_pitch, cl_mem dst, size_t tiles,
+                     const score_launch *sc)
 {
+    const score_launch depth = {RD_CL_MODE_DEPTH, {{0, 0}}, prims, prims, prims,
+                                {{0, 0, 0, 0}}, {{0, 0, 0, 0}}, {{0, 0, 0, 0}}, 0, 0};
+    if (!sc)
+        sc = &depth;
     cl_uint a = 0;
     cl_int rc = clSetKernelArg(st->kernel, a++, sizeof prims, &prims);
     rc |= clSetKernelArg(st->kernel, a++, sizeof first, &first);
@@ -253,6 +327,16 @@ static cl_int launch(rd_cl *st, cl_mem prims, cl_mem first, cl_float4 camv, cl_i
     rc |= clSetKernelArg(st->kernel, a++, sizeof base, &base);
     rc |= clSetKernelArg(st->kernel, a++, sizeof base_pitch, &base_pitch);
     rc |= clSetKernelArg(st->kernel, a++, sizeof dst, &dst);
+    rc |= clSetKernelArg(st->kernel, a++, sizeof sc->mode, &sc->mode);
+    rc |= clSetKernelArg(st->kernel, a++, sizeof sc->inv_f, &sc->inv_f);
+    rc |= clSetKernelArg(st->kernel, a++, sizeof sc->vol, &sc->vol);
+    rc |= clSetKernelArg(st->kernel, a++, sizeof sc->lo_inv, &sc->lo_inv);
+    rc |= clSetKernelArg(st->kernel, a++, sizeof sc->hi, &sc->hi);
+    rc |= clSetKernelArg(st->kernel, a++, sizeof sc->dims, &sc->dims);
+    rc |= clSetKernelArg(st->kernel, a++, sizeof sc->obs, &sc->obs);
+    rc |= clSetKernelArg(st->kernel, a++, sizeof sc->obs_w, &sc->obs_w);
+    rc |= clSetKernelArg(st->kernel, a++, sizeof sc->tau, &sc->tau);
+    rc |= clSetKernelArg(st->kernel, a++, sizeof sc->parts, &sc->parts);
     if (rc != CL_SUCCESS)
         return CL_INVALID_KERNEL_ARGS;
     /* on a CPU device, one work-item a work-group: PoCL compiles a kernel
@@ -265,14 +349,15 @@ static cl_int launch(rd_cl *st, cl_mem prims, cl_mem first, cl_float4 camv, cl_i
                                   0, NULL, NULL);
 }
 
-static ht_status cl_render(void *state, const ht_camera *cam, const rd_roi *roi,
-                           const rd_layout *layout, const hm_geometry *geoms, size_t n,
-                           float *out, char *err, size_t err_len)
+/* What both kinds of call do first: room for every primitive of the n
+ * poses and for `cells` + 1 tile offsets, the batch packed, its records
+ * written to the device and the shared primitives drawn into the base
+ * tile. *nb: how many were shared (0: no base tile). */
+static ht_status prepare(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
+                         const hm_geometry *geoms, size_t n, size_t cells, size_t *nb,
+                         char *err, size_t err_len)
 {
-    rd_cl *st = state;
-    const size_t cells = (size_t)layout->cols * (size_t)layout->rows;
     const size_t per_pose = PER_POSE;
-    /* room for every primitive of the batch and cells + 1 tile offsets */
     void *rec = st->rec, *first = st->tile_first;
     ht_status s = grow(st, &rec, &st->prims, &st->prims_cap, n * per_pose,
                        RD_CL_FLOATS * sizeof(float), 256, "primitives", err, err_len);
@@ -290,20 +375,52 @@ static ht_status cl_render(void *state, const ht_camera *cam, const rd_roi *roi,
         st->present = pr;
         st->present_cap = n * per_pose;
     }
-    size_t nb = 0;
-    const size_t m = pack_batch(st, cam, roi, geoms, n, &nb);
+    const size_t m = pack_batch(st, cam, roi, geoms, n, nb);
     for (size_t g = n; g <= cells; g++) /* the grid's empty cells, and the end */
         st->tile_first[g] = (int)m;
-    if (nb) {
+    if (*nb) {
         s = grow_buffer(st, NULL, &st->base_tile, &st->base_tile_cap,
                         (size_t)roi->w * (size_t)roi->h, sizeof(float), 4096, 1, "base tile",
                         err, err_len);
         if (s != HT_OK)
             return s;
         st->base_first_host[0] = 0;
-        st->base_first_host[1] = (int)nb;
+        st->base_first_host[1] = (int)*nb;
     }
+    cl_command_queue q = st->cl->queue;
+    cl_int rc = CL_SUCCESS;
+    if (m)
+        rc = clEnqueueWriteBuffer(q, st->prims, CL_FALSE, 0, m * RD_CL_FLOATS * sizeof(float),
+                                  st->rec, 0, NULL, NULL);
+    if (rc == CL_SUCCESS)
+        rc = clEnqueueWriteBuffer(q, st->first, CL_FALSE, 0, (cells + 1) * sizeof(int),
+                                  st->tile_first, 0, NULL, NULL);
+    if (rc == CL_SUCCESS && *nb)
+        rc = clEnqueueWriteBuffer(q, st->base_prims, CL_FALSE, 0,
+                                  *nb * RD_CL_FLOATS * sizeof(float), st->base_rec, 0, NULL,
+                                  NULL);
+    if (rc == CL_SUCCESS && *nb)
+        rc = clEnqueueWriteBuffer(q, st->base_first, CL_FALSE, 0, 2 * sizeof(int),
+                                  st->base_first_host, 0, NULL, NULL);
+    /* the shared primitives into the base tile (a grid of one) */
+    if (rc == CL_SUCCESS && *nb) {
+        const cl_int2 one_tile = {{1, roi->w}};
+        rc = launch(st, st->base_prims, st->base_first, cam_vec(cam), roi_vec(roi), one_tile,
+                    st->prims, 0, st->base_tile, 1, NULL);
+    }
+    return rc == CL_SUCCESS ? HT_OK : clx_fail(err, err_len, "render_tiles", rc);
+}
 
+static ht_status cl_render(void *state, const ht_camera *cam, const rd_roi *roi,
+                           const rd_layout *layout, const hm_geometry *geoms, size_t n,
+                           float *out, char *err, size_t err_len)
+{
+    rd_cl *st = state;
+    const size_t cells = (size_t)layout->cols * (size_t)layout->rows;
+    size_t nb = 0;
+    ht_status s = prepare(st, cam, roi, geoms, n, cells, &nb, err, err_len);
+    if (s != HT_OK)
+        return s;
     cl_command_queue q = st->cl->queue;
     const size_t bytes = layout->floats * sizeof(float);
     cl_int rc = CL_SUCCESS;
@@ -311,32 +428,10 @@ static ht_status cl_render(void *state, const ht_camera *cam, const rd_roi *roi,
                                 out, &rc);
     if (rc != CL_SUCCESS)
         return clx_fail(err, err_len, "clCreateBuffer(depth tiles)", rc);
-    if (m)
-        rc = clEnqueueWriteBuffer(q, st->prims, CL_FALSE, 0, m * RD_CL_FLOATS * sizeof(float),
-                                  st->rec, 0, NULL, NULL);
-    if (rc == CL_SUCCESS)
-        rc = clEnqueueWriteBuffer(q, st->first, CL_FALSE, 0, (cells + 1) * sizeof(int),
-                                  st->tile_first, 0, NULL, NULL);
-    if (rc == CL_SUCCESS && nb)
-        rc = clEnqueueWriteBuffer(q, st->base_prims, CL_FALSE, 0,
-                                  nb * RD_CL_FLOATS * sizeof(float), st->base_rec, 0, NULL, NULL);
-    if (rc == CL_SUCCESS && nb)
-        rc = clEnqueueWriteBuffer(q, st->base_first, CL_FALSE, 0, 2 * sizeof(int),
-                                  st->base_first_host, 0, NULL, NULL);
-    const cl_float4 camv = {{(float)cam->fx, (float)cam->fy, (float)cam->cx, (float)cam->cy}};
-    const cl_int4 roiv = {{roi->u0, roi->v0, roi->w, roi->h}};
-    /* the shared primitives into the base tile (a grid of one), then every
-     * tile's own over it */
-    if (rc == CL_SUCCESS && nb) {
-        const cl_int2 one_tile = {{1, roi->w}};
-        rc = launch(st, st->base_prims, st->base_first, camv, roiv, one_tile, st->prims, 0,
-                    st->base_tile, 1);
-    }
-    if (rc == CL_SUCCESS) {
-        const cl_int2 grid = {{layout->cols, layout->pitch}};
-        rc = launch(st, st->prims, st->first, camv, roiv, grid, nb ? st->base_tile : st->prims,
-                    nb ? roi->w : 0, dst, cells);
-    }
+    /* every tile's own primitives, over the base tile when there is one */
+    const cl_int2 grid = {{layout->cols, layout->pitch}};
+    rc = launch(st, st->prims, st->first, cam_vec(cam), roi_vec(roi), grid,
+                nb ? st->base_tile : st->prims, nb ? roi->w : 0, dst, cells, NULL);
     if (rc != CL_SUCCESS) {
         clReleaseMemObject(dst);
         return clx_fail(err, err_len, "render_tiles", rc);
@@ -352,9 +447,78 @@ static ht_status cl_render(void *state, const ht_camera *cam, const rd_roi *roi,
     return rc == CL_SUCCESS ? HT_OK : clx_fail(err, err_len, "reading the depth tiles", rc);
 }
 
+static int cl_scores_in(const void *state, const clx_ctx *cl)
+{
+    const rd_cl *st = state;
+    return cl && st->cl == cl;
+}
+
+/* The batch scored in one launch (after the base tile's, if any): one
+ * partial a block of 16 x RD_CL_BLOCK_ROWS pixels, added per tile here in
+ * double, block by block. */
+static ht_status cl_score(void *state, const ht_camera *cam, const rd_roi *roi,
+                          const hm_geometry *geoms, size_t n, const rd_score_args *a,
+                          rd_score_sums *out, char *err, size_t err_len)
+{
+    rd_cl *st = state;
+    size_t nb = 0;
+    ht_status s = prepare(st, cam, roi, geoms, n, n, &nb, err, err_len);
+    if (s != HT_OK)
+        return s;
+    const size_t blocks = (size_t)((roi->w + 15) / 16) *
+                          (size_t)((roi->h + RD_CL_BLOCK_ROWS - 1) / RD_CL_BLOCK_ROWS);
+    void *host = st->parts_host;
+    s = grow_buffer(st, &host, &st->parts, &st->parts_cap, n * blocks, sizeof(cl_float4), 1024,
+                    1, "partial sums", err, err_len);
+    st->parts_host = host;
+    if (s != HT_OK)
+        return s;
+    const score_launch sc = {
+        (cl_int)a->mode,
+        {{(cl_float)(1.0 / cam->fx), (cl_float)(1.0 / cam->fy)}},
+        a->volume ? a->volume : st->prims,
+        a->observed ? a->observed : st->prims,
+        st->parts,
+        {{a->lo[0], a->lo[1], a->lo[2], a->inv_voxel}},
+        {{a->hi[0], a->hi[1], a->hi[2], 0.0f}},
+        {{a->n[0], a->n[1], a->n[2], a->pitch}},
+        cam->width,
+        a->tau_mm,
+    };
+    const cl_int2 grid = {{(cl_int)n, (cl_int)n * roi->w}}; /* one row of tiles, unused */
+    cl_int rc = launch(st, st->prims, st->first, cam_vec(cam), roi_vec(roi), grid,
+                       nb ? st->base_tile : st->prims, nb ? roi->w : 0, st->prims, n, &sc);
+    if (rc == CL_SUCCESS)
+        rc = clEnqueueReadBuffer(st->cl->queue, st->parts, CL_TRUE, 0,
+                                 n * blocks * sizeof(cl_float4), st->parts_host, 0, NULL, NULL);
+    if (rc != CL_SUCCESS)
+        return clx_fail(err, err_len, "render_tiles (scoring)", rc);
+    for (size_t k = 0; k < n; k++) {
+        double sum = 0, data = 0;
+        long count = 0, both = 0;
+        for (size_t b = k * blocks; b < (k + 1) * blocks; b++) {
+            const cl_float4 *p = &st->parts_host[b];
+            int32_t c, o;
+            memcpy(&c, &p->s[1], sizeof c); /* the kernel's as_float(count) */
+            memcpy(&o, &p->s[2], sizeof o);
+            sum += p->s[0];
+            count += c;
+            data += p->s[2];
+            both += o;
+        }
+        out[k].sum = sum;
+        out[k].count = count;
+        out[k].data = a->mode == RD_SCORE_SILHOUETTE ? (double)both : data;
+    }
+    return HT_OK;
+}
+
 const rd_backend rd_backend_cl = {
     .name = "opencl",
     .create = cl_create,
+    .create_in = cl_create_in,
     .destroy = cl_destroy,
     .render = cl_render,
+    .scores_in = cl_scores_in,
+    .score = cl_score,
 };

@@ -215,10 +215,10 @@ void ht_tracker_destroy(ht_tracker *t)
 {
     if (!t)
         return;
+    rd_destroy(t->rd); /* it may borrow t->cl */
     cost_destroy(t->cost);
     vol_destroy(t->vol);
     clx_destroy(t->cl);
-    rd_destroy(t->rd);
     ht_aligned_free(t->tiles);
     free(t->mask);
     free(t->hand);
@@ -347,10 +347,20 @@ static ht_status ensure_renderer(ht_tracker *t)
         ht_status s = ensure_compute(t);
         if (s != HT_OK)
             return s;
-        if (t->cl && rd_create_on("opencl", t->device_sel, FB_SIDE, FB_SIDE, &t->rd, t->err,
+        if (t->cl && rd_create_in("opencl", t->cl, FB_SIDE, FB_SIDE, &t->rd, t->err,
                                   sizeof t->err) == HT_OK)
             return HT_OK;
         t->err[0] = '\0';
+    }
+    if (t->opt.renderer == HT_RENDERER_OPENCL) {
+        /* in the compute backend's context when it has one, so that the ray
+         * caster can score against its volume */
+        ht_status s = ensure_compute(t);
+        if (s != HT_OK)
+            return s;
+        if (t->cl)
+            return rd_create_in("opencl", t->cl, FB_SIDE, FB_SIDE, &t->rd, t->err,
+                                sizeof t->err);
     }
     return rd_create_on(renderer_backend(t->opt.renderer), t->device_sel, FB_SIDE, FB_SIDE,
                         &t->rd, t->err, sizeof t->err);
@@ -670,7 +680,13 @@ static ht_status observe(ht_tracker *t, const ht_camera *cam, ht_cost kind,
                 goto fail;
             fo->obs.depth = &fo->depth;
         }
-    } else if (kind != HT_COST_SILHOUETTE) {
+    } else if (kind == HT_COST_SILHOUETTE) {
+        /* its count, and its device copy for a renderer that scores */
+        if ((s = cost_depth_make(t->cost, cam, mask, &fo->depth, t->err, sizeof t->err)) !=
+            HT_OK)
+            goto fail;
+        fo->obs.depth = &fo->depth;
+    } else {
         if ((s = cost_cloud_create(t->points, na, &fo->cloud, t->err, sizeof t->err)) != HT_OK)
             goto fail;
         fo->obs.cloud = fo->cloud;
@@ -740,21 +756,15 @@ static ht_status score_chunk(eval_ctx *e, const hm_geometry *geoms, size_t *m, d
     if (e->fo->kind != HT_COST_SILHOUETTE)
         rd_roi_covering(&e->fo->cam, geoms, *m, &roi);
     *m = tiles_that_fit(t, &roi, *m); /* the region still covers the first m */
-    float *tiles = NULL;
-    rd_layout lay;
-    ht_status s;
-    if ((s = cost_tiles_acquire(t->cost, &tiles, t->err, sizeof t->err)) != HT_OK ||
-        (s = rd_layout_for(t->rd, &roi, *m, &lay, t->err, sizeof t->err)) != HT_OK ||
-        (s = rd_render(t->rd, &e->fo->cam, &roi, geoms, *m, tiles, t->err, sizeof t->err)) !=
-            HT_OK)
-        return s;
-    const double tc = ht_now_s();
-    const cost_batch b = {&e->fo->cam, roi, lay, tiles, *m};
-    if ((s = cost_eval(t->cost, e->fo->kind, &e->fo->obs, &b, f, t->err, sizeof t->err)) != HT_OK)
+    const double tr = ht_now_s();
+    double render_s = 0;
+    ht_status s = cost_eval_poses(t->cost, t->rd, e->fo->kind, &e->fo->obs, &e->fo->cam, &roi,
+                                  geoms, *m, f, &render_s, NULL, t->err, sizeof t->err);
+    if (s != HT_OK)
         return s;
     const double te = ht_now_s();
-    e->st->time_render_s += tc - t0;
-    e->st->time_cost_s += te - tc;
+    e->st->time_render_s += tr - t0 + render_s;
+    e->st->time_cost_s += te - tr - render_s;
     e->st->batches++;
     return HT_OK;
 }

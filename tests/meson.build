@@ -20,6 +20,7 @@ unit_tests = {
   'test_volume': ['test_volume.c', [volume_dep, render_dep, io_dep]],
   'test_clctx': ['test_clctx.c', clctx_dep],
   'test_cost': ['test_cost.c', cost_dep],
+  'test_scoring': ['test_scoring.c', [cost_dep, volume_dep, render_dep, io_dep]],
   'test_mds': ['test_mds.c', mds_dep],
   'test_io': ['test_io.c', [io_dep, png_dep]],
   'test_pointcloud': ['test_pointcloud.c', io_dep],

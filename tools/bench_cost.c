@@ -123,6 +123,8 @@ typedef struct bench {
     /* the GL renderer (OSMesa, else EGL: the tiles every cost reads), the
      * OpenCL ray caster, and EGL beside OSMesa when both are built */
     rd_renderer *rd, *rd_cl, *rd_egl;
+    /* the ray caster in cl's context, scoring in its kernel */
+    rd_renderer *rd_score;
     rd_roi roi;
     rd_layout lay;
     hm_geometry *geoms;
@@ -276,6 +278,7 @@ static void destroy(bench *b)
 {
     cost_depth_release(&b->dep_cl);
     cost_depth_release(&b->dep_c);
+    rd_destroy(b->rd_score); /* borrows b->cl */
     cost_destroy(b->cost_cl);
     cost_destroy(b->cost_c);
     cost_cloud_destroy(b->cloud);
@@ -401,6 +404,10 @@ int bench_cost(int argc, char **argv)
         clFinish(b->cl->queue);
         t_vol_cl = ht_now_s() - t0;
         cost_volume_from(b->vol_cl, &b->cv_cl);
+        if (rd_create_in("opencl", b->cl, FB_SIDE, FB_SIDE, &b->rd_score, b->err,
+                         sizeof b->err) != HT_OK)
+            fprintf(stderr, "httrack bench cost: no scoring ray caster (%s): its row is left "
+                            "out\n", b->err); /* b->rd_score stays NULL */
     } else if (!b->o.json) {
         fprintf(stderr, "httrack %s: no OpenCL (%s); timing the C backend only\n", cmd, b->err);
     }
@@ -581,20 +588,37 @@ int bench_cost(int argc, char **argv)
     rd_renderer *rds[RD_COMPARED] = {b->rd, b->rd_cl, b->rd_egl};
     for (int k = 0; k < RD_COMPARED; k++)
         t_rd[k] = t_rdfd[k] = max_dz[k] = NAN;
+    double t_score = NAN, sc_rel = 0; /* scoring in the ray caster, per evaluation */
     if (b->rd_cl || b->rd_egl) {
         const cost_volume *cv = b->cost_cl ? &b->cv_cl : &b->cv_c;
         cost_observation obs = {cv, b->cloud, b->obs, b->cost_cl ? &b->dep_cl : &b->dep_c};
         float *ref = malloc(b->lay.floats * sizeof *ref);
         double *costs = malloc(n * sizeof *costs);
         double *tb2 = malloc(RD_COMPARED * (size_t)reps * sizeof *tb2);
-        if (!ref || !costs || !tb2) {
+        double *sc_costs = malloc(n * sizeof *sc_costs), *tsc = malloc((size_t)reps * sizeof *tsc);
+        if (!ref || !costs || !tb2 || !sc_costs || !tsc) {
             free(ref);
             free(costs);
             free(tb2);
+            free(sc_costs);
+            free(tsc);
             rc = cli_error(cmd, "out of memory");
             goto out;
         }
-        for (int r = 0; r < reps && rc == CLI_OK; r++)
+        for (int r = 0; r < reps && rc == CLI_OK; r++) {
+            /* the ray caster scoring FD in its kernel (no depth tiles),
+             * first in each round; its costs beside the tiles' below */
+            const int scoring = b->rd_score && b->cost_cl && b->rd_cl;
+            if (scoring) {
+                const double ta = ht_now_s();
+                if (cost_eval_poses(b->cost_cl, b->rd_score, HT_COST_FD, &obs, &b->cam, &b->roi,
+                                    b->geoms, n, sc_costs, NULL, NULL, b->err,
+                                    sizeof b->err) != HT_OK) {
+                    rc = cli_error(cmd, "scoring in the ray caster: %s", b->err);
+                    break;
+                }
+                tsc[r] = ht_now_s() - ta;
+            }
             for (int k = 0; k < RD_COMPARED && rc == CLI_OK; k++) {
                 if (!rds[k])
                     continue;
@@ -616,6 +640,9 @@ int bench_cost(int argc, char **argv)
                 tb2[r + k * reps] = ht_now_s() - ta;
                 if (k == 0 && r == 0)
                     memcpy(ref, b->tiles, b->lay.floats * sizeof *ref);
+                if (rds[k] == b->rd_cl && scoring && r == 0)
+                    for (size_t i = 0; i < n; i++)
+                        sc_rel = fmax(sc_rel, fabs(sc_costs[i] - costs[i]) / fabs(costs[i]));
                 if (k > 0 && r == 0) {
                     /* over the pixels either covers: a coverage difference
                      * counts as the depth there (EGL vs OSMesa: 0 = the same
@@ -627,6 +654,9 @@ int bench_cost(int argc, char **argv)
                             max_dz[k] = fmax(max_dz[k], fabs((double)ref[i] - b->tiles[i]));
                 }
             }
+        }
+        if (rc == CLI_OK && b->rd_score && b->cost_cl && b->rd_cl)
+            t_score = median(tsc, reps) / (double)n;
         if (rc == CLI_OK)
             for (int k = 0; k < RD_COMPARED; k++)
                 if (rds[k]) {
@@ -636,6 +666,8 @@ int bench_cost(int argc, char **argv)
         free(ref);
         free(costs);
         free(tb2);
+        free(sc_costs);
+        free(tsc);
         if (rc != CLI_OK)
             goto out;
     }
@@ -694,6 +726,15 @@ int bench_cost(int argc, char **argv)
                rd_backend_name(b->rd), t_rd[0], t_rd[1], t_rdfd[0], t_rdfd[1],
                t_rd[0] / t_rd[1], t_rdfd[0] / t_rdfd[1], max_dz[1], json_num(t_rd[2], j[0]),
                json_num(t_rdfd[2], j[1]), json_num(max_dz[2], j[2]));
+        /* FD scored in the ray caster's kernel, against render + FD on the
+         * tiles (OpenCL, and the GL renderer) */
+        char js[4][32];
+        printf(" \"scoring_in_ray_caster_per_eval_median_s\": {\"fd\": %s, "
+               "\"speedup_over_opencl_render_fd\": %s, \"speedup_over_gl_render_fd\": %s, "
+               "\"max_relative_cost_difference\": %s},\n",
+               json_num(t_score, js[0]), json_num(t_rdfd[1] / t_score, js[1]),
+               json_num(t_rdfd[0] / t_score, js[2]),
+               json_num(isnan(t_score) ? NAN : sc_rel, js[3]));
         printf(" \"cost_of_own_pose\": {\"f_trilinear\": %.4g, \"f_nearest\": %.4g, "
                "\"d1\": %.4g, \"d2\": %.4g, \"silhouette\": %.4g}}\n",
                ft_c.cost0, fn_c.cost0, d1.cost0, d2.cost0, sil.cost0);
@@ -748,6 +789,12 @@ int bench_cost(int argc, char **argv)
                    reps, 1e6 * t_rd[0], rd_backend_name(b->rd), 1e6 * t_rd[1],
                    t_rd[0] / t_rd[1], 1e6 * t_rdfd[0], 1e6 * t_rdfd[1], t_rdfd[0] / t_rdfd[1],
                    max_dz[1]);
+        if (!isnan(t_score))
+            printf("scoring in the ray caster (no depth tiles), per evaluation (median of %d, "
+                   "in turn): render + FD %.1f us = %.2fx the OpenCL render + FD, %.2fx %s's; "
+                   "costs differ from the tiles' by at most %.2g (relative)\n",
+                   reps, 1e6 * t_score, t_rdfd[1] / t_score, t_rdfd[0] / t_score,
+                   rd_backend_name(b->rd), sc_rel);
         if (!isnan(t_rd[2]))
             printf("GL renderers, per evaluation (median of %d, in turn): render %.1f us "
                    "(osmesa) vs %.1f us (egl) = %.2fx; render + FD %.1f vs %.1f us; depths "

@@ -1,0 +1,353 @@
+/* Tests of scoring in the ray caster (render.h's rd_score(), through
+ * cost.h's cost_eval_poses()): the OpenCL renderer, made in the cost
+ * stage's context, looks its hits up in the distance volume and reduces
+ * them on the device, with no depth tile. Its costs must be those of the
+ * long way, render then cost: the depth tiles of the same renderer scored
+ * by the plain-C reference (cost_ref.c, double accumulation) on a volume
+ * that the C backend built from the same points. Counts equal exactly;
+ * sums to float rounding (the per-pixel values are the same float
+ * operations, summed in another order).
+ *
+ * The observation is a hand rendered by the same renderer; the batches are
+ * hand poses around it: a sweep of one finger (most primitives shared: the
+ * base tile), palm moves (none shared), in the ROI that covers them and in
+ * one cut so that the hands cross its right and bottom edges (the blocks
+ * there hold lanes outside the ROI). */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "cost.h"
+#include "util.h"
+#include "volume.h"
+
+enum { FB = 1024, N = 14 };
+
+typedef struct fixture {
+    clx_ctx *cl;
+    rd_renderer *rd;    /* the ray caster in cl */
+    ht_camera cam;
+    uint16_t *obs;      /* the observed depth, camera size */
+    float *pts;
+    size_t npts;
+    vol_ctx *vol_cl, *vol_c;
+    cost_ctx *ctx_cl, *ctx_c;
+    cost_depth dep_cl, dep_c;
+    cost_volume cv_cl, cv_c;
+    hm_geometry g[N];
+} fixture;
+
+static ht_pose observed_pose(void)
+{
+    ht_pose p;
+    ht_pose_default(&p);
+    p.p[HT_PALM_RX] = 0.3;
+    p.p[HT_PALM_RZ] = 0.2;
+    p.p[HT_FINGER_PARAM(HT_MIDDLE) + 2] = 0.5;
+    return p;
+}
+
+/* Poses 0-7: the index finger swept (palm and other fingers as observed);
+ * 8-13: the palm moved by up to 12 mm and 0.15 rad, fingers bent. */
+static void batch(hm_geometry *g)
+{
+    ht_hand_shape shape;
+    ht_hand_shape_default(&shape);
+    uint64_t seed = 99;
+    for (int k = 0; k < N; k++) {
+        ht_pose p = observed_pose();
+        const int q = HT_FINGER_PARAM(HT_INDEX);
+        if (k < 8) {
+            p.p[q + 0] = 0.12 * k;
+            p.p[q + 2] = 0.15 * k;
+        } else {
+            for (int i = 0; i < HT_POSE_DOF; i++) {
+                seed = seed * 6364136223846793005ull + 1442695040888963407ull;
+                const double u = (double)(seed >> 11) / 9007199254740992.0 - 0.5;
+                p.p[i] += i < 3 ? 24 * u : i < 6 ? 0.3 * u : 0.6 * u;
+            }
+        }
+        assert_int_equal(HT_OK, hm_geometry_of(&shape, &p, &g[k]));
+    }
+}
+
+static int setup(void **state)
+{
+    static fixture fx;
+    memset(&fx, 0, sizeof fx);
+    *state = &fx;
+    char err[2048] = "";
+    if (clx_create(NULL, &fx.cl, err, sizeof err) != HT_OK) {
+        print_message("      no OpenCL device: %s\n", err);
+        return 0;
+    }
+    ht_camera_default(&fx.cam);
+    const ht_camera *cam = &fx.cam;
+    assert_int_equal(HT_OK, rd_create_in("opencl", fx.cl, FB, FB, &fx.rd, err, sizeof err));
+    /* the observation: the hand rendered over the whole image, in mm */
+    ht_hand_shape shape;
+    ht_hand_shape_default(&shape);
+    const ht_pose p0 = observed_pose();
+    hm_geometry g0;
+    assert_int_equal(HT_OK, hm_geometry_of(&shape, &p0, &g0));
+    const rd_roi full = {0, 0, cam->width, cam->height};
+    rd_layout l;
+    assert_int_equal(HT_OK, rd_layout_for(fx.rd, &full, 1, &l, err, sizeof err));
+    float *z = ht_aligned_alloc(128, l.floats * sizeof *z);
+    assert_non_null(z);
+    assert_int_equal(HT_OK, rd_render(fx.rd, cam, &full, &g0, 1, z, err, sizeof err));
+    const size_t px = (size_t)cam->width * (size_t)cam->height;
+    fx.obs = malloc(px * sizeof *fx.obs);
+    fx.pts = malloc(3 * px * sizeof *fx.pts);
+    assert_non_null(fx.obs);
+    assert_non_null(fx.pts);
+    for (size_t i = 0; i < px; i++)
+        fx.obs[i] = z[i] > 0 ? (uint16_t)lrintf(z[i]) : 0;
+    ht_aligned_free(z);
+    assert_int_equal(HT_OK, ht_depth_to_points(cam, fx.obs, 1, 0, fx.pts, px, &fx.npts));
+    assert_true(fx.npts > 2000);
+    /* the same volume on both backends: the device's for scoring, the
+     * host's for the C reference */
+    vol_grid grid;
+    assert_int_equal(HT_OK, vol_create(fx.cl, &fx.vol_cl, err, sizeof err));
+    assert_int_equal(HT_OK, vol_create(NULL, &fx.vol_c, err, sizeof err));
+    assert_int_equal(HT_OK, vol_build(fx.vol_cl, fx.pts, fx.npts, NULL, &grid, err, sizeof err));
+    assert_int_equal(HT_OK, vol_build(fx.vol_c, fx.pts, fx.npts, NULL, &grid, err, sizeof err));
+    cost_volume_from(fx.vol_cl, &fx.cv_cl);
+    cost_volume_from(fx.vol_c, &fx.cv_c);
+    assert_non_null(fx.cv_cl.device);
+    assert_non_null(fx.cv_c.host);
+    assert_int_equal(HT_OK, cost_create(fx.cl, N, (size_t)FB * FB, &fx.ctx_cl, err, sizeof err));
+    assert_int_equal(HT_OK, cost_create(NULL, N, (size_t)FB * FB, &fx.ctx_c, err, sizeof err));
+    assert_int_equal(HT_OK, cost_depth_make(fx.ctx_cl, cam, fx.obs, &fx.dep_cl, err, sizeof err));
+    assert_int_equal(HT_OK, cost_depth_make(fx.ctx_c, cam, fx.obs, &fx.dep_c, err, sizeof err));
+    batch(fx.g);
+    return 0;
+}
+
+static int teardown(void **state)
+{
+    fixture *fx = *state;
+    cost_depth_release(&fx->dep_cl);
+    cost_depth_release(&fx->dep_c);
+    cost_destroy(fx->ctx_cl);
+    cost_destroy(fx->ctx_c);
+    vol_destroy(fx->vol_cl);
+    vol_destroy(fx->vol_c);
+    rd_destroy(fx->rd); /* before the context it borrows */
+    clx_destroy(fx->cl);
+    free(fx->obs);
+    free(fx->pts);
+    return 0;
+}
+
+/* The ROIs of the batch's first n poses: the one that covers them, and the
+ * same cut to about two thirds of its width and height, 16 k + 9 columns
+ * and 4 k + 3 rows (the ray caster's blocks are 16 x 4 pixels), so that
+ * the hands cross its right and bottom edges inside a block. */
+static void rois(const fixture *fx, size_t n, rd_roi out[2])
+{
+    rd_roi_covering(&fx->cam, fx->g, n, &out[0]);
+    out[1] = out[0];
+    out[1].w = 2 * out[0].w / 3 / 16 * 16 + 9;
+    out[1].h = 2 * out[0].h / 3 / 4 * 4 + 3;
+    assert_true(out[1].w < out[0].w && out[1].h < out[0].h);
+}
+
+static const ht_cost KINDS[] = {HT_COST_F_NEAREST, HT_COST_F_TRILINEAR, HT_COST_FD,
+                                HT_COST_SILHOUETTE};
+
+static void test_scored_costs_equal_render_then_the_c_reference(void **state)
+{
+    fixture *fx = *state;
+    if (!fx->cl)
+        skip();
+    char err[2048] = "";
+    assert_true(rd_can_score(fx->rd, fx->cl));
+    const cost_observation o_cl = {&fx->cv_cl, NULL, fx->obs, &fx->dep_cl};
+    const cost_observation o_c = {&fx->cv_c, NULL, fx->obs, &fx->dep_c};
+    int checked = 0;
+    for (int pass = 0; pass < 2; pass++) {
+        /* the sweep alone (shared primitives: a base tile), then all */
+        const size_t n = pass ? N : 8;
+        rd_roi roi[2];
+        rois(fx, n, roi);
+        for (int ri = 0; ri < 2; ri++)
+            for (size_t ki = 0; ki < sizeof KINDS / sizeof KINDS[0]; ki++) {
+                const ht_cost kind = KINDS[ki];
+                double fs[N], fr[N];
+                int scored = 0;
+                assert_int_equal(HT_OK, cost_eval_poses(fx->ctx_cl, fx->rd, kind, &o_cl,
+                                                        &fx->cam, &roi[ri], fx->g, n, fs, NULL,
+                                                        &scored, err, sizeof err));
+                assert_int_equal(1, scored);
+                long cs[N];
+                double ss[N], ds[N];
+                if (kind != HT_COST_SILHOUETTE) {
+                    memcpy(cs, cost_last_counts(fx->ctx_cl), n * sizeof *cs);
+                    memcpy(ss, cost_last_sums(fx->ctx_cl), n * sizeof *ss);
+                    if (kind == HT_COST_FD)
+                        memcpy(ds, cost_last_data_sums(fx->ctx_cl), n * sizeof *ds);
+                }
+                /* the long way: depth tiles, the C reference */
+                float *tiles = NULL;
+                rd_layout lay;
+                assert_int_equal(HT_OK, cost_tiles_acquire(fx->ctx_c, &tiles, err, sizeof err));
+                assert_int_equal(HT_OK, rd_layout_for(fx->rd, &roi[ri], n, &lay, err, sizeof err));
+                assert_int_equal(HT_OK, rd_render(fx->rd, &fx->cam, &roi[ri], fx->g, n, tiles,
+                                                  err, sizeof err));
+                const cost_batch b = {&fx->cam, roi[ri], lay, tiles, n};
+                assert_int_equal(HT_OK, cost_eval(fx->ctx_c, kind, &o_c, &b, fr, err, sizeof err));
+                for (size_t k = 0; k < n; k++) {
+                    if (kind == HT_COST_SILHOUETTE) {
+                        /* integer counts into the same formula */
+                        if (memcmp(&fs[k], &fr[k], sizeof fs[k]) != 0)
+                            fail_msg("silhouette, ROI %d, pose %zu: scored %.17g, tiles %.17g",
+                                     ri, k, fs[k], fr[k]);
+                        continue;
+                    }
+                    const long cr = cost_last_counts(fx->ctx_c)[k];
+                    if (cs[k] != cr)
+                        fail_msg("kind %d, ROI %d, pose %zu: %ld model pixels scored, %ld "
+                                 "in the tiles", (int)kind, ri, k, cs[k], cr);
+                    assert_true(cr > 500);
+                    const double sr = cost_last_sums(fx->ctx_c)[k];
+                    if (!(fabs(ss[k] - sr) <= 2e-6 * sr))
+                        fail_msg("kind %d, ROI %d, pose %zu: sum %.9g scored, %.9g by C",
+                                 (int)kind, ri, k, ss[k], sr);
+                    if (kind == HT_COST_FD) {
+                        const double dr = cost_last_data_sums(fx->ctx_c)[k];
+                        if (!(fabs(ds[k] - dr) <= 2e-6 * dr + 1e-6))
+                            fail_msg("FD, ROI %d, pose %zu: data sum %.9g scored, %.9g by C",
+                                     ri, k, ds[k], dr);
+                        checked += dr > 0;
+                    }
+                    assert_true(fabs(fs[k] - fr[k]) <= 2e-6 * fabs(fr[k]));
+                }
+            }
+    }
+    assert_true(checked >= 2 * (8 + N)); /* FD's data term was there to compare */
+}
+
+/* The cut ROI has fewer model pixels than the covering one for every pose:
+ * the hands cross its edges (what the first test's cut ROI checks). */
+static void test_the_cut_roi_loses_pixels_at_its_edges(void **state)
+{
+    fixture *fx = *state;
+    if (!fx->cl)
+        skip();
+    char err[2048] = "";
+    const cost_observation o_cl = {&fx->cv_cl, NULL, fx->obs, &fx->dep_cl};
+    rd_roi roi[2];
+    rois(fx, N, roi);
+    long c[2][N];
+    for (int ri = 0; ri < 2; ri++) {
+        double f[N];
+        assert_int_equal(HT_OK, cost_eval_poses(fx->ctx_cl, fx->rd, HT_COST_F_TRILINEAR, &o_cl,
+                                                &fx->cam, &roi[ri], fx->g, N, f, NULL, NULL,
+                                                err, sizeof err));
+        memcpy(c[ri], cost_last_counts(fx->ctx_cl), sizeof c[ri]);
+    }
+    for (int k = 0; k < N; k++)
+        assert_true(c[1][k] + 100 < c[0][k]);
+}
+
+/* What cannot be scored goes the long way and says so: the exact
+ * baselines, an observation without its device buffers, a renderer of
+ * another context; and rd_score() itself refuses them. */
+static void test_what_cannot_be_scored_is_rendered_and_costed(void **state)
+{
+    fixture *fx = *state;
+    if (!fx->cl)
+        skip();
+    char err[2048] = "";
+    rd_roi roi[2];
+    rois(fx, N, roi);
+    double a[N], b[N];
+    int scored = -1;
+    /* F with the host volume only: rendered, then the C lookups */
+    const cost_observation host_only = {&fx->cv_c, NULL, fx->obs, &fx->dep_c};
+    assert_int_equal(HT_OK, cost_eval_poses(fx->ctx_cl, fx->rd, HT_COST_F_TRILINEAR, &host_only,
+                                            &fx->cam, &roi[0], fx->g, N, a, NULL, &scored, err,
+                                            sizeof err));
+    assert_int_equal(0, scored);
+    const cost_observation o_cl = {&fx->cv_cl, NULL, fx->obs, &fx->dep_cl};
+    assert_int_equal(HT_OK, cost_eval_poses(fx->ctx_cl, fx->rd, HT_COST_F_TRILINEAR, &o_cl,
+                                            &fx->cam, &roi[0], fx->g, N, b, NULL, &scored, err,
+                                            sizeof err));
+    assert_int_equal(1, scored);
+    for (int k = 0; k < N; k++)
+        assert_true(fabs(a[k] - b[k]) <= 2e-6 * b[k]);
+    /* FD without the observed depth on the device (and so, here, on the
+     * host volume): the C loop */
+    cost_depth host_dep = fx->dep_c;
+    const cost_observation no_dev_depth = {&fx->cv_c, NULL, fx->obs, &host_dep};
+    assert_int_equal(HT_OK, cost_eval_poses(fx->ctx_cl, fx->rd, HT_COST_FD, &no_dev_depth,
+                                            &fx->cam, &roi[0], fx->g, 2, a, NULL, &scored, err,
+                                            sizeof err));
+    assert_int_equal(0, scored);
+    /* a ray caster in a context of its own cannot read this one's buffers */
+    rd_renderer *own = NULL;
+    assert_int_equal(HT_OK, rd_create("opencl", FB, FB, &own, err, sizeof err));
+    assert_false(rd_can_score(own, fx->cl));
+    assert_int_equal(HT_OK, cost_eval_poses(fx->ctx_cl, own, HT_COST_F_TRILINEAR, &o_cl,
+                                            &fx->cam, &roi[0], fx->g, N, a, NULL, &scored, err,
+                                            sizeof err));
+    assert_int_equal(0, scored);
+    for (int k = 0; k < N; k++)
+        assert_true(fabs(a[k] - b[k]) <= 2e-6 * b[k]);
+    rd_score_sums sums[N];
+    rd_score_args args;
+    memset(&args, 0, sizeof args);
+    args.mode = RD_SCORE_SILHOUETTE;
+    args.cl = fx->cl;
+    args.observed = fx->dep_cl.device;
+    assert_int_equal(HT_ERR_UNSUPPORTED, rd_score(own, &fx->cam, &roi[0], fx->g, N, &args,
+                                                  sums, err, sizeof err));
+    assert_non_null(strstr(err, "cannot score"));
+    rd_destroy(own);
+    /* the exact baselines: never scored */
+    cost_cloud *cloud = NULL;
+    assert_int_equal(HT_OK, cost_cloud_create(fx->pts, fx->npts, &cloud, err, sizeof err));
+    const cost_observation with_cloud = {&fx->cv_cl, cloud, fx->obs, &fx->dep_cl};
+    assert_int_equal(HT_OK, cost_eval_poses(fx->ctx_cl, fx->rd, HT_COST_D1_MODEL, &with_cloud,
+                                            &fx->cam, &roi[0], fx->g, 3, a, NULL, &scored, err,
+                                            sizeof err));
+    assert_int_equal(0, scored);
+    cost_cloud_destroy(cloud);
+    /* rd_score's own checks */
+    args.observed = NULL;
+    assert_int_equal(HT_ERR_INVALID_ARG, rd_score(fx->rd, &fx->cam, &roi[0], fx->g, N, &args,
+                                                  sums, err, sizeof err));
+    assert_non_null(strstr(err, "observed depth"));
+    args.mode = RD_SCORE_F_TRILINEAR;
+    assert_int_equal(HT_ERR_INVALID_ARG, rd_score(fx->rd, &fx->cam, &roi[0], fx->g, N, &args,
+                                                  sums, err, sizeof err));
+    assert_non_null(strstr(err, "volume"));
+    args.mode = (rd_score_mode)9;
+    assert_int_equal(HT_ERR_INVALID_ARG, rd_score(fx->rd, &fx->cam, &roi[0], fx->g, N, &args,
+                                                  sums, err, sizeof err));
+    assert_int_equal(HT_ERR_INVALID_ARG, rd_score(fx->rd, &fx->cam, &roi[0], fx->g, N, NULL,
+                                                  sums, err, sizeof err));
+    /* a batch over cost_max_batch() */
+    assert_int_equal(HT_ERR_SIZE, cost_eval_poses(fx->ctx_cl, fx->rd, HT_COST_FD, &o_cl,
+                                                  &fx->cam, &roi[0], fx->g, N + 1, a, NULL,
+                                                  NULL, err, sizeof err));
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_scored_costs_equal_render_then_the_c_reference),
+        cmocka_unit_test(test_the_cut_roi_loses_pixels_at_its_edges),
+        cmocka_unit_test(test_what_cannot_be_scored_is_rendered_and_costed),
+    };
+    return cmocka_run_group_tests_name("scoring in the ray caster", tests, setup, teardown);
+}
