@@ -211,19 +211,25 @@ static ht_status grow(rd_cl *st, void **host, cl_mem *dev, size_t *cap, size_t n
  * (RD_SPHERE, RD_CONE, RD_PATCH: the kernel's 0, 1, 2). */
 static void put_record(float *r, const rd_inst *in, int kind, const rd_roi *roi)
 {
+    /* the quad's corners are finite: plain comparisons (libm's fminf and
+     * fmaxf are calls) */
     float xlo = in->quad[0], xhi = in->quad[0], ylo = in->quad[1], yhi = in->quad[1];
     for (int c = 1; c < 4; c++) {
-        xlo = fminf(xlo, in->quad[2 * c]);
-        xhi = fmaxf(xhi, in->quad[2 * c]);
-        ylo = fminf(ylo, in->quad[2 * c + 1]);
-        yhi = fmaxf(yhi, in->quad[2 * c + 1]);
+        const float x = in->quad[2 * c], y = in->quad[2 * c + 1];
+        xlo = x < xlo ? x : xlo;
+        xhi = x > xhi ? x : xhi;
+        ylo = y < ylo ? y : ylo;
+        yhi = y > yhi ? y : yhi;
     }
     memcpy(r, in->p, 16 * sizeof(float));
     /* pixel x's centre is at window x + 0.5 */
-    r[16] = fmaxf(0.0f, floorf(xlo - 0.5f));
-    r[17] = fmaxf(0.0f, floorf(ylo - 0.5f));
-    r[18] = fminf((float)(roi->w - 1), ceilf(xhi - 0.5f));
-    r[19] = fminf((float)(roi->h - 1), ceilf(yhi - 0.5f));
+    const float x0 = floorf(xlo - 0.5f), y0 = floorf(ylo - 0.5f);
+    const float x1 = ceilf(xhi - 0.5f), y1 = ceilf(yhi - 0.5f);
+    const float wm = (float)(roi->w - 1), hm = (float)(roi->h - 1);
+    r[16] = x0 > 0.0f ? x0 : 0.0f;
+    r[17] = y0 > 0.0f ? y0 : 0.0f;
+    r[18] = x1 < wm ? x1 : wm;
+    r[19] = y1 < hm ? y1 : hm;
     r[20] = (float)kind;
     r[21] = r[22] = r[23] = 0.0f;
 }

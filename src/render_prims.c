@@ -57,8 +57,11 @@ static int set_quad(rd_inst *in, const double lin[3][3], const double t[3], int 
             memcpy(in->quad, full, sizeof full);
             return 1;
         }
-        px[c] = vw->fx * P[0] / P[2] + vw->cx;
-        py[c] = vw->fy * P[1] / P[2] + vw->cy;
+        /* one division a corner: the quad is padded far beyond the
+         * rounding this moves it by */
+        const double iz = 1.0 / P[2];
+        px[c] = vw->fx * P[0] * iz + vw->cx;
+        py[c] = vw->fy * P[1] * iz + vw->cy;
     }
     double dx = 1, dy = 0;
     if (axis >= 0) {
@@ -67,8 +70,9 @@ static int set_quad(rd_inst *in, const double lin[3][3], const double t[3], int 
             P[i] = t[i] + lin[i][axis];
             Q[i] = t[i] - lin[i][axis];
         }
-        double ex = (vw->fx * P[0] / P[2]) - (vw->fx * Q[0] / Q[2]);
-        double ey = (vw->fy * P[1] / P[2]) - (vw->fy * Q[1] / Q[2]);
+        const double ip = 1.0 / P[2], iq = 1.0 / Q[2];
+        double ex = vw->fx * (P[0] * ip - Q[0] * iq);
+        double ey = vw->fy * (P[1] * ip - Q[1] * iq);
         double el = sqrt(ex * ex + ey * ey);
         if (el > 1e-6) {
             dx = ex / el;
@@ -186,7 +190,7 @@ static int fill_patch(rd_inst *in, const hm_patch *pt, int tile, const rd_view *
     double scale = 0;
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++)
-            scale = fmax(scale, fabs(m[i][j]));
+            scale = hi2(scale, fabs(m[i][j]));
     if (!(fabs(det) > 1e-12 * scale * scale * scale))
         return 0; /* flat: no area to see */
     double inv[3][3];
