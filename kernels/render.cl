@@ -19,7 +19,8 @@
  * shaders' q0..q3), then the pixel box x0, y0, x1, y1 (inclusive, tile
  * pixel coordinates), then the kind (0 sphere, 1 cone, 2 patch) and 3
  * floats of padding. tile_first[k] .. tile_first[k + 1] - 1 are tile k's
- * primitives.
+ * primitives. Both come in one buffer (the host's arena): the records at
+ * at.x floats into it, the int offsets at at.y.
  *
  * A batch whose poses share primitives (a finger sweep moves one finger, a
  * finger step leaves the palm) is drawn in two launches: first the shared
@@ -145,14 +146,15 @@ static void patch16(__global const float *p, vf dx, float dy, vf dd, vf *z)
  * the launch's first two global sizes' product, b = id1 * size0 + id0:
  * (sum of lookups, the model pixel count's bits, FD's data sum or the
  * silhouette's pixels that both show, as bits, 0). */
-__kernel void render_tiles(__global const float *prims, __global const int *tile_first,
-                           const float4 cam, const int4 roi, const int2 grid,
+__kernel void render_tiles(__global const float *arena, const int2 at, const float4 cam, const int4 roi, const int2 grid,
                            __global const float *base, const int base_pitch,
                            __global float *out, const int mode, const float2 inv_f,
                            __global const float *vol, const float4 lo_inv, const float4 hi,
                            const int4 dims, __global const ushort *obs, const int obs_w,
                            const float tau, __global float4 *parts)
 {
+    __global const float *prims = arena + at.x;
+    __global const int *tile_first = (__global const int *)(arena + at.y);
     const int bx = (int)get_global_id(0) * 16, by = (int)get_global_id(1) * RD_BLOCK_ROWS;
     const int k = (int)get_global_id(2);
     const int w = roi.z, h = roi.w;

@@ -48,18 +48,22 @@ typedef struct rd_cl {
     int borrowed;        /* cl is the creator's (rd_create_in()) */
     cl_program prog;
     cl_kernel kernel;
-    cl_mem prims, first; /* grown as needed */
-    size_t prims_cap, first_cap;
-    float *rec;          /* host records, prims_cap of them */
-    int *tile_first;     /* first_cap ints */
-    /* the shared primitives' records and their tile offsets {0, count}
-     * (made with the renderer), and the base tile they are drawn into
-     * (device only, grown as needed) */
-    cl_mem base_prims, base_first, base_tile;
+    /* What a call sends the kernel, in one host arena that backs a buffer
+     * made for the call (CL_MEM_USE_HOST_PTR: no write command, and no
+     * copy on a CPU device such as PoCL), regions at 128-byte multiples:
+     * the records (rec, room for every slot of the batch), the tile
+     * offsets (tile_first), the shared primitives' records (base_rec) and
+     * their tile offsets {0, count} (base_first). Grown as needed. */
+    float *arena;
+    size_t arena_cap;    /* floats */
+    float *rec, *base_rec;
+    int *tile_first, *base_first;
+    size_t rec_off, first_off, base_off, base_first_off; /* floats into the arena */
+    /* the base tile the shared primitives are drawn into (device only,
+     * grown as needed) */
+    cl_mem base_tile;
     size_t base_tile_cap;
-    float base_rec[PER_POSE * RD_CL_FLOATS];
-    int base_first_host[2];
-    unsigned char *present; /* prims_cap flags: slot drawn in its tile */
+    unsigned char *present; /* a flag a slot: drawn in its tile */
     size_t present_cap;
     int cpu;             /* a CPU device (PoCL): one work-item a work-group */
     /* scoring: the partials (grown as needed) and their host copy */
@@ -73,14 +77,10 @@ static void cl_destroy(void *state)
     rd_cl *st = state;
     if (!st)
         return;
-    if (st->prims)
-        clReleaseMemObject(st->prims);
-    if (st->first)
-        clReleaseMemObject(st->first);
-    cl_mem base[4] = {st->base_prims, st->base_first, st->base_tile, st->parts};
-    for (int i = 0; i < 4; i++)
-        if (base[i])
-            clReleaseMemObject(base[i]);
+    if (st->base_tile)
+        clReleaseMemObject(st->base_tile);
+    if (st->parts)
+        clReleaseMemObject(st->parts);
     if (st->kernel)
         clReleaseKernel(st->kernel);
     if (st->prog)
@@ -88,8 +88,7 @@ static void cl_destroy(void *state)
     if (!st->borrowed)
         clx_destroy(st->cl);
     free(st->parts_host);
-    free(st->rec);
-    free(st->tile_first);
+    ht_aligned_free(st->arena);
     free(st->present);
     free(st);
 }
@@ -113,16 +112,6 @@ static ht_status cl_setup(rd_cl *st, char *err, size_t err_len)
         st->kernel = clCreateKernel(st->prog, "render_tiles", &rc);
         if (rc != CL_SUCCESS)
             s = clx_fail(err, err_len, "clCreateKernel(render_tiles)", rc);
-    }
-    if (s == HT_OK) {
-        cl_int rc, rc2;
-        st->base_prims = clCreateBuffer(st->cl->context, CL_MEM_READ_ONLY, sizeof st->base_rec,
-                                        NULL, &rc);
-        st->base_first = clCreateBuffer(st->cl->context, CL_MEM_READ_ONLY,
-                                        sizeof st->base_first_host, NULL, &rc2);
-        if (rc != CL_SUCCESS || rc2 != CL_SUCCESS)
-            s = clx_fail(err, err_len, "clCreateBuffer(shared primitives)",
-                         rc != CL_SUCCESS ? rc : rc2);
     }
     return s;
 }
@@ -198,12 +187,6 @@ static ht_status grow_buffer(rd_cl *st, void **host, cl_mem *dev, size_t *cap, s
     }
     *cap = c;
     return HT_OK;
-}
-
-static ht_status grow(rd_cl *st, void **host, cl_mem *dev, size_t *cap, size_t n, size_t size,
-                      size_t start, const char *what, char *err, size_t err_len)
-{
-    return grow_buffer(st, host, dev, cap, n, size, start, 0, what, err, err_len);
 }
 
 /* One record: the instance's parameters, its quad's pixel box (the pixels
@@ -315,18 +298,20 @@ typedef struct score_launch {
     cl_float tau;
 } score_launch;
 
-/* One launch of render_tiles over `tiles` tiles of the ROI. */
-static cl_int launch(rd_cl *st, cl_mem prims, cl_mem first, cl_float4 camv, cl_int4 roiv,
-                     cl_int2 grid, cl_mem base, cl_int base_pitch, cl_mem dst, size_t tiles,
-                     const score_launch *sc)
+/* One launch of render_tiles over `tiles` tiles of the ROI: the records
+ * and tile offsets at prims_off and first_off floats into the arena. */
+static cl_int launch(rd_cl *st, cl_mem arena, size_t prims_off, size_t first_off,
+                     cl_float4 camv, cl_int4 roiv, cl_int2 grid, cl_mem base, cl_int base_pitch,
+                     cl_mem dst, size_t tiles, const score_launch *sc)
 {
-    const score_launch depth = {RD_CL_MODE_DEPTH, {{0, 0}}, prims, prims, prims,
+    const score_launch depth = {RD_CL_MODE_DEPTH, {{0, 0}}, arena, arena, arena,
                                 {{0, 0, 0, 0}}, {{0, 0, 0, 0}}, {{0, 0, 0, 0}}, 0, 0};
     if (!sc)
         sc = &depth;
+    const cl_int2 at = {{(cl_int)prims_off, (cl_int)first_off}};
     cl_uint a = 0;
-    cl_int rc = clSetKernelArg(st->kernel, a++, sizeof prims, &prims);
-    rc |= clSetKernelArg(st->kernel, a++, sizeof first, &first);
+    cl_int rc = clSetKernelArg(st->kernel, a++, sizeof arena, &arena);
+    rc |= clSetKernelArg(st->kernel, a++, sizeof at, &at);
     rc |= clSetKernelArg(st->kernel, a++, sizeof camv, &camv);
     rc |= clSetKernelArg(st->kernel, a++, sizeof roiv, &roiv);
     rc |= clSetKernelArg(st->kernel, a++, sizeof grid, &grid);
@@ -355,64 +340,73 @@ static cl_int launch(rd_cl *st, cl_mem prims, cl_mem first, cl_float4 camv, cl_i
                                   0, NULL, NULL);
 }
 
-/* What both kinds of call do first: room for every primitive of the n
- * poses and for `cells` + 1 tile offsets, the batch packed, its records
- * written to the device and the shared primitives drawn into the base
- * tile. *nb: how many were shared (0: no base tile). */
-static ht_status prepare(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
-                         const hm_geometry *geoms, size_t n, size_t cells, size_t *nb,
-                         char *err, size_t err_len)
+/* f rounded up to a multiple of 32 floats (128 bytes). */
+static size_t align32(size_t f)
 {
-    const size_t per_pose = PER_POSE;
-    void *rec = st->rec, *first = st->tile_first;
-    ht_status s = grow(st, &rec, &st->prims, &st->prims_cap, n * per_pose,
-                       RD_CL_FLOATS * sizeof(float), 256, "primitives", err, err_len);
-    st->rec = rec;
-    if (s == HT_OK)
-        s = grow(st, &first, &st->first, &st->first_cap, cells + 1, sizeof(int), 64,
-                 "tile offsets", err, err_len);
-    st->tile_first = first;
-    if (s != HT_OK)
-        return s;
-    if (st->present_cap < n * per_pose) {
-        unsigned char *pr = realloc(st->present, n * per_pose);
+    return (f + 31) / 32 * 32;
+}
+
+/* What both kinds of call do first: the arena laid out for the n poses
+ * and `cells` + 1 tile offsets, the batch packed into it, a buffer made
+ * over it (*arena, released by the caller once the call's commands have
+ * run) and the shared primitives drawn into the base tile. *nb: how many
+ * were shared (0: no base tile). */
+static ht_status prepare(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
+                         const hm_geometry *geoms, size_t n, size_t cells, cl_mem *arena,
+                         size_t *nb, char *err, size_t err_len)
+{
+    *arena = NULL;
+    st->rec_off = 0;
+    st->first_off = align32(n * PER_POSE * RD_CL_FLOATS);
+    st->base_off = align32(st->first_off + cells + 1);
+    st->base_first_off = align32(st->base_off + PER_POSE * RD_CL_FLOATS);
+    const size_t floats = align32(st->base_first_off + 2);
+    if (floats > st->arena_cap) {
+        size_t c = st->arena_cap ? st->arena_cap : 8192;
+        while (c < floats)
+            c *= 2;
+        float *a = ht_aligned_alloc(128, c * sizeof(float));
+        if (!a)
+            return ht_fail(err, err_len, HT_ERR_NO_MEMORY, "out of memory for %zu records", n);
+        ht_aligned_free(st->arena);
+        st->arena = a;
+        st->arena_cap = c;
+    }
+    st->rec = st->arena + st->rec_off;
+    st->tile_first = (int *)(st->arena + st->first_off);
+    st->base_rec = st->arena + st->base_off;
+    st->base_first = (int *)(st->arena + st->base_first_off);
+    if (st->present_cap < n * PER_POSE) {
+        unsigned char *pr = realloc(st->present, n * PER_POSE);
         if (!pr)
             return ht_fail(err, err_len, HT_ERR_NO_MEMORY, "out of memory for the renderer");
         st->present = pr;
-        st->present_cap = n * per_pose;
+        st->present_cap = n * PER_POSE;
     }
     const size_t m = pack_batch(st, cam, roi, geoms, n, nb);
     for (size_t g = n; g <= cells; g++) /* the grid's empty cells, and the end */
         st->tile_first[g] = (int)m;
+    st->base_first[0] = 0;
+    st->base_first[1] = (int)*nb;
     if (*nb) {
-        s = grow_buffer(st, NULL, &st->base_tile, &st->base_tile_cap,
-                        (size_t)roi->w * (size_t)roi->h, sizeof(float), 4096, 1, "base tile",
-                        err, err_len);
+        ht_status s = grow_buffer(st, NULL, &st->base_tile, &st->base_tile_cap,
+                                  (size_t)roi->w * (size_t)roi->h, sizeof(float), 4096, 1,
+                                  "base tile", err, err_len);
         if (s != HT_OK)
             return s;
-        st->base_first_host[0] = 0;
-        st->base_first_host[1] = (int)*nb;
     }
-    cl_command_queue q = st->cl->queue;
-    cl_int rc = CL_SUCCESS;
-    if (m)
-        rc = clEnqueueWriteBuffer(q, st->prims, CL_FALSE, 0, m * RD_CL_FLOATS * sizeof(float),
-                                  st->rec, 0, NULL, NULL);
-    if (rc == CL_SUCCESS)
-        rc = clEnqueueWriteBuffer(q, st->first, CL_FALSE, 0, (cells + 1) * sizeof(int),
-                                  st->tile_first, 0, NULL, NULL);
-    if (rc == CL_SUCCESS && *nb)
-        rc = clEnqueueWriteBuffer(q, st->base_prims, CL_FALSE, 0,
-                                  *nb * RD_CL_FLOATS * sizeof(float), st->base_rec, 0, NULL,
-                                  NULL);
-    if (rc == CL_SUCCESS && *nb)
-        rc = clEnqueueWriteBuffer(q, st->base_first, CL_FALSE, 0, 2 * sizeof(int),
-                                  st->base_first_host, 0, NULL, NULL);
+    cl_int rc;
+    *arena = clCreateBuffer(st->cl->context, CL_MEM_READ_ONLY | CL_MEM_USE_HOST_PTR,
+                            floats * sizeof(float), st->arena, &rc);
+    if (rc != CL_SUCCESS) {
+        *arena = NULL;
+        return clx_fail(err, err_len, "clCreateBuffer(primitives)", rc);
+    }
     /* the shared primitives into the base tile (a grid of one) */
-    if (rc == CL_SUCCESS && *nb) {
+    if (*nb) {
         const cl_int2 one_tile = {{1, roi->w}};
-        rc = launch(st, st->base_prims, st->base_first, cam_vec(cam), roi_vec(roi), one_tile,
-                    st->prims, 0, st->base_tile, 1, NULL);
+        rc = launch(st, *arena, st->base_off, st->base_first_off, cam_vec(cam), roi_vec(roi),
+                    one_tile, *arena, 0, st->base_tile, 1, NULL);
     }
     return rc == CL_SUCCESS ? HT_OK : clx_fail(err, err_len, "render_tiles", rc);
 }
@@ -424,22 +418,33 @@ static ht_status cl_render(void *state, const ht_camera *cam, const rd_roi *roi,
     rd_cl *st = state;
     const size_t cells = (size_t)layout->cols * (size_t)layout->rows;
     size_t nb = 0;
-    ht_status s = prepare(st, cam, roi, geoms, n, cells, &nb, err, err_len);
-    if (s != HT_OK)
+    cl_mem arena = NULL;
+    ht_status s = prepare(st, cam, roi, geoms, n, cells, &arena, &nb, err, err_len);
+    if (s != HT_OK) {
+        if (arena) {
+            clFinish(st->cl->queue);
+            clReleaseMemObject(arena);
+        }
         return s;
+    }
     cl_command_queue q = st->cl->queue;
     const size_t bytes = layout->floats * sizeof(float);
     cl_int rc = CL_SUCCESS;
     cl_mem dst = clCreateBuffer(st->cl->context, CL_MEM_WRITE_ONLY | CL_MEM_USE_HOST_PTR, bytes,
                                 out, &rc);
-    if (rc != CL_SUCCESS)
+    if (rc != CL_SUCCESS) {
+        clFinish(q);
+        clReleaseMemObject(arena);
         return clx_fail(err, err_len, "clCreateBuffer(depth tiles)", rc);
+    }
     /* every tile's own primitives, over the base tile when there is one */
     const cl_int2 grid = {{layout->cols, layout->pitch}};
-    rc = launch(st, st->prims, st->first, cam_vec(cam), roi_vec(roi), grid,
-                nb ? st->base_tile : st->prims, nb ? roi->w : 0, dst, cells, NULL);
+    rc = launch(st, arena, st->rec_off, st->first_off, cam_vec(cam), roi_vec(roi), grid,
+                nb ? st->base_tile : arena, nb ? roi->w : 0, dst, cells, NULL);
     if (rc != CL_SUCCESS) {
+        clFinish(q);
         clReleaseMemObject(dst);
+        clReleaseMemObject(arena);
         return clx_fail(err, err_len, "render_tiles", rc);
     }
     /* the depth in `out` for the host: map (no copy with USE_HOST_PTR on a
@@ -449,7 +454,10 @@ static ht_status cl_render(void *state, const ht_camera *cam, const rd_roi *roi,
         rc = clEnqueueUnmapMemObject(q, dst, p, 0, NULL, NULL);
     if (rc == CL_SUCCESS)
         rc = clFinish(q);
+    else
+        clFinish(q);
     clReleaseMemObject(dst);
+    clReleaseMemObject(arena);
     return rc == CL_SUCCESS ? HT_OK : clx_fail(err, err_len, "reading the depth tiles", rc);
 }
 
@@ -459,22 +467,16 @@ static int cl_scores_in(const void *state, const clx_ctx *cl)
     return cl && st->cl == cl;
 }
 
-/* The batch scored in one launch (after the base tile's, if any): one
- * partial a block of 16 x RD_CL_BLOCK_ROWS pixels, added per tile here in
- * double, block by block. */
-static ht_status cl_score(void *state, const ht_camera *cam, const rd_roi *roi,
-                          const hm_geometry *geoms, size_t n, const rd_score_args *a,
-                          rd_score_sums *out, char *err, size_t err_len)
+/* cl_score() once the batch is packed: the scoring launch, the partials
+ * read back and added. */
+static ht_status score_batch(rd_cl *st, const ht_camera *cam, const rd_roi *roi, size_t n,
+                             const rd_score_args *a, cl_mem arena, size_t nb,
+                             rd_score_sums *out, char *err, size_t err_len)
 {
-    rd_cl *st = state;
-    size_t nb = 0;
-    ht_status s = prepare(st, cam, roi, geoms, n, n, &nb, err, err_len);
-    if (s != HT_OK)
-        return s;
     const size_t blocks = (size_t)((roi->w + 15) / 16) *
                           (size_t)((roi->h + RD_CL_BLOCK_ROWS - 1) / RD_CL_BLOCK_ROWS);
     void *host = st->parts_host;
-    s = grow_buffer(st, &host, &st->parts, &st->parts_cap, n * blocks, sizeof(cl_float4), 1024,
+    ht_status s = grow_buffer(st, &host, &st->parts, &st->parts_cap, n * blocks, sizeof(cl_float4), 1024,
                     1, "partial sums", err, err_len);
     st->parts_host = host;
     if (s != HT_OK)
@@ -482,8 +484,8 @@ static ht_status cl_score(void *state, const ht_camera *cam, const rd_roi *roi,
     const score_launch sc = {
         (cl_int)a->mode,
         {{(cl_float)(1.0 / cam->fx), (cl_float)(1.0 / cam->fy)}},
-        a->volume ? a->volume : st->prims,
-        a->observed ? a->observed : st->prims,
+        a->volume ? a->volume : arena,
+        a->observed ? a->observed : arena,
         st->parts,
         {{a->lo[0], a->lo[1], a->lo[2], a->inv_voxel}},
         {{a->hi[0], a->hi[1], a->hi[2], 0.0f}},
@@ -492,8 +494,8 @@ static ht_status cl_score(void *state, const ht_camera *cam, const rd_roi *roi,
         a->tau_mm,
     };
     const cl_int2 grid = {{(cl_int)n, (cl_int)n * roi->w}}; /* one row of tiles, unused */
-    cl_int rc = launch(st, st->prims, st->first, cam_vec(cam), roi_vec(roi), grid,
-                       nb ? st->base_tile : st->prims, nb ? roi->w : 0, st->prims, n, &sc);
+    cl_int rc = launch(st, arena, st->rec_off, st->first_off, cam_vec(cam), roi_vec(roi), grid,
+                       nb ? st->base_tile : arena, nb ? roi->w : 0, arena, n, &sc);
     if (rc == CL_SUCCESS)
         rc = clEnqueueReadBuffer(st->cl->queue, st->parts, CL_TRUE, 0,
                                  n * blocks * sizeof(cl_float4), st->parts_host, 0, NULL, NULL);
@@ -517,6 +519,26 @@ static ht_status cl_score(void *state, const ht_camera *cam, const rd_roi *roi,
         out[k].data = a->mode == RD_SCORE_SILHOUETTE ? (double)both : data;
     }
     return HT_OK;
+}
+
+/* The batch scored in one launch (after the base tile's, if any): one
+ * partial a block of 16 x RD_CL_BLOCK_ROWS pixels, added per tile here in
+ * double, block by block. */
+static ht_status cl_score(void *state, const ht_camera *cam, const rd_roi *roi,
+                          const hm_geometry *geoms, size_t n, const rd_score_args *a,
+                          rd_score_sums *out, char *err, size_t err_len)
+{
+    rd_cl *st = state;
+    size_t nb = 0;
+    cl_mem arena = NULL;
+    ht_status s = prepare(st, cam, roi, geoms, n, n, &arena, &nb, err, err_len);
+    if (s == HT_OK)
+        s = score_batch(st, cam, roi, n, a, arena, nb, out, err, err_len);
+    if (arena) {
+        clFinish(st->cl->queue); /* its commands have run before it goes */
+        clReleaseMemObject(arena);
+    }
+    return s;
 }
 
 const rd_backend rd_backend_cl = {
