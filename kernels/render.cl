@@ -43,7 +43,9 @@
 #pragma OPENCL FP_CONTRACT ON
 
 #define RD_CL_FLOATS 24
+#ifndef RD_BLOCK_ROWS /* the host's -D: 16 on a CPU device, else 4 */
 #define RD_BLOCK_ROWS 4
+#endif
 #define RD_MAX_KEPT 64
 
 typedef float16 vf;

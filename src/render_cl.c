@@ -37,7 +37,14 @@
 
 /* As kernels/render.cl */
 #define RD_CL_FLOATS 24
-#define RD_CL_BLOCK_ROWS 4
+/* Rows of a work-item's block (the kernel's RD_BLOCK_ROWS): on a CPU
+ * device 16, where a block's culling and each work-group's start cost
+ * more than the ray tests of its pixels (blocks of 16 x 16 pixels tracked
+ * the paper sequence's first 30 frames in 0.93 of the time of 16 x 4,
+ * the same poses; measured on PoCL, see docs/benchmarks.md); elsewhere
+ * 4, for more work-items. */
+#define RD_CL_BLOCK_ROWS_CPU 16
+#define RD_CL_BLOCK_ROWS_OTHER 4
 #define RD_CL_MODE_DEPTH 0
 
 /* The most primitives a pose has (its slots: kind by kind, index by index) */
@@ -66,6 +73,7 @@ typedef struct rd_cl {
     unsigned char *present; /* a flag a slot: drawn in its tile */
     size_t present_cap;
     int cpu;             /* a CPU device (PoCL): one work-item a work-group */
+    int block_rows;      /* the kernel's RD_BLOCK_ROWS */
     /* scoring: the partials (grown as needed) and their host copy */
     cl_mem parts;
     size_t parts_cap;
@@ -102,13 +110,16 @@ static ht_status cl_setup(rd_cl *st, char *err, size_t err_len)
      * clang's ABI note on float16 arguments without AVX-512 (-Wpsabi),
      * which the inlined helpers never pass across a call; the library
      * prints nothing (test_quiet.py) */
+    cl_device_type type = 0;
+    clGetDeviceInfo(st->cl->device, CL_DEVICE_TYPE, sizeof type, &type, NULL);
+    st->cpu = (type & CL_DEVICE_TYPE_CPU) != 0;
+    st->block_rows = st->cpu ? RD_CL_BLOCK_ROWS_CPU : RD_CL_BLOCK_ROWS_OTHER;
+    char opts[96];
+    snprintf(opts, sizeof opts, "-cl-mad-enable -w -DRD_BLOCK_ROWS=%d", st->block_rows);
     const char *const src[2] = {ht_kernel_lookup, ht_kernel_render};
-    ht_status s = clx_build_sources(st->cl, src, 2, "-cl-mad-enable -w", &st->prog, err, err_len);
+    ht_status s = clx_build_sources(st->cl, src, 2, opts, &st->prog, err, err_len);
     if (s == HT_OK) {
         cl_int rc;
-        cl_device_type type = 0;
-        clGetDeviceInfo(st->cl->device, CL_DEVICE_TYPE, sizeof type, &type, NULL);
-        st->cpu = (type & CL_DEVICE_TYPE_CPU) != 0;
         st->kernel = clCreateKernel(st->prog, "render_tiles", &rc);
         if (rc != CL_SUCCESS)
             s = clx_fail(err, err_len, "clCreateKernel(render_tiles)", rc);
@@ -335,7 +346,8 @@ static cl_int launch(rd_cl *st, cl_mem arena, size_t prims_off, size_t first_off
      * and batch (and each block is work enough); elsewhere the driver's */
     static const size_t one[3] = {1, 1, 1};
     const size_t gs[3] = {(size_t)(roiv.s[2] + 15) / 16,
-                          (size_t)(roiv.s[3] + RD_CL_BLOCK_ROWS - 1) / RD_CL_BLOCK_ROWS, tiles};
+                          (size_t)(roiv.s[3] + st->block_rows - 1) / (size_t)st->block_rows,
+                          tiles};
     return clEnqueueNDRangeKernel(st->cl->queue, st->kernel, 3, NULL, gs, st->cpu ? one : NULL,
                                   0, NULL, NULL);
 }
@@ -474,7 +486,7 @@ static ht_status score_batch(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
                              rd_score_sums *out, char *err, size_t err_len)
 {
     const size_t blocks = (size_t)((roi->w + 15) / 16) *
-                          (size_t)((roi->h + RD_CL_BLOCK_ROWS - 1) / RD_CL_BLOCK_ROWS);
+                          (size_t)((roi->h + st->block_rows - 1) / st->block_rows);
     void *host = st->parts_host;
     ht_status s = grow_buffer(st, &host, &st->parts, &st->parts_cap, n * blocks, sizeof(cl_float4), 1024,
                     1, "partial sums", err, err_len);
@@ -522,7 +534,7 @@ static ht_status score_batch(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
 }
 
 /* The batch scored in one launch (after the base tile's, if any): one
- * partial a block of 16 x RD_CL_BLOCK_ROWS pixels, added per tile here in
+ * partial a block of 16 x st->block_rows pixels, added per tile here in
  * double, block by block. */
 static ht_status cl_score(void *state, const ht_camera *cam, const rd_roi *roi,
                           const hm_geometry *geoms, size_t n, const rd_score_args *a,
