@@ -471,7 +471,9 @@ typedef enum ht_backend {
 typedef enum ht_renderer {
     HT_RENDERER_OSMESA = 0, /* OSMesa (llvmpipe) fragment shaders           */
     HT_RENDERER_OPENCL,     /* the OpenCL ray caster (kernels/render.cl), on
-                             * the tracker's OpenCL device                  */
+                             * the tracker's OpenCL device, in its context:
+                             * F, FD and the silhouette are then scored in
+                             * the ray-cast kernel, with no depth tiles     */
     HT_RENDERER_AUTO,       /* default: OpenCL when the tracker's compute
                              * backend is OpenCL and the ray caster opens
                              * there, else OSMesa, else (a build without

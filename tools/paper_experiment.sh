@@ -5,7 +5,8 @@
 # model, and d2 the other way), and track the harder variants (noise +
 # missing pixels, a 5% larger hand, global palm motion, all three together)
 # with FD and F, and the larger hands with FD after calibration
-# (--calibrate 10). Evaluates each run, draws the paper's Figure 4, and
+# (--calibrate 10); FD and F on the paper sequence again with the OSMesa
+# renderer, beside the default one. Evaluates each run, draws the paper's Figure 4, and
 # writes the table into docs/benchmarks.md between the "paper-table" markers.
 #
 # usage: tools/paper_experiment.sh [BUILD_DIR] [--no-doc]
@@ -46,6 +47,8 @@ synth all --noise 2.5 --missing 0.05 --shape large \
 
 track fd paper --cost fd
 track f paper --cost f
+track fd-osmesa paper --cost fd --renderer osmesa
+track f-osmesa paper --cost f --renderer osmesa
 track silhouette paper --cost silhouette
 track d2 paper --cost d2 --frames "$D2_FRAMES"
 track d2-model paper --cost d2-model --frames "$D2_FRAMES"
@@ -66,6 +69,8 @@ d2_seq = ("paper sequence" if int(d2_frames) >= 100 else
 rows = [
     ("fd", "paper sequence", "FD (two-sided, default)"),
     ("f", "paper sequence", "F (trilinear)"),
+    ("fd-osmesa", "paper sequence", "FD (two-sided, default)"),
+    ("f-osmesa", "paper sequence", "F (trilinear)"),
     ("silhouette", "paper sequence", "silhouette"),
     ("d2", d2_seq, "d2, data to model (the paper's eq. 2)"),
     ("d2-model", d2_seq, "d2, model to data"),
@@ -80,10 +85,16 @@ for v, name in variants:
     rows.append((f"f-{v}", name, "F (trilinear)"))
 rows.append(("fd-large-cal", "hand 5% larger than the model", "FD, calibrated on 10 frames"))
 rows.append(("fd-all-cal", "all three together", "FD, calibrated on 10 frames"))
-print("| sequence | cost | middle PIP error (rad) | all 20 finger angles (rad) "
+print("| sequence | cost | renderer | middle PIP error (rad) | all 20 finger angles (rad) "
       "| keypoint error mean (mm) | worst frame (mm) | frames < 20 mm | s/frame "
       "| evaluations/frame |")
-print("|---|---|---|---|---|---|---|---|---|")
+print("|---|---|---|---|---|---|---|---|---|---|")
+def renderer(run):
+    # the summary line of httrack track: "...; renderer opencl"
+    for l in open(f"{out}/run-{run}.track.txt"):
+        if l.startswith("track:") and "; renderer " in l:
+            return l.rsplit("; renderer ", 1)[1].split()[0]
+    return "?"
 for run, seq, cost in rows:
     ev = json.load(open(f"{out}/run-{run}/eval.json"))["summary"]
     st = list(csv.DictReader(open(f"{out}/run-{run}/stats.csv")))
@@ -91,7 +102,7 @@ for run, seq, cost in rows:
     spf = sum(float(r["t_total_s"]) for r in st) / n
     epf = sum(int(r["evals_palm"]) + int(r["evals_fingers"]) for r in st) / n
     u20 = ev["frames_with_max_keypoint_error_under"]["20mm"]
-    print(f"| {seq} | {cost} | {ev['middle_pip_error_rad']:.4f} "
+    print(f"| {seq} | {cost} | {renderer(run)} | {ev['middle_pip_error_rad']:.4f} "
           f"| {ev['finger_angle_error_rad']:.4f} | {ev['keypoint_error_mean_mm']:.2f} "
           f"| {ev['keypoint_error_max_mm']:.1f} | {100 * u20:.0f}% | {spf:.3f} | {epf:.0f} |")
 print()

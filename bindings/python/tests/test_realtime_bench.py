@@ -1,0 +1,71 @@
+"""tools/realtime_bench.py over real `httrack` runs: both tables, written
+between their markers, with the poses compared to the baseline's."""
+
+import os
+import stat
+import subprocess
+import sys
+
+import pytest
+
+from conftest import REPO
+
+SCRIPT = REPO / "tools" / "realtime_bench.py"
+pytestmark = pytest.mark.skipif(not SCRIPT.exists(), reason="tools/realtime_bench.py not here")
+
+
+@pytest.fixture(scope="module")
+def seq(tmp_path_factory, cli):
+    d = tmp_path_factory.mktemp("rt") / "seq"
+    # bench cost reads frame 50
+    subprocess.run([cli, "synth", "-q", "-o", str(d), "--frames", "51"], check=True)
+    return d
+
+
+def run(args):
+    return subprocess.run([sys.executable, str(SCRIPT)] + args, capture_output=True, text=True)
+
+
+def test_both_tables_go_between_their_markers(cli, seq, tmp_path):
+    doc = tmp_path / "doc.md"
+    doc.write_text("a\n<!-- scoring-table -->\nold\n<!-- /scoring-table -->\nb\n"
+                   "<!-- track-ab-table -->\nold\n<!-- /track-ab-table -->\nc\n")
+    r = run([cli, "--httrack", cli, "--seq", str(seq), "--frames", "2", "--rounds", "2",
+             "--batches", "1,6", "--runs", "1", "--doc", str(doc)])
+    assert r.returncode == 0, r.stderr
+    text = doc.read_text()
+    assert "old" not in text and text.startswith("a\n") and text.endswith("c\n")
+    rows = [l for l in text.splitlines() if l.startswith("| 1 |") or l.startswith("| 6 |")]
+    assert len(rows) == 2
+    for row in rows:
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        assert len(cells) == 7
+        for c in cells[1:4]:  # median (min-max), microseconds
+            med, rng = c.split(" ", 1)
+            lo, hi = rng.strip("()").split("-")
+            assert 0 < float(lo) <= float(med) <= float(hi)
+        # the two paths give the same costs to float rounding
+        assert float(cells[6]) < 1e-4
+    # the same binary as its own baseline: the same poses
+    assert "poses byte for byte the baseline's" in text
+    assert "2 alternating runs of each" in text
+
+
+def test_a_baseline_that_tracks_otherwise_is_told(cli, seq, tmp_path):
+    # a "baseline" that stops after one round of palm and finger steps
+    wrapper = tmp_path / "baseline.sh"
+    wrapper.write_text('#!/bin/sh\nexec "%s" "$@" --alternations 1\n' % cli)
+    wrapper.chmod(wrapper.stat().st_mode | stat.S_IXUSR)
+    r = run([str(wrapper), "--httrack", cli, "--seq", str(seq), "--frames", "3",
+             "--rounds", "1", "--batches", "1", "--runs", "1"])
+    assert r.returncode == 0, r.stderr
+    assert "poses differ: keypoints" in r.stdout and "mm mean (baseline" in r.stdout
+
+
+def test_bad_arguments_are_refused(cli, seq, tmp_path):
+    r = run([str(tmp_path / "nope"), "--httrack", cli, "--seq", str(seq)])
+    assert r.returncode == 2 and "is not an executable" in r.stderr
+    r = run([cli, "--httrack", cli, "--seq", str(tmp_path)])
+    assert r.returncode == 2 and "is not a sequence folder" in r.stderr
+    r = run([cli, "--httrack", cli, "--seq", str(seq), "--batches", "1,x"])
+    assert r.returncode == 2 and "--batches" in r.stderr
