@@ -127,15 +127,21 @@ static ht_status cl_setup(rd_cl *st, char *err, size_t err_len)
     return s;
 }
 
-static ht_status cl_create(const char *device, int fb_w, int fb_h, void **state, char *err,
-                           size_t err_len)
+/* A renderer on its own context (device selector) or, borrowed != NULL,
+ * in the caller's. */
+static ht_status make(const char *device, clx_ctx *borrowed, void **state, char *err,
+                      size_t err_len)
 {
-    (void)fb_w;
-    (void)fb_h;
     rd_cl *st = calloc(1, sizeof *st);
     if (!st)
         return ht_fail(err, err_len, HT_ERR_NO_MEMORY, "out of memory for the renderer");
-    ht_status s = clx_create(device, &st->cl, err, err_len);
+    ht_status s = HT_OK;
+    if (borrowed) {
+        st->cl = borrowed;
+        st->borrowed = 1;
+    } else {
+        s = clx_create(device, &st->cl, err, err_len);
+    }
     if (s == HT_OK)
         s = cl_setup(st, err, err_len);
     if (s != HT_OK) {
@@ -146,23 +152,20 @@ static ht_status cl_create(const char *device, int fb_w, int fb_h, void **state,
     return HT_OK;
 }
 
+static ht_status cl_create(const char *device, int fb_w, int fb_h, void **state, char *err,
+                           size_t err_len)
+{
+    (void)fb_w;
+    (void)fb_h;
+    return make(device, NULL, state, err, err_len);
+}
+
 static ht_status cl_create_in(clx_ctx *cl, int fb_w, int fb_h, void **state, char *err,
                               size_t err_len)
 {
     (void)fb_w;
     (void)fb_h;
-    rd_cl *st = calloc(1, sizeof *st);
-    if (!st)
-        return ht_fail(err, err_len, HT_ERR_NO_MEMORY, "out of memory for the renderer");
-    st->cl = cl;
-    st->borrowed = 1;
-    ht_status s = cl_setup(st, err, err_len);
-    if (s != HT_OK) {
-        cl_destroy(st);
-        return s;
-    }
-    *state = st;
-    return HT_OK;
+    return make(NULL, cl, state, err, err_len);
 }
 
 /* A host array and its device buffer, grown together (doubling from
