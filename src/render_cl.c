@@ -550,7 +550,10 @@ static ht_status cl_score(void *state, const ht_camera *cam, const rd_roi *roi,
     if (s == HT_OK)
         s = score_batch(st, cam, roi, n, a, arena, nb, out, err, err_len);
     if (arena) {
-        clFinish(st->cl->queue); /* its commands have run before it goes */
+        /* its commands have run before it goes: after the blocking read of
+         * the partials (in order) they have; after an error, wait */
+        if (s != HT_OK)
+            clFinish(st->cl->queue);
         clReleaseMemObject(arena);
     }
     return s;
