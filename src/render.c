@@ -321,9 +321,9 @@ int rd_can_score(const rd_renderer *r, const clx_ctx *cl)
 
 ht_status rd_score(rd_renderer *r, const ht_camera *cam, const rd_roi *roi,
                    const hm_geometry *geoms, size_t n, const rd_score_args *a,
-                   rd_score_sums *out, char *err, size_t err_len)
+                   double *sums, long *counts, double *data, char *err, size_t err_len)
 {
-    if (!r || !cam || !roi || !geoms || !a || !out)
+    if (!r || !cam || !roi || !geoms || !a || !sums || !counts || !data)
         return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "rd_score: %s is NULL",
                        !r       ? "renderer"
                        : !cam   ? "camera"
@@ -348,5 +348,5 @@ ht_status rd_score(rd_renderer *r, const ht_camera *cam, const rd_roi *roi,
     ht_status s = check_batch(cam, roi, geoms, n, err, err_len);
     if (s != HT_OK)
         return s;
-    return r->backend->score(r->state, cam, roi, geoms, n, a, out, err, err_len);
+    return r->backend->score(r->state, cam, roi, geoms, n, a, sums, counts, data, err, err_len);
 }

@@ -140,22 +140,17 @@ typedef struct rd_score_args {
     float tau_mm;       /* FD's truncation                                */
 } rd_score_args;
 
-typedef struct rd_score_sums {
-    double sum;
-    long count;
-    double data;
-} rd_score_sums;
-
 /* 1 when r can score against buffers of context cl, else 0. */
 int rd_can_score(const rd_renderer *r, const clx_ctx *cl);
 
-/* Scores n poses' geometry over the ROI into out[0..n-1]. The checks of
+/* Scores n poses' geometry over the ROI into sums, counts and data
+ * (n values each, as above). The checks of
  * rd_render(); HT_ERR_UNSUPPORTED when rd_can_score(r, a->cl) is 0,
  * HT_ERR_INVALID_ARG for a mode without its buffer. n is not limited by
  * the framebuffer. */
 ht_status rd_score(rd_renderer *r, const ht_camera *cam, const rd_roi *roi,
                    const hm_geometry *geoms, size_t n, const rd_score_args *a,
-                   rd_score_sums *out, char *err, size_t err_len);
+                   double *sums, long *counts, double *data, char *err, size_t err_len);
 
 /* The backend behind the interface; a new backend fills one of these. */
 typedef struct rd_backend {
@@ -173,7 +168,8 @@ typedef struct rd_backend {
     int (*scores_in)(const void *state, const clx_ctx *cl);
     ht_status (*score)(void *state, const ht_camera *cam, const rd_roi *roi,
                        const hm_geometry *geoms, size_t n, const rd_score_args *a,
-                       rd_score_sums *out, char *err, size_t err_len);
+                       double *sums, long *counts, double *data, char *err,
+                       size_t err_len);
 } rd_backend;
 
 #ifdef HT_HAVE_OSMESA

@@ -426,6 +426,53 @@ static ht_status prepare(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
     return rc == CL_SUCCESS ? HT_OK : clx_fail(err, err_len, "render_tiles", rc);
 }
 
+/* cl_render() once the batch is packed: every tile's own primitives drawn
+ * into `out` (over the base tile when there is one), then mapped for the
+ * host. */
+static ht_status render_batch(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
+                              const rd_layout *layout, cl_mem arena, size_t nb, float *out,
+                              char *err, size_t err_len)
+{
+    cl_command_queue q = st->cl->queue;
+    const size_t cells = (size_t)layout->cols * (size_t)layout->rows;
+    const size_t bytes = layout->floats * sizeof(float);
+    cl_int rc = CL_SUCCESS;
+    cl_mem dst = clCreateBuffer(st->cl->context, CL_MEM_WRITE_ONLY | CL_MEM_USE_HOST_PTR, bytes,
+                                out, &rc);
+    if (rc != CL_SUCCESS)
+        return clx_fail(err, err_len, "clCreateBuffer(depth tiles)", rc);
+    const cl_int2 grid = {{layout->cols, layout->pitch}};
+    rc = launch(st, arena, st->rec_off, st->first_off, cam_vec(cam), roi_vec(roi), grid,
+                nb ? st->base_tile : arena, nb ? roi->w : 0, dst, cells, NULL);
+    if (rc != CL_SUCCESS) {
+        clFinish(q);
+        clReleaseMemObject(dst);
+        return clx_fail(err, err_len, "render_tiles", rc);
+    }
+    /* the depth in `out` for the host: map (no copy with USE_HOST_PTR on a
+     * CPU device), unmap */
+    void *p = clEnqueueMapBuffer(q, dst, CL_TRUE, CL_MAP_READ, 0, bytes, 0, NULL, NULL, &rc);
+    if (rc == CL_SUCCESS)
+        rc = clEnqueueUnmapMemObject(q, dst, p, 0, NULL, NULL);
+    const cl_int done = clFinish(q);
+    if (rc == CL_SUCCESS)
+        rc = done;
+    clReleaseMemObject(dst);
+    return rc == CL_SUCCESS ? HT_OK : clx_fail(err, err_len, "reading the depth tiles", rc);
+}
+
+/* The arena's buffer goes once its commands have run: after a call that
+ * waited for the queue (a blocking read, a finish) they have; after an
+ * error, wait. */
+static void release_arena(rd_cl *st, cl_mem arena, ht_status s)
+{
+    if (!arena)
+        return;
+    if (s != HT_OK)
+        clFinish(st->cl->queue);
+    clReleaseMemObject(arena);
+}
+
 static ht_status cl_render(void *state, const ht_camera *cam, const rd_roi *roi,
                            const rd_layout *layout, const hm_geometry *geoms, size_t n,
                            float *out, char *err, size_t err_len)
@@ -435,45 +482,10 @@ static ht_status cl_render(void *state, const ht_camera *cam, const rd_roi *roi,
     size_t nb = 0;
     cl_mem arena = NULL;
     ht_status s = prepare(st, cam, roi, geoms, n, cells, &arena, &nb, err, err_len);
-    if (s != HT_OK) {
-        if (arena) {
-            clFinish(st->cl->queue);
-            clReleaseMemObject(arena);
-        }
-        return s;
-    }
-    cl_command_queue q = st->cl->queue;
-    const size_t bytes = layout->floats * sizeof(float);
-    cl_int rc = CL_SUCCESS;
-    cl_mem dst = clCreateBuffer(st->cl->context, CL_MEM_WRITE_ONLY | CL_MEM_USE_HOST_PTR, bytes,
-                                out, &rc);
-    if (rc != CL_SUCCESS) {
-        clFinish(q);
-        clReleaseMemObject(arena);
-        return clx_fail(err, err_len, "clCreateBuffer(depth tiles)", rc);
-    }
-    /* every tile's own primitives, over the base tile when there is one */
-    const cl_int2 grid = {{layout->cols, layout->pitch}};
-    rc = launch(st, arena, st->rec_off, st->first_off, cam_vec(cam), roi_vec(roi), grid,
-                nb ? st->base_tile : arena, nb ? roi->w : 0, dst, cells, NULL);
-    if (rc != CL_SUCCESS) {
-        clFinish(q);
-        clReleaseMemObject(dst);
-        clReleaseMemObject(arena);
-        return clx_fail(err, err_len, "render_tiles", rc);
-    }
-    /* the depth in `out` for the host: map (no copy with USE_HOST_PTR on a
-     * CPU device), unmap */
-    void *p = clEnqueueMapBuffer(q, dst, CL_TRUE, CL_MAP_READ, 0, bytes, 0, NULL, NULL, &rc);
-    if (rc == CL_SUCCESS)
-        rc = clEnqueueUnmapMemObject(q, dst, p, 0, NULL, NULL);
-    if (rc == CL_SUCCESS)
-        rc = clFinish(q);
-    else
-        clFinish(q);
-    clReleaseMemObject(dst);
-    clReleaseMemObject(arena);
-    return rc == CL_SUCCESS ? HT_OK : clx_fail(err, err_len, "reading the depth tiles", rc);
+    if (s == HT_OK)
+        s = render_batch(st, cam, roi, layout, arena, nb, out, err, err_len);
+    release_arena(st, arena, s);
+    return s;
 }
 
 static int cl_scores_in(const void *state, const clx_ctx *cl)
@@ -486,7 +498,8 @@ static int cl_scores_in(const void *state, const clx_ctx *cl)
  * read back and added. */
 static ht_status score_batch(rd_cl *st, const ht_camera *cam, const rd_roi *roi, size_t n,
                              const rd_score_args *a, cl_mem arena, size_t nb,
-                             rd_score_sums *out, char *err, size_t err_len)
+                             double *sums, long *counts, double *datas, char *err,
+                             size_t err_len)
 {
     const size_t blocks = (size_t)((roi->w + 15) / 16) *
                           (size_t)((roi->h + st->block_rows - 1) / st->block_rows);
@@ -529,9 +542,9 @@ static ht_status score_batch(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
             data += p->s[2];
             both += o;
         }
-        out[k].sum = sum;
-        out[k].count = count;
-        out[k].data = a->mode == RD_SCORE_SILHOUETTE ? (double)both : data;
+        sums[k] = sum;
+        counts[k] = count;
+        datas[k] = a->mode == RD_SCORE_SILHOUETTE ? (double)both : data;
     }
     return HT_OK;
 }
@@ -541,21 +554,16 @@ static ht_status score_batch(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
  * double, block by block. */
 static ht_status cl_score(void *state, const ht_camera *cam, const rd_roi *roi,
                           const hm_geometry *geoms, size_t n, const rd_score_args *a,
-                          rd_score_sums *out, char *err, size_t err_len)
+                          double *sums, long *counts, double *data, char *err,
+                          size_t err_len)
 {
     rd_cl *st = state;
     size_t nb = 0;
     cl_mem arena = NULL;
     ht_status s = prepare(st, cam, roi, geoms, n, n, &arena, &nb, err, err_len);
     if (s == HT_OK)
-        s = score_batch(st, cam, roi, n, a, arena, nb, out, err, err_len);
-    if (arena) {
-        /* its commands have run before it goes: after the blocking read of
-         * the partials (in order) they have; after an error, wait */
-        if (s != HT_OK)
-            clFinish(st->cl->queue);
-        clReleaseMemObject(arena);
-    }
+        s = score_batch(st, cam, roi, n, a, arena, nb, sums, counts, data, err, err_len);
+    release_arena(st, arena, s);
     return s;
 }
 

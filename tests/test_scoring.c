@@ -303,14 +303,15 @@ static void test_what_cannot_be_scored_is_rendered_and_costed(void **state)
     assert_int_equal(0, scored);
     for (int k = 0; k < N; k++)
         assert_true(fabs(a[k] - b[k]) <= 2e-6 * b[k]);
-    rd_score_sums sums[N];
+    double sums[N], data[N];
+    long counts[N];
     rd_score_args args;
     memset(&args, 0, sizeof args);
     args.mode = RD_SCORE_SILHOUETTE;
     args.cl = fx->cl;
     args.observed = fx->dep_cl.device;
     assert_int_equal(HT_ERR_UNSUPPORTED, rd_score(own, &fx->cam, &roi[0], fx->g, N, &args,
-                                                  sums, err, sizeof err));
+                                                  sums, counts, data, err, sizeof err));
     assert_non_null(strstr(err, "cannot score"));
     rd_destroy(own);
     /* the exact baselines: never scored */
@@ -325,17 +326,17 @@ static void test_what_cannot_be_scored_is_rendered_and_costed(void **state)
     /* rd_score's own checks */
     args.observed = NULL;
     assert_int_equal(HT_ERR_INVALID_ARG, rd_score(fx->rd, &fx->cam, &roi[0], fx->g, N, &args,
-                                                  sums, err, sizeof err));
+                                                  sums, counts, data, err, sizeof err));
     assert_non_null(strstr(err, "observed depth"));
     args.mode = RD_SCORE_F_TRILINEAR;
     assert_int_equal(HT_ERR_INVALID_ARG, rd_score(fx->rd, &fx->cam, &roi[0], fx->g, N, &args,
-                                                  sums, err, sizeof err));
+                                                  sums, counts, data, err, sizeof err));
     assert_non_null(strstr(err, "volume"));
     args.mode = (rd_score_mode)9;
     assert_int_equal(HT_ERR_INVALID_ARG, rd_score(fx->rd, &fx->cam, &roi[0], fx->g, N, &args,
-                                                  sums, err, sizeof err));
+                                                  sums, counts, data, err, sizeof err));
     assert_int_equal(HT_ERR_INVALID_ARG, rd_score(fx->rd, &fx->cam, &roi[0], fx->g, N, NULL,
-                                                  sums, err, sizeof err));
+                                                  sums, counts, data, err, sizeof err));
     /* a batch over cost_max_batch() */
     assert_int_equal(HT_ERR_SIZE, cost_eval_poses(fx->ctx_cl, fx->rd, HT_COST_FD, &o_cl,
                                                   &fx->cam, &roi[0], fx->g, N + 1, a, NULL,
