@@ -26,7 +26,6 @@ struct cost_ctx {
     double *sums;
     long *counts;
     double *data_sums;
-    rd_score_sums *score_sums; /* max_batch, for a scoring renderer */
     int have_last, have_last_data;
     /* the two-sided cost: C = F + weight * D, D truncated at tau_mm */
     double fd_weight, fd_tau_mm;
@@ -53,7 +52,6 @@ void cost_destroy(cost_ctx *c)
     free(c->sums);
     free(c->counts);
     free(c->data_sums);
-    free(c->score_sums);
     free(c->scratch);
     free(c);
 }
@@ -145,10 +143,9 @@ ht_status cost_create(clx_ctx *cl, size_t max_batch, size_t tile_floats, cost_ct
     c->sums = malloc(max_batch * sizeof *c->sums);
     c->counts = malloc(max_batch * sizeof *c->counts);
     c->data_sums = malloc(max_batch * sizeof *c->data_sums);
-    c->score_sums = malloc(max_batch * sizeof *c->score_sums);
     c->fd_weight = 1.0;
     c->fd_tau_mm = 25.0;
-    if (!c->tiles || !c->sums || !c->counts || !c->data_sums || !c->score_sums) {
+    if (!c->tiles || !c->sums || !c->counts || !c->data_sums) {
         cost_destroy(c);
         return ht_fail(err, err_len, HT_ERR_NO_MEMORY,
                        "cost_create: out of memory for %zu tile floats", tile_floats);
@@ -295,6 +292,17 @@ static ht_status check_batch(const cost_ctx *c, const cost_batch *b, char *err,
     return HT_OK;
 }
 
+/* The kernels index the volume with ints: at most INT32_MAX floats. */
+static ht_status check_int_indices(const vol_grid *g, const char *who, char *err,
+                                   size_t err_len)
+{
+    if ((size_t)g->pitch * (size_t)g->ny * (size_t)g->nz > (size_t)INT32_MAX)
+        return ht_fail(err, err_len, HT_ERR_SIZE,
+                       "%s: volume %dx%dx%d (pitch %d) over the kernel's int indices", who,
+                       g->nx, g->ny, g->nz, g->pitch);
+    return HT_OK;
+}
+
 /* One launch of kernel k (F or FD) over the batch; fills sums, counts and,
  * for FD (obs != NULL), data_sums. */
 static ht_status eval_kernel_cl(cost_ctx *c, const cost_volume *vol, cl_kernel k,
@@ -306,10 +314,8 @@ static ht_status eval_kernel_cl(cost_ctx *c, const cost_volume *vol, cl_kernel k
     ht_status s = HT_OK;
     const size_t bytes = b->layout.floats * sizeof(float);
     const vol_grid *g = &vol->grid;
-    if ((size_t)g->pitch * (size_t)g->ny * (size_t)g->nz > (size_t)INT32_MAX)
-        return ht_fail(err, err_len, HT_ERR_SIZE,
-                       "cost_eval: volume %dx%dx%d (pitch %d) over the kernel's int indices",
-                       g->nx, g->ny, g->nz, g->pitch);
+    if ((s = check_int_indices(g, "cost_eval", err, err_len)) != HT_OK)
+        return s;
     /* The tiles, read in place (CL_MEM_USE_HOST_PTR) when aligned, as the
      * context's own buffer always is, else copied once. Making the buffer
      * is no queue command: a map and unmap of a long-lived buffer instead
@@ -542,7 +548,11 @@ ht_status cost_eval(cost_ctx *c, ht_cost kind, const cost_observation *obs,
         if (!obs->mask_depth_mm)
             return ht_fail(err, err_len, HT_ERR_INVALID_ARG,
                            "cost_eval(SILHOUETTE): the observation has no segmented depth");
-        size_t total = cost_mask_count(b->cam, obs->mask_depth_mm);
+        /* the observed depth's count when it was made of this mask
+         * (cost_depth_make()): no scan of the whole image a batch */
+        const size_t total = obs->depth && obs->depth->host == obs->mask_depth_mm
+                                 ? obs->depth->count
+                                 : cost_mask_count(b->cam, obs->mask_depth_mm);
         for (size_t k = 0; k < n; k++)
             costs[k] = cost_silhouette_tile_ref(b, k, obs->mask_depth_mm, total);
         return HT_OK;
@@ -590,12 +600,9 @@ ht_status cost_eval_poses(cost_ctx *c, rd_renderer *r, ht_cost kind,
         a.cl = c->cl;
         if (mode != RD_SCORE_SILHOUETTE) {
             const vol_grid *g = &obs->volume->grid;
-            if ((s = check_volume(kind, obs->volume, err, err_len)) != HT_OK)
+            if ((s = check_volume(kind, obs->volume, err, err_len)) != HT_OK ||
+                (s = check_int_indices(g, "cost_eval_poses", err, err_len)) != HT_OK)
                 return s;
-            if ((size_t)g->pitch * (size_t)g->ny * (size_t)g->nz > (size_t)INT32_MAX)
-                return ht_fail(err, err_len, HT_ERR_SIZE,
-                               "cost_eval_poses: volume %dx%dx%d (pitch %d) over the kernel's "
-                               "int indices", g->nx, g->ny, g->nz, g->pitch);
             cost_vparams p;
             cost_vparams_of(g, &p);
             a.volume = obs->volume->device;
@@ -608,17 +615,12 @@ ht_status cost_eval_poses(cost_ctx *c, rd_renderer *r, ht_cost kind,
         if (mode == RD_SCORE_FD || mode == RD_SCORE_SILHOUETTE)
             a.observed = obs->depth->device;
         a.tau_mm = (float)c->fd_tau_mm;
-        rd_score_sums *sums = c->score_sums;
-        s = rd_score(r, cam, roi, geoms, n, &a, sums, err, err_len);
+        s = rd_score(r, cam, roi, geoms, n, &a, c->sums, c->counts, c->data_sums, err,
+                     err_len);
         if (s == HT_OK) {
-            for (size_t k = 0; k < n; k++) {
-                c->sums[k] = sums[k].sum;
-                c->counts[k] = sums[k].count;
-                c->data_sums[k] = sums[k].data;
-            }
             if (mode == RD_SCORE_SILHOUETTE)
                 for (size_t k = 0; k < n; k++)
-                    costs[k] = cost_silhouette_of((size_t)sums[k].count, (size_t)sums[k].data,
+                    costs[k] = cost_silhouette_of((size_t)c->counts[k], (size_t)c->data_sums[k],
                                                   obs->depth->count);
             else
                 volume_costs(c, mode == RD_SCORE_FD ? obs->depth : NULL, n, costs);
