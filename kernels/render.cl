@@ -42,7 +42,7 @@
  * (OpenCL's default), as they always were */
 #pragma OPENCL FP_CONTRACT ON
 
-#define RD_CL_FLOATS 24
+#define RD_CL_FLOATS 32
 #ifndef RD_BLOCK_ROWS /* the host's -D: 16 on a CPU device, else 4 */
 #define RD_BLOCK_ROWS 4
 #endif
@@ -135,6 +135,91 @@ static void patch16(__global const float *p, vf dx, float dy, vf dd, vf *z)
 #define RD_MODE_FD 3
 #define RD_MODE_SILHOUETTE 4
 
+/* What a scoring launch's tiles are (flags, the host's RD_CL_FLAGS_*):
+ * whole poses; whole poses whose depth is stored as well (a reference
+ * tile); or differences from a reference tile. */
+#define RD_WHOLE 0
+#define RD_DELTA 1
+#define RD_WHOLE_STORED 2
+
+/* Whether the row of pixel centres y + 0.5 of a block whose first centre
+ * is xc0 may meet record p's quad: its pixel box's rows, then the quad's
+ * x-range on the row (the edge pairs of src/render_cl.c's put_record()). */
+static int row_meets(__global const float *p, int y, float xc0)
+{
+    if (p[17] > (float)y || p[19] < (float)y)
+        return 0;
+    const float yc = (float)y + 0.5f;
+    return !(fmin(p[22] + p[23] * yc, p[25] + p[26] * yc) < xc0 ||
+             fmax(p[21] + p[23] * yc, p[24] + p[26] * yc) > xc0 + 15.0f);
+}
+
+static int box_meets(__global const float *p, int bx, int by)
+{
+    return !(p[16] > (float)(bx + 15) || p[18] < (float)bx || p[17] > (float)(by + RD_BLOCK_ROWS - 1) ||
+             p[19] < (float)by);
+}
+
+/* The scoring values of one row's lanes m at depth z (zo: the observed
+ * depth there, FD and the silhouette), added to the accumulators. ub: the
+ * block's first image column; fy: the row's v - cy. */
+static void score_lanes(const int mode, const vf z, const vi m, const vf zo, const int ub,
+                        const float fy, const float4 cam, const float2 inv_f,
+                        const vparams *vp, __global const float *vol, const float tau,
+                        float8 *s8, vf *d16, int *count, int *both)
+{
+    const float8 lane8 = (float8)(0.0f, 1.0f, 2.0f, 3.0f, 4.0f, 5.0f, 6.0f, 7.0f);
+    const int nm = lanes_set8(m.lo) + lanes_set8(m.hi);
+    if (nm == 0)
+        return;
+    *count += nm;
+    if (mode == RD_MODE_FD || mode == RD_MODE_SILHOUETTE) {
+        const vi mo = m & (zo > 0.0f);
+        if (mode == RD_MODE_SILHOUETTE) {
+            *both += lanes_set8(mo.lo) + lanes_set8(mo.hi);
+            return;
+        }
+        *d16 += select((vf)0.0f, fmax(tau - fabs(zo - z), 0.0f), mo);
+    }
+    /* back-projection as cost.cl's: (u - cx) z / fx, (v - cy) z / fy */
+    for (int hf = 0; hf < 2; hf++) {
+        const int8 mh = hf ? m.hi : m.lo;
+        if (lanes_set8(mh) == 0)
+            continue;
+        const float8 zh = hf ? z.hi : z.lo;
+        const float8 u = (float)(ub + 8 * hf) + lane8;
+        const float8 px = (u - cam.z) * zh * inv_f.x;
+        const float8 py = fy * zh * inv_f.y;
+        const float8 v = mode == RD_MODE_F_NEAREST ? lookup_nearest8(vp, vol, px, py, zh, mh)
+                                                   : lookup_trilinear8(vp, vol, px, py, zh, mh);
+        *s8 += select((float8)0.0f, v, mh);
+    }
+}
+
+/* 16 floats of row `row` (w pixels a row, pitch floats apart) from column
+ * bx, 0 past w. */
+static vf load_row(__global const float *t, size_t pitch, int row, int bx, int w)
+{
+    __global const float *b = t + (size_t)row * pitch + bx;
+    if (bx + 16 <= w)
+        return vload16(0, b);
+    float zz[16];
+    for (int x = 0; x < 16; x++)
+        zz[x] = bx + x < w ? b[x] : 0.0f;
+    return vload16(0, zz);
+}
+
+/* Whether any lane of a 16-lane mask is set (lanes_set8, not any()). */
+static int any16(const vi m)
+{
+    return lanes_set8(m.lo | m.hi) != 0;
+}
+
+static float sum8(const float8 v)
+{
+    return ((v.s0 + v.s1) + (v.s2 + v.s3)) + ((v.s4 + v.s5) + (v.s6 + v.s7));
+}
+
 /* Global size (ceil(w / 16), ceil(h / RD_BLOCK_ROWS), tiles).
  * cam: fx, fy, cx, cy (image pixels); roi: u0, v0, w, h; grid: cols,
  * pitch (floats per output row); base: the base tile (w x h, base_pitch
@@ -144,81 +229,137 @@ static void patch16(__global const float *p, vf dx, float dy, vf dd, vf *z)
  * kernels' cam.zw), the volume vol and its box (lo_inv, hi, dims: as
  * cost.cl's), the observed depth obs (the whole image, obs_w a row, mm,
  * 0 = no hand; FD and the silhouette), tau (FD's truncation, mm); it
- * writes block b of tile k's partial at parts[k * blocks + b], blocks =
- * the launch's first two global sizes' product, b = id1 * size0 + id0:
- * (sum of lookups, the model pixel count's bits, FD's data sum or the
- * silhouette's pixels that both show, as bits, 0). */
+ * writes block b of tile k's partial at parts[(k + (dl.w == RD_DELTA)) *
+ * blocks + b], blocks = the launch's first two global sizes' product, b =
+ * id1 * size0 + id0: (sum of lookups, the model pixel count's bits, FD's
+ * data sum or the silhouette's pixels that both show, as bits, 0).
+ * dl (scoring): the reference's records at dl.x floats into the arena, dl.y
+ * of them, each tile's int2 mask of the reference records it replaces at
+ * dl.z, and the launch's kind dl.w: RD_WHOLE; RD_WHOLE_STORED (also
+ * writes its depth into out, w floats a row); RD_DELTA: tile k is the
+ * reference with the masked records replaced by its own, and its partials
+ * are the differences from the reference's depth in base (w floats a row,
+ * drawn by an RD_WHOLE_STORED launch of the same ROI): only the rows
+ * where a replaced or replacing record may draw are cast, and of those
+ * only the pixels whose depth changed are scored (twice, plus and minus). */
 __kernel void render_tiles(__global const float *arena, const int2 at, const float4 cam, const int4 roi, const int2 grid,
                            __global const float *base, const int base_pitch,
                            __global float *out, const int mode, const float2 inv_f,
                            __global const float *vol, const float4 lo_inv, const float4 hi,
                            const int4 dims, __global const ushort *obs, const int obs_w,
-                           const float tau, __global float4 *parts)
+                           const float tau, __global float4 *parts, const int4 dl)
 {
     __global const float *prims = arena + at.x;
     __global const int *tile_first = (__global const int *)(arena + at.y);
+    __global const float *refs = arena + dl.x;
+    const int delta = mode != RD_MODE_DEPTH && dl.w == RD_DELTA;
     const int bx = (int)get_global_id(0) * 16, by = (int)get_global_id(1) * RD_BLOCK_ROWS;
     const int k = (int)get_global_id(2);
     const int w = roi.z, h = roi.w;
     const size_t blocks = get_global_size(0) * get_global_size(1);
-    const size_t part = (size_t)k * blocks + get_global_id(1) * get_global_size(0) +
+    const size_t part = (size_t)(k + delta) * blocks + get_global_id(1) * get_global_size(0) +
                         get_global_id(0);
     if (bx >= w || by >= h) {
         if (mode != RD_MODE_DEPTH)
             parts[part] = (float4)(0.0f, as_float(0), 0.0f, 0.0f);
         return;
     }
-    const int bx1 = bx + 15, by1 = by + RD_BLOCK_ROWS - 1;
+    const int by1 = by + RD_BLOCK_ROWS - 1;
 
-    /* this block's primitives */
-    int kept[RD_MAX_KEPT];
-    int nk = 0, overflow = 0;
+    /* this block's primitives (kept: a tile's own record i >= 0, the
+     * reference's r as -1 - r) and, in a delta tile, the records replaced
+     * or replacing (region) */
+    int kept[RD_MAX_KEPT], region[RD_MAX_KEPT];
+    int nk = 0, nreg = 0, overflow = 0, reg_overflow = 0;
     const int p0 = tile_first[k], p1 = tile_first[k + 1];
     for (int i = p0; i < p1; i++) {
-        __global const float *b = prims + (size_t)i * RD_CL_FLOATS + 16;
-        if (b[0] > (float)bx1 || b[2] < (float)bx || b[1] > (float)by1 || b[3] < (float)by)
+        if (!box_meets(prims + (size_t)i * RD_CL_FLOATS, bx, by))
             continue;
         if (nk < RD_MAX_KEPT)
             kept[nk++] = i;
         else
             overflow = 1;
+        if (delta) {
+            if (nreg < RD_MAX_KEPT)
+                region[nreg++] = i;
+            else
+                reg_overflow = 1;
+        }
+    }
+    int2 mask = (int2)(0, 0);
+    if (delta) {
+        mask = ((__global const int2 *)(arena + dl.z))[k];
+        for (int r = 0; r < dl.y; r++) {
+            if (!box_meets(refs + (size_t)r * RD_CL_FLOATS, bx, by))
+                continue;
+            const int masked = ((r < 32 ? mask.x >> r : mask.y >> (r - 32)) & 1) != 0;
+            if (masked) {
+                if (nreg < RD_MAX_KEPT)
+                    region[nreg++] = -1 - r;
+                else
+                    reg_overflow = 1;
+            } else if (nk < RD_MAX_KEPT) {
+                kept[nk++] = -1 - r;
+            } else {
+                overflow = 1;
+            }
+        }
+        if (nreg == 0 && !reg_overflow) { /* nothing changed here */
+            parts[part] = (float4)(0.0f, as_float(0), 0.0f, 0.0f);
+            return;
+        }
     }
 
     const vf lane = (vf)(0.0f, 1.0f, 2.0f, 3.0f, 4.0f, 5.0f, 6.0f, 7.0f, 8.0f, 9.0f, 10.0f,
                          11.0f, 12.0f, 13.0f, 14.0f, 15.0f);
     const vf dx = ((float)(roi.x + bx) + lane - cam.z) / cam.x;
     const vf dx2 = dx * dx;
+    const float xc0 = (float)bx + 0.5f; /* the block's first pixel centre */
     const int col = k % grid.x, row = k / grid.x;
-    /* scoring: the lanes inside the ROI, the volume, the accumulators */
+    /* scoring: the lanes inside the ROI, the volume, the accumulators
+     * (a delta tile's pixels that lost their value in the minus ones) */
     const vi inside = lane < (float)(w - bx);
     const vparams vp = {lo_inv.x, lo_inv.y, lo_inv.z, hi.x, hi.y, hi.z,
                         lo_inv.w, dims.x, dims.y, dims.z, dims.w};
-    const float8 lane8 = lane.lo;
-    float8 s8 = 0.0f;
-    vf d16 = 0.0f;
-    int count = 0, both = 0;
+    float8 s8 = 0.0f, s8m = 0.0f;
+    vf d16 = 0.0f, d16m = 0.0f;
+    int count = 0, both = 0, count_m = 0, both_m = 0;
+    const int n_own = p1 - p0;
+    const int n = overflow ? n_own + (delta ? dl.y : 0) : nk;
     for (int y = by; y <= by1 && y < h; y++) {
+        if (delta && !reg_overflow) {
+            int meets = 0;
+            for (int j = 0; j < nreg && !meets; j++) {
+                const int i = region[j];
+                meets = row_meets(i >= 0 ? prims + (size_t)i * RD_CL_FLOATS
+                                         : refs + (size_t)(-1 - i) * RD_CL_FLOATS,
+                                  y, xc0);
+            }
+            if (!meets)
+                continue;
+        }
         const float dy = ((float)(roi.y + y) - cam.w) / cam.y;
         const vf dd = dx2 + (dy * dy + 1.0f);
         vf z = (vf)INFINITY;
-        if (base_pitch > 0) {
-            __global const float *b = base + (size_t)y * (size_t)base_pitch + bx;
-            vf zb;
-            if (bx + 16 <= w) {
-                zb = vload16(0, b);
-            } else {
-                float zz[16];
-                for (int x = 0; x < 16; x++)
-                    zz[x] = bx + x < w ? b[x] : 0.0f;
-                zb = vload16(0, zz);
-            }
+        if (base_pitch > 0 && !delta) {
+            const vf zb = load_row(base, (size_t)base_pitch, y, bx, w);
             z = select(zb, z, zb == 0.0f);
         }
-        const int n = overflow ? p1 - p0 : nk;
         for (int j = 0; j < n; j++) {
-            const int i = overflow ? p0 + j : kept[j];
-            __global const float *p = prims + (size_t)i * RD_CL_FLOATS;
-            if (p[17] > (float)y || p[19] < (float)y)
+            __global const float *p;
+            if (!overflow) {
+                const int i = kept[j];
+                p = i >= 0 ? prims + (size_t)i * RD_CL_FLOATS : refs + (size_t)(-1 - i) * RD_CL_FLOATS;
+            } else if (j < n_own) {
+                p = prims + (size_t)(p0 + j) * RD_CL_FLOATS;
+            } else {
+                const int r = j - n_own;
+                if (((r < 32 ? mask.x >> r : mask.y >> (r - 32)) & 1) != 0)
+                    continue;
+                p = refs + (size_t)r * RD_CL_FLOATS;
+            }
+            /* the quad's pixel rows, then its x-range on this row */
+            if (!row_meets(p, y, xc0))
                 continue;
             const int kind = (int)p[20];
             if (kind == 0)
@@ -229,7 +370,7 @@ __kernel void render_tiles(__global const float *arena, const int2 at, const flo
                 patch16(p, dx, dy, dd, &z);
         }
         z = select(z, (vf)0.0f, isinf(z));
-        if (mode == RD_MODE_DEPTH) {
+        if (mode == RD_MODE_DEPTH || dl.w == RD_WHOLE_STORED) {
             __global float *o = out + (size_t)(row * h + y) * grid.y + col * w + bx;
             if (bx + 16 <= w) {
                 vstore16(z, 0, o);
@@ -239,17 +380,26 @@ __kernel void render_tiles(__global const float *arena, const int2 at, const flo
                 for (int x = 0; bx + x < w; x++)
                     o[x] = zz[x];
             }
+            if (mode == RD_MODE_DEPTH)
+                continue;
+        }
+        vf zr = 0.0f;
+        vi m = (z > 0.0f) & inside;
+        if (delta) {
+            zr = load_row(base, (size_t)w, y, bx, w);
+            const vi changed = (z != zr) & inside;
+            if (!any16(changed))
+                continue;
+            m &= changed;
+            if (!any16(m | (changed & (zr > 0.0f))))
+                continue;
+        } else if (!any16(m)) {
             continue;
         }
-        const vi m = (z > 0.0f) & inside;
-        const int nm = lanes_set8(m.lo) + lanes_set8(m.hi);
-        if (nm == 0)
-            continue;
-        count += nm;
+        vf zo = 0.0f;
         if (mode == RD_MODE_FD || mode == RD_MODE_SILHOUETTE) {
             __global const ushort *orow =
                 obs + (size_t)(roi.y + y) * (size_t)obs_w + (size_t)(roi.x + bx);
-            vf zo;
             if (bx + 16 <= w) {
                 zo = convert_float16(vload16(0, orow));
             } else {
@@ -258,33 +408,23 @@ __kernel void render_tiles(__global const float *arena, const int2 at, const flo
                     zz[x] = bx + x < w ? (float)orow[x] : 0.0f;
                 zo = vload16(0, zz);
             }
-            const vi mo = m & (zo > 0.0f);
-            if (mode == RD_MODE_SILHOUETTE) {
-                both += lanes_set8(mo.lo) + lanes_set8(mo.hi);
-                continue;
-            }
-            d16 += select((vf)0.0f, fmax(tau - fabs(zo - z), 0.0f), mo);
         }
-        /* back-projection as cost.cl's: (u - cx) z / fx, (v - cy) z / fy */
         const float fy = (float)(roi.y + y) - cam.w;
-        for (int hf = 0; hf < 2; hf++) {
-            const int8 mh = hf ? m.hi : m.lo;
-            if (lanes_set8(mh) == 0)
-                continue;
-            const float8 zh = hf ? z.hi : z.lo;
-            const float8 u = (float)(roi.x + bx + 8 * hf) + lane8;
-            const float8 px = (u - cam.z) * zh * inv_f.x;
-            const float8 py = fy * zh * inv_f.y;
-            const float8 v = mode == RD_MODE_F_NEAREST ? lookup_nearest8(&vp, vol, px, py, zh, mh)
-                                                       : lookup_trilinear8(&vp, vol, px, py, zh, mh);
-            s8 += select((float8)0.0f, v, mh);
-        }
+        score_lanes(mode, z, m, zo, roi.x + bx, fy, cam, inv_f, &vp, vol, tau, &s8, &d16,
+                    &count, &both);
+        if (delta)
+            score_lanes(mode, zr, (z != zr) & inside & (zr > 0.0f), zo, roi.x + bx, fy, cam,
+                        inv_f, &vp, vol, tau, &s8m, &d16m, &count_m, &both_m);
     }
     if (mode == RD_MODE_DEPTH)
         return;
-    const float s = ((s8.s0 + s8.s1) + (s8.s2 + s8.s3)) + ((s8.s4 + s8.s5) + (s8.s6 + s8.s7));
-    const float8 d8 = d16.lo + d16.hi;
-    const float ds = ((d8.s0 + d8.s1) + (d8.s2 + d8.s3)) + ((d8.s4 + d8.s5) + (d8.s6 + d8.s7));
-    parts[part] = (float4)(s, as_float(count), mode == RD_MODE_SILHOUETTE ? as_float(both) : ds,
-                           0.0f);
+    const float s = sum8(s8), ds = sum8(d16.lo + d16.hi);
+    float4 res = (float4)(s, as_float(count), mode == RD_MODE_SILHOUETTE ? as_float(both) : ds,
+                          0.0f);
+    if (delta)
+        res = (float4)(s - sum8(s8m), as_float(count - count_m),
+                       mode == RD_MODE_SILHOUETTE ? as_float(both - both_m)
+                                                  : ds - sum8(d16m.lo + d16m.hi),
+                       0.0f);
+    parts[part] = res;
 }

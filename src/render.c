@@ -319,6 +319,12 @@ int rd_can_score(const rd_renderer *r, const clx_ctx *cl)
     return r && cl && r->backend->scores_in && r->backend->scores_in(r->state, cl);
 }
 
+int rd_scored_as_differences(const rd_renderer *r)
+{
+    return r && r->backend->scored_as_differences &&
+           r->backend->scored_as_differences(r->state);
+}
+
 ht_status rd_score(rd_renderer *r, const ht_camera *cam, const rd_roi *roi,
                    const hm_geometry *geoms, size_t n, const rd_score_args *a,
                    double *sums, long *counts, double *data, char *err, size_t err_len)

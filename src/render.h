@@ -138,6 +138,10 @@ typedef struct rd_score_args {
     int n[3], pitch;
     cl_mem observed;    /* the segmented depth, camera size, uint16 mm (FD, silhouette) */
     float tau_mm;       /* FD's truncation                                */
+    /* 0: the backend may score a batch whose poses differ in a few
+     * primitives as differences from a reference pose (the same per-pixel
+     * values, added in another order); 1: every pose whole */
+    int whole;
 } rd_score_args;
 
 /* 1 when r can score against buffers of context cl, else 0. */
@@ -151,6 +155,10 @@ int rd_can_score(const rd_renderer *r, const clx_ctx *cl);
 ht_status rd_score(rd_renderer *r, const ht_camera *cam, const rd_roi *roi,
                    const hm_geometry *geoms, size_t n, const rd_score_args *a,
                    double *sums, long *counts, double *data, char *err, size_t err_len);
+
+/* 1 when r's last rd_score() scored its batch as differences from a
+ * reference pose, else 0. */
+int rd_scored_as_differences(const rd_renderer *r);
 
 /* The backend behind the interface; a new backend fills one of these. */
 typedef struct rd_backend {
@@ -170,6 +178,7 @@ typedef struct rd_backend {
                        const hm_geometry *geoms, size_t n, const rd_score_args *a,
                        double *sums, long *counts, double *data, char *err,
                        size_t err_len);
+    int (*scored_as_differences)(const void *state); /* optional */
 } rd_backend;
 
 #ifdef HT_HAVE_OSMESA

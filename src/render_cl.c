@@ -18,6 +18,14 @@
  * batch's costs come back as a few partial sums a tile instead of its depth
  * tiles; the volume and the observed depth are the caller's buffers, so the
  * renderer must live in the caller's OpenCL context (rd_create_in()).
+ * Where the batch's poses differ from one another in a few primitives (a
+ * finger step moves one finger a pose), the batch is scored as
+ * differences: a first launch draws and scores a reference (each slot's
+ * most common record) and keeps its depth; the second casts each pose
+ * only in the rows where its own records or the reference's records they
+ * replace may draw, and scores only the pixels whose depth changed, as
+ * the difference from the reference's values there. The same per-pixel
+ * values, added in another order.
  *
  * The backend has its own OpenCL context, on the device it is given (the
  * tracker's), else the one HT_OPENCL_DEVICE names, else the first; or it
@@ -36,7 +44,7 @@
 #include "util.h"
 
 /* As kernels/render.cl */
-#define RD_CL_FLOATS 24
+#define RD_CL_FLOATS 32
 /* Rows of a work-item's block (the kernel's RD_BLOCK_ROWS): on a CPU
  * device 16, where a block's culling and each work-group's start cost
  * more than the ray tests of its pixels (blocks of 16 x 16 pixels tracked
@@ -46,9 +54,17 @@
 #define RD_CL_BLOCK_ROWS_CPU 16
 #define RD_CL_BLOCK_ROWS_OTHER 4
 #define RD_CL_MODE_DEPTH 0
+/* A scoring launch's tiles (the kernel's dl.w): whole poses, whole poses
+ * whose depth is also stored, differences from a stored reference */
+#define RD_CL_WHOLE 0
+#define RD_CL_DELTA 1
+#define RD_CL_WHOLE_STORED 2
+static const cl_int4 no_delta = {{0, 0, 0, RD_CL_WHOLE}};
 
-/* The most primitives a pose has (its slots: kind by kind, index by index) */
+/* The most primitives a pose has (its slots: kind by kind, index by index);
+ * a delta tile's mask of the reference's records has 64 bits */
 enum { PER_POSE = HM_MAX_SPHERES + HM_MAX_CONES + HM_MAX_PATCHES };
+_Static_assert(PER_POSE <= 64, "a delta tile's mask holds 64 reference records");
 
 typedef struct rd_cl {
     clx_ctx *cl;
@@ -65,7 +81,9 @@ typedef struct rd_cl {
     size_t arena_cap;    /* floats */
     float *rec, *base_rec;
     int *tile_first, *base_first;
-    size_t rec_off, first_off, base_off, base_first_off; /* floats into the arena */
+    int *mask; /* a delta batch's int2 a pose: the reference records it replaces */
+    size_t rec_off, first_off, base_off, base_first_off, mask_off; /* floats into the arena */
+    size_t arena_floats; /* this call's */
     /* the base tile the shared primitives are drawn into (device only,
      * grown as needed) */
     cl_mem base_tile;
@@ -78,6 +96,7 @@ typedef struct rd_cl {
     cl_mem parts;
     size_t parts_cap;
     cl_float4 *parts_host;
+    int last_delta;      /* the last cl_score() scored differences */
 } rd_cl;
 
 static void cl_destroy(void *state)
@@ -203,9 +222,34 @@ static ht_status grow_buffer(rd_cl *st, void **host, cl_mem *dev, size_t *cap, s
     return HT_OK;
 }
 
+/* A pair of the quad's opposite edges, P -> P + e and Q -> Q + e, as the
+ * x-range between them on a horizontal line y: x in [lo[0] + b y, lo[1] +
+ * b y]. An edge within atan(1/16) of the horizontal bounds no x (the
+ * quad's y-range does); so the slope b stays at most 16, and the bounds'
+ * float rounding a few thousandths of a pixel, well inside their
+ * RD_ROW_PAD_PX. */
+#define RD_ROW_PAD_PX 0.1
+static void edge_pair(float *r, const float *P, const float *Q, const float *e)
+{
+    const double ex = e[0], ey = e[1];
+    if (fabs(ex) >= 16.0 * fabs(ey)) {
+        r[0] = -1e30f;
+        r[1] = 1e30f;
+        r[2] = 0.0f;
+        return;
+    }
+    const double b = ex / ey, ap = P[0] - P[1] * b, aq = Q[0] - Q[1] * b;
+    r[0] = (float)((ap < aq ? ap : aq) - RD_ROW_PAD_PX);
+    r[1] = (float)((ap < aq ? aq : ap) + RD_ROW_PAD_PX);
+    r[2] = (float)b;
+}
+
 /* One record: the instance's parameters, its quad's pixel box (the pixels
- * whose centres may lie in the quad, clamped to the tile) and its kind
- * (RD_SPHERE, RD_CONE, RD_PATCH: the kernel's 0, 1, 2). */
+ * whose centres may lie in the quad, clamped to the tile), its kind
+ * (RD_SPHERE, RD_CONE, RD_PATCH: the kernel's 0, 1, 2), and the quad's
+ * x-range on a row as two edge pairs (edge_pair: the kernel tests a row
+ * only against primitives whose quad the row's pixels meet, as the GL
+ * rasterizer draws only the quad's pixels). */
 static void put_record(float *r, const rd_inst *in, int kind, const rd_roi *roi)
 {
     /* the quad's corners are finite: plain comparisons (libm's fminf and
@@ -228,23 +272,28 @@ static void put_record(float *r, const rd_inst *in, int kind, const rd_roi *roi)
     r[18] = x1 < wm ? x1 : wm;
     r[19] = y1 < hm ? y1 : hm;
     r[20] = (float)kind;
-    r[21] = r[22] = r[23] = 0.0f;
+    /* strip order: c0 c1 c2 c3 with c0 -> c1 parallel to c2 -> c3, and
+     * c0 -> c2 parallel to c1 -> c3 */
+    const float *q = in->quad;
+    const float e01[2] = {q[2] - q[0], q[3] - q[1]}, e02[2] = {q[4] - q[0], q[5] - q[1]};
+    edge_pair(r + 21, q, q + 4, e01);
+    edge_pair(r + 24, q, q + 2, e02);
+    for (int i = 27; i < RD_CL_FLOATS; i++)
+        r[i] = 0.0f;
 }
 
-/* The batch's records into st->rec, tile by tile (st->tile_first[g] is
- * pose g's first); returns their count. Primitives that every pose of the
- * batch draws with the same record (the same slot: kind and index) go
- * once into st->base_rec instead, *nb of them, when the batch has two
- * poses or more. st->rec holds n * PER_POSE records, st->present as many
- * flags. */
-static size_t pack_batch(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
-                         const hm_geometry *geoms, size_t n, size_t *nb)
+/* Every pose's records into its slots of st->rec (pose g's slot j at
+ * g * PER_POSE + j; slots kind by kind, index by index), st->present[] 1
+ * where it draws. Returns pose 0's slot count; *same_slots: every pose
+ * has as many. */
+static int fill_records(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
+                        const hm_geometry *geoms, size_t n, int *same_slots)
 {
     const rd_view vw = rd_view_of(cam, roi);
-    int slots = 0; /* pose 0's; a pose with another count shares nothing */
+    int slots = 0;
     for (int k = 0; k < RD_KINDS; k++)
         slots += rd_prim_count(&geoms[0], k);
-    int same_slots = n >= 2;
+    *same_slots = 1;
     for (size_t g = 0; g < n; g++) { /* every slot, pose by pose */
         int j = 0;
         for (int k = 0; k < RD_KINDS; k++)
@@ -256,12 +305,46 @@ static size_t pack_batch(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
                 if (st->present[at])
                     put_record(st->rec + at * RD_CL_FLOATS, &in, k, roi);
             }
-        same_slots &= j == slots;
+        *same_slots &= j == slots;
         memset(st->present + g * PER_POSE + j, 0, (size_t)(PER_POSE - j));
     }
+    return slots;
+}
+
+/* Packs the records of every pose whose slot is not flagged in `skip`
+ * (when skip is NULL: whose st->present[] has RD_DIFFERS set) down into
+ * st->rec, tile by tile (st->tile_first[g] is pose g's first); returns
+ * their count. In place: the count never passes the slot read. */
+#define RD_DIFFERS 2
+static size_t pack_tiles(rd_cl *st, size_t n, const unsigned char *skip)
+{
+    size_t m = 0;
+    for (size_t g = 0; g < n; g++) {
+        st->tile_first[g] = (int)m;
+        for (int j = 0; j < PER_POSE; j++) {
+            const size_t at = g * PER_POSE + (size_t)j;
+            const int keep = skip ? !skip[j] && st->present[at]
+                                  : st->present[at] == (1 | RD_DIFFERS);
+            if (keep) {
+                if (m != at)
+                    memcpy(st->rec + m * RD_CL_FLOATS, st->rec + at * RD_CL_FLOATS,
+                           RD_CL_FLOATS * sizeof(float));
+                m++;
+            }
+        }
+    }
+    return m;
+}
+
+/* After fill_records(): primitives that every pose of the batch draws with
+ * the same record (the same slot) go once into st->base_rec, *nb of them,
+ * when the batch has two poses or more; the rest into the tiles
+ * (pack_tiles). Returns the tiles' record count. */
+static size_t pack_shared(rd_cl *st, size_t n, int slots, int same_slots, size_t *nb)
+{
     unsigned char shared[PER_POSE] = {0};
     *nb = 0;
-    for (int j = 0; same_slots && j < slots; j++) {
+    for (int j = 0; same_slots && n >= 2 && j < slots; j++) {
         shared[j] = st->present[j];
         const float *r0 = st->rec + (size_t)j * RD_CL_FLOATS;
         for (size_t g = 1; g < n && shared[j]; g++) {
@@ -272,20 +355,74 @@ static size_t pack_batch(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
         if (shared[j])
             memcpy(st->base_rec + (*nb)++ * RD_CL_FLOATS, r0, RD_CL_FLOATS * sizeof(float));
     }
-    size_t m = 0; /* the rest, packed down in place (m never passes the slot read) */
-    for (size_t g = 0; g < n; g++) {
-        st->tile_first[g] = (int)m;
-        for (int j = 0; j < PER_POSE; j++) {
-            const size_t at = g * PER_POSE + (size_t)j;
-            if (!shared[j] && st->present[at]) {
-                if (m != at)
-                    memcpy(st->rec + m * RD_CL_FLOATS, st->rec + at * RD_CL_FLOATS,
-                           RD_CL_FLOATS * sizeof(float));
-                m++;
+    return pack_tiles(st, n, shared);
+}
+
+/* Whether pose g's slot j holds what the reference holds there (rp: it
+ * draws, r: its record). */
+static int same_as(const rd_cl *st, size_t g, int j, int rp, const float *r)
+{
+    const size_t at = g * PER_POSE + (size_t)j;
+    if ((st->present[at] & 1) != rp)
+        return 0;
+    return !rp || !memcmp(st->rec + at * RD_CL_FLOATS, r, RD_CL_FLOATS * sizeof(float));
+}
+
+/* After fill_records(), for a delta batch: the reference, each slot's most
+ * common record over the poses (Boyer and Moore's majority vote; any
+ * choice is exact, the most common one leaves the fewest differences),
+ * into st->base_rec (*nr records, base_first = {0, *nr}); the slots where
+ * a pose differs from it flagged RD_DIFFERS in st->present[], and each
+ * pose's mask of the reference records it replaces into st->mask. Returns
+ * how many records differ, a pose's own and the reference's it replaces,
+ * over the batch; *total: the records of all poses. */
+static size_t choose_reference(rd_cl *st, size_t n, int slots, size_t *nr, size_t *total)
+{
+    int index[PER_POSE];
+    unsigned char present[PER_POSE];
+    *nr = 0;
+    for (int j = 0; j < slots; j++) {
+        size_t c = 0, votes = 0;
+        for (size_t g = 0; g < n; g++) {
+            const size_t cj = c * PER_POSE + (size_t)j;
+            if (votes == 0) {
+                c = g;
+                votes = 1;
+            } else if (same_as(st, g, j, st->present[cj], st->rec + cj * RD_CL_FLOATS)) {
+                votes++;
+            } else {
+                votes--;
             }
         }
+        const size_t cj = c * PER_POSE + (size_t)j;
+        present[j] = st->present[cj];
+        index[j] = -1;
+        if (present[j]) {
+            index[j] = (int)*nr;
+            memcpy(st->base_rec + (*nr)++ * RD_CL_FLOATS, st->rec + cj * RD_CL_FLOATS,
+                   RD_CL_FLOATS * sizeof(float));
+        }
     }
-    return m;
+    size_t differ = 0;
+    *total = 0;
+    for (size_t g = 0; g < n; g++) {
+        uint32_t mk[2] = {0, 0};
+        for (int j = 0; j < slots; j++) {
+            const size_t at = g * PER_POSE + (size_t)j;
+            *total += st->present[at];
+            const float *r = present[j] ? st->base_rec + (size_t)index[j] * RD_CL_FLOATS : NULL;
+            if (same_as(st, g, j, present[j], r))
+                continue;
+            st->present[at] |= RD_DIFFERS;
+            differ += st->present[at] & 1;
+            if (present[j]) {
+                mk[index[j] / 32] |= 1u << (index[j] % 32);
+                differ++;
+            }
+        }
+        memcpy(st->mask + 2 * g, mk, sizeof mk);
+    }
+    return differ;
 }
 
 static cl_float4 cam_vec(const ht_camera *cam)
@@ -316,7 +453,7 @@ typedef struct score_launch {
  * and tile offsets at prims_off and first_off floats into the arena. */
 static cl_int launch(rd_cl *st, cl_mem arena, size_t prims_off, size_t first_off,
                      cl_float4 camv, cl_int4 roiv, cl_int2 grid, cl_mem base, cl_int base_pitch,
-                     cl_mem dst, size_t tiles, const score_launch *sc)
+                     cl_mem dst, size_t tiles, const score_launch *sc, cl_int4 dl)
 {
     const score_launch depth = {RD_CL_MODE_DEPTH, {{0, 0}}, arena, arena, arena,
                                 {{0, 0, 0, 0}}, {{0, 0, 0, 0}}, {{0, 0, 0, 0}}, 0, 0};
@@ -342,6 +479,7 @@ static cl_int launch(rd_cl *st, cl_mem arena, size_t prims_off, size_t first_off
     rc |= clSetKernelArg(st->kernel, a++, sizeof sc->obs_w, &sc->obs_w);
     rc |= clSetKernelArg(st->kernel, a++, sizeof sc->tau, &sc->tau);
     rc |= clSetKernelArg(st->kernel, a++, sizeof sc->parts, &sc->parts);
+    rc |= clSetKernelArg(st->kernel, a++, sizeof dl, &dl);
     if (rc != CL_SUCCESS)
         return CL_INVALID_KERNEL_ARGS;
     /* on a CPU device, one work-item a work-group: PoCL compiles a kernel
@@ -361,24 +499,23 @@ static size_t align32(size_t f)
     return (f + 31) / 32 * 32;
 }
 
-/* What both kinds of call do first: the arena laid out for the n poses
- * and `cells` + 1 tile offsets, the batch packed into it, a buffer made
- * over it (*arena, released by the caller once the call's commands have
- * run) and the shared primitives drawn into the base tile. *nb: how many
- * were shared (0: no base tile). */
-static ht_status prepare(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
-                         const hm_geometry *geoms, size_t n, size_t cells, cl_mem *arena,
-                         size_t *nb, char *err, size_t err_len)
+/* What every call does first: the arena laid out for the n poses and
+ * `cells` + 1 tile offsets (grown as needed), then every pose's records
+ * filled into their slots (fill_records(): returns the slot count,
+ * *same_slots). */
+static ht_status prepare_fill(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
+                              const hm_geometry *geoms, size_t n, size_t cells, int *slots,
+                              int *same_slots, char *err, size_t err_len)
 {
-    *arena = NULL;
     st->rec_off = 0;
     st->first_off = align32(n * PER_POSE * RD_CL_FLOATS);
     st->base_off = align32(st->first_off + cells + 1);
     st->base_first_off = align32(st->base_off + PER_POSE * RD_CL_FLOATS);
-    const size_t floats = align32(st->base_first_off + 2);
-    if (floats > st->arena_cap) {
+    st->mask_off = align32(st->base_first_off + 2);
+    st->arena_floats = align32(st->mask_off + 2 * n);
+    if (st->arena_floats > st->arena_cap) {
         size_t c = st->arena_cap ? st->arena_cap : 8192;
-        while (c < floats)
+        while (c < st->arena_floats)
             c *= 2;
         float *a = ht_aligned_alloc(128, c * sizeof(float));
         if (!a)
@@ -391,6 +528,7 @@ static ht_status prepare(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
     st->tile_first = (int *)(st->arena + st->first_off);
     st->base_rec = st->arena + st->base_off;
     st->base_first = (int *)(st->arena + st->base_first_off);
+    st->mask = (int *)(st->arena + st->mask_off);
     if (st->present_cap < n * PER_POSE) {
         unsigned char *pr = realloc(st->present, n * PER_POSE);
         if (!pr)
@@ -398,12 +536,22 @@ static ht_status prepare(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
         st->present = pr;
         st->present_cap = n * PER_POSE;
     }
-    const size_t m = pack_batch(st, cam, roi, geoms, n, nb);
+    *slots = fill_records(st, cam, roi, geoms, n, same_slots);
+    return HT_OK;
+}
+
+/* The tiles' offsets past the m packed records, nb base records, the base
+ * tile's room when nb > 0 (w x h floats), and a buffer made over the
+ * arena (*arena, released by the caller once the call's commands have
+ * run). */
+static ht_status finish_arena(rd_cl *st, const rd_roi *roi, size_t n, size_t cells, size_t m,
+                              size_t nb, cl_mem *arena, char *err, size_t err_len)
+{
     for (size_t g = n; g <= cells; g++) /* the grid's empty cells, and the end */
         st->tile_first[g] = (int)m;
     st->base_first[0] = 0;
-    st->base_first[1] = (int)*nb;
-    if (*nb) {
+    st->base_first[1] = (int)nb;
+    if (nb) {
         ht_status s = grow_buffer(st, NULL, &st->base_tile, &st->base_tile_cap,
                                   (size_t)roi->w * (size_t)roi->h, sizeof(float), 4096, 1,
                                   "base tile", err, err_len);
@@ -412,17 +560,31 @@ static ht_status prepare(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
     }
     cl_int rc;
     *arena = clCreateBuffer(st->cl->context, CL_MEM_READ_ONLY | CL_MEM_USE_HOST_PTR,
-                            floats * sizeof(float), st->arena, &rc);
+                            st->arena_floats * sizeof(float), st->arena, &rc);
     if (rc != CL_SUCCESS) {
         *arena = NULL;
         return clx_fail(err, err_len, "clCreateBuffer(primitives)", rc);
     }
+    return HT_OK;
+}
+
+/* After prepare_fill(), the batch as whole tiles: the records packed with
+ * the shared primitives apart (pack_shared()), the buffer made, and the
+ * shared primitives drawn into the base tile. *nb: how many were shared
+ * (0: no base tile). */
+static ht_status prepare_shared(rd_cl *st, const ht_camera *cam, const rd_roi *roi, size_t n,
+                                size_t cells, int slots, int same_slots, cl_mem *arena,
+                                size_t *nb, char *err, size_t err_len)
+{
+    *arena = NULL;
+    const size_t m = pack_shared(st, n, slots, same_slots, nb);
+    ht_status s = finish_arena(st, roi, n, cells, m, *nb, arena, err, err_len);
+    if (s != HT_OK || !*nb)
+        return s;
     /* the shared primitives into the base tile (a grid of one) */
-    if (*nb) {
-        const cl_int2 one_tile = {{1, roi->w}};
-        rc = launch(st, *arena, st->base_off, st->base_first_off, cam_vec(cam), roi_vec(roi),
-                    one_tile, *arena, 0, st->base_tile, 1, NULL);
-    }
+    const cl_int2 one_tile = {{1, roi->w}};
+    const cl_int rc = launch(st, *arena, st->base_off, st->base_first_off, cam_vec(cam),
+                             roi_vec(roi), one_tile, *arena, 0, st->base_tile, 1, NULL, no_delta);
     return rc == CL_SUCCESS ? HT_OK : clx_fail(err, err_len, "render_tiles", rc);
 }
 
@@ -443,7 +605,7 @@ static ht_status render_batch(rd_cl *st, const ht_camera *cam, const rd_roi *roi
         return clx_fail(err, err_len, "clCreateBuffer(depth tiles)", rc);
     const cl_int2 grid = {{layout->cols, layout->pitch}};
     rc = launch(st, arena, st->rec_off, st->first_off, cam_vec(cam), roi_vec(roi), grid,
-                nb ? st->base_tile : arena, nb ? roi->w : 0, dst, cells, NULL);
+                nb ? st->base_tile : arena, nb ? roi->w : 0, dst, cells, NULL, no_delta);
     if (rc != CL_SUCCESS) {
         clFinish(q);
         clReleaseMemObject(dst);
@@ -481,7 +643,10 @@ static ht_status cl_render(void *state, const ht_camera *cam, const rd_roi *roi,
     const size_t cells = (size_t)layout->cols * (size_t)layout->rows;
     size_t nb = 0;
     cl_mem arena = NULL;
-    ht_status s = prepare(st, cam, roi, geoms, n, cells, &arena, &nb, err, err_len);
+    int slots = 0, same_slots = 0;
+    ht_status s = prepare_fill(st, cam, roi, geoms, n, cells, &slots, &same_slots, err, err_len);
+    if (s == HT_OK)
+        s = prepare_shared(st, cam, roi, n, cells, slots, same_slots, &arena, &nb, err, err_len);
     if (s == HT_OK)
         s = render_batch(st, cam, roi, layout, arena, nb, out, err, err_len);
     release_arena(st, arena, s);
@@ -494,21 +659,10 @@ static int cl_scores_in(const void *state, const clx_ctx *cl)
     return cl && st->cl == cl;
 }
 
-/* cl_score() once the batch is packed: the scoring launch, the partials
- * read back and added. */
-static ht_status score_batch(rd_cl *st, const ht_camera *cam, const rd_roi *roi, size_t n,
-                             const rd_score_args *a, cl_mem arena, size_t nb,
-                             double *sums, long *counts, double *datas, char *err,
-                             size_t err_len)
+/* A scoring launch's arguments for a->mode. */
+static score_launch score_args(const rd_cl *st, const ht_camera *cam, const rd_score_args *a,
+                               cl_mem arena)
 {
-    const size_t blocks = (size_t)((roi->w + 15) / 16) *
-                          (size_t)((roi->h + st->block_rows - 1) / st->block_rows);
-    void *host = st->parts_host;
-    ht_status s = grow_buffer(st, &host, &st->parts, &st->parts_cap, n * blocks, sizeof(cl_float4), 1024,
-                    1, "partial sums", err, err_len);
-    st->parts_host = host;
-    if (s != HT_OK)
-        return s;
     const score_launch sc = {
         (cl_int)a->mode,
         {{(cl_float)(1.0 / cam->fx), (cl_float)(1.0 / cam->fy)}},
@@ -521,50 +675,155 @@ static ht_status score_batch(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
         cam->width,
         a->tau_mm,
     };
+    return sc;
+}
+
+/* The blocks of a scoring launch over the ROI (its partials a tile). */
+static size_t score_blocks(const rd_cl *st, const rd_roi *roi)
+{
+    return (size_t)((roi->w + 15) / 16) *
+           (size_t)((roi->h + st->block_rows - 1) / st->block_rows);
+}
+
+/* Room for `tiles` tiles of partials. */
+static ht_status grow_parts(rd_cl *st, size_t tiles, size_t blocks, char *err, size_t err_len)
+{
+    void *host = st->parts_host;
+    ht_status s = grow_buffer(st, &host, &st->parts, &st->parts_cap, tiles * blocks,
+                              sizeof(cl_float4), 1024, 1, "partial sums", err, err_len);
+    st->parts_host = host;
+    return s;
+}
+
+/* Tile t's partials (read back) added in double, block by block, onto
+ * *sum, *count and *data (the silhouette's pixels both show, as a count,
+ * for RD_SCORE_SILHOUETTE). */
+static void add_partials(const rd_cl *st, size_t t, size_t blocks, int mode, double *sum,
+                         long *count, double *data)
+{
+    long c_all = 0, both = 0;
+    double s_all = 0, d_all = 0;
+    for (size_t b = t * blocks; b < (t + 1) * blocks; b++) {
+        const cl_float4 *p = &st->parts_host[b];
+        int32_t c, o;
+        memcpy(&c, &p->s[1], sizeof c); /* the kernel's as_float(count) */
+        memcpy(&o, &p->s[2], sizeof o);
+        s_all += p->s[0];
+        c_all += c;
+        d_all += p->s[2];
+        both += o;
+    }
+    *sum += s_all;
+    *count += c_all;
+    *data += mode == RD_SCORE_SILHOUETTE ? (double)both : d_all;
+}
+
+/* After prepare_shared(): the scoring launch, the partials read back and
+ * added. */
+static ht_status score_batch(rd_cl *st, const ht_camera *cam, const rd_roi *roi, size_t n,
+                             const rd_score_args *a, cl_mem arena, size_t nb,
+                             double *sums, long *counts, double *datas, char *err,
+                             size_t err_len)
+{
+    const size_t blocks = score_blocks(st, roi);
+    ht_status s = grow_parts(st, n, blocks, err, err_len);
+    if (s != HT_OK)
+        return s;
+    const score_launch sc = score_args(st, cam, a, arena);
     const cl_int2 grid = {{(cl_int)n, (cl_int)n * roi->w}}; /* one row of tiles, unused */
     cl_int rc = launch(st, arena, st->rec_off, st->first_off, cam_vec(cam), roi_vec(roi), grid,
-                       nb ? st->base_tile : arena, nb ? roi->w : 0, arena, n, &sc);
+                       nb ? st->base_tile : arena, nb ? roi->w : 0, arena, n, &sc, no_delta);
     if (rc == CL_SUCCESS)
         rc = clEnqueueReadBuffer(st->cl->queue, st->parts, CL_TRUE, 0,
                                  n * blocks * sizeof(cl_float4), st->parts_host, 0, NULL, NULL);
     if (rc != CL_SUCCESS)
         return clx_fail(err, err_len, "render_tiles (scoring)", rc);
     for (size_t k = 0; k < n; k++) {
-        double sum = 0, data = 0;
-        long count = 0, both = 0;
-        for (size_t b = k * blocks; b < (k + 1) * blocks; b++) {
-            const cl_float4 *p = &st->parts_host[b];
-            int32_t c, o;
-            memcpy(&c, &p->s[1], sizeof c); /* the kernel's as_float(count) */
-            memcpy(&o, &p->s[2], sizeof o);
-            sum += p->s[0];
-            count += c;
-            data += p->s[2];
-            both += o;
-        }
-        sums[k] = sum;
-        counts[k] = count;
-        datas[k] = a->mode == RD_SCORE_SILHOUETTE ? (double)both : data;
+        sums[k] = datas[k] = 0;
+        counts[k] = 0;
+        add_partials(st, k, blocks, a->mode, &sums[k], &counts[k], &datas[k]);
     }
     return HT_OK;
 }
 
-/* The batch scored in one launch (after the base tile's, if any): one
- * partial a block of 16 x st->block_rows pixels, added per tile here in
- * double, block by block. */
+/* After choose_reference(), the batch as differences from the reference
+ * (nr records in st->base_rec): the tiles' own records packed, the
+ * reference drawn, scored and stored into the base tile by a first
+ * launch, the differences scored by a second; each pose's cost is the
+ * reference's plus its differences. */
+static ht_status score_delta(rd_cl *st, const ht_camera *cam, const rd_roi *roi, size_t n,
+                             size_t nr, const rd_score_args *a, cl_mem *arena, double *sums,
+                             long *counts, double *datas, char *err, size_t err_len)
+{
+    const size_t m = pack_tiles(st, n, NULL);
+    ht_status s = finish_arena(st, roi, n, n, m, nr, arena, err, err_len);
+    const size_t blocks = score_blocks(st, roi);
+    if (s == HT_OK)
+        s = grow_parts(st, n + 1, blocks, err, err_len);
+    if (s != HT_OK)
+        return s;
+    const score_launch sc = score_args(st, cam, a, *arena);
+    const cl_int2 one_tile = {{1, roi->w}};
+    const cl_int4 stored = {{0, 0, 0, RD_CL_WHOLE_STORED}};
+    cl_int rc = launch(st, *arena, st->base_off, st->base_first_off, cam_vec(cam), roi_vec(roi),
+                       one_tile, *arena, 0, st->base_tile, 1, &sc, stored);
+    const cl_int2 grid = {{(cl_int)n, (cl_int)n * roi->w}}; /* unused */
+    const cl_int4 dl = {{(cl_int)st->base_off, (cl_int)nr, (cl_int)st->mask_off, RD_CL_DELTA}};
+    if (rc == CL_SUCCESS)
+        rc = launch(st, *arena, st->rec_off, st->first_off, cam_vec(cam), roi_vec(roi), grid,
+                    st->base_tile, 0, *arena, n, &sc, dl);
+    if (rc == CL_SUCCESS)
+        rc = clEnqueueReadBuffer(st->cl->queue, st->parts, CL_TRUE, 0,
+                                 (n + 1) * blocks * sizeof(cl_float4), st->parts_host, 0, NULL,
+                                 NULL);
+    if (rc != CL_SUCCESS)
+        return clx_fail(err, err_len, "render_tiles (scoring differences)", rc);
+    double ref_sum = 0, ref_data = 0;
+    long ref_count = 0;
+    add_partials(st, 0, blocks, a->mode, &ref_sum, &ref_count, &ref_data);
+    for (size_t k = 0; k < n; k++) {
+        sums[k] = ref_sum;
+        counts[k] = ref_count;
+        datas[k] = ref_data;
+        add_partials(st, k + 1, blocks, a->mode, &sums[k], &counts[k], &datas[k]);
+    }
+    return HT_OK;
+}
+
+/* The batch scored: as differences from a reference when its poses
+ * differ in few records (a record that differs counts twice, the pose's
+ * and the reference's it replaces; at most as many as the batch's
+ * records), else in one launch (after the base tile's, if any). Partials
+ * of blocks of 16 x st->block_rows pixels, added per tile here in double,
+ * block by block. */
 static ht_status cl_score(void *state, const ht_camera *cam, const rd_roi *roi,
                           const hm_geometry *geoms, size_t n, const rd_score_args *a,
                           double *sums, long *counts, double *data, char *err,
                           size_t err_len)
 {
     rd_cl *st = state;
-    size_t nb = 0;
+    size_t nb = 0, nr = 0, total = 0;
     cl_mem arena = NULL;
-    ht_status s = prepare(st, cam, roi, geoms, n, n, &arena, &nb, err, err_len);
-    if (s == HT_OK)
-        s = score_batch(st, cam, roi, n, a, arena, nb, sums, counts, data, err, err_len);
+    int slots = 0, same_slots = 0;
+    st->last_delta = 0;
+    ht_status s = prepare_fill(st, cam, roi, geoms, n, n, &slots, &same_slots, err, err_len);
+    if (s != HT_OK)
+        return s;
+    st->last_delta = !a->whole && n >= 2 && choose_reference(st, n, slots, &nr, &total) <= total;
+    if (st->last_delta) {
+        s = score_delta(st, cam, roi, n, nr, a, &arena, sums, counts, data, err, err_len);
+    } else {
+        s = prepare_shared(st, cam, roi, n, n, slots, same_slots, &arena, &nb, err, err_len);
+        if (s == HT_OK)
+            s = score_batch(st, cam, roi, n, a, arena, nb, sums, counts, data, err, err_len);
+    }
     release_arena(st, arena, s);
     return s;
+}
+
+static int cl_scored_as_differences(const void *state)
+{
+    return ((const rd_cl *)state)->last_delta;
 }
 
 const rd_backend rd_backend_cl = {
@@ -575,4 +834,5 @@ const rd_backend rd_backend_cl = {
     .render = cl_render,
     .scores_in = cl_scores_in,
     .score = cl_score,
+    .scored_as_differences = cl_scored_as_differences,
 };

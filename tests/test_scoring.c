@@ -188,6 +188,11 @@ static void test_scored_costs_equal_render_then_the_c_reference(void **state)
                                                         &fx->cam, &roi[ri], fx->g, n, fs, NULL,
                                                         &scored, err, sizeof err));
                 assert_int_equal(1, scored);
+                /* the sweep differs from its most common pose in one
+                 * finger: differences (with the palm moves, whichever
+                 * the backend chooses) */
+                if (pass == 0)
+                    assert_int_equal(1, rd_scored_as_differences(fx->rd));
                 long cs[N];
                 double ss[N], ds[N];
                 if (kind != HT_COST_SILHOUETTE) {
@@ -234,6 +239,102 @@ static void test_scored_costs_equal_render_then_the_c_reference(void **state)
             }
     }
     assert_true(checked >= 2 * (8 + N)); /* FD's data term was there to compare */
+}
+
+/* A finger step as Torczon's search makes it: every pose moves one finger
+ * parameter of the observed pose, one pose is the observed pose itself
+ * (no difference anywhere) and one bends the index so far that it leaves
+ * the cut ROI's tile (a record the reference has and the pose lacks).
+ * Scored as differences and whole, the same counts and, to float
+ * rounding, the same sums as the depth tiles scored by the C reference. */
+static void test_a_finger_step_scores_as_differences_as_whole(void **state)
+{
+    fixture *fx = *state;
+    if (!fx->cl)
+        skip();
+    enum { M = 12 };
+    char err[2048] = "";
+    ht_hand_shape shape;
+    ht_hand_shape_default(&shape);
+    hm_geometry g[M];
+    for (int k = 0; k < M; k++) {
+        ht_pose p = observed_pose();
+        if (k > 0 && k < M - 1)
+            p.p[HT_FINGER_PARAM(k % 5) + k / 5] += k % 2 ? 0.2 : -0.15;
+        if (k == M - 1) /* the index bent far past its limits */
+            p.p[HT_FINGER_PARAM(HT_INDEX)] = 2.5;
+        assert_int_equal(HT_OK, hm_geometry_of(&shape, &p, &g[k]));
+    }
+    rd_roi roi[2];
+    rd_roi_covering(&fx->cam, g, M, &roi[0]);
+    roi[1] = roi[0];
+    roi[1].h = roi[0].h / 2 + 3; /* the fingers' rows: the bent index leaves it */
+    const cost_observation o_c = {&fx->cv_c, NULL, fx->obs, &fx->dep_c};
+    const rd_score_mode modes[] = {RD_SCORE_F_NEAREST, RD_SCORE_F_TRILINEAR, RD_SCORE_FD,
+                                   RD_SCORE_SILHOUETTE};
+    const ht_cost kinds[] = {HT_COST_F_NEAREST, HT_COST_F_TRILINEAR, HT_COST_FD,
+                             HT_COST_SILHOUETTE};
+    cost_vparams vp;
+    cost_vparams_of(&fx->cv_cl.grid, &vp);
+    for (int ri = 0; ri < 2; ri++)
+        for (int mi = 0; mi < 4; mi++) {
+            double sums[2][M], data[2][M];
+            long counts[2][M];
+            for (int whole = 0; whole < 2; whole++) {
+                rd_score_args a;
+                memset(&a, 0, sizeof a);
+                a.mode = modes[mi];
+                a.cl = fx->cl;
+                a.volume = fx->cv_cl.device;
+                memcpy(a.lo, vp.lo, sizeof a.lo);
+                memcpy(a.hi, vp.hi, sizeof a.hi);
+                a.inv_voxel = vp.inv_voxel;
+                memcpy(a.n, vp.n, sizeof a.n);
+                a.pitch = vp.pitch;
+                a.observed = fx->dep_cl.device;
+                a.tau_mm = 25.0f;
+                a.whole = whole;
+                assert_int_equal(HT_OK, rd_score(fx->rd, &fx->cam, &roi[ri], g, M, &a,
+                                                 sums[whole], counts[whole], data[whole], err,
+                                                 sizeof err));
+                assert_int_equal(!whole, rd_scored_as_differences(fx->rd));
+            }
+            /* the C reference on the same renderer's depth tiles */
+            float *tiles = NULL;
+            rd_layout lay;
+            double fr[M];
+            assert_int_equal(HT_OK, cost_tiles_acquire(fx->ctx_c, &tiles, err, sizeof err));
+            assert_int_equal(HT_OK, rd_layout_for(fx->rd, &roi[ri], M, &lay, err, sizeof err));
+            assert_int_equal(HT_OK,
+                             rd_render(fx->rd, &fx->cam, &roi[ri], g, M, tiles, err, sizeof err));
+            const cost_batch b = {&fx->cam, roi[ri], lay, tiles, M};
+            assert_int_equal(HT_OK, cost_eval(fx->ctx_c, kinds[mi], &o_c, &b, fr, err, sizeof err));
+            for (int k = 0; k < M; k++) {
+                const long cr = mi == 3 ? counts[1][k] : cost_last_counts(fx->ctx_c)[k];
+                if (counts[0][k] != counts[1][k] || counts[0][k] != cr)
+                    fail_msg("mode %d, ROI %d, pose %d: %ld model pixels as differences, %ld "
+                             "whole, %ld in the tiles", mi, ri, k, counts[0][k], counts[1][k], cr);
+                if (mi == 3) { /* integer counts */
+                    assert_true(data[0][k] == data[1][k]);
+                    continue;
+                }
+                const double sr = cost_last_sums(fx->ctx_c)[k];
+                for (int whole = 0; whole < 2; whole++)
+                    if (!(fabs(sums[whole][k] - sr) <= 2e-6 * sr))
+                        fail_msg("mode %d, ROI %d, pose %d: sum %.9g (whole %d), %.9g by C", mi,
+                                 ri, k, sums[whole][k], whole, sr);
+                if (mi == 2) {
+                    const double dr = cost_last_data_sums(fx->ctx_c)[k];
+                    for (int whole = 0; whole < 2; whole++)
+                        if (!(fabs(data[whole][k] - dr) <= 2e-6 * dr + 1e-6))
+                            fail_msg("FD, ROI %d, pose %d: data sum %.9g (whole %d), %.9g by C",
+                                     ri, k, data[whole][k], whole, dr);
+                }
+            }
+            /* the observed pose's own cost is the reference's, whatever the
+             * order; the bent index lost model pixels */
+            assert_true(counts[0][M - 1] < counts[0][0]);
+        }
 }
 
 /* The cut ROI has fewer model pixels than the covering one for every pose:
@@ -347,6 +448,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_scored_costs_equal_render_then_the_c_reference),
+        cmocka_unit_test(test_a_finger_step_scores_as_differences_as_whole),
         cmocka_unit_test(test_the_cut_roi_loses_pixels_at_its_edges),
         cmocka_unit_test(test_what_cannot_be_scored_is_rendered_and_costed),
     };
