@@ -282,10 +282,29 @@ static void put_record(float *r, const rd_inst *in, int kind, const rd_roi *roi)
         r[i] = 0.0f;
 }
 
+/* Primitive i of kind k of g, and its size: the structs hold doubles only,
+ * so equal bytes are equal primitives. */
+static const void *prim_of(const hm_geometry *g, int k, int i, size_t *size)
+{
+    if (k == RD_SPHERE) {
+        *size = sizeof g->spheres[i];
+        return &g->spheres[i];
+    }
+    if (k == RD_CONE) {
+        *size = sizeof g->cones[i];
+        return &g->cones[i];
+    }
+    *size = sizeof g->patches[i];
+    return &g->patches[i];
+}
+
 /* Every pose's records into its slots of st->rec (pose g's slot j at
  * g * PER_POSE + j; slots kind by kind, index by index), st->present[] 1
- * where it draws. Returns pose 0's slot count; *same_slots: every pose
- * has as many. */
+ * where it draws. A primitive equal to the same one of the batch's first
+ * pose or of the pose before takes its record (and flag): the same floats
+ * (a record does not depend on its tile) for a comparison instead of a
+ * projection. Returns pose 0's slot count; *same_slots: every pose has as
+ * many. */
 static int fill_records(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
                         const hm_geometry *geoms, size_t n, int *same_slots)
 {
@@ -296,15 +315,40 @@ static int fill_records(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
     *same_slots = 1;
     for (size_t g = 0; g < n; g++) { /* every slot, pose by pose */
         int j = 0;
-        for (int k = 0; k < RD_KINDS; k++)
+        for (int k = 0; k < RD_KINDS; k++) {
+            /* the first slot of kind k in pose g, pose 0 and pose g - 1 */
+            int first[3] = {j, 0, 0};
+            for (int q = 0; q < k; q++) {
+                first[1] += rd_prim_count(&geoms[0], q);
+                first[2] += g ? rd_prim_count(&geoms[g - 1], q) : 0;
+            }
+            const size_t from[3] = {g, 0, g ? g - 1 : 0};
             for (int i = 0; i < rd_prim_count(&geoms[g], k); i++, j++) {
+                const size_t at = g * PER_POSE + (size_t)j;
+                size_t sz, szc;
+                const void *pr = prim_of(&geoms[g], k, i, &sz);
+                int done = 0;
+                for (int c = 1; c < 3 && g && !done; c++) {
+                    if (i >= rd_prim_count(&geoms[from[c]], k) || (c == 2 && g == 1))
+                        continue;
+                    if (memcmp(pr, prim_of(&geoms[from[c]], k, i, &szc), sz) != 0)
+                        continue;
+                    const size_t ac = from[c] * PER_POSE + (size_t)(first[c] + i);
+                    st->present[at] = st->present[ac];
+                    if (st->present[at])
+                        memcpy(st->rec + at * RD_CL_FLOATS, st->rec + ac * RD_CL_FLOATS,
+                               RD_CL_FLOATS * sizeof(float));
+                    done = 1;
+                }
+                if (done)
+                    continue;
                 rd_inst in;
                 memset(&in, 0, sizeof in); /* a kind's unused parameters compare equal */
-                const size_t at = g * PER_POSE + (size_t)j;
                 st->present[at] = (unsigned char)rd_fill(&in, &geoms[g], k, i, (int)g, &vw);
                 if (st->present[at])
                     put_record(st->rec + at * RD_CL_FLOATS, &in, k, roi);
             }
+        }
         *same_slots &= j == slots;
         memset(st->present + g * PER_POSE + j, 0, (size_t)(PER_POSE - j));
     }
