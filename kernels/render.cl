@@ -163,7 +163,7 @@ static int box_meets(__global const float *p, int bx, int by)
 /* The scoring values of one row's lanes m at depth z (zo: the observed
  * depth there, FD and the silhouette), added to the accumulators. ub: the
  * block's first image column; fy: the row's v - cy. */
-static void score_lanes(const int mode, const vf z, const vi m, const vf zo, const int ub,
+static inline __attribute__((always_inline)) void score_lanes(const int mode, const vf z, const vi m, const vf zo, const int ub,
                         const float fy, const float4 cam, const float2 inv_f,
                         const vparams *vp, __global const float *vol, const float tau,
                         float8 *s8, vf *d16, int *count, int *both)
