@@ -37,7 +37,11 @@ static void usage(FILE *f)
         "or, without --seq, a hand rendered in the pose of the paper's sequence\n"
         "halfway through its closing. Candidates: the frame's pose with every\n"
         "finger angle moved by up to --spread-rad and the palm by up to\n"
-        "--spread-mm, at random (fixed seed). The batch is rendered over the\n"
+        "--spread-mm, at random (fixed seed); or, with --finger-step, as\n"
+        "Torczon's finger step makes them: pose k moves finger parameter k mod\n"
+        "20 alone, by --spread-rad, up in the first 20 poses, down in the next\n"
+        "20, and so on, 1.5 times as far every 40 (the ray caster scores such\n"
+        "a batch as differences from a reference pose). The batch is rendered over the\n"
         "region that covers every candidate's pixels, as the tracker renders\n"
         "F, d1 and d2. Each cost is timed on the same rendered tiles, again\n"
         "and again (the fastest repetition is reported); the last line times\n"
@@ -53,6 +57,7 @@ static void usage(FILE *f)
         "      --voxel MM       voxel side of the distance volume (default 2)\n"
         "      --spread-rad A   finger angle perturbation (default 0.15)\n"
         "      --spread-mm D    palm perturbation (default 5)\n"
+        "      --finger-step    candidates of a finger step (above) instead of random\n"
         "      --wg N           OpenCL work-items per pose (default: the library's)\n"
         "      --device SEL     OpenCL device (see httrack info); default: HT_OPENCL_DEVICE\n"
         "                       or the first\n"
@@ -68,6 +73,7 @@ typedef struct opts {
     const char *seq, *device;
     int frame, batch, reps, wg, json;
     double voxel_mm, spread_rad, spread_mm;
+    int finger_step;
 } opts;
 
 /* The paper's sequence at its halfway point, as httrack synth draws it:
@@ -207,6 +213,12 @@ static void candidates(bench *b, ht_pose *poses)
     ht_pose_limits(&lo, &hi);
     for (int k = 0; k < b->o.batch; k++) {
         poses[k] = b->pose;
+        if (b->o.finger_step) { /* one parameter a pose */
+            const int i = HT_FINGER_PARAM(0) + k % 20;
+            const double d = b->o.spread_rad * ((k / 20) % 2 ? -1 : 1) * (1 + 0.5 * (k / 40));
+            poses[k].p[i] = fmin(fmax(poses[k].p[i] + d, lo.p[i]), hi.p[i]);
+            continue;
+        }
         if (k == 0)
             continue; /* the frame's own pose */
         for (int i = 0; i < 3; i++)
@@ -303,12 +315,13 @@ int bench_cost(int argc, char **argv)
         {"batch", required_argument, NULL, 'b'},   {"reps", required_argument, NULL, 'r'},
         {"voxel", required_argument, NULL, 'v'},   {"spread-rad", required_argument, NULL, 'a'},
         {"spread-mm", required_argument, NULL, 'm'}, {"device", required_argument, NULL, 'd'},
-        {"wg", required_argument, NULL, 'w'},     {"json", no_argument, NULL, 'j'},          {"help", no_argument, NULL, 'h'},
+        {"wg", required_argument, NULL, 'w'},     {"json", no_argument, NULL, 'j'},
+        {"finger-step", no_argument, NULL, 'F'},  {"help", no_argument, NULL, 'h'},
         {NULL, 0, NULL, 0}};
     bench *b = calloc(1, sizeof *b);
     if (!b)
         return cli_error(cmd, "out of memory");
-    b->o = (opts){NULL, NULL, 50, 60, 15, 0, 0, 2.0, 0.15, 5.0};
+    b->o = (opts){NULL, NULL, 50, 60, 15, 0, 0, 2.0, 0.15, 5.0, 0};
     optind = 1;
     int c, rc = CLI_OK;
     while ((c = getopt_long(argc, argv, "h", lopts, NULL)) != -1) {
@@ -316,6 +329,7 @@ int bench_cost(int argc, char **argv)
         case 's': b->o.seq = optarg; break;
         case 'd': b->o.device = optarg; break;
         case 'j': b->o.json = 1; break;
+        case 'F': b->o.finger_step = 1; break;
         case 'f':
         case 'b':
         case 'r':
@@ -589,6 +603,7 @@ int bench_cost(int argc, char **argv)
     for (int k = 0; k < RD_COMPARED; k++)
         t_rd[k] = t_rdfd[k] = max_dz[k] = NAN;
     double t_score = NAN, sc_rel = 0; /* scoring in the ray caster, per evaluation */
+    int sc_delta = 0;                  /* ... as differences from a reference pose */
     if (b->rd_cl || b->rd_egl) {
         const cost_volume *cv = b->cost_cl ? &b->cv_cl : &b->cv_c;
         cost_observation obs = {cv, b->cloud, b->obs, b->cost_cl ? &b->dep_cl : &b->dep_c};
@@ -618,6 +633,7 @@ int bench_cost(int argc, char **argv)
                     break;
                 }
                 tsc[r] = ht_now_s() - ta;
+                sc_delta = rd_scored_as_differences(b->rd_score);
             }
             for (int k = 0; k < RD_COMPARED && rc == CLI_OK; k++) {
                 if (!rds[k])
@@ -731,10 +747,10 @@ int bench_cost(int argc, char **argv)
         char js[4][32];
         printf(" \"scoring_in_ray_caster_per_eval_median_s\": {\"fd\": %s, "
                "\"speedup_over_opencl_render_fd\": %s, \"speedup_over_gl_render_fd\": %s, "
-               "\"max_relative_cost_difference\": %s},\n",
+               "\"max_relative_cost_difference\": %s, \"as_differences\": %s},\n",
                json_num(t_score, js[0]), json_num(t_rdfd[1] / t_score, js[1]),
                json_num(t_rdfd[0] / t_score, js[2]),
-               json_num(isnan(t_score) ? NAN : sc_rel, js[3]));
+               json_num(isnan(t_score) ? NAN : sc_rel, js[3]), sc_delta ? "true" : "false");
         printf(" \"cost_of_own_pose\": {\"f_trilinear\": %.4g, \"f_nearest\": %.4g, "
                "\"d1\": %.4g, \"d2\": %.4g, \"silhouette\": %.4g}}\n",
                ft_c.cost0, fn_c.cost0, d1.cost0, d2.cost0, sil.cost0);
@@ -790,10 +806,11 @@ int bench_cost(int argc, char **argv)
                    t_rd[0] / t_rd[1], 1e6 * t_rdfd[0], 1e6 * t_rdfd[1], t_rdfd[0] / t_rdfd[1],
                    max_dz[1]);
         if (!isnan(t_score))
-            printf("scoring in the ray caster (no depth tiles), per evaluation (median of %d, "
-                   "in turn): render + FD %.1f us = %.2fx the OpenCL render + FD, %.2fx %s's; "
-                   "costs differ from the tiles' by at most %.2g (relative)\n",
-                   reps, 1e6 * t_score, t_rdfd[1] / t_score, t_rdfd[0] / t_score,
+            printf("scoring in the ray caster (no depth tiles%s), per evaluation (median of "
+                   "%d, in turn): render + FD %.1f us = %.2fx the OpenCL render + FD, %.2fx "
+                   "%s's; costs differ from the tiles' by at most %.2g (relative)\n",
+                   sc_delta ? "; as differences from a reference pose" : "", reps,
+                   1e6 * t_score, t_rdfd[1] / t_score, t_rdfd[0] / t_score,
                    rd_backend_name(b->rd), sc_rel);
         if (!isnan(t_rd[2]))
             printf("GL renderers, per evaluation (median of %d, in turn): render %.1f us "

@@ -6,7 +6,8 @@ usage: realtime_bench.py BASELINE_HTTRACK [--httrack PATH] [--seq DIR]
                          [--frames F] [--rounds R] [--batches 1,6,20,60]
                          [--runs N] [--doc FILE]
 
-1. scoring-table: `httrack bench cost --json --batch B` for each batch size
+1. scoring-table: `httrack bench cost --json --batch B`, with random
+   candidates and with a finger step's (--finger-step), for each batch size
    B, N runs each (the median and range over the runs of each run's median
    of 15 repetitions): per evaluation, FD scored in the ray caster's kernel
    (no depth tiles), the ray caster's depth tiles then FD's kernel, and the
@@ -41,36 +42,46 @@ def med_range(v, scale=1.0, fmt="%.1f"):
                                                    scale * min(v), scale * max(v))
 
 
+CANDIDATES = [("random", []), ("finger step", ["--finger-step"])]
+
+
 def scoring_table(httrack, seq, batches, runs):
     rows = []
-    for b in batches:
-        score, cl, gl, gl_name, diff = [], [], [], "osmesa", 0.0
-        for _ in range(runs):
-            cmd = [httrack, "bench", "cost", "--json", "--batch", str(b), "--reps", "15"]
-            if seq:
-                cmd += ["--seq", seq]
-            j = json.loads(run_checked(cmd))
-            sc = j["scoring_in_ray_caster_per_eval_median_s"]
-            rb = j["renderer_backends_per_eval_median_s"]
-            if sc["fd"] is None:
-                sys.exit("realtime_bench.py: %s has no scoring ray caster (no OpenCL?)"
-                         % httrack)
-            score.append(sc["fd"])
-            cl.append(rb["opencl_render_fd"])
-            gl.append(rb["osmesa_render_fd"])
-            gl_name = rb["gl_renderer"]
-            diff = max(diff, sc["max_relative_cost_difference"])
-        rows.append("| %d | %s | %s | %s | %.2f | %.2f | %.1g |" % (
-            b, med_range(score, 1e6), med_range(cl, 1e6), med_range(gl, 1e6),
-            statistics.median(cl) / statistics.median(score),
-            statistics.median(gl) / statistics.median(score), diff))
-    head = ("| poses a batch | scored in the ray caster: render + FD (us) | ray caster's "
-            "tiles, then FD's kernel (us) | %s's tiles, then FD's kernel (us) | tiles / "
-            "scored | %s / scored | largest cost difference (relative) |\n"
-            "|---|---|---|---|---|---|---|" % (gl_name, gl_name))
+    gl_name = "osmesa"
+    for kind, flags in CANDIDATES:
+        for b in batches:
+            score, cl, gl, diff, delta = [], [], [], 0.0, False
+            for _ in range(runs):
+                cmd = [httrack, "bench", "cost", "--json", "--batch", str(b), "--reps",
+                       "15"] + flags
+                if seq:
+                    cmd += ["--seq", seq]
+                j = json.loads(run_checked(cmd))
+                sc = j["scoring_in_ray_caster_per_eval_median_s"]
+                rb = j["renderer_backends_per_eval_median_s"]
+                if sc["fd"] is None:
+                    sys.exit("realtime_bench.py: %s has no scoring ray caster (no OpenCL?)"
+                             % httrack)
+                score.append(sc["fd"])
+                cl.append(rb["opencl_render_fd"])
+                gl.append(rb["osmesa_render_fd"])
+                gl_name = rb["gl_renderer"]
+                diff = max(diff, sc["max_relative_cost_difference"])
+                delta = delta or bool(sc.get("as_differences"))
+            rows.append("| %s | %d | %s | %s | %s | %s | %.2f | %.2f | %.1g |" % (
+                kind, b, "as differences" if delta else "whole", med_range(score, 1e6),
+                med_range(cl, 1e6), med_range(gl, 1e6),
+                statistics.median(cl) / statistics.median(score),
+                statistics.median(gl) / statistics.median(score), diff))
+    head = ("| candidates | poses a batch | scored | scored in the ray caster: render + FD "
+            "(us) | ray caster's tiles, then FD's kernel (us) | %s's tiles, then FD's kernel "
+            "(us) | tiles / scored | %s / scored | largest cost difference (relative) |\n"
+            "|---|---|---|---|---|---|---|---|---|" % (gl_name, gl_name))
     return (head + "\n" + "\n".join(rows) + "\n\nPer evaluation, median (range) of %d runs "
-            "of `httrack bench cost --json --batch B`, each the median of 15 repetitions "
-            "in turn; frame %s." % (runs, seq + " 50" if seq else "rendered (the paper pose)"))
+            "of `httrack bench cost --json --batch B` (random candidates) and `httrack bench "
+            "cost --json --batch B --finger-step` (pose k moves finger parameter k mod 20 "
+            "alone, as Torczon's finger step does), each the median of 15 repetitions in "
+            "turn; frame %s." % (runs, seq + " 50" if seq else "rendered (the paper pose)"))
 
 
 def track_once(httrack, seq, frames, out):

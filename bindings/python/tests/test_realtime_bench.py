@@ -35,17 +35,26 @@ def test_both_tables_go_between_their_markers(cli, seq, tmp_path):
     assert r.returncode == 0, r.stderr
     text = doc.read_text()
     assert "old" not in text and text.startswith("a\n") and text.endswith("c\n")
-    rows = [l for l in text.splitlines() if l.startswith("| 1 |") or l.startswith("| 6 |")]
-    assert len(rows) == 2
+    rows = [l for l in text.splitlines() if l.startswith("| random |") or
+            l.startswith("| finger step |")]
+    assert len(rows) == 4  # two kinds of candidates, batches 1 and 6
     for row in rows:
         cells = [c.strip() for c in row.strip("|").split("|")]
-        assert len(cells) == 7
-        for c in cells[1:4]:  # median (min-max), microseconds
+        assert len(cells) == 9
+        assert cells[1] in ("1", "6")
+        for c in cells[3:6]:  # median (min-max), microseconds
             med, rng = c.split(" ", 1)
             lo, hi = rng.strip("()").split("-")
             assert 0 < float(lo) <= float(med) <= float(hi)
         # the two paths give the same costs to float rounding
-        assert float(cells[6]) < 1e-4
+        assert float(cells[8]) < 1e-4
+    # one pose is scored whole; a finger step of six poses differs from its
+    # reference in one finger a pose, and is scored as differences
+    kinds = {(c[0], c[1]): c[2] for c in
+             ([x.strip() for x in r.strip("|").split("|")] for r in rows)}
+    assert kinds[("random", "1")] == "whole" and kinds[("finger step", "1")] == "whole"
+    assert kinds[("random", "6")] == "whole"
+    assert kinds[("finger step", "6")] == "as differences"
     # the same binary as its own baseline: the same poses
     assert "poses byte for byte the baseline's" in text
     assert "2 alternating runs of each" in text
