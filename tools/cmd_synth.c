@@ -37,6 +37,9 @@ static void usage(FILE *f)
         "                       the new sequence\n"
         "  -n, --frames N       number of frames (default 100)\n"
         "      --distance MM    palm centre distance from the camera (default 600)\n"
+        "      --camera NAME    a sensor's intrinsics and image size instead of the\n"
+        "                       paper's 320x240: kinect1 (640x480, fx 588), sr300,\n"
+        "                       sr305, qvga, paper; the depth is written in mm\n"
         "      --noise MM       Gaussian depth noise, standard deviation (default 0)\n"
         "      --quantize MM    round depth to multiples of MM (default 1: whole mm)\n"
         "      --missing FRAC   drop this fraction of hand pixels at random, and as\n"
@@ -223,8 +226,9 @@ int cmd_synth(int argc, char **argv)
         {"motion-mm", required_argument, 0, 'T'}, {"motion-deg", required_argument, 0, 'R'},
         {"shape", required_argument, 0, 'S'},    {"seed", required_argument, 0, 's'},
         {"quiet", no_argument, 0, 'q'},          {"help", no_argument, 0, 'h'},
-        {"force", no_argument, 0, 'F'},          {0, 0, 0, 0}};
-    const char *cmd = "synth", *out = NULL, *shape_path = NULL;
+        {"force", no_argument, 0, 'F'},          {"camera", required_argument, 0, 'C'},
+        {0, 0, 0, 0}};
+    const char *cmd = "synth", *out = NULL, *shape_path = NULL, *camera = NULL;
     int force = 0;
     synth_opts o = {100, 600.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1};
     int quiet = 0, c, seed = 1;
@@ -250,6 +254,12 @@ int cmd_synth(int argc, char **argv)
             if (c == 'R') o.motion_deg = v;
             break;
         case 'S': shape_path = optarg; break;
+        case 'C':
+            if (ht_camera_preset(optarg, NULL, NULL, NULL, 0) != HT_OK)
+                return cli_usage_error(cmd, "unknown --camera '%s' (kinect1, sr300, sr305, "
+                                       "qvga, paper)", optarg);
+            camera = optarg;
+            break;
         case 's':
             if (cli_parse_int(optarg, &seed))
                 return cli_usage_error(cmd, "--seed wants an integer, not '%s'", optarg);
@@ -283,6 +293,8 @@ int cmd_synth(int argc, char **argv)
         return cli_error(cmd, "%s", err);
     ht_camera cam;
     ht_camera_default(&cam);
+    if (camera && (s = ht_camera_preset(camera, &cam, NULL, err, sizeof err)) != HT_OK)
+        return cli_error(cmd, "%s", err);
 
     snprintf(path, sizeof path, "%s/depth", out);
     if (cli_mkdir_p(path))

@@ -250,3 +250,24 @@ def test_segment_frame_tracks_the_segmented_hand_and_counts_the_forearm(cli, tmp
     assert r.returncode == 0, r.stderr
     np.testing.assert_allclose(ht.read_poses_csv(tmp_path / "out" / "poses.csv")[0],
                                np.array(want), atol=1e-6)
+
+
+def test_synth_with_a_camera_preset_draws_its_image_size_in_mm(cli, tmp_path):
+    # httrack synth --camera: the preset's intrinsics and size, depth in mm;
+    # the hand is where the preset's camera sees it (its centre pixel's depth
+    # near the palm's distance)
+    d = tmp_path / "s"
+    subprocess.run([cli, "synth", "-q", "-o", str(d), "--frames", "2", "--camera", "kinect1"],
+                   check=True)
+    cam = json.loads((d / "camera.json").read_text())
+    want = ht.camera_preset("kinect1")[0]
+    assert (cam["width"], cam["height"]) == (640, 480)
+    assert (cam["fx"], cam["fy"], cam["cx"], cam["cy"]) == (want.fx, want.fy, want.cx, want.cy)
+    z = np.asarray(Image.open(d / "depth" / "000000.png"), dtype=np.float64)
+    assert z.shape == (480, 640)
+    hand = z[z > 0]
+    assert hand.size > 8000  # about 4x the 320x240 frame's pixels
+    assert 500 < np.median(hand) < 700
+    r = subprocess.run([cli, "synth", "-q", "-o", str(tmp_path / "t"), "--camera", "nope"],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "unknown --camera 'nope'" in r.stderr
