@@ -51,78 +51,84 @@
 typedef float16 vf;
 typedef int16 vi;
 
+/* The exact ray tests, 8 lanes (one half-row of a block) at once: a
+ * float8 is one AVX2 register, and a record whose quad misses a half-row
+ * is not tested there. */
+typedef float8 hv;
+typedef int8 hi8;
+
 /* Roots of A tau^2 + 2 B tau + C = 0 per lane, lo <= hi; ok where real. */
-static vi roots16(vf A, vf B, vf C, vf *lo, vf *hi)
+static hi8 roots8(hv A, hv B, hv C, hv *lo, hv *hi)
 {
-    const vf disc = B * B - A * C;
-    vi ok = disc >= 0.0f;
-    const vf sq = sqrt(fmax(disc, 0.0f));
-    const vf q = -(B + select(-sq, sq, B >= 0.0f));
+    const hv disc = B * B - A * C;
+    hi8 ok = disc >= 0.0f;
+    const hv sq = sqrt(fmax(disc, 0.0f));
+    const hv q = -(B + select(-sq, sq, B >= 0.0f));
     ok &= q != 0.0f;
-    const vf r1 = q / A, r2 = C / select((vf)1.0f, q, ok);
+    const hv r1 = q / A, r2 = C / select((hv)1.0f, q, ok);
     *lo = fmin(r1, r2);
     *hi = fmax(r1, r2);
     return ok;
 }
 
-static void sphere16(__global const float *p, vf dx, float dy, vf dd, vf *z)
+static void sphere8(__global const float *p, hv dx, float dy, hv dd, hv *z)
 {
     const float cx = p[0], cy = p[1], cz = p[2], r = p[3];
-    const vf t0 = (cx * dx + cy * dy + cz) / dd;
-    const vf ox = t0 * dx - cx, oy = t0 * dy - cy, oz = t0 - cz;
-    const vf disc = r * r - (ox * ox + oy * oy + oz * oz);
-    const vf t = t0 - sqrt(fmax(disc, 0.0f) / dd);
-    const vi hit = (disc >= 0.0f) & (t > 0.0f) & (t < *z);
+    const hv t0 = (cx * dx + cy * dy + cz) / dd;
+    const hv ox = t0 * dx - cx, oy = t0 * dy - cy, oz = t0 - cz;
+    const hv disc = r * r - (ox * ox + oy * oy + oz * oz);
+    const hv t = t0 - sqrt(fmax(disc, 0.0f) / dd);
+    const hi8 hit = (disc >= 0.0f) & (t > 0.0f) & (t < *z);
     *z = select(*z, t, hit);
 }
 
-static void cone16(__global const float *p, vf dx, float dy, vf dd, vf *z)
+static void cone8(__global const float *p, hv dx, float dy, hv dd, hv *z)
 {
     /* q0 = (a, ra), q1 = (unit axis e, length L), q2 = (midpoint, k) */
     const float ax = p[0], ay = p[1], az = p[2], ra = p[3];
     const float ex = p[4], ey = p[5], ez = p[6], L = p[7];
     const float mx = p[8], my = p[9], mz = p[10], k = p[11];
-    const vf t0 = (mx * dx + my * dy + mz) / dd;
-    const vf ox = t0 * dx - ax, oy = t0 * dy - ay, oz = t0 - az;
-    const vf oe = ox * ex + oy * ey + oz * ez, de = dx * ex + dy * ey + ez;
-    const vf opx = ox - oe * ex, opy = oy - oe * ey, opz = oz - oe * ez;
-    const vf dpx = dx - de * ex, dpy = dy - de * ey, dpz = 1.0f - de * ez;
-    const vf rr = ra + k * oe;
-    vf lo, hi;
-    const vi ok = roots16(dpx * dpx + dpy * dpy + dpz * dpz - k * k * de * de,
+    const hv t0 = (mx * dx + my * dy + mz) / dd;
+    const hv ox = t0 * dx - ax, oy = t0 * dy - ay, oz = t0 - az;
+    const hv oe = ox * ex + oy * ey + oz * ez, de = dx * ex + dy * ey + ez;
+    const hv opx = ox - oe * ex, opy = oy - oe * ey, opz = oz - oe * ez;
+    const hv dpx = dx - de * ex, dpy = dy - de * ey, dpz = 1.0f - de * ez;
+    const hv rr = ra + k * oe;
+    hv lo, hi;
+    const hi8 ok = roots8(dpx * dpx + dpy * dpy + dpz * dpz - k * k * de * de,
                           opx * dpx + opy * dpy + opz * dpz - k * de * rr,
                           opx * opx + opy * opy + opz * opz - rr * rr, &lo, &hi);
-    const vf s1 = oe + lo * de, t1 = t0 + lo;
-    const vi in1 = (t1 > 0.0f) & (s1 >= 0.0f) & (s1 <= L);
-    const vf s2 = oe + hi * de, t2 = t0 + hi;
-    const vi in2 = (t2 > 0.0f) & (s2 >= 0.0f) & (s2 <= L);
-    const vf t = select(t2, t1, in1);
-    const vi hit = ok & (in1 | in2) & (t < *z);
+    const hv s1 = oe + lo * de, t1 = t0 + lo;
+    const hi8 in1 = (t1 > 0.0f) & (s1 >= 0.0f) & (s1 <= L);
+    const hv s2 = oe + hi * de, t2 = t0 + hi;
+    const hi8 in2 = (t2 > 0.0f) & (s2 >= 0.0f) & (s2 <= L);
+    const hv t = select(t2, t1, in1);
+    const hi8 hit = ok & (in1 | in2) & (t < *z);
     *z = select(*z, t, hit);
 }
 
-static void patch16(__global const float *p, vf dx, float dy, vf dd, vf *z)
+static void patch8(__global const float *p, hv dx, float dy, hv dd, hv *z)
 {
     /* q0 = (translation c, ylo), q1..q3 = rows of the inverse linear part,
      * q1.w = yhi */
     const float cx = p[0], cy = p[1], cz = p[2], ylo = p[3], yhi = p[7];
-    const vf t0 = (cx * dx + cy * dy + cz) / dd;
-    const vf wx = t0 * dx - cx, wy = t0 * dy - cy, wz = t0 - cz;
-    const vf osx = p[4] * wx + p[5] * wy + p[6] * wz;
-    const vf osy = p[8] * wx + p[9] * wy + p[10] * wz;
-    const vf osz = p[12] * wx + p[13] * wy + p[14] * wz;
-    const vf dsx = p[4] * dx + p[5] * dy + p[6];
-    const vf dsy = p[8] * dx + p[9] * dy + p[10];
-    const vf dsz = p[12] * dx + p[13] * dy + p[14];
-    vf lo, hi;
-    const vi ok = roots16(dsx * dsx + dsy * dsy + dsz * dsz, osx * dsx + osy * dsy + osz * dsz,
+    const hv t0 = (cx * dx + cy * dy + cz) / dd;
+    const hv wx = t0 * dx - cx, wy = t0 * dy - cy, wz = t0 - cz;
+    const hv osx = p[4] * wx + p[5] * wy + p[6] * wz;
+    const hv osy = p[8] * wx + p[9] * wy + p[10] * wz;
+    const hv osz = p[12] * wx + p[13] * wy + p[14] * wz;
+    const hv dsx = p[4] * dx + p[5] * dy + p[6];
+    const hv dsy = p[8] * dx + p[9] * dy + p[10];
+    const hv dsz = p[12] * dx + p[13] * dy + p[14];
+    hv lo, hi;
+    const hi8 ok = roots8(dsx * dsx + dsy * dsy + dsz * dsz, osx * dsx + osy * dsy + osz * dsz,
                           osx * osx + osy * osy + osz * osz - 1.0f, &lo, &hi);
-    const vf y1 = osy + lo * dsy, t1 = t0 + lo;
-    const vi in1 = (t1 > 0.0f) & (y1 >= ylo) & (y1 <= yhi);
-    const vf y2 = osy + hi * dsy, t2 = t0 + hi;
-    const vi in2 = (t2 > 0.0f) & (y2 >= ylo) & (y2 <= yhi);
-    const vf t = select(t2, t1, in1);
-    const vi hit = ok & (in1 | in2) & (t < *z);
+    const hv y1 = osy + lo * dsy, t1 = t0 + lo;
+    const hi8 in1 = (t1 > 0.0f) & (y1 >= ylo) & (y1 <= yhi);
+    const hv y2 = osy + hi * dsy, t2 = t0 + hi;
+    const hi8 in2 = (t2 > 0.0f) & (y2 >= ylo) & (y2 <= yhi);
+    const hv t = select(t2, t1, in1);
+    const hi8 hit = ok & (in1 | in2) & (t < *z);
     *z = select(*z, t, hit);
 }
 
@@ -326,7 +332,24 @@ __kernel void render_tiles(__global const float *arena, const int2 at, const flo
     int count = 0, both = 0, count_m = 0, both_m = 0;
     const int n_own = p1 - p0;
     const int n = overflow ? n_own + (delta ? dl.y : 0) : nk;
-    for (int y = by; y <= by1 && y < h; y++) {
+    /* a whole tile scored with no base: only the rows of its kept records
+     * can hold model pixels (none: nothing to score) */
+    int y0 = by, y1 = by1;
+    if (mode != RD_MODE_DEPTH && dl.w == RD_WHOLE && base_pitch == 0 && !overflow) {
+        float lo = (float)by1 + 1.0f, hi = (float)by - 1.0f;
+        for (int j = 0; j < nk; j++) {
+            __global const float *p = prims + (size_t)kept[j] * RD_CL_FLOATS;
+            lo = fmin(lo, p[17]);
+            hi = fmax(hi, p[19]);
+        }
+        y0 = max(by, (int)lo);
+        y1 = min(by1, (int)hi);
+        if (y0 > y1) {
+            parts[part] = (float4)(0.0f, as_float(0), 0.0f, 0.0f);
+            return;
+        }
+    }
+    for (int y = y0; y <= y1 && y < h; y++) {
         if (delta && !reg_overflow) {
             int meets = 0;
             for (int j = 0; j < nreg && !meets; j++) {
@@ -345,6 +368,7 @@ __kernel void render_tiles(__global const float *arena, const int2 at, const flo
             const vf zb = load_row(base, (size_t)base_pitch, y, bx, w);
             z = select(zb, z, zb == 0.0f);
         }
+        hv z0 = z.lo, z1 = z.hi;
         for (int j = 0; j < n; j++) {
             __global const float *p;
             if (!overflow) {
@@ -358,17 +382,34 @@ __kernel void render_tiles(__global const float *arena, const int2 at, const flo
                     continue;
                 p = refs + (size_t)r * RD_CL_FLOATS;
             }
-            /* the quad's pixel rows, then its x-range on this row */
-            if (!row_meets(p, y, xc0))
+            /* the quad's pixel rows, then its x-range on this row: the
+             * half-rows it meets (pixel centres xc0 .. xc0 + 7, + 8 .. + 15) */
+            if (p[17] > (float)y || p[19] < (float)y)
+                continue;
+            const float yc = (float)y + 0.5f;
+            const float xr = fmin(p[22] + p[23] * yc, p[25] + p[26] * yc);
+            const float xl = fmax(p[21] + p[23] * yc, p[24] + p[26] * yc);
+            if (xr < xc0 || xl > xc0 + 15.0f)
                 continue;
             const int kind = (int)p[20];
-            if (kind == 0)
-                sphere16(p, dx, dy, dd, &z);
-            else if (kind == 1)
-                cone16(p, dx, dy, dd, &z);
-            else
-                patch16(p, dx, dy, dd, &z);
+            if (xl <= xc0 + 7.0f) {
+                if (kind == 0)
+                    sphere8(p, dx.lo, dy, dd.lo, &z0);
+                else if (kind == 1)
+                    cone8(p, dx.lo, dy, dd.lo, &z0);
+                else
+                    patch8(p, dx.lo, dy, dd.lo, &z0);
+            }
+            if (xr >= xc0 + 8.0f) {
+                if (kind == 0)
+                    sphere8(p, dx.hi, dy, dd.hi, &z1);
+                else if (kind == 1)
+                    cone8(p, dx.hi, dy, dd.hi, &z1);
+                else
+                    patch8(p, dx.hi, dy, dd.hi, &z1);
+            }
         }
+        z = (vf)(z0, z1);
         z = select(z, (vf)0.0f, isinf(z));
         if (mode == RD_MODE_DEPTH || dl.w == RD_WHOLE_STORED) {
             __global float *o = out + (size_t)(row * h + y) * grid.y + col * w + bx;
