@@ -141,12 +141,11 @@ static void patch8(__global const float *p, hv dx, float dy, hv dd, hv *z)
 #define RD_MODE_FD 3
 #define RD_MODE_SILHOUETTE 4
 
-/* What a scoring launch's tiles are (flags, the host's RD_CL_FLAGS_*):
- * whole poses; whole poses whose depth is stored as well (a reference
- * tile); or differences from a reference tile. */
+/* What a scoring launch's tiles are (dl.w, the host's RD_CL_*): whole
+ * poses, or differences from a reference pose (one tile of the launch
+ * being the reference itself, scored whole). */
 #define RD_WHOLE 0
 #define RD_DELTA 1
-#define RD_WHOLE_STORED 2
 
 /* Whether the row of pixel centres y + 0.5 of a block whose first centre
  * is xc0 may meet record p's quad: its pixel box's rows, then the quad's
@@ -226,28 +225,73 @@ static float sum8(const float8 v)
     return ((v.s0 + v.s1) + (v.s2 + v.s3)) + ((v.s4 + v.s5) + (v.s6 + v.s7));
 }
 
+/* The records of a list cast over one row: each against the half-rows its
+ * quad meets (pixel centres xc0 .. xc0 + 7 and xc0 + 8 .. xc0 + 15), the
+ * nearest hits into z0 and z1. */
+static inline __attribute__((always_inline)) void
+cast_row(__global const float *const *list, const int n, const int y, const float xc0,
+         const vf dx, const float dy, const vf dd, hv *z0, hv *z1)
+{
+    for (int j = 0; j < n; j++) {
+        __global const float *p = list[j];
+        /* the quad's pixel rows, then its x-range on this row */
+        if (p[17] > (float)y || p[19] < (float)y)
+            continue;
+        const float yc = (float)y + 0.5f;
+        const float xr = fmin(p[22] + p[23] * yc, p[25] + p[26] * yc);
+        const float xl = fmax(p[21] + p[23] * yc, p[24] + p[26] * yc);
+        if (xr < xc0 || xl > xc0 + 15.0f)
+            continue;
+        const int kind = (int)p[20];
+        if (xl <= xc0 + 7.0f) {
+            if (kind == 0)
+                sphere8(p, dx.lo, dy, dd.lo, z0);
+            else if (kind == 1)
+                cone8(p, dx.lo, dy, dd.lo, z0);
+            else
+                patch8(p, dx.lo, dy, dd.lo, z0);
+        }
+        if (xr >= xc0 + 8.0f) {
+            if (kind == 0)
+                sphere8(p, dx.hi, dy, dd.hi, z1);
+            else if (kind == 1)
+                cone8(p, dx.hi, dy, dd.hi, z1);
+            else
+                patch8(p, dx.hi, dy, dd.hi, z1);
+        }
+    }
+}
+
+/* Depth from two half-rows of nearest hits: no hit is 0. */
+static vf depth_of(const hv z0, const hv z1)
+{
+    const vf z = (vf)(z0, z1);
+    return select(z, (vf)0.0f, isinf(z));
+}
+
 /* Global size (ceil(w / 16), ceil(h / RD_BLOCK_ROWS), tiles).
  * cam: fx, fy, cx, cy (image pixels); roi: u0, v0, w, h; grid: cols,
  * pitch (floats per output row); base: the base tile (w x h, base_pitch
  * floats a row, 0 = no hit), read when base_pitch > 0; out: the depth
- * tiles (mode 0).
+ * tiles (mode 0). A tile has at most RD_MAX_KEPT records, and so has
+ * the reference (the host's PER_POSE).
  * Scoring (mode > 0) reads: inv_f (1 / fx, 1 / fy, as float, the cost
  * kernels' cam.zw), the volume vol and its box (lo_inv, hi, dims: as
  * cost.cl's), the observed depth obs (the whole image, obs_w a row, mm,
  * 0 = no hand; FD and the silhouette), tau (FD's truncation, mm); it
- * writes block b of tile k's partial at parts[(k + (dl.w == RD_DELTA)) *
- * blocks + b], blocks = the launch's first two global sizes' product, b =
- * id1 * size0 + id0: (sum of lookups, the model pixel count's bits, FD's
- * data sum or the silhouette's pixels that both show, as bits, 0).
- * dl (scoring): the reference's records at dl.x floats into the arena, dl.y
- * of them, each tile's int2 mask of the reference records it replaces at
- * dl.z, and the launch's kind dl.w: RD_WHOLE; RD_WHOLE_STORED (also
- * writes its depth into out, w floats a row); RD_DELTA: tile k is the
- * reference with the masked records replaced by its own, and its partials
- * are the differences from the reference's depth in base (w floats a row,
- * drawn by an RD_WHOLE_STORED launch of the same ROI): only the rows
- * where a replaced or replacing record may draw are cast, and of those
- * only the pixels whose depth changed are scored (twice, plus and minus). */
+ * writes block b of tile k's partial at parts[k * blocks + b], blocks =
+ * the launch's first two global sizes' product, b = id1 * size0 + id0:
+ * (sum of lookups, the model pixel count's bits, FD's data sum or the
+ * silhouette's pixels that both show, as bits, 0).
+ * dl (scoring): dl.w = RD_WHOLE, or RD_DELTA: the reference's records at
+ * dl.x floats into the arena, dl.y of them, and each tile's int4 at dl.z:
+ * the mask of the reference records it replaces (x: 0-31, y: 32-63) and
+ * z = 1 for the tile that is the reference itself (scored whole, no own
+ * records). Tile k is then the reference with the masked records
+ * replaced by its own, and its partials are the differences from the
+ * reference: only the rows where a replacing or replaced record may draw
+ * are cast, both depths there (the unchanged records once), and only the
+ * pixels whose depth changed are scored, plus and minus. */
 __kernel void render_tiles(__global const float *arena, const int2 at, const float4 cam, const int4 roi, const int2 grid,
                            __global const float *base, const int base_pitch,
                            __global float *out, const int mode, const float2 inv_f,
@@ -258,13 +302,17 @@ __kernel void render_tiles(__global const float *arena, const int2 at, const flo
     __global const float *prims = arena + at.x;
     __global const int *tile_first = (__global const int *)(arena + at.y);
     __global const float *refs = arena + dl.x;
-    const int delta = mode != RD_MODE_DEPTH && dl.w == RD_DELTA;
     const int bx = (int)get_global_id(0) * 16, by = (int)get_global_id(1) * RD_BLOCK_ROWS;
     const int k = (int)get_global_id(2);
     const int w = roi.z, h = roi.w;
     const size_t blocks = get_global_size(0) * get_global_size(1);
-    const size_t part = (size_t)(k + delta) * blocks + get_global_id(1) * get_global_size(0) +
+    const size_t part = (size_t)k * blocks + get_global_id(1) * get_global_size(0) +
                         get_global_id(0);
+    const int4 tile = mode != RD_MODE_DEPTH && dl.w == RD_DELTA
+                          ? ((__global const int4 *)(arena + dl.z))[k]
+                          : (int4)(0, 0, 0, 0);
+    /* a difference tile (the reference tile itself is scored whole) */
+    const int delta = mode != RD_MODE_DEPTH && dl.w == RD_DELTA && tile.z == 0;
     if (bx >= w || by >= h) {
         if (mode != RD_MODE_DEPTH)
             parts[part] = (float4)(0.0f, as_float(0), 0.0f, 0.0f);
@@ -272,45 +320,32 @@ __kernel void render_tiles(__global const float *arena, const int2 at, const flo
     }
     const int by1 = by + RD_BLOCK_ROWS - 1;
 
-    /* this block's primitives (kept: a tile's own record i >= 0, the
-     * reference's r as -1 - r) and, in a delta tile, the records replaced
-     * or replacing (region) */
-    int kept[RD_MAX_KEPT], region[RD_MAX_KEPT];
-    int nk = 0, nreg = 0, overflow = 0, reg_overflow = 0;
+    /* this block's records: kept (a whole tile's own, or the reference's
+     * that a difference tile keeps), own (a difference tile's) and rep
+     * (the reference's it replaces) */
+    __global const float *kept[RD_MAX_KEPT], *own[RD_MAX_KEPT], *rep[RD_MAX_KEPT];
+    int nk = 0, no = 0, nrep = 0;
     const int p0 = tile_first[k], p1 = tile_first[k + 1];
     for (int i = p0; i < p1; i++) {
-        if (!box_meets(prims + (size_t)i * RD_CL_FLOATS, bx, by))
+        __global const float *p = prims + (size_t)i * RD_CL_FLOATS;
+        if (!box_meets(p, bx, by))
             continue;
-        if (nk < RD_MAX_KEPT)
-            kept[nk++] = i;
+        if (delta)
+            own[no++] = p;
         else
-            overflow = 1;
-        if (delta) {
-            if (nreg < RD_MAX_KEPT)
-                region[nreg++] = i;
-            else
-                reg_overflow = 1;
-        }
+            kept[nk++] = p;
     }
-    int2 mask = (int2)(0, 0);
-    if (delta) {
-        mask = ((__global const int2 *)(arena + dl.z))[k];
+    if (dl.w == RD_DELTA && mode != RD_MODE_DEPTH) {
         for (int r = 0; r < dl.y; r++) {
-            if (!box_meets(refs + (size_t)r * RD_CL_FLOATS, bx, by))
+            __global const float *p = refs + (size_t)r * RD_CL_FLOATS;
+            if (!box_meets(p, bx, by))
                 continue;
-            const int masked = ((r < 32 ? mask.x >> r : mask.y >> (r - 32)) & 1) != 0;
-            if (masked) {
-                if (nreg < RD_MAX_KEPT)
-                    region[nreg++] = -1 - r;
-                else
-                    reg_overflow = 1;
-            } else if (nk < RD_MAX_KEPT) {
-                kept[nk++] = -1 - r;
-            } else {
-                overflow = 1;
-            }
+            if (((r < 32 ? tile.x >> r : tile.y >> (r - 32)) & 1) != 0)
+                rep[nrep++] = p;
+            else
+                kept[nk++] = p;
         }
-        if (nreg == 0 && !reg_overflow) { /* nothing changed here */
+        if (delta && no == 0 && nrep == 0) { /* nothing changed here */
             parts[part] = (float4)(0.0f, as_float(0), 0.0f, 0.0f);
             return;
         }
@@ -323,95 +358,57 @@ __kernel void render_tiles(__global const float *arena, const int2 at, const flo
     const float xc0 = (float)bx + 0.5f; /* the block's first pixel centre */
     const int col = k % grid.x, row = k / grid.x;
     /* scoring: the lanes inside the ROI, the volume, the accumulators
-     * (a delta tile's pixels that lost their value in the minus ones) */
+     * (a difference tile's pixels that lost their value in the minus ones) */
     const vi inside = lane < (float)(w - bx);
     const vparams vp = {lo_inv.x, lo_inv.y, lo_inv.z, hi.x, hi.y, hi.z,
                         lo_inv.w, dims.x, dims.y, dims.z, dims.w};
     float8 s8 = 0.0f, s8m = 0.0f;
     vf d16 = 0.0f, d16m = 0.0f;
     int count = 0, both = 0, count_m = 0, both_m = 0;
-    const int n_own = p1 - p0;
-    const int n = overflow ? n_own + (delta ? dl.y : 0) : nk;
     /* a whole tile scored with no base: only the rows of its kept records
      * can hold model pixels (none: nothing to score) */
     int y0 = by, y1 = by1;
-    if (mode != RD_MODE_DEPTH && dl.w == RD_WHOLE && base_pitch == 0 && !overflow) {
-        float lo = (float)by1 + 1.0f, hi = (float)by - 1.0f;
+    if (mode != RD_MODE_DEPTH && !delta && base_pitch == 0) {
+        float lo = (float)by1 + 1.0f, hi_ = (float)by - 1.0f;
         for (int j = 0; j < nk; j++) {
-            __global const float *p = prims + (size_t)kept[j] * RD_CL_FLOATS;
-            lo = fmin(lo, p[17]);
-            hi = fmax(hi, p[19]);
+            lo = fmin(lo, kept[j][17]);
+            hi_ = fmax(hi_, kept[j][19]);
         }
         y0 = max(by, (int)lo);
-        y1 = min(by1, (int)hi);
+        y1 = min(by1, (int)hi_);
         if (y0 > y1) {
             parts[part] = (float4)(0.0f, as_float(0), 0.0f, 0.0f);
             return;
         }
     }
     for (int y = y0; y <= y1 && y < h; y++) {
-        if (delta && !reg_overflow) {
+        if (delta) { /* only where a replacing or replaced record may draw */
             int meets = 0;
-            for (int j = 0; j < nreg && !meets; j++) {
-                const int i = region[j];
-                meets = row_meets(i >= 0 ? prims + (size_t)i * RD_CL_FLOATS
-                                         : refs + (size_t)(-1 - i) * RD_CL_FLOATS,
-                                  y, xc0);
-            }
+            for (int j = 0; j < no && !meets; j++)
+                meets = row_meets(own[j], y, xc0);
+            for (int j = 0; j < nrep && !meets; j++)
+                meets = row_meets(rep[j], y, xc0);
             if (!meets)
                 continue;
         }
         const float dy = ((float)(roi.y + y) - cam.w) / cam.y;
         const vf dd = dx2 + (dy * dy + 1.0f);
-        vf z = (vf)INFINITY;
-        if (base_pitch > 0 && !delta) {
+        vf zi = (vf)INFINITY;
+        if (base_pitch > 0) {
             const vf zb = load_row(base, (size_t)base_pitch, y, bx, w);
-            z = select(zb, z, zb == 0.0f);
+            zi = select(zb, zi, zb == 0.0f);
         }
-        hv z0 = z.lo, z1 = z.hi;
-        for (int j = 0; j < n; j++) {
-            __global const float *p;
-            if (!overflow) {
-                const int i = kept[j];
-                p = i >= 0 ? prims + (size_t)i * RD_CL_FLOATS : refs + (size_t)(-1 - i) * RD_CL_FLOATS;
-            } else if (j < n_own) {
-                p = prims + (size_t)(p0 + j) * RD_CL_FLOATS;
-            } else {
-                const int r = j - n_own;
-                if (((r < 32 ? mask.x >> r : mask.y >> (r - 32)) & 1) != 0)
-                    continue;
-                p = refs + (size_t)r * RD_CL_FLOATS;
-            }
-            /* the quad's pixel rows, then its x-range on this row: the
-             * half-rows it meets (pixel centres xc0 .. xc0 + 7, + 8 .. + 15) */
-            if (p[17] > (float)y || p[19] < (float)y)
-                continue;
-            const float yc = (float)y + 0.5f;
-            const float xr = fmin(p[22] + p[23] * yc, p[25] + p[26] * yc);
-            const float xl = fmax(p[21] + p[23] * yc, p[24] + p[26] * yc);
-            if (xr < xc0 || xl > xc0 + 15.0f)
-                continue;
-            const int kind = (int)p[20];
-            if (xl <= xc0 + 7.0f) {
-                if (kind == 0)
-                    sphere8(p, dx.lo, dy, dd.lo, &z0);
-                else if (kind == 1)
-                    cone8(p, dx.lo, dy, dd.lo, &z0);
-                else
-                    patch8(p, dx.lo, dy, dd.lo, &z0);
-            }
-            if (xr >= xc0 + 8.0f) {
-                if (kind == 0)
-                    sphere8(p, dx.hi, dy, dd.hi, &z1);
-                else if (kind == 1)
-                    cone8(p, dx.hi, dy, dd.hi, &z1);
-                else
-                    patch8(p, dx.hi, dy, dd.hi, &z1);
-            }
+        hv z0 = zi.lo, z1 = zi.hi;
+        cast_row(kept, nk, y, xc0, dx, dy, dd, &z0, &z1);
+        vf zr = 0.0f; /* a difference tile: the reference's depth */
+        if (delta) {
+            hv r0 = z0, r1 = z1;
+            cast_row(rep, nrep, y, xc0, dx, dy, dd, &r0, &r1);
+            cast_row(own, no, y, xc0, dx, dy, dd, &z0, &z1);
+            zr = depth_of(r0, r1);
         }
-        z = (vf)(z0, z1);
-        z = select(z, (vf)0.0f, isinf(z));
-        if (mode == RD_MODE_DEPTH || dl.w == RD_WHOLE_STORED) {
+        const vf z = depth_of(z0, z1);
+        if (mode == RD_MODE_DEPTH) {
             __global float *o = out + (size_t)(row * h + y) * grid.y + col * w + bx;
             if (bx + 16 <= w) {
                 vstore16(z, 0, o);
@@ -421,18 +418,15 @@ __kernel void render_tiles(__global const float *arena, const int2 at, const flo
                 for (int x = 0; bx + x < w; x++)
                     o[x] = zz[x];
             }
-            if (mode == RD_MODE_DEPTH)
-                continue;
+            continue;
         }
-        vf zr = 0.0f;
         vi m = (z > 0.0f) & inside;
+        vi mr = (vi)0;
         if (delta) {
-            zr = load_row(base, (size_t)w, y, bx, w);
             const vi changed = (z != zr) & inside;
-            if (!any16(changed))
-                continue;
             m &= changed;
-            if (!any16(m | (changed & (zr > 0.0f))))
+            mr = changed & (zr > 0.0f);
+            if (!any16(m | mr))
                 continue;
         } else if (!any16(m)) {
             continue;
@@ -454,8 +448,8 @@ __kernel void render_tiles(__global const float *arena, const int2 at, const flo
         score_lanes(mode, z, m, zo, roi.x + bx, fy, cam, inv_f, &vp, vol, tau, &s8, &d16,
                     &count, &both);
         if (delta)
-            score_lanes(mode, zr, (z != zr) & inside & (zr > 0.0f), zo, roi.x + bx, fy, cam,
-                        inv_f, &vp, vol, tau, &s8m, &d16m, &count_m, &both_m);
+            score_lanes(mode, zr, mr, zo, roi.x + bx, fy, cam, inv_f, &vp, vol, tau, &s8m,
+                        &d16m, &count_m, &both_m);
     }
     if (mode == RD_MODE_DEPTH)
         return;

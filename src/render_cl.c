@@ -54,17 +54,20 @@
 #define RD_CL_BLOCK_ROWS_CPU 16
 #define RD_CL_BLOCK_ROWS_OTHER 4
 #define RD_CL_MODE_DEPTH 0
-/* A scoring launch's tiles (the kernel's dl.w): whole poses, whole poses
- * whose depth is also stored, differences from a stored reference */
+/* A scoring launch's tiles (the kernel's dl.w): whole poses, or
+ * differences from a reference (one tile being the reference, whole) */
 #define RD_CL_WHOLE 0
 #define RD_CL_DELTA 1
-#define RD_CL_WHOLE_STORED 2
+/* The kernel's RD_MAX_KEPT: the most records of a tile, and of a
+ * reference */
+#define RD_CL_MAX_KEPT 64
 static const cl_int4 no_delta = {{0, 0, 0, RD_CL_WHOLE}};
 
 /* The most primitives a pose has (its slots: kind by kind, index by index);
  * a delta tile's mask of the reference's records has 64 bits */
 enum { PER_POSE = HM_MAX_SPHERES + HM_MAX_CONES + HM_MAX_PATCHES };
 _Static_assert(PER_POSE <= 64, "a delta tile's mask holds 64 reference records");
+_Static_assert(PER_POSE <= RD_CL_MAX_KEPT, "a tile's records fit the kernel's lists");
 
 typedef struct rd_cl {
     clx_ctx *cl;
@@ -81,7 +84,8 @@ typedef struct rd_cl {
     size_t arena_cap;    /* floats */
     float *rec, *base_rec;
     int *tile_first, *base_first;
-    int *mask; /* a delta batch's int2 a pose: the reference records it replaces */
+    int *mask; /* a delta batch's int4 a tile: the reference records it replaces, and
+                * whether it is the reference */
     size_t rec_off, first_off, base_off, base_first_off, mask_off; /* floats into the arena */
     size_t arena_floats; /* this call's */
     /* the base tile the shared primitives are drawn into (device only,
@@ -464,7 +468,8 @@ static size_t choose_reference(rd_cl *st, size_t n, int slots, size_t *nr, size_
                 differ++;
             }
         }
-        memcpy(st->mask + 2 * g, mk, sizeof mk);
+        const int t[4] = {(int)mk[0], (int)mk[1], 0, 0};
+        memcpy(st->mask + 4 * g, t, sizeof t);
     }
     return differ;
 }
@@ -556,7 +561,7 @@ static ht_status prepare_fill(rd_cl *st, const ht_camera *cam, const rd_roi *roi
     st->base_off = align32(st->first_off + cells + 1);
     st->base_first_off = align32(st->base_off + PER_POSE * RD_CL_FLOATS);
     st->mask_off = align32(st->base_first_off + 2);
-    st->arena_floats = align32(st->mask_off + 2 * n);
+    st->arena_floats = align32(st->mask_off + 4 * (n + 1));
     if (st->arena_floats > st->arena_cap) {
         size_t c = st->arena_cap ? st->arena_cap : 8192;
         while (c < st->arena_floats)
@@ -791,31 +796,28 @@ static ht_status score_batch(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
 }
 
 /* After choose_reference(), the batch as differences from the reference
- * (nr records in st->base_rec): the tiles' own records packed, the
- * reference drawn, scored and stored into the base tile by a first
- * launch, the differences scored by a second; each pose's cost is the
- * reference's plus its differences. */
+ * (nr records in st->base_rec), in one launch of n + 1 tiles: the poses'
+ * own records packed into tiles 0 .. n - 1, and tile n the reference,
+ * scored whole; each pose's cost is the reference's plus its
+ * differences. */
 static ht_status score_delta(rd_cl *st, const ht_camera *cam, const rd_roi *roi, size_t n,
                              size_t nr, const rd_score_args *a, cl_mem *arena, double *sums,
                              long *counts, double *datas, char *err, size_t err_len)
 {
     const size_t m = pack_tiles(st, n, NULL);
-    ht_status s = finish_arena(st, roi, n, n, m, nr, arena, err, err_len);
+    const int ref_tile[4] = {0, 0, 1, 0};
+    memcpy(st->mask + 4 * n, ref_tile, sizeof ref_tile);
+    ht_status s = finish_arena(st, roi, n, n + 1, m, 0, arena, err, err_len);
     const size_t blocks = score_blocks(st, roi);
     if (s == HT_OK)
         s = grow_parts(st, n + 1, blocks, err, err_len);
     if (s != HT_OK)
         return s;
     const score_launch sc = score_args(st, cam, a, *arena);
-    const cl_int2 one_tile = {{1, roi->w}};
-    const cl_int4 stored = {{0, 0, 0, RD_CL_WHOLE_STORED}};
-    cl_int rc = launch(st, *arena, st->base_off, st->base_first_off, cam_vec(cam), roi_vec(roi),
-                       one_tile, *arena, 0, st->base_tile, 1, &sc, stored);
-    const cl_int2 grid = {{(cl_int)n, (cl_int)n * roi->w}}; /* unused */
+    const cl_int2 grid = {{(cl_int)n + 1, (cl_int)(n + 1) * roi->w}}; /* unused */
     const cl_int4 dl = {{(cl_int)st->base_off, (cl_int)nr, (cl_int)st->mask_off, RD_CL_DELTA}};
-    if (rc == CL_SUCCESS)
-        rc = launch(st, *arena, st->rec_off, st->first_off, cam_vec(cam), roi_vec(roi), grid,
-                    st->base_tile, 0, *arena, n, &sc, dl);
+    cl_int rc = launch(st, *arena, st->rec_off, st->first_off, cam_vec(cam), roi_vec(roi), grid,
+                       *arena, 0, *arena, n + 1, &sc, dl);
     if (rc == CL_SUCCESS)
         rc = clEnqueueReadBuffer(st->cl->queue, st->parts, CL_TRUE, 0,
                                  (n + 1) * blocks * sizeof(cl_float4), st->parts_host, 0, NULL,
@@ -824,12 +826,12 @@ static ht_status score_delta(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
         return clx_fail(err, err_len, "render_tiles (scoring differences)", rc);
     double ref_sum = 0, ref_data = 0;
     long ref_count = 0;
-    add_partials(st, 0, blocks, a->mode, &ref_sum, &ref_count, &ref_data);
+    add_partials(st, n, blocks, a->mode, &ref_sum, &ref_count, &ref_data);
     for (size_t k = 0; k < n; k++) {
         sums[k] = ref_sum;
         counts[k] = ref_count;
         datas[k] = ref_data;
-        add_partials(st, k + 1, blocks, a->mode, &sums[k], &counts[k], &datas[k]);
+        add_partials(st, k, blocks, a->mode, &sums[k], &counts[k], &datas[k]);
     }
     return HT_OK;
 }
@@ -850,7 +852,8 @@ static ht_status cl_score(void *state, const ht_camera *cam, const rd_roi *roi,
     cl_mem arena = NULL;
     int slots = 0, same_slots = 0;
     st->last_delta = 0;
-    ht_status s = prepare_fill(st, cam, roi, geoms, n, n, &slots, &same_slots, err, err_len);
+    /* room for n + 1 tiles: a delta batch's reference is one */
+    ht_status s = prepare_fill(st, cam, roi, geoms, n, n + 1, &slots, &same_slots, err, err_len);
     if (s != HT_OK)
         return s;
     st->last_delta = !a->whole && n >= 2 && choose_reference(st, n, slots, &nr, &total) <= total;
