@@ -147,18 +147,6 @@ static void patch8(__global const float *p, hv dx, float dy, hv dd, hv *z)
 #define RD_WHOLE 0
 #define RD_DELTA 1
 
-/* Whether the row of pixel centres y + 0.5 of a block whose first centre
- * is xc0 may meet record p's quad: its pixel box's rows, then the quad's
- * x-range on the row (the edge pairs of src/render_cl.c's put_record()). */
-static int row_meets(__global const float *p, int y, float xc0)
-{
-    if (p[17] > (float)y || p[19] < (float)y)
-        return 0;
-    const float yc = (float)y + 0.5f;
-    return !(fmin(p[22] + p[23] * yc, p[25] + p[26] * yc) < xc0 ||
-             fmax(p[21] + p[23] * yc, p[24] + p[26] * yc) > xc0 + 15.0f);
-}
-
 static int box_meets(__global const float *p, int bx, int by)
 {
     return !(p[16] > (float)(bx + 15) || p[18] < (float)bx || p[17] > (float)(by + RD_BLOCK_ROWS - 1) ||
@@ -225,25 +213,33 @@ static float sum8(const float8 v)
     return ((v.s0 + v.s1) + (v.s2 + v.s3)) + ((v.s4 + v.s5) + (v.s6 + v.s7));
 }
 
-/* The records of a list cast over one row: each against the half-rows its
- * quad meets (pixel centres xc0 .. xc0 + 7 and xc0 + 8 .. xc0 + 15), the
- * nearest hits into z0 and z1. */
+/* Which half-rows of row y (pixel centres xc0 .. xc0 + 7: bit 0, xc0 + 8
+ * .. xc0 + 15: bit 1) record p's quad meets: its pixel rows, then its
+ * x-range on the row (the edge pairs of src/render_cl.c's put_record()). */
+static inline int row_halves(__global const float *p, const int y, const float xc0)
+{
+    if (p[17] > (float)y || p[19] < (float)y)
+        return 0;
+    const float yc = (float)y + 0.5f;
+    const float xr = fmin(p[22] + p[23] * yc, p[25] + p[26] * yc);
+    const float xl = fmax(p[21] + p[23] * yc, p[24] + p[26] * yc);
+    return (xl <= xc0 + 7.0f && xr >= xc0 ? 1 : 0) | (xl <= xc0 + 15.0f && xr >= xc0 + 8.0f ? 2 : 0);
+}
+
+/* The records of a list cast over the half-rows `halves` of row y (bits as
+ * row_halves()), each against those its quad meets, the nearest hits into
+ * z0 and z1. */
 static inline __attribute__((always_inline)) void
 cast_row(__global const float *const *list, const int n, const int y, const float xc0,
-         const vf dx, const float dy, const vf dd, hv *z0, hv *z1)
+         const int halves, const vf dx, const float dy, const vf dd, hv *z0, hv *z1)
 {
     for (int j = 0; j < n; j++) {
         __global const float *p = list[j];
-        /* the quad's pixel rows, then its x-range on this row */
-        if (p[17] > (float)y || p[19] < (float)y)
-            continue;
-        const float yc = (float)y + 0.5f;
-        const float xr = fmin(p[22] + p[23] * yc, p[25] + p[26] * yc);
-        const float xl = fmax(p[21] + p[23] * yc, p[24] + p[26] * yc);
-        if (xr < xc0 || xl > xc0 + 15.0f)
+        const int hm = row_halves(p, y, xc0) & halves;
+        if (hm == 0)
             continue;
         const int kind = (int)p[20];
-        if (xl <= xc0 + 7.0f) {
+        if (hm & 1) {
             if (kind == 0)
                 sphere8(p, dx.lo, dy, dd.lo, z0);
             else if (kind == 1)
@@ -251,7 +247,7 @@ cast_row(__global const float *const *list, const int n, const int y, const floa
             else
                 patch8(p, dx.lo, dy, dd.lo, z0);
         }
-        if (xr >= xc0 + 8.0f) {
+        if (hm & 2) {
             if (kind == 0)
                 sphere8(p, dx.hi, dy, dd.hi, z1);
             else if (kind == 1)
@@ -382,13 +378,17 @@ __kernel void render_tiles(__global const float *arena, const int2 at, const flo
         }
     }
     for (int y = y0; y <= y1 && y < h; y++) {
-        if (delta) { /* only where a replacing or replaced record may draw */
-            int meets = 0;
-            for (int j = 0; j < no && !meets; j++)
-                meets = row_meets(own[j], y, xc0);
-            for (int j = 0; j < nrep && !meets; j++)
-                meets = row_meets(rep[j], y, xc0);
-            if (!meets)
+        /* a difference tile: only the half-rows where a replacing or
+         * replaced record may draw (elsewhere both depths are the
+         * unchanged records': no difference) */
+        int halves = 3;
+        if (delta) {
+            halves = 0;
+            for (int j = 0; j < no && halves != 3; j++)
+                halves |= row_halves(own[j], y, xc0);
+            for (int j = 0; j < nrep && halves != 3; j++)
+                halves |= row_halves(rep[j], y, xc0);
+            if (!halves)
                 continue;
         }
         const float dy = ((float)(roi.y + y) - cam.w) / cam.y;
@@ -399,12 +399,12 @@ __kernel void render_tiles(__global const float *arena, const int2 at, const flo
             zi = select(zb, zi, zb == 0.0f);
         }
         hv z0 = zi.lo, z1 = zi.hi;
-        cast_row(kept, nk, y, xc0, dx, dy, dd, &z0, &z1);
+        cast_row(kept, nk, y, xc0, halves, dx, dy, dd, &z0, &z1);
         vf zr = 0.0f; /* a difference tile: the reference's depth */
         if (delta) {
             hv r0 = z0, r1 = z1;
-            cast_row(rep, nrep, y, xc0, dx, dy, dd, &r0, &r1);
-            cast_row(own, no, y, xc0, dx, dy, dd, &z0, &z1);
+            cast_row(rep, nrep, y, xc0, halves, dx, dy, dd, &r0, &r1);
+            cast_row(own, no, y, xc0, halves, dx, dy, dd, &z0, &z1);
             zr = depth_of(r0, r1);
         }
         const vf z = depth_of(z0, z1);
