@@ -453,8 +453,8 @@ void hm_geometry_bounds(const hm_geometry *g, double lo[3], double hi[3])
     for (int n = 0; n < g->n_spheres; n++) {
         const hm_sphere *sp = &g->spheres[n];
         for (int i = 0; i < 3; i++) {
-            lo[i] = fmin(lo[i], sp->c[i] - sp->r);
-            hi[i] = fmax(hi[i], sp->c[i] + sp->r);
+            lo[i] = ht_min2(lo[i], sp->c[i] - sp->r);
+            hi[i] = ht_max2(hi[i], sp->c[i] + sp->r);
         }
     }
     /* A cone lies inside the hull of its two end discs, each inside the box
@@ -462,8 +462,8 @@ void hm_geometry_bounds(const hm_geometry *g, double lo[3], double hi[3])
     for (int n = 0; n < g->n_cones; n++) {
         const hm_cone *cn = &g->cones[n];
         for (int i = 0; i < 3; i++) {
-            lo[i] = fmin(lo[i], fmin(cn->a[i] - cn->ra, cn->b[i] - cn->rb));
-            hi[i] = fmax(hi[i], fmax(cn->a[i] + cn->ra, cn->b[i] + cn->rb));
+            lo[i] = ht_min2(lo[i], ht_min2(cn->a[i] - cn->ra, cn->b[i] - cn->rb));
+            hi[i] = ht_max2(hi[i], ht_max2(cn->a[i] + cn->ra, cn->b[i] + cn->rb));
         }
     }
     for (int n = 0; n < g->n_patches; n++) {
@@ -471,8 +471,8 @@ void hm_geometry_bounds(const hm_geometry *g, double lo[3], double hi[3])
         for (int i = 0; i < 3; i++) {
             double row[3] = {pt->m[i][0], pt->m[i][1], pt->m[i][2]};
             double neg[3] = {-row[0], -row[1], -row[2]};
-            hi[i] = fmax(hi[i], pt->m[i][3] + band_max(row, pt->ylo, pt->yhi));
-            lo[i] = fmin(lo[i], pt->m[i][3] - band_max(neg, pt->ylo, pt->yhi));
+            hi[i] = ht_max2(hi[i], pt->m[i][3] + band_max(row, pt->ylo, pt->yhi));
+            lo[i] = ht_min2(lo[i], pt->m[i][3] - band_max(neg, pt->ylo, pt->yhi));
         }
     }
 }

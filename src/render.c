@@ -179,10 +179,10 @@ void rd_box_image_range(const ht_camera *cam, const double lo[3], const double h
             Z = 1.0;
         /* image pixel u has its centre at u = fx X / Z + cx */
         const double u = cam->fx * X / Z + cam->cx, v = cam->fy * Y / Z + cam->cy;
-        umin = fmin(umin, u);
-        umax = fmax(umax, u);
-        vmin = fmin(vmin, v);
-        vmax = fmax(vmax, v);
+        umin = ht_min2(umin, u);
+        umax = ht_max2(umax, u);
+        vmin = ht_min2(vmin, v);
+        vmax = ht_max2(vmax, v);
     }
     range[0] = umin;
     range[1] = umax;
@@ -197,8 +197,8 @@ void rd_roi_covering(const ht_camera *cam, const hm_geometry *geoms, size_t n, r
         double a[3], b[3];
         hm_geometry_bounds(&geoms[k], a, b);
         for (int i = 0; i < 3; i++) {
-            lo[i] = fmin(lo[i], a[i]);
-            hi[i] = fmax(hi[i], b[i]);
+            lo[i] = ht_min2(lo[i], a[i]);
+            hi[i] = ht_max2(hi[i], b[i]);
         }
     }
     const rd_roi whole = {0, 0, cam->width, cam->height};

@@ -307,11 +307,12 @@ static const void *prim_of(const hm_geometry *g, int k, int i, size_t *size)
  * where it draws. A primitive equal to the same one of the batch's first
  * pose or of the pose before takes its record (and flag): the same floats
  * (a record does not depend on its tile) for a comparison instead of a
- * projection. Returns pose 0's slot count; *same_slots: every pose has as
- * many. */
+ * projection (*reused counts them). Returns pose 0's slot count;
+ * *same_slots: every pose has as many. */
 static int fill_records(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
-                        const hm_geometry *geoms, size_t n, int *same_slots)
+                        const hm_geometry *geoms, size_t n, int *same_slots, size_t *reused)
 {
+    *reused = 0;
     const rd_view vw = rd_view_of(cam, roi);
     int slots = 0;
     for (int k = 0; k < RD_KINDS; k++)
@@ -343,6 +344,7 @@ static int fill_records(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
                         memcpy(st->rec + at * RD_CL_FLOATS, st->rec + ac * RD_CL_FLOATS,
                                RD_CL_FLOATS * sizeof(float));
                     done = 1;
+                    ++*reused;
                 }
                 if (done)
                     continue;
@@ -551,10 +553,10 @@ static size_t align32(size_t f)
 /* What every call does first: the arena laid out for the n poses and
  * `cells` + 1 tile offsets (grown as needed), then every pose's records
  * filled into their slots (fill_records(): returns the slot count,
- * *same_slots). */
+ * *same_slots, *reused). */
 static ht_status prepare_fill(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
                               const hm_geometry *geoms, size_t n, size_t cells, int *slots,
-                              int *same_slots, char *err, size_t err_len)
+                              int *same_slots, size_t *reused, char *err, size_t err_len)
 {
     st->rec_off = 0;
     st->first_off = align32(n * PER_POSE * RD_CL_FLOATS);
@@ -585,7 +587,7 @@ static ht_status prepare_fill(rd_cl *st, const ht_camera *cam, const rd_roi *roi
         st->present = pr;
         st->present_cap = n * PER_POSE;
     }
-    *slots = fill_records(st, cam, roi, geoms, n, same_slots);
+    *slots = fill_records(st, cam, roi, geoms, n, same_slots, reused);
     return HT_OK;
 }
 
@@ -693,7 +695,9 @@ static ht_status cl_render(void *state, const ht_camera *cam, const rd_roi *roi,
     size_t nb = 0;
     cl_mem arena = NULL;
     int slots = 0, same_slots = 0;
-    ht_status s = prepare_fill(st, cam, roi, geoms, n, cells, &slots, &same_slots, err, err_len);
+    size_t reused = 0;
+    ht_status s = prepare_fill(st, cam, roi, geoms, n, cells, &slots, &same_slots, &reused, err,
+                               err_len);
     if (s == HT_OK)
         s = prepare_shared(st, cam, roi, n, cells, slots, same_slots, &arena, &nb, err, err_len);
     if (s == HT_OK)
@@ -853,10 +857,15 @@ static ht_status cl_score(void *state, const ht_camera *cam, const rd_roi *roi,
     int slots = 0, same_slots = 0;
     st->last_delta = 0;
     /* room for n + 1 tiles: a delta batch's reference is one */
-    ht_status s = prepare_fill(st, cam, roi, geoms, n, n + 1, &slots, &same_slots, err, err_len);
+    size_t reused = 0;
+    ht_status s = prepare_fill(st, cam, roi, geoms, n, n + 1, &slots, &same_slots, &reused, err,
+                               err_len);
     if (s != HT_OK)
         return s;
-    st->last_delta = !a->whole && n >= 2 && choose_reference(st, n, slots, &nr, &total) <= total;
+    /* a batch whose poses share no primitive with their neighbours (a
+     * palm step's) is scored whole without looking for a reference */
+    st->last_delta = !a->whole && n >= 2 && reused > 0 &&
+                     choose_reference(st, n, slots, &nr, &total) <= total;
     if (st->last_delta) {
         s = score_delta(st, cam, roi, n, nr, a, &arena, sums, counts, data, err, err_len);
     } else {

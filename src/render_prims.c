@@ -3,6 +3,7 @@
  * its exact ray test and a screen quad that holds its outline (see
  * render_prims.h). Computed in double, stored in float. */
 #include "render_prims.h"
+#include "util.h"
 
 #include <math.h>
 #include <string.h>
@@ -23,18 +24,6 @@ rd_view rd_view_of(const ht_camera *cam, const rd_roi *roi)
 /* Box corners nearer than this (mm) cannot be projected: the quad falls back
  * to the whole tile, which is slow but still exact. */
 #define RD_MIN_Z_MM 1e-3
-
-/* min and max of finite values, inlined (libm's fmin and fmax are calls,
- * and a profile of tracking put 4% of the time in them) */
-static inline double lo2(double a, double b)
-{
-    return b < a ? b : a;
-}
-
-static inline double hi2(double a, double b)
-{
-    return b > a ? b : a;
-}
 
 /* Sets in->quad to a rectangle around the projection of the box
  * t + lin * [-1,1]^3. The rectangle is aligned with the projection of the
@@ -82,10 +71,10 @@ static int set_quad(rd_inst *in, const double lin[3][3], const double t[3], int 
     double smin = HUGE_VAL, smax = -HUGE_VAL, nmin = HUGE_VAL, nmax = -HUGE_VAL;
     for (int c = 0; c < 8; c++) {
         double sv = px[c] * dx + py[c] * dy, nv = -px[c] * dy + py[c] * dx;
-        smin = lo2(smin, sv);
-        smax = hi2(smax, sv);
-        nmin = lo2(nmin, nv);
-        nmax = hi2(nmax, nv);
+        smin = ht_min2(smin, sv);
+        smax = ht_max2(smax, sv);
+        nmin = ht_min2(nmin, nv);
+        nmax = ht_max2(nmax, nv);
     }
     smin -= RD_QUAD_PAD_PX;
     nmin -= RD_QUAD_PAD_PX;
@@ -93,10 +82,10 @@ static int set_quad(rd_inst *in, const double lin[3][3], const double t[3], int 
     nmax += RD_QUAD_PAD_PX;
     if (axis < 0 || dy == 0) {
         /* image-aligned: clamp to the tile */
-        smin = hi2(smin, 0);
-        nmin = hi2(nmin, 0);
-        smax = lo2(smax, vw->w);
-        nmax = lo2(nmax, vw->h);
+        smin = ht_max2(smin, 0);
+        nmin = ht_max2(nmin, 0);
+        smax = ht_min2(smax, vw->w);
+        nmax = ht_min2(nmax, vw->h);
         if (!(smin < smax && nmin < nmax))
             return 0;
     }
@@ -107,20 +96,58 @@ static int set_quad(rd_inst *in, const double lin[3][3], const double t[3], int 
         double x = cs[c] * dx - cn[c] * dy, y = cs[c] * dy + cn[c] * dx;
         in->quad[2 * c] = (float)x;
         in->quad[2 * c + 1] = (float)y;
-        xlo = lo2(xlo, x);
-        xhi = hi2(xhi, x);
-        ylo = lo2(ylo, y);
-        yhi = hi2(yhi, y);
+        xlo = ht_min2(xlo, x);
+        xhi = ht_max2(xhi, x);
+        ylo = ht_min2(ylo, y);
+        yhi = ht_max2(yhi, y);
     }
     return xhi > 0 && xlo < vw->w && yhi > 0 && ylo < vw->h;
+}
+
+/* set_quad() for the cube c + r [-1,1]^3 of a sphere, image-aligned (axis
+ * -1), by the same operations on the same values: a corner's projected x
+ * depends only on its x and z signs and y only on its y and z signs, so
+ * two divisions and four projections each make the eight corners' x and
+ * y (set_quad() does eight of each). */
+static int set_quad_sphere(rd_inst *in, const double c[3], double r, const rd_view *vw)
+{
+    double smin = HUGE_VAL, smax = -HUGE_VAL, nmin = HUGE_VAL, nmax = -HUGE_VAL;
+    for (int sz = -1; sz <= 1; sz += 2) {
+        const double Z = c[2] + (1 + RD_BOX_PAD) * (r * sz);
+        if (!(Z > RD_MIN_Z_MM)) {
+            const float full[8] = {0, 0, (float)vw->w, 0, 0, (float)vw->h, (float)vw->w,
+                                   (float)vw->h};
+            memcpy(in->quad, full, sizeof full);
+            return 1;
+        }
+        const double iz = 1.0 / Z;
+        for (int s = -1; s <= 1; s += 2) {
+            const double X = c[0] + (1 + RD_BOX_PAD) * (r * s);
+            const double Y = c[1] + (1 + RD_BOX_PAD) * (r * s);
+            const double px = vw->fx * X * iz + vw->cx, py = vw->fy * Y * iz + vw->cy;
+            smin = ht_min2(smin, px);
+            smax = ht_max2(smax, px);
+            nmin = ht_min2(nmin, py);
+            nmax = ht_max2(nmax, py);
+        }
+    }
+    smin = ht_max2(smin - RD_QUAD_PAD_PX, 0);
+    nmin = ht_max2(nmin - RD_QUAD_PAD_PX, 0);
+    smax = ht_min2(smax + RD_QUAD_PAD_PX, vw->w);
+    nmax = ht_min2(nmax + RD_QUAD_PAD_PX, vw->h);
+    if (!(smin < smax && nmin < nmax))
+        return 0;
+    const float q[8] = {(float)smin, (float)nmin, (float)smax, (float)nmin,
+                        (float)smin, (float)nmax, (float)smax, (float)nmax};
+    memcpy(in->quad, q, sizeof q);
+    return smax > 0 && smin < vw->w && nmax > 0 && nmin < vw->h;
 }
 
 static int fill_sphere(rd_inst *in, const hm_sphere *sp, int tile, const rd_view *vw)
 {
     if (!(sp->r > 0))
         return 0;
-    const double lin[3][3] = {{sp->r, 0, 0}, {0, sp->r, 0}, {0, 0, sp->r}};
-    if (!set_quad(in, lin, sp->c, -1, vw))
+    if (!set_quad_sphere(in, sp->c, sp->r, vw))
         return 0;
     for (int i = 0; i < 3; i++)
         in->p[i] = (float)sp->c[i];
@@ -190,7 +217,7 @@ static int fill_patch(rd_inst *in, const hm_patch *pt, int tile, const rd_view *
     double scale = 0;
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++)
-            scale = hi2(scale, fabs(m[i][j]));
+            scale = ht_max2(scale, fabs(m[i][j]));
     if (!(fabs(det) > 1e-12 * scale * scale * scale))
         return 0; /* flat: no area to see */
     double inv[3][3];

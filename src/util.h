@@ -33,6 +33,19 @@ const char *ht_strerror(int errnum, char *buf, size_t len);
  * equals. */
 size_t ht_argmin(const double *v, size_t n);
 
+/* min and max of two values that are not NaN, inlined: libm's fmin and
+ * fmax are calls, which profiles of tracking found in the per-pose
+ * geometry code. */
+static inline double ht_min2(double a, double b)
+{
+    return b < a ? b : a;
+}
+
+static inline double ht_max2(double a, double b)
+{
+    return b > a ? b : a;
+}
+
 /* Monotonic clock in seconds. */
 double ht_now_s(void);
 
