@@ -93,6 +93,7 @@ typedef struct rd_cl {
     cl_mem base_tile;
     size_t base_tile_cap;
     unsigned char *present; /* a flag a slot: drawn in its tile */
+    uint32_t *cls;          /* a slot's record's source (fill_records()) */
     size_t present_cap;
     int cpu;             /* a CPU device (PoCL): one work-item a work-group */
     int block_rows;      /* the kernel's RD_BLOCK_ROWS */
@@ -121,6 +122,7 @@ static void cl_destroy(void *state)
     free(st->parts_host);
     ht_aligned_free(st->arena);
     free(st->present);
+    free(st->cls);
     free(st);
 }
 
@@ -340,6 +342,7 @@ static int fill_records(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
                         continue;
                     const size_t ac = from[c] * PER_POSE + (size_t)(first[c] + i);
                     st->present[at] = st->present[ac];
+                    st->cls[at] = st->cls[ac];
                     if (st->present[at])
                         memcpy(st->rec + at * RD_CL_FLOATS, st->rec + ac * RD_CL_FLOATS,
                                RD_CL_FLOATS * sizeof(float));
@@ -350,6 +353,7 @@ static int fill_records(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
                     continue;
                 rd_inst in;
                 memset(&in, 0, sizeof in); /* a kind's unused parameters compare equal */
+                st->cls[at] = (uint32_t)at;
                 st->present[at] = (unsigned char)rd_fill(&in, &geoms[g], k, i, (int)g, &vw);
                 if (st->present[at])
                     put_record(st->rec + at * RD_CL_FLOATS, &in, k, roi);
@@ -408,14 +412,16 @@ static size_t pack_shared(rd_cl *st, size_t n, int slots, int same_slots, size_t
     return pack_tiles(st, n, shared);
 }
 
-/* Whether pose g's slot j holds what the reference holds there (rp: it
- * draws, r: its record). */
-static int same_as(const rd_cl *st, size_t g, int j, int rp, const float *r)
+/* Whether pose g's slot j holds what pose c's does: both draw nothing
+ * there, or both the record of one source (st->cls[]). Equal records
+ * projected apart count as different: that costs a difference tile
+ * work, not exactness. */
+static int same_as(const rd_cl *st, size_t g, size_t c, int j)
 {
-    const size_t at = g * PER_POSE + (size_t)j;
-    if ((st->present[at] & 1) != rp)
+    const size_t at = g * PER_POSE + (size_t)j, ac = c * PER_POSE + (size_t)j;
+    if ((st->present[at] & 1) != (st->present[ac] & 1))
         return 0;
-    return !rp || !memcmp(st->rec + at * RD_CL_FLOATS, r, RD_CL_FLOATS * sizeof(float));
+    return !(st->present[at] & 1) || st->cls[at] == st->cls[ac];
 }
 
 /* After fill_records(), for a delta batch: the reference, each slot's most
@@ -430,21 +436,22 @@ static size_t choose_reference(rd_cl *st, size_t n, int slots, size_t *nr, size_
 {
     int index[PER_POSE];
     unsigned char present[PER_POSE];
+    size_t from[PER_POSE]; /* the pose whose record the reference has */
     *nr = 0;
     for (int j = 0; j < slots; j++) {
         size_t c = 0, votes = 0;
         for (size_t g = 0; g < n; g++) {
-            const size_t cj = c * PER_POSE + (size_t)j;
             if (votes == 0) {
                 c = g;
                 votes = 1;
-            } else if (same_as(st, g, j, st->present[cj], st->rec + cj * RD_CL_FLOATS)) {
+            } else if (same_as(st, g, c, j)) {
                 votes++;
             } else {
                 votes--;
             }
         }
         const size_t cj = c * PER_POSE + (size_t)j;
+        from[j] = c;
         present[j] = st->present[cj];
         index[j] = -1;
         if (present[j]) {
@@ -460,8 +467,7 @@ static size_t choose_reference(rd_cl *st, size_t n, int slots, size_t *nr, size_
         for (int j = 0; j < slots; j++) {
             const size_t at = g * PER_POSE + (size_t)j;
             *total += st->present[at];
-            const float *r = present[j] ? st->base_rec + (size_t)index[j] * RD_CL_FLOATS : NULL;
-            if (same_as(st, g, j, present[j], r))
+            if (same_as(st, g, from[j], j))
                 continue;
             st->present[at] |= RD_DIFFERS;
             differ += st->present[at] & 1;
@@ -582,9 +588,13 @@ static ht_status prepare_fill(rd_cl *st, const ht_camera *cam, const rd_roi *roi
     st->mask = (int *)(st->arena + st->mask_off);
     if (st->present_cap < n * PER_POSE) {
         unsigned char *pr = realloc(st->present, n * PER_POSE);
-        if (!pr)
+        if (pr)
+            st->present = pr;
+        uint32_t *cl = realloc(st->cls, n * PER_POSE * sizeof *cl);
+        if (cl)
+            st->cls = cl;
+        if (!pr || !cl)
             return ht_fail(err, err_len, HT_ERR_NO_MEMORY, "out of memory for the renderer");
-        st->present = pr;
         st->present_cap = n * PER_POSE;
     }
     *slots = fill_records(st, cam, roi, geoms, n, same_slots, reused);
@@ -864,7 +874,7 @@ static ht_status cl_score(void *state, const ht_camera *cam, const rd_roi *roi,
         return s;
     /* a batch whose poses share no primitive with their neighbours (a
      * palm step's) is scored whole without looking for a reference */
-    st->last_delta = !a->whole && n >= 2 && reused > 0 &&
+    st->last_delta = !a->whole && n >= 2 && reused > 0 && same_slots &&
                      choose_reference(st, n, slots, &nr, &total) <= total;
     if (st->last_delta) {
         s = score_delta(st, cam, roi, n, nr, a, &arena, sums, counts, data, err, err_len);

@@ -337,6 +337,52 @@ static void test_a_finger_step_scores_as_differences_as_whole(void **state)
         }
 }
 
+/* A batch whose poses have different primitive counts (a geometry made by
+ * hand: the first pose lacks its last sphere, another its last cone) is scored
+ * whole, and right: slots no longer name the same primitive across poses. */
+static void test_poses_with_other_primitive_counts_are_scored_whole(void **state)
+{
+    fixture *fx = *state;
+    if (!fx->cl)
+        skip();
+    enum { M = 6 };
+    char err[2048] = "";
+    ht_hand_shape shape;
+    ht_hand_shape_default(&shape);
+    hm_geometry g[M];
+    for (int k = 0; k < M; k++) {
+        ht_pose p = observed_pose();
+        p.p[HT_FINGER_PARAM(HT_MIDDLE) + 2] += 0.1 * k;
+        assert_int_equal(HT_OK, hm_geometry_of(&shape, &p, &g[k]));
+    }
+    g[0].n_spheres--; /* the first pose has fewer: the others have a slot more */
+    g[4].n_cones--;
+    rd_roi roi;
+    rd_roi_covering(&fx->cam, g, M, &roi);
+    const cost_observation o_cl = {&fx->cv_cl, NULL, fx->obs, &fx->dep_cl};
+    const cost_observation o_c = {&fx->cv_c, NULL, fx->obs, &fx->dep_c};
+    double fs[M], fr[M];
+    int scored = 0;
+    assert_int_equal(HT_OK, cost_eval_poses(fx->ctx_cl, fx->rd, HT_COST_FD, &o_cl, &fx->cam,
+                                            &roi, g, M, fs, NULL, &scored, err, sizeof err));
+    assert_int_equal(1, scored);
+    assert_int_equal(0, rd_scored_as_differences(fx->rd));
+    float *tiles = NULL;
+    rd_layout lay;
+    assert_int_equal(HT_OK, cost_tiles_acquire(fx->ctx_c, &tiles, err, sizeof err));
+    assert_int_equal(HT_OK, rd_layout_for(fx->rd, &roi, M, &lay, err, sizeof err));
+    assert_int_equal(HT_OK, rd_render(fx->rd, &fx->cam, &roi, g, M, tiles, err, sizeof err));
+    const cost_batch b = {&fx->cam, roi, lay, tiles, M};
+    assert_int_equal(HT_OK, cost_eval(fx->ctx_c, HT_COST_FD, &o_c, &b, fr, err, sizeof err));
+    for (int k = 0; k < M; k++)
+        if (!(fabs(fs[k] - fr[k]) <= 2e-6 * fabs(fr[k])))
+            fail_msg("pose %d: scored %.9g, tiles %.9g", k, fs[k], fr[k]);
+    /* the two poses that lost a primitive cost otherwise than their
+     * neighbours would with it: the missing sphere and cone were seen */
+    assert_true(cost_last_counts(fx->ctx_c)[0] < cost_last_counts(fx->ctx_c)[1] ||
+                cost_last_counts(fx->ctx_c)[4] < cost_last_counts(fx->ctx_c)[3]);
+}
+
 /* The cut ROI has fewer model pixels than the covering one for every pose:
  * the hands cross its edges (what the first test's cut ROI checks). */
 static void test_the_cut_roi_loses_pixels_at_its_edges(void **state)
@@ -449,6 +495,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_scored_costs_equal_render_then_the_c_reference),
         cmocka_unit_test(test_a_finger_step_scores_as_differences_as_whole),
+        cmocka_unit_test(test_poses_with_other_primitive_counts_are_scored_whole),
         cmocka_unit_test(test_the_cut_roi_loses_pixels_at_its_edges),
         cmocka_unit_test(test_what_cannot_be_scored_is_rendered_and_costed),
     };
