@@ -14,8 +14,10 @@ usage: realtime_bench.py BASELINE_HTTRACK [--httrack PATH] [--seq DIR]
    GL renderer's (OSMesa's) tiles then FD's kernel; the ratios.
 2. track-ab-table: `httrack track -q SEQ --frames F` with this build's
    httrack and with BASELINE_HTTRACK, R rounds, alternating (the order
-   flips every round, so neither always runs first); the median and range
-   of the s/frame summary line, the evaluations a frame, and whether the
+   flips every round, so neither always runs first), on SEQ and (unless
+   --no-vga) on the same sequence at 640x480 that this build's `httrack
+   synth --camera kinect1` makes; the median and range of the s/frame
+   summary line, frames a second, the evaluations a frame, and whether the
    poses written are byte for byte the baseline's (else the keypoint error
    of both against the sequence's poses.csv, by `httrack eval --partial`).
 
@@ -102,32 +104,58 @@ def keypoint_mean(httrack, out, seq):
     return m.group(1) if m else "?"
 
 
-def track_table(httrack, baseline, seq, frames, rounds):
-    tmp = tempfile.mkdtemp(prefix="realtime-bench-")
+def track_rows(httrack, baseline, label, seq, frames, rounds, tmp):
+    """Alternating runs of both builds on one sequence: its table rows and
+    how the poses compare."""
     bins = [("baseline", baseline), ("now", httrack)]
     times = {k: [] for k, _ in bins}
     evals = {}
+    out = os.path.join(tmp, label.replace(" ", "-"))
     for r in range(rounds):
         for name, exe in (bins if r % 2 == 0 else bins[::-1]):
-            spf, epf = track_once(exe, seq, frames, os.path.join(tmp, name))
+            spf, epf = track_once(exe, seq, frames, os.path.join(out, name))
             times[name].append(spf)
             evals[name] = epf
-    same = (open(os.path.join(tmp, "baseline", "poses.csv"), "rb").read() ==
-            open(os.path.join(tmp, "now", "poses.csv"), "rb").read())
+    same = (open(os.path.join(out, "baseline", "poses.csv"), "rb").read() ==
+            open(os.path.join(out, "now", "poses.csv"), "rb").read())
     if same:
         poses = "byte for byte the baseline's"
     else:
         poses = "differ: keypoints %s mm mean (baseline %s)" % (
-            keypoint_mean(httrack, os.path.join(tmp, "now"), seq),
-            keypoint_mean(httrack, os.path.join(tmp, "baseline"), seq))
+            keypoint_mean(httrack, os.path.join(out, "now"), seq),
+            keypoint_mean(httrack, os.path.join(out, "baseline"), seq))
     ratio = statistics.median(times["now"]) / statistics.median(times["baseline"])
-    return ("| build | s/frame, median (range) | evaluations/frame |\n|---|---|---|\n"
-            "| baseline | %s | %d |\n| now | %s | %d |\n\nnow / baseline: %.2f (medians); "
-            "poses %s. %d alternating runs of each, `httrack track -q SEQ --frames %d`, "
-            "SEQ %s; baseline %s." % (
-                med_range(times["baseline"], fmt="%.3f"), evals["baseline"],
-                med_range(times["now"], fmt="%.3f"), evals["now"], ratio, poses, rounds,
-                frames, os.path.relpath(seq), os.path.relpath(baseline)))
+    rows = []
+    for name, _ in bins:
+        rows.append("| %s | %s | %s | %.1f | %d |" % (
+            label, name, med_range(times[name], fmt="%.3f"), 1.0 / statistics.median(times[name]),
+            evals[name]))
+    return rows, "%s: now / baseline %.2f (medians), poses %s" % (label, ratio, poses)
+
+
+def track_table(httrack, baseline, seq, frames, rounds, vga):
+    tmp = tempfile.mkdtemp(prefix="realtime-bench-")
+    seqs = [("paper sequence", seq)]
+    if vga:
+        # the paper's sequence seen by a 640x480 camera (Kinect v1's
+        # intrinsics), made by this build
+        vseq = os.path.join(tmp, "vga-seq")
+        run_checked([httrack, "synth", "-q", "-o", vseq, "--camera", "kinect1", "--frames",
+                     str(frames)])
+        seqs.append(("640x480 (kinect1)", vseq))
+    rows, notes = [], []
+    for label, sq in seqs:
+        r, note = track_rows(httrack, baseline, label, sq, frames, rounds, tmp)
+        rows += r
+        notes.append(note)
+    return ("| sequence | build | s/frame, median (range) | frames/s (median) | "
+            "evaluations/frame |\n|---|---|---|---|---|\n" + "\n".join(rows) + "\n\n" +
+            "; ".join(notes) + ". %d alternating runs of each, `httrack track -q SEQ --frames "
+            "%d`: the paper sequence %s%s; baseline %s." % (
+                rounds, frames, os.path.relpath(seq),
+                " and `httrack synth -o SEQ --camera kinect1 --frames %d` (the same hand "
+                "and motion at 640x480, fx 588)" % frames if vga else "",
+                os.path.relpath(baseline)))
 
 
 def main():
@@ -140,6 +168,8 @@ def main():
     ap.add_argument("--rounds", type=int, default=10)
     ap.add_argument("--batches", default="1,6,20,60")
     ap.add_argument("--runs", type=int, default=3, help="bench cost runs a batch size")
+    ap.add_argument("--no-vga", action="store_true",
+                    help="leave out the 640x480 sequence (httrack synth --camera kinect1)")
     add_doc_option(ap)
     a = ap.parse_args()
     for p in (a.baseline, a.httrack):
@@ -154,7 +184,7 @@ def main():
     except ValueError:
         ap.error("--batches wants numbers separated by commas, not %r" % a.batches)
     scoring = scoring_table(a.httrack, a.seq, batches, a.runs)
-    track = track_table(a.httrack, a.baseline, a.seq, a.frames, a.rounds)
+    track = track_table(a.httrack, a.baseline, a.seq, a.frames, a.rounds, not a.no_vga)
     print(scoring + "\n\n" + track)
     if a.doc:
         write_between(a.doc, "scoring-table", scoring)

@@ -55,9 +55,19 @@ def test_both_tables_go_between_their_markers(cli, seq, tmp_path):
     assert kinds[("random", "1")] == "whole" and kinds[("finger step", "1")] == "whole"
     assert kinds[("random", "6")] == "whole"
     assert kinds[("finger step", "6")] == "as differences"
-    # the same binary as its own baseline: the same poses
-    assert "poses byte for byte the baseline's" in text
+    # the same binary as its own baseline: the same poses, on the paper
+    # sequence and on its 640x480 twin
+    assert text.count("poses byte for byte the baseline's") == 2
     assert "2 alternating runs of each" in text
+    track = [[c.strip() for c in l.strip("|").split("|")] for l in text.splitlines()
+             if l.startswith("| paper sequence |") or l.startswith("| 640x480 (kinect1) |")]
+    assert [(r[0], r[1]) for r in track] == [
+        ("paper sequence", "baseline"), ("paper sequence", "now"),
+        ("640x480 (kinect1)", "baseline"), ("640x480 (kinect1)", "now")]
+    for r in track:
+        med = float(r[2].split(" ")[0])
+        assert abs(float(r[3]) - 1.0 / med) <= 0.051 * (1.0 / med) + 0.05  # frames a second
+        assert int(r[4]) > 0
 
 
 def test_a_baseline_that_tracks_otherwise_is_told(cli, seq, tmp_path):
