@@ -137,11 +137,10 @@ def track_table(httrack, baseline, seq, frames, rounds, vga):
     tmp = tempfile.mkdtemp(prefix="realtime-bench-")
     seqs = [("paper sequence", seq)]
     if vga:
-        # the paper's sequence seen by a 640x480 camera (Kinect v1's
-        # intrinsics), made by this build
+        # the paper's sequence (100 frames) seen by a 640x480 camera
+        # (Kinect v1's intrinsics), made by this build
         vseq = os.path.join(tmp, "vga-seq")
-        run_checked([httrack, "synth", "-q", "-o", vseq, "--camera", "kinect1", "--frames",
-                     str(frames)])
+        run_checked([httrack, "synth", "-q", "-o", vseq, "--camera", "kinect1"])
         seqs.append(("640x480 (kinect1)", vseq))
     rows, notes = [], []
     for label, sq in seqs:
@@ -153,8 +152,8 @@ def track_table(httrack, baseline, seq, frames, rounds, vga):
             "; ".join(notes) + ". %d alternating runs of each, `httrack track -q SEQ --frames "
             "%d`: the paper sequence %s%s; baseline %s." % (
                 rounds, frames, os.path.relpath(seq),
-                " and `httrack synth -o SEQ --camera kinect1 --frames %d` (the same hand "
-                "and motion at 640x480, fx 588)" % frames if vga else "",
+                " and `httrack synth -o SEQ --camera kinect1` (the same hand and motion "
+                "at 640x480, fx 588)" if vga else "",
                 os.path.relpath(baseline)))
 
 
