@@ -146,10 +146,11 @@ enum { FB_SIDE = 2048 };
  * OSMesa */
 enum { RD_COMPARED = 3 };
 
-/* v as a JSON number, or null when it was not measured (NaN); buf holds 32 */
+/* v as a JSON number, or null when it was not measured (NaN) or is not
+ * finite (a ratio to a zero cost); buf holds 32 */
 static const char *json_num(double v, char *buf)
 {
-    if (isnan(v))
+    if (!isfinite(v)) /* JSON has no NaN or infinity */
         return "null";
     snprintf(buf, 32, "%.4g", v);
     return buf;
