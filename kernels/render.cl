@@ -9,16 +9,20 @@
  * centre, so that float keeps its precision.
  *
  * One work-item draws a block of 16 x RD_BLOCK_ROWS pixels of one tile,
- * 16 pixels of a row at once as float16 vectors (PoCL does not vectorise
- * across work-items for branchy code; the explicit width does). The
- * block first keeps the primitives of its tile whose pixel box meets it,
- * then ray-casts each row against those. The nearest hit wins; no hit is
- * depth 0.
+ * a row's 16 pixels at once as vectors (PoCL does not vectorise across
+ * work-items for branchy code; the explicit width does). The block first
+ * keeps the primitives of its tile whose pixel box meets it; on each row
+ * it tests those whose quad meets the row, as two half-rows of 8 lanes
+ * (one AVX2 register each), each only where the quad's x-range on the
+ * row reaches it. The nearest hit wins; no hit is depth 0.
  *
  * Primitive record (RD_CL_FLOATS floats): q0..q3 (16 floats, as the
  * shaders' q0..q3), then the pixel box x0, y0, x1, y1 (inclusive, tile
- * pixel coordinates), then the kind (0 sphere, 1 cone, 2 patch) and 3
- * floats of padding. tile_first[k] .. tile_first[k + 1] - 1 are tile k's
+ * pixel coordinates), then the kind (0 sphere, 1 cone, 2 patch), then the
+ * quad's x-range on a row through window y, as two pairs of its opposite
+ * edges: x in [r[21] + r[23] y, r[22] + r[23] y] and [r[24] + r[26] y,
+ * r[25] + r[26] y] (src/render_cl.c's edge_pair()), and 5 floats of
+ * padding. tile_first[k] .. tile_first[k + 1] - 1 are tile k's
  * primitives. Both come in one buffer (the host's arena): the records at
  * at.x floats into it, the int offsets at at.y.
  *
@@ -36,7 +40,14 @@
  * both show, 0) per block: no depth tile is stored or read back. The host
  * adds a tile's partials in double. The per-pixel values are those of the
  * cost kernels (kernels/cost.cl) on the depth this kernel writes in mode
- * 0, operation for operation; only the order of the sums differs. */
+ * 0, operation for operation; only the order of the sums differs.
+ *
+ * A scored batch whose poses differ in a few primitives (a finger step
+ * moves one finger a pose) comes as differences from a reference pose
+ * (dl.w = RD_DELTA, see render_tiles()): the reference is one tile,
+ * scored whole; every other tile casts only where its own primitives or
+ * the reference's that they replace may draw, both depths there, and
+ * scores the pixels whose depth changed, plus and minus. */
 
 /* lookup.cl turned contraction off; the ray tests are built with it on
  * (OpenCL's default), as they always were */

@@ -20,12 +20,13 @@
  * renderer must live in the caller's OpenCL context (rd_create_in()).
  * Where the batch's poses differ from one another in a few primitives (a
  * finger step moves one finger a pose), the batch is scored as
- * differences: a first launch draws and scores a reference (each slot's
- * most common record) and keeps its depth; the second casts each pose
- * only in the rows where its own records or the reference's records they
- * replace may draw, and scores only the pixels whose depth changed, as
- * the difference from the reference's values there. The same per-pixel
- * values, added in another order.
+ * differences, in one launch: its last tile is a reference (each slot's
+ * most common record), scored whole; every other tile casts its pose
+ * only in the rows and half-rows where its own records or the
+ * reference's records they replace may draw, both depths there (the
+ * records they share once), and scores only the pixels whose depth
+ * changed, as the difference from the reference's values there. The same
+ * per-pixel values, added in another order.
  *
  * The backend has its own OpenCL context, on the device it is given (the
  * tracker's), else the one HT_OPENCL_DEVICE names, else the first; or it
@@ -425,11 +426,12 @@ static int same_as(const rd_cl *st, size_t g, size_t c, int j)
 }
 
 /* After fill_records(), for a delta batch: the reference, each slot's most
- * common record over the poses (Boyer and Moore's majority vote; any
- * choice is exact, the most common one leaves the fewest differences),
- * into st->base_rec (*nr records, base_first = {0, *nr}); the slots where
+ * common record over the poses (Boyer and Moore's majority vote on the
+ * records' sources; any choice is exact, the most common one leaves the
+ * fewest differences), into st->base_rec (*nr records); the slots where
  * a pose differs from it flagged RD_DIFFERS in st->present[], and each
- * pose's mask of the reference records it replaces into st->mask. Returns
+ * pose's int4 (the mask of the reference records it replaces, 0, 0) into
+ * st->mask. Returns
  * how many records differ, a pose's own and the reference's it replaces,
  * over the batch; *total: the records of all poses. */
 static size_t choose_reference(rd_cl *st, size_t n, int slots, size_t *nr, size_t *total)
