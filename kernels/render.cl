@@ -237,6 +237,20 @@ static inline int row_halves(__global const float *p, const int y, const float x
     return (xl <= xc0 + 7.0f && xr >= xc0 ? 1 : 0) | (xl <= xc0 + 15.0f && xr >= xc0 + 8.0f ? 2 : 0);
 }
 
+/* Record p's exact test (its kind: 0 sphere, 1 cone, 2 patch) on one
+ * half-row. */
+static inline __attribute__((always_inline)) void test8(__global const float *p, const int kind,
+                                                        const hv dx, const float dy,
+                                                        const hv dd, hv *z)
+{
+    if (kind == 0)
+        sphere8(p, dx, dy, dd, z);
+    else if (kind == 1)
+        cone8(p, dx, dy, dd, z);
+    else
+        patch8(p, dx, dy, dd, z);
+}
+
 /* The records of a list cast over the half-rows `halves` of row y (bits as
  * row_halves()), each against those its quad meets, the nearest hits into
  * z0 and z1. */
@@ -250,22 +264,10 @@ cast_row(__global const float *const *list, const int n, const int y, const floa
         if (hm == 0)
             continue;
         const int kind = (int)p[20];
-        if (hm & 1) {
-            if (kind == 0)
-                sphere8(p, dx.lo, dy, dd.lo, z0);
-            else if (kind == 1)
-                cone8(p, dx.lo, dy, dd.lo, z0);
-            else
-                patch8(p, dx.lo, dy, dd.lo, z0);
-        }
-        if (hm & 2) {
-            if (kind == 0)
-                sphere8(p, dx.hi, dy, dd.hi, z1);
-            else if (kind == 1)
-                cone8(p, dx.hi, dy, dd.hi, z1);
-            else
-                patch8(p, dx.hi, dy, dd.hi, z1);
-        }
+        if (hm & 1)
+            test8(p, kind, dx.lo, dy, dd.lo, z0);
+        if (hm & 2)
+            test8(p, kind, dx.hi, dy, dd.hi, z1);
     }
 }
 
