@@ -259,25 +259,23 @@ static void edge_pair(float *r, const float *P, const float *Q, const float *e)
  * rasterizer draws only the quad's pixels). */
 static void put_record(float *r, const rd_inst *in, int kind, const rd_roi *roi)
 {
-    /* the quad's corners are finite: plain comparisons (libm's fminf and
-     * fmaxf are calls) */
+    /* the quad's corners are finite (ht_min2/ht_max2: exact on floats) */
     float xlo = in->quad[0], xhi = in->quad[0], ylo = in->quad[1], yhi = in->quad[1];
     for (int c = 1; c < 4; c++) {
         const float x = in->quad[2 * c], y = in->quad[2 * c + 1];
-        xlo = x < xlo ? x : xlo;
-        xhi = x > xhi ? x : xhi;
-        ylo = y < ylo ? y : ylo;
-        yhi = y > yhi ? y : yhi;
+        xlo = (float)ht_min2(xlo, x);
+        xhi = (float)ht_max2(xhi, x);
+        ylo = (float)ht_min2(ylo, y);
+        yhi = (float)ht_max2(yhi, y);
     }
     memcpy(r, in->p, 16 * sizeof(float));
     /* pixel x's centre is at window x + 0.5 */
     const float x0 = floorf(xlo - 0.5f), y0 = floorf(ylo - 0.5f);
     const float x1 = ceilf(xhi - 0.5f), y1 = ceilf(yhi - 0.5f);
-    const float wm = (float)(roi->w - 1), hm = (float)(roi->h - 1);
-    r[16] = x0 > 0.0f ? x0 : 0.0f;
-    r[17] = y0 > 0.0f ? y0 : 0.0f;
-    r[18] = x1 < wm ? x1 : wm;
-    r[19] = y1 < hm ? y1 : hm;
+    r[16] = (float)ht_max2(0.0, x0);
+    r[17] = (float)ht_max2(0.0, y0);
+    r[18] = (float)ht_min2(roi->w - 1.0, x1);
+    r[19] = (float)ht_min2(roi->h - 1.0, y1);
     r[20] = (float)kind;
     /* strip order: c0 c1 c2 c3 with c0 -> c1 parallel to c2 -> c3, and
      * c0 -> c2 parallel to c1 -> c3 */
