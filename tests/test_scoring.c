@@ -41,6 +41,7 @@ typedef struct fixture {
     cost_ctx *ctx_cl, *ctx_c;
     cost_depth dep_cl, dep_c;
     cost_volume cv_cl, cv_c;
+    ht_hand_shape shape; /* the default hand, every batch's */
     hm_geometry g[N];
 } fixture;
 
@@ -56,10 +57,8 @@ static ht_pose observed_pose(void)
 
 /* Poses 0-7: the index finger swept (palm and other fingers as observed);
  * 8-13: the palm moved by up to 12 mm and 0.15 rad, fingers bent. */
-static void batch(hm_geometry *g)
+static void batch(const ht_hand_shape *shape, hm_geometry *g)
 {
-    ht_hand_shape shape;
-    ht_hand_shape_default(&shape);
     uint64_t seed = 99;
     for (int k = 0; k < N; k++) {
         ht_pose p = observed_pose();
@@ -74,7 +73,7 @@ static void batch(hm_geometry *g)
                 p.p[i] += i < 3 ? 24 * u : i < 6 ? 0.3 * u : 0.6 * u;
             }
         }
-        assert_int_equal(HT_OK, hm_geometry_of(&shape, &p, &g[k]));
+        assert_int_equal(HT_OK, hm_geometry_of(shape, &p, &g[k]));
     }
 }
 
@@ -92,11 +91,10 @@ static int setup(void **state)
     const ht_camera *cam = &fx.cam;
     assert_int_equal(HT_OK, rd_create_in("opencl", fx.cl, FB, FB, &fx.rd, err, sizeof err));
     /* the observation: the hand rendered over the whole image, in mm */
-    ht_hand_shape shape;
-    ht_hand_shape_default(&shape);
+    ht_hand_shape_default(&fx.shape);
     const ht_pose p0 = observed_pose();
     hm_geometry g0;
-    assert_int_equal(HT_OK, hm_geometry_of(&shape, &p0, &g0));
+    assert_int_equal(HT_OK, hm_geometry_of(&fx.shape, &p0, &g0));
     const rd_roi full = {0, 0, cam->width, cam->height};
     rd_layout l;
     assert_int_equal(HT_OK, rd_layout_for(fx.rd, &full, 1, &l, err, sizeof err));
@@ -128,7 +126,7 @@ static int setup(void **state)
     assert_int_equal(HT_OK, cost_create(NULL, N, (size_t)FB * FB, &fx.ctx_c, err, sizeof err));
     assert_int_equal(HT_OK, cost_depth_make(fx.ctx_cl, cam, fx.obs, &fx.dep_cl, err, sizeof err));
     assert_int_equal(HT_OK, cost_depth_make(fx.ctx_c, cam, fx.obs, &fx.dep_c, err, sizeof err));
-    batch(fx.g);
+    batch(&fx.shape, fx.g);
     return 0;
 }
 
@@ -161,6 +159,23 @@ static void rois(const fixture *fx, size_t n, rd_roi out[2])
     assert_true(out[1].w < out[0].w && out[1].h < out[0].h);
 }
 
+/* The long way for the same batch: the renderer's depth tiles of the n
+ * poses g over roi, scored by the C reference into fr (its sums, counts
+ * and data sums then in cost_last_*(fx->ctx_c)). */
+static void c_reference(fixture *fx, ht_cost kind, const rd_roi *roi, const hm_geometry *g,
+                        size_t n, double *fr)
+{
+    char err[2048] = "";
+    const cost_observation o_c = {&fx->cv_c, NULL, fx->obs, &fx->dep_c};
+    float *tiles = NULL;
+    rd_layout lay;
+    assert_int_equal(HT_OK, cost_tiles_acquire(fx->ctx_c, &tiles, err, sizeof err));
+    assert_int_equal(HT_OK, rd_layout_for(fx->rd, roi, n, &lay, err, sizeof err));
+    assert_int_equal(HT_OK, rd_render(fx->rd, &fx->cam, roi, g, n, tiles, err, sizeof err));
+    const cost_batch b = {&fx->cam, *roi, lay, tiles, n};
+    assert_int_equal(HT_OK, cost_eval(fx->ctx_c, kind, &o_c, &b, fr, err, sizeof err));
+}
+
 static const ht_cost KINDS[] = {HT_COST_F_NEAREST, HT_COST_F_TRILINEAR, HT_COST_FD,
                                 HT_COST_SILHOUETTE};
 
@@ -172,7 +187,6 @@ static void test_scored_costs_equal_render_then_the_c_reference(void **state)
     char err[2048] = "";
     assert_true(rd_can_score(fx->rd, fx->cl));
     const cost_observation o_cl = {&fx->cv_cl, NULL, fx->obs, &fx->dep_cl};
-    const cost_observation o_c = {&fx->cv_c, NULL, fx->obs, &fx->dep_c};
     int checked = 0;
     for (int pass = 0; pass < 2; pass++) {
         /* the sweep alone (shared primitives: a base tile), then all */
@@ -201,15 +215,7 @@ static void test_scored_costs_equal_render_then_the_c_reference(void **state)
                     if (kind == HT_COST_FD)
                         memcpy(ds, cost_last_data_sums(fx->ctx_cl), n * sizeof *ds);
                 }
-                /* the long way: depth tiles, the C reference */
-                float *tiles = NULL;
-                rd_layout lay;
-                assert_int_equal(HT_OK, cost_tiles_acquire(fx->ctx_c, &tiles, err, sizeof err));
-                assert_int_equal(HT_OK, rd_layout_for(fx->rd, &roi[ri], n, &lay, err, sizeof err));
-                assert_int_equal(HT_OK, rd_render(fx->rd, &fx->cam, &roi[ri], fx->g, n, tiles,
-                                                  err, sizeof err));
-                const cost_batch b = {&fx->cam, roi[ri], lay, tiles, n};
-                assert_int_equal(HT_OK, cost_eval(fx->ctx_c, kind, &o_c, &b, fr, err, sizeof err));
+                c_reference(fx, kind, &roi[ri], fx->g, n, fr); /* the long way */
                 for (size_t k = 0; k < n; k++) {
                     if (kind == HT_COST_SILHOUETTE) {
                         /* integer counts into the same formula */
@@ -254,8 +260,6 @@ static void test_a_finger_step_scores_as_differences_as_whole(void **state)
         skip();
     enum { M = 12 };
     char err[2048] = "";
-    ht_hand_shape shape;
-    ht_hand_shape_default(&shape);
     hm_geometry g[M];
     for (int k = 0; k < M; k++) {
         ht_pose p = observed_pose();
@@ -263,13 +267,12 @@ static void test_a_finger_step_scores_as_differences_as_whole(void **state)
             p.p[HT_FINGER_PARAM(k % 5) + k / 5] += k % 2 ? 0.2 : -0.15;
         if (k == M - 1) /* the index bent far past its limits */
             p.p[HT_FINGER_PARAM(HT_INDEX)] = 2.5;
-        assert_int_equal(HT_OK, hm_geometry_of(&shape, &p, &g[k]));
+        assert_int_equal(HT_OK, hm_geometry_of(&fx->shape, &p, &g[k]));
     }
     rd_roi roi[2];
     rd_roi_covering(&fx->cam, g, M, &roi[0]);
     roi[1] = roi[0];
     roi[1].h = roi[0].h / 2 + 3; /* the fingers' rows: the bent index leaves it */
-    const cost_observation o_c = {&fx->cv_c, NULL, fx->obs, &fx->dep_c};
     const rd_score_mode modes[] = {RD_SCORE_F_NEAREST, RD_SCORE_F_TRILINEAR, RD_SCORE_FD,
                                    RD_SCORE_SILHOUETTE};
     const ht_cost kinds[] = {HT_COST_F_NEAREST, HT_COST_F_TRILINEAR, HT_COST_FD,
@@ -299,16 +302,8 @@ static void test_a_finger_step_scores_as_differences_as_whole(void **state)
                                                  sizeof err));
                 assert_int_equal(!whole, rd_scored_as_differences(fx->rd));
             }
-            /* the C reference on the same renderer's depth tiles */
-            float *tiles = NULL;
-            rd_layout lay;
             double fr[M];
-            assert_int_equal(HT_OK, cost_tiles_acquire(fx->ctx_c, &tiles, err, sizeof err));
-            assert_int_equal(HT_OK, rd_layout_for(fx->rd, &roi[ri], M, &lay, err, sizeof err));
-            assert_int_equal(HT_OK,
-                             rd_render(fx->rd, &fx->cam, &roi[ri], g, M, tiles, err, sizeof err));
-            const cost_batch b = {&fx->cam, roi[ri], lay, tiles, M};
-            assert_int_equal(HT_OK, cost_eval(fx->ctx_c, kinds[mi], &o_c, &b, fr, err, sizeof err));
+            c_reference(fx, kinds[mi], &roi[ri], g, M, fr);
             for (int k = 0; k < M; k++) {
                 const long cr = mi == 3 ? counts[1][k] : cost_last_counts(fx->ctx_c)[k];
                 if (counts[0][k] != counts[1][k] || counts[0][k] != cr)
@@ -347,33 +342,24 @@ static void test_poses_with_other_primitive_counts_are_scored_whole(void **state
         skip();
     enum { M = 6 };
     char err[2048] = "";
-    ht_hand_shape shape;
-    ht_hand_shape_default(&shape);
     hm_geometry g[M];
     for (int k = 0; k < M; k++) {
         ht_pose p = observed_pose();
         p.p[HT_FINGER_PARAM(HT_MIDDLE) + 2] += 0.1 * k;
-        assert_int_equal(HT_OK, hm_geometry_of(&shape, &p, &g[k]));
+        assert_int_equal(HT_OK, hm_geometry_of(&fx->shape, &p, &g[k]));
     }
     g[0].n_spheres--; /* the first pose has fewer: the others have a slot more */
     g[4].n_cones--;
     rd_roi roi;
     rd_roi_covering(&fx->cam, g, M, &roi);
     const cost_observation o_cl = {&fx->cv_cl, NULL, fx->obs, &fx->dep_cl};
-    const cost_observation o_c = {&fx->cv_c, NULL, fx->obs, &fx->dep_c};
     double fs[M], fr[M];
     int scored = 0;
     assert_int_equal(HT_OK, cost_eval_poses(fx->ctx_cl, fx->rd, HT_COST_FD, &o_cl, &fx->cam,
                                             &roi, g, M, fs, NULL, &scored, err, sizeof err));
     assert_int_equal(1, scored);
     assert_int_equal(0, rd_scored_as_differences(fx->rd));
-    float *tiles = NULL;
-    rd_layout lay;
-    assert_int_equal(HT_OK, cost_tiles_acquire(fx->ctx_c, &tiles, err, sizeof err));
-    assert_int_equal(HT_OK, rd_layout_for(fx->rd, &roi, M, &lay, err, sizeof err));
-    assert_int_equal(HT_OK, rd_render(fx->rd, &fx->cam, &roi, g, M, tiles, err, sizeof err));
-    const cost_batch b = {&fx->cam, roi, lay, tiles, M};
-    assert_int_equal(HT_OK, cost_eval(fx->ctx_c, HT_COST_FD, &o_c, &b, fr, err, sizeof err));
+    c_reference(fx, HT_COST_FD, &roi, g, M, fr);
     for (int k = 0; k < M; k++)
         if (!(fabs(fs[k] - fr[k]) <= 2e-6 * fabs(fr[k])))
             fail_msg("pose %d: scored %.9g, tiles %.9g", k, fs[k], fr[k]);
