@@ -437,21 +437,35 @@ static void test_roi_crop_of_full_frame_equals_cropped_render(void **state)
     hm_geometry g[N];
     make_batch(g, N);
     ht_camera cam = off_centre_camera();
-    rd_roi roi = {101, 57, 121, 139};
     for (size_t k = 0; k < N; k++) {
-        rd_layout lf, lc;
+        /* a fixed crop, and the pose's covering region cut to half its
+         * width and height, so that its right and bottom edges cross the
+         * hand (primitives clamped to the crop's last column and row) */
+        rd_roi rois[2] = {{101, 57, 121, 139}, {0, 0, 0, 0}};
+        rd_roi_covering(&cam, &g[k], 1, &rois[1]);
+        rois[1].w /= 2;
+        rois[1].h /= 2;
+        rd_layout lf;
         float *full = render(*state, &cam, &full_roi, &g[k], 1, &lf);
-        float *crop = render(*state, &cam, &roi, &g[k], 1, &lc);
-        for (int y = 0; y < roi.h; y++)
-            for (int x = 0; x < roi.w; x++) {
-                float a = tile_px(full, &lf, &full_roi, 0, roi.u0 + x, roi.v0 + y);
-                float b = tile_px(crop, &lc, &roi, 0, x, y);
-                if (memcmp(&a, &b, sizeof a) != 0)
-                    fail_msg("pose %zu pixel (%d, %d): full frame %.9g, crop %.9g", k,
-                             roi.u0 + x, roi.v0 + y, (double)a, (double)b);
-            }
+        int hand_at_edge = 0;
+        for (int ri = 0; ri < 2; ri++) {
+            const rd_roi roi = rois[ri];
+            rd_layout lc;
+            float *crop = render(*state, &cam, &roi, &g[k], 1, &lc);
+            for (int y = 0; y < roi.h; y++)
+                for (int x = 0; x < roi.w; x++) {
+                    float a = tile_px(full, &lf, &full_roi, 0, roi.u0 + x, roi.v0 + y);
+                    float b = tile_px(crop, &lc, &roi, 0, x, y);
+                    if (memcmp(&a, &b, sizeof a) != 0)
+                        fail_msg("pose %zu, crop %d, pixel (%d, %d): full frame %.9g, "
+                                 "crop %.9g", k, ri, roi.u0 + x, roi.v0 + y, (double)a,
+                                 (double)b);
+                    hand_at_edge += ri == 1 && x == roi.w - 1 && b > 0;
+                }
+            ht_aligned_free(crop);
+        }
+        assert_true(hand_at_edge > 0); /* the cut crop's last column shows the hand */
         ht_aligned_free(full);
-        ht_aligned_free(crop);
     }
 }
 
