@@ -781,6 +781,34 @@ static void add_partials(const rd_cl *st, size_t t, size_t blocks, int mode, dou
     *data += mode == RD_SCORE_SILHOUETTE ? (double)both : d_all;
 }
 
+/* One scoring launch of `tiles` tiles over the ROI (records and offsets as
+ * the arena holds them; base and base_pitch as launch()'s, dl its kind),
+ * and its partials read back into st->parts_host, *blocks a tile. */
+static ht_status score_tiles(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
+                             const rd_score_args *a, cl_mem arena, size_t tiles, cl_mem base,
+                             cl_int base_pitch, cl_int4 dl, size_t *blocks, char *err,
+                             size_t err_len)
+{
+    *blocks = score_blocks(st, roi);
+    ht_status s = grow_parts(st, tiles, *blocks, err, err_len);
+    if (s != HT_OK)
+        return s;
+    const score_launch sc = score_args(st, cam, a, arena);
+    const cl_int2 grid = {{(cl_int)tiles, (cl_int)tiles * roi->w}}; /* one row, unused */
+    cl_int rc = launch(st, arena, st->rec_off, st->first_off, cam_vec(cam), roi_vec(roi), grid,
+                       base, base_pitch, arena, tiles, &sc, dl);
+    if (rc == CL_SUCCESS)
+        rc = clEnqueueReadBuffer(st->cl->queue, st->parts, CL_TRUE, 0,
+                                 tiles * *blocks * sizeof(cl_float4), st->parts_host, 0, NULL,
+                                 NULL);
+    if (rc != CL_SUCCESS)
+        return clx_fail(err, err_len,
+                        dl.s[3] == RD_CL_DELTA ? "render_tiles (scoring differences)"
+                                               : "render_tiles (scoring)",
+                        rc);
+    return HT_OK;
+}
+
 /* After prepare_shared(): the scoring launch, the partials read back and
  * added. */
 static ht_status score_batch(rd_cl *st, const ht_camera *cam, const rd_roi *roi, size_t n,
@@ -788,19 +816,11 @@ static ht_status score_batch(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
                              double *sums, long *counts, double *datas, char *err,
                              size_t err_len)
 {
-    const size_t blocks = score_blocks(st, roi);
-    ht_status s = grow_parts(st, n, blocks, err, err_len);
+    size_t blocks = 0;
+    ht_status s = score_tiles(st, cam, roi, a, arena, n, nb ? st->base_tile : arena,
+                              nb ? roi->w : 0, no_delta, &blocks, err, err_len);
     if (s != HT_OK)
         return s;
-    const score_launch sc = score_args(st, cam, a, arena);
-    const cl_int2 grid = {{(cl_int)n, (cl_int)n * roi->w}}; /* one row of tiles, unused */
-    cl_int rc = launch(st, arena, st->rec_off, st->first_off, cam_vec(cam), roi_vec(roi), grid,
-                       nb ? st->base_tile : arena, nb ? roi->w : 0, arena, n, &sc, no_delta);
-    if (rc == CL_SUCCESS)
-        rc = clEnqueueReadBuffer(st->cl->queue, st->parts, CL_TRUE, 0,
-                                 n * blocks * sizeof(cl_float4), st->parts_host, 0, NULL, NULL);
-    if (rc != CL_SUCCESS)
-        return clx_fail(err, err_len, "render_tiles (scoring)", rc);
     for (size_t k = 0; k < n; k++) {
         sums[k] = datas[k] = 0;
         counts[k] = 0;
@@ -822,22 +842,12 @@ static ht_status score_delta(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
     const int ref_tile[4] = {0, 0, 1, 0};
     memcpy(st->mask + 4 * n, ref_tile, sizeof ref_tile);
     ht_status s = finish_arena(st, roi, n, n + 1, m, 0, arena, err, err_len);
-    const size_t blocks = score_blocks(st, roi);
+    const cl_int4 dl = {{(cl_int)st->base_off, (cl_int)nr, (cl_int)st->mask_off, RD_CL_DELTA}};
+    size_t blocks = 0;
     if (s == HT_OK)
-        s = grow_parts(st, n + 1, blocks, err, err_len);
+        s = score_tiles(st, cam, roi, a, *arena, n + 1, *arena, 0, dl, &blocks, err, err_len);
     if (s != HT_OK)
         return s;
-    const score_launch sc = score_args(st, cam, a, *arena);
-    const cl_int2 grid = {{(cl_int)n + 1, (cl_int)(n + 1) * roi->w}}; /* unused */
-    const cl_int4 dl = {{(cl_int)st->base_off, (cl_int)nr, (cl_int)st->mask_off, RD_CL_DELTA}};
-    cl_int rc = launch(st, *arena, st->rec_off, st->first_off, cam_vec(cam), roi_vec(roi), grid,
-                       *arena, 0, *arena, n + 1, &sc, dl);
-    if (rc == CL_SUCCESS)
-        rc = clEnqueueReadBuffer(st->cl->queue, st->parts, CL_TRUE, 0,
-                                 (n + 1) * blocks * sizeof(cl_float4), st->parts_host, 0, NULL,
-                                 NULL);
-    if (rc != CL_SUCCESS)
-        return clx_fail(err, err_len, "render_tiles (scoring differences)", rc);
     double ref_sum = 0, ref_data = 0;
     long ref_count = 0;
     add_partials(st, n, blocks, a->mode, &ref_sum, &ref_count, &ref_data);
