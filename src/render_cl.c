@@ -79,8 +79,10 @@ typedef struct rd_cl {
      * made for the call (CL_MEM_USE_HOST_PTR: no write command, and no
      * copy on a CPU device such as PoCL), regions at 128-byte multiples:
      * the records (rec, room for every slot of the batch), the tile
-     * offsets (tile_first), the shared primitives' records (base_rec) and
-     * their tile offsets {0, count} (base_first). Grown as needed. */
+     * offsets (tile_first), the shared primitives' records (base_rec; a
+     * delta batch's reference records instead) and their tile offsets
+     * {0, count} (base_first), and a delta batch's per-tile int4s (mask).
+     * Grown as needed. */
     float *arena;
     size_t arena_cap;    /* floats */
     float *rec, *base_rec;
