@@ -77,6 +77,7 @@ void ht_options_default(ht_options *opt)
     opt->palm_step_rad = 0.08;
     opt->finger_step_rad = 0.25;
     opt->size_tol = 1.0 / 64.0;
+    opt->size_tol_max = 1.0 / 64.0;
     opt->max_evals_palm = 400;
     opt->max_evals_fingers = 1200;
     opt->speculative = 0;
@@ -131,6 +132,9 @@ ht_status ht_options_check(const ht_options *o, char *err, size_t len)
     if (!isfinite(o->size_tol) || !(o->size_tol > 0) || o->size_tol >= 1)
         return ht_fail(err, len, HT_ERR_INVALID_ARG,
                        "options.size_tol %g is not within (0, 1)", o->size_tol);
+    if (!isfinite(o->size_tol_max) || !(o->size_tol_max > 0) || o->size_tol_max >= 1)
+        return ht_fail(err, len, HT_ERR_INVALID_ARG,
+                       "options.size_tol_max %g is not within (0, 1)", o->size_tol_max);
     if (o->max_evals_palm < 7 || o->max_evals_fingers < 21)
         return ht_fail(err, len, HT_ERR_INVALID_ARG,
                        "options.max_evals_palm %d / max_evals_fingers %d must be at least "
@@ -791,16 +795,17 @@ static int eval_batch(void *user, const double *x, size_t k, size_t n, double *f
     return 0;
 }
 
-/* One Torczon step over parameters first .. first + n - 1 of *pose. */
+/* One Torczon step over parameters first .. first + n - 1 of *pose, until
+ * the simplex has shrunk to size_tol of its start (or the budget). */
 static ht_status minimize_step(ht_tracker *t, eval_ctx *e, ht_pose *pose, int first, int n,
-                               const double *steps, int max_evals, const ht_pose *lo,
-                               const ht_pose *hi, double *f_out, size_t *evals,
-                               size_t *iters)
+                               const double *steps, double size_tol, int max_evals,
+                               const ht_pose *lo, const ht_pose *hi, double *f_out,
+                               size_t *evals, size_t *iters)
 {
     ht_mds_options mo;
     ht_mds_options_default(&mo);
     mo.mode = t->opt.speculative ? HT_MDS_SPECULATIVE : HT_MDS_SEQUENTIAL;
-    mo.size_tol = t->opt.size_tol;
+    mo.size_tol = size_tol;
     mo.max_evaluations = (size_t)max_evals;
     mo.max_restarts = (size_t)t->opt.restarts;
     double x0[HT_POSE_DOF], xb[HT_POSE_DOF];
@@ -828,6 +833,14 @@ static ht_status minimize_step(ht_tracker *t, eval_ctx *e, ht_pose *pose, int fi
     return HT_OK;
 }
 
+double tk_round_size_tol(const ht_options *opt, int round)
+{
+    double tol = opt->size_tol;
+    for (int a = 1; a <= round; a++)
+        tol = ht_max2(opt->size_tol, ht_min2(tol / opt->step_shrink, opt->size_tol_max));
+    return tol;
+}
+
 /* The start simplex step of pose parameter k: palm translation (mm), palm
  * rotation or finger angle (rad), from the options. */
 static double start_step(const ht_tracker *t, int k)
@@ -853,13 +866,15 @@ static ht_status fit_pose(ht_tracker *t, eval_ctx *e, ht_pose *cur, double *f_ou
     const double tol = t->opt.alternation_tol, shrink = t->opt.step_shrink;
     double f_round = HUGE_VAL;
     for (int a = 0; a < t->opt.alternations; a++) {
+        /* later rounds stop where the first did (tk_round_size_tol()) */
+        const double size_tol = tk_round_size_tol(&t->opt, a);
         /* palm step, then finger step */
         ht_pose alt = *cur;
         double f_alt = HUGE_VAL;
-        if ((s = minimize_step(t, e, cur, HT_PALM_TX, 6, palm_steps, t->opt.max_evals_palm,
-                               &lim_lo, &lim_hi, &f, &st->evaluations_palm,
-                               &st->iterations_palm)) != HT_OK ||
-            (s = minimize_step(t, e, cur, HT_THUMB_CMC_FLEX, 20, finger_steps,
+        if ((s = minimize_step(t, e, cur, HT_PALM_TX, 6, palm_steps, size_tol,
+                               t->opt.max_evals_palm, &lim_lo, &lim_hi, &f,
+                               &st->evaluations_palm, &st->iterations_palm)) != HT_OK ||
+            (s = minimize_step(t, e, cur, HT_THUMB_CMC_FLEX, 20, finger_steps, size_tol,
                                t->opt.max_evals_fingers, &lim_lo, &lim_hi, &f,
                                &st->evaluations_fingers, &st->iterations_fingers)) != HT_OK)
             return s;
@@ -868,10 +883,10 @@ static ht_status fit_pose(ht_tracker *t, eval_ctx *e, ht_pose *cur, double *f_ou
          * angles, the palm step drifts to explain moving fingers; with the
          * palm fixed, the finger step bends to explain a moving palm. */
         if (a == 0 && t->opt.both_orders) {
-            if ((s = minimize_step(t, e, &alt, HT_THUMB_CMC_FLEX, 20, finger_steps,
+            if ((s = minimize_step(t, e, &alt, HT_THUMB_CMC_FLEX, 20, finger_steps, size_tol,
                                    t->opt.max_evals_fingers, &lim_lo, &lim_hi, &f_alt,
                                    &st->evaluations_fingers, &st->iterations_fingers)) != HT_OK ||
-                (s = minimize_step(t, e, &alt, HT_PALM_TX, 6, palm_steps,
+                (s = minimize_step(t, e, &alt, HT_PALM_TX, 6, palm_steps, size_tol,
                                    t->opt.max_evals_palm, &lim_lo, &lim_hi, &f_alt,
                                    &st->evaluations_palm, &st->iterations_palm)) != HT_OK)
                 return s;
@@ -1273,7 +1288,8 @@ ht_status tk_fit_params(ht_tracker *t, const tk_frame *f, ht_pose *pose, int fir
     const int max_evals = first < HT_THUMB_CMC_FLEX ? t->opt.max_evals_palm
                                                     : t->opt.max_evals_fingers;
     *cost = HUGE_VAL;
-    return minimize_step(t, &e, pose, first, n, steps, max_evals, &lim_lo, &lim_hi, cost,
+    return minimize_step(t, &e, pose, first, n, steps, t->opt.size_tol, max_evals, &lim_lo,
+                         &lim_hi, cost,
                          &st.evaluations_palm, &st.iterations_palm);
 }
 

@@ -9,7 +9,7 @@ unit_tests = {
   'test_render': ['test_render.c', [render_dep, thread_dep]],
   'test_api': ['test_api.c', [handtrack_dep, m_dep]],
   'test_api_misuse': ['test_api_misuse.c', [handtrack_dep, m_dep]],
-  'test_tracker': ['test_tracker.c', [handtrack_dep, m_dep]],
+  'test_tracker': ['test_tracker.c', [handtrack_internal_dep, m_dep]],
   'test_track_oracle': ['test_track_oracle.c', [handtrack_dep, model_dep, m_dep]],
   'test_calibrate': ['test_calibrate.c', [handtrack_dep, m_dep]],
   'test_segment': ['test_segment.c', [handtrack_dep, m_dep]],

@@ -209,6 +209,7 @@ static void set_palm_mm(ht_options *o, double v) { o->palm_step_mm = v; }
 static void set_palm_rad(ht_options *o, double v) { o->palm_step_rad = v; }
 static void set_finger_rad(ht_options *o, double v) { o->finger_step_rad = v; }
 static void set_size_tol(ht_options *o, double v) { o->size_tol = v; }
+static void set_size_tol_max(ht_options *o, double v) { o->size_tol_max = v; }
 static void set_fd_weight(ht_options *o, double v) { o->fd_weight = v; }
 static void set_fd_tau(ht_options *o, double v) { o->fd_tau_mm = v; }
 static void set_cov_mm(ht_options *o, double v) { o->coverage_mm = v; }
@@ -226,6 +227,7 @@ static void test_options_check_rejects_nonfinite_fields(void **state)
         {"alternation_tol", set_alt_tol}, {"step_shrink", set_shrink},
         {"palm_step_mm", set_palm_mm},  {"palm_step_rad", set_palm_rad},
         {"finger_step_rad", set_finger_rad}, {"size_tol", set_size_tol},
+        {"size_tol_max", set_size_tol_max},
         {"fd_weight", set_fd_weight},   {"fd_tau_mm", set_fd_tau},
         {"coverage_mm", set_cov_mm},    {"reinit_below", set_reinit},
     };
@@ -280,6 +282,8 @@ static void test_options_check_rejects_out_of_range_counts(void **state)
     OPT_BAD(finger_step_rad, 0.0, "finger_step_rad");
     OPT_BAD(size_tol, 0.0, "size_tol");
     OPT_BAD(size_tol, 1.0, "size_tol");
+    OPT_BAD(size_tol_max, 0.0, "size_tol_max");
+    OPT_BAD(size_tol_max, 1.0, "size_tol_max");
     OPT_BAD(max_evals_palm, 6, "max_evals_palm");
     OPT_BAD(max_evals_palm, -1, "max_evals_palm");
     OPT_BAD(max_evals_fingers, 20, "max_evals_fingers");

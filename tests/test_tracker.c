@@ -13,6 +13,7 @@
 
 #include "handtrack.h"
 #include "track_seq.h"
+#include "tracker.h"
 
 enum { FRAMES = 10 };
 
@@ -195,6 +196,72 @@ static void test_two_sided_cost_undoes_a_finger_swap(void **state)
 
 /* An empty frame returns HT_ERR_NO_HAND, leaves the pose untouched, and the
  * next frame with a hand carries on from it. */
+/* A later round stops at the first round's final simplex size: round a's
+ * steps start step_shrink^a as large, so its tolerance is size_tol /
+ * step_shrink^a, capped at size_tol_max and never under size_tol (the
+ * closed form here, against the tracker's round by round update). */
+static void test_later_rounds_stop_at_the_first_rounds_simplex_size(void **state)
+{
+    (void)state;
+    const struct {
+        double size_tol, shrink, max;
+    } cases[] = {
+        {1.0 / 64, 0.5, 1.0 / 16},  /* 1/64, 1/32, then 1/16 */
+        {1.0 / 64, 0.5, 1.0 / 64},  /* the defaults: every round at size_tol */
+        {1.0 / 64, 0.5, 0.001},     /* a cap under size_tol: the same */
+        {1.0 / 64, 1.0, 1.0 / 16},  /* steps that do not shrink: size_tol */
+        {1.0 / 64, 0.25, 1.0 / 16}, /* 1/64, then 1/16 */
+        {0.01, 0.7, 0.5},
+    };
+    for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
+        ht_options o;
+        ht_options_default(&o);
+        o.size_tol = cases[c].size_tol;
+        o.step_shrink = cases[c].shrink;
+        o.size_tol_max = cases[c].max;
+        for (int a = 0; a < 8; a++) {
+            const double want =
+                fmax(o.size_tol, fmin(o.size_tol / pow(o.step_shrink, a), o.size_tol_max));
+            assert_true(fabs(tk_round_size_tol(&o, a) - want) <= 1e-12 * want);
+        }
+    }
+    ht_options d;
+    ht_options_default(&d);
+    for (int a = 0; a < 8; a++)
+        assert_true(tk_round_size_tol(&d, a) == 1.0 / 64);
+    d.size_tol_max = 1.0 / 16;
+    assert_true(tk_round_size_tol(&d, 0) == 1.0 / 64 && tk_round_size_tol(&d, 1) == 1.0 / 32 &&
+                tk_round_size_tol(&d, 2) == 1.0 / 16 && tk_round_size_tol(&d, 5) == 1.0 / 16);
+}
+
+/* The tracker uses those tolerances: size_tol_max 1/16 evaluates fewer
+ * poses than the default, every round to size_tol of its start, over the
+ * same frames (measured: 6264 against 9276 over these 3). */
+static void test_later_rounds_at_the_first_rounds_size_evaluate_less(void **state)
+{
+    const fixture *fx = *state;
+    const size_t npix = (size_t)fx->cam.width * fx->cam.height;
+    size_t evals[2] = {0, 0};
+    for (int k = 0; k < 2; k++) {
+        ht_options o;
+        ht_options_default(&o);
+        if (k == 0)
+            o.size_tol_max = 1.0 / 16;
+        ht_tracker *t = NULL;
+        assert_int_equal(ht_tracker_create(&fx->cam, NULL, &o, &t), HT_OK);
+        ht_pose pose = fx->truth[0];
+        for (int i = 0; i < 3; i++) {
+            ht_frame_stats st;
+            assert_int_equal(ht_track_frame(t, fx->depth + i * npix, &pose, &st), HT_OK);
+            evals[k] += st.evaluations_palm + st.evaluations_fingers;
+        }
+        ht_tracker_destroy(t);
+    }
+    print_message("3 frames: %zu evaluations (size_tol_max 1/16), %zu (the default, every "
+                  "round to size_tol of its start)\n", evals[0], evals[1]);
+    assert_true(evals[0] < evals[1]);
+}
+
 static void test_frame_without_hand_keeps_the_pose(void **state)
 {
     const fixture *fx = *state;
@@ -285,6 +352,8 @@ int main(void)
         cmocka_unit_test(test_tracking_follows_the_truth_opencl),
         cmocka_unit_test(test_two_sided_cost_undoes_a_finger_swap),
         cmocka_unit_test(test_tracking_follows_the_truth_c),
+        cmocka_unit_test(test_later_rounds_stop_at_the_first_rounds_simplex_size),
+        cmocka_unit_test(test_later_rounds_at_the_first_rounds_size_evaluate_less),
         cmocka_unit_test(test_frame_without_hand_keeps_the_pose),
         cmocka_unit_test(test_track_frame_rejects_misuse),
         cmocka_unit_test(test_costs_prefer_the_true_pose),

@@ -33,7 +33,7 @@ enum {
     O_INIT = 256, O_COST, O_VOXEL, O_ALTS, O_ALT_TOL, O_SHRINK, O_EV_PALM, O_EV_FING,
     O_SIZE_TOL, O_SPEC, O_RESTARTS, O_NO_PREDICT, O_PALM_FIRST, O_SHAPE, O_BACKEND,
     O_DEVICE, O_FD_W, O_FD_TAU, O_SEG, O_DMIN, O_DMAX, O_PALM_MM, O_PALM_RAD, O_FING_RAD,
-    O_CAMERA, O_DSCALE, O_DFORMAT, O_SEGMENT, O_REINIT, O_RENDERER
+    O_CAMERA, O_DSCALE, O_DFORMAT, O_SEGMENT, O_REINIT, O_RENDERER, O_SIZE_TOL_MAX
 };
 
 const struct option track_opts[TRACK_OPTS_COUNT] = {
@@ -46,6 +46,7 @@ const struct option track_opts[TRACK_OPTS_COUNT] = {
     {"max-evals-palm", required_argument, 0, O_EV_PALM},
     {"max-evals-fingers", required_argument, 0, O_EV_FING},
     {"size-tol", required_argument, 0, O_SIZE_TOL},
+    {"size-tol-max", required_argument, 0, O_SIZE_TOL_MAX},
     {"speculative", no_argument, 0, O_SPEC},
     {"restarts", required_argument, 0, O_RESTARTS},
     {"no-predict", no_argument, 0, O_NO_PREDICT},
@@ -127,8 +128,8 @@ void track_opts_help(FILE *f)
         "                          of the install\n"
         "      --segment-margin MM keep observed pixels within MM of the previous pose's\n"
         "                          model box (default 40; 0: the depth range only, for\n"
-        "                          frames that are already masked to the hand)\n"
-
+        "                          frames that are already masked to the hand)\n");
+    fprintf(f,
         "      --voxel MM          distance volume voxel side (default 2)\n"
         "      --alternations N    at most N rounds of palm step + finger step per\n"
         "                          frame (default 6); a round that lowers the cost by\n"
@@ -144,6 +145,11 @@ void track_opts_help(FILE *f)
         "      --max-evals-fingers N  same for each finger step (default 1200)\n"
         "      --size-tol X        stop a step when the simplex is X times its start\n"
         "                          size (default 0.015625 = 1/64)\n"
+        "      --size-tol-max X    a later round stops where the first did (the same\n"
+        "                          simplex size), but at most at X of its own start\n"
+        "                          (default 0.015625: every round at --size-tol of its\n"
+        "                          start; 0.0625: about a quarter fewer evaluations,\n"
+        "                          finger angles less precise)\n"
         "      --speculative       Torczon's speculative batches of 3n points\n"
         "      --palm-first        only palm step then finger step in the first round\n"
         "                          (default: also the other order, keep the better)\n"
@@ -154,6 +160,7 @@ void track_opts_help(FILE *f)
         "      --backend NAME      auto (default), opencl or c\n");
     fprintf(f,
         "      --device SEL        OpenCL device: \"P:D\" or a name substring\n"
+        "                          (default: $HT_OPENCL_DEVICE, then the first)\n"
         "      --renderer NAME     depth renderer of the candidate poses: auto\n"
         "                          (default: opencl when the backend is OpenCL, else\n"
         "                          osmesa, else egl), opencl (the ray caster of\n"
@@ -161,8 +168,7 @@ void track_opts_help(FILE *f)
         "                          (OSMesa's shaders; the same quadrics, depth within\n"
         "                          0.001 mm) or egl (the same shaders on a headless\n"
         "                          EGL context, for Mesa without OSMesa; httrack info\n"
-        "                          lists the renderers built)\n"
-        "                          (default: $HT_OPENCL_DEVICE, then the first)\n");
+        "                          lists the renderers built)\n");
 }
 
 static const char *opt_name(int c)
@@ -261,6 +267,12 @@ int track_opts_handle(const char *cmd, int c, const char *arg, track_cli *tc)
         if (cli_parse_double(arg, &v) || !(v > 0) || v >= 1)
             return cli_usage_error(cmd, "--size-tol wants a number in (0, 1), not '%s'", arg);
         o->size_tol = v;
+        return 0;
+    case O_SIZE_TOL_MAX:
+        if (cli_parse_double(arg, &v) || !(v > 0) || v >= 1)
+            return cli_usage_error(cmd, "--size-tol-max wants a number in (0, 1), not '%s'",
+                                   arg);
+        o->size_tol_max = v;
         return 0;
     }
     return -1;

@@ -127,6 +127,7 @@ class Options_c(Structure):
         ("reinit_below", c_double),
         ("renderer", c_int),
         ("segment_frame", c_int),
+        ("size_tol_max", c_double),
     ]
 
 
