@@ -14,13 +14,24 @@ Settings (each an `httrack track` option; "default" is none):
   --palm-first            the first round in one order only
   --alternations 3 / 2    fewer palm + finger rounds
   --size-tol 0.03125      each step stops at a simplex twice as large
+  --size-tol-max 0.0625   later rounds stop at the first round's final
+                          simplex size (at most 1/16 of their own start)
   --max-evals-fingers 600 half the finger step's budget
   --speculative           Torczon's speculative batches (3n points)
 
-usage: evals_experiment.py [--frames N] [--out DIR] [--doc docs/benchmarks.md]
+With --variants, a second table: the default against the settings of
+VARIANT_SETTINGS over five sequences of each kind, the table's own and
+four more (the paper sequence with 0.5 mm depth noise, seeds 1-4; the
+palm motion with 0.5 mm noise, seeds 1-2, and at 8 mm + 4 deg and 12 mm
++ 6 deg a frame): one run of a tracker that drifts from a frame on can
+move its sequence's mean by millimetres, so a lever is judged on the
+five's means.
+
+usage: evals_experiment.py [--frames N] [--out DIR] [--variants] [--doc docs/benchmarks.md]
   --frames N   frames of each sequence (default 100)
   --out DIR    sequences and runs (default build/evals)
-  --doc F      write the table into F (docs/benchmarks.md) between its
+  --variants   also the second table ("<!-- evals-variants-table -->")
+  --doc F      write the tables into F (docs/benchmarks.md) between their
                "<!-- evals-table -->" markers (--readme F: the old name)
 Needs only the standard library and build/tools/httrack (--httrack PATH).
 """
@@ -37,12 +48,71 @@ SETTINGS = [
     ("--alternations 3", ["--alternations", "3"]),
     ("--alternations 2", ["--alternations", "2"]),
     ("--size-tol 0.03125", ["--size-tol", "0.03125"]),
+    ("--size-tol-max 0.0625", ["--size-tol-max", "0.0625"]),
     ("--max-evals-fingers 600", ["--max-evals-fingers", "600"]),
     ("--speculative", ["--speculative"]),
 ]
 SEQUENCES = [("paper", "paper sequence", []),
              ("motion", "palm motion 10 mm + 5 deg / frame",
               ["--motion-mm", "10", "--motion-deg", "5"])]
+MOTION = ["--motion-mm", "10", "--motion-deg", "5"]
+NOISE = ["--noise", "0.5", "--seed"]
+# --variants: five sequences of each kind (the first the table's own)
+VARIANTS = [("paper", "paper sequence, 5 sequences",
+             [("paper", None)] + [("paper-n%d" % i, NOISE + [str(i)]) for i in range(1, 5)]),
+            ("motion", "palm motion, 5 sequences",
+             [("motion", None), ("motion-n1", MOTION + NOISE + ["1"]),
+              ("motion-n2", MOTION + NOISE + ["2"]),
+              ("motion-8", ["--motion-mm", "8", "--motion-deg", "4"]),
+              ("motion-12", ["--motion-mm", "12", "--motion-deg", "6"])])]
+VARIANT_SETTINGS = [("default", []), ("--size-tol-max 0.0625", ["--size-tol-max", "0.0625"]),
+                    ("--size-tol-max 0.03125", ["--size-tol-max", "0.03125"])]
+
+
+def run_label(seq, label):
+    return "run-%s-%s" % (seq, label.strip("-").replace(" ", "-"))
+
+
+def track_and_eval(ht, seq_dir, run, opts):
+    """Tracks seq_dir into run with opts; returns (evaluations a frame, s a
+    frame, the eval summary)."""
+    run_checked([ht, "track", "-q", "--force", seq_dir, "-o", run] + opts)
+    run_checked([ht, "eval", run, seq_dir])
+    ev = json.load(open(os.path.join(run, "eval.json")))["summary"]
+    st = list(csv.DictReader(open(os.path.join(run, "stats.csv"))))
+    n = len(st)
+    spf = sum(float(r["t_total_s"]) for r in st) / n
+    epf = sum(int(r["evals_palm"]) + int(r["evals_fingers"]) for r in st) / n
+    return epf, spf, ev
+
+
+def variants_table(ht, out, frames):
+    lines = ["| sequences | setting | evaluations/frame | s/frame | middle PIP error (rad), "
+             "each | keypoint error mean (mm), each | worst frame (mm), each | means: PIP, "
+             "keypoints, worst |", "|---|---|---|---|---|---|---|---|"]
+    for kind, name, seqs in VARIANTS:
+        dirs = []
+        for tag, synth_args in seqs:
+            d = os.path.join(out, "seq-" + tag)
+            if synth_args is not None:
+                run_checked([ht, "synth", "-q", "--force", "-o", d, "--frames", str(frames)] +
+                            synth_args)
+            dirs.append((tag, d))
+        for label, opts in VARIANT_SETTINGS:
+            rows = [track_and_eval(ht, d, os.path.join(out, run_label(tag, label)), opts)
+                    for tag, d in dirs]
+            k = len(rows)
+            pip = [r[2]["middle_pip_error_rad"] for r in rows]
+            mean = [r[2]["keypoint_error_mean_mm"] for r in rows]
+            worst = [r[2]["keypoint_error_max_mm"] for r in rows]
+            lines.append("| %s | %s | %.0f | %.3f | %s | %s | %s | %.4f, %.2f, %.1f |" % (
+                name, "`%s`" % label if label != "default" else "default",
+                sum(r[0] for r in rows) / k, sum(r[1] for r in rows) / k,
+                " ".join("%.3f" % x for x in pip), " ".join("%.2f" % x for x in mean),
+                " ".join("%.1f" % x for x in worst), sum(pip) / k, sum(mean) / k,
+                sum(worst) / k))
+            print(lines[-1], flush=True)
+    return "\n".join(lines)
 
 
 def main():
@@ -50,6 +120,7 @@ def main():
     ap.add_argument("--frames", type=int, default=100)
     ap.add_argument("--out", default=os.path.join(ROOT, "build", "evals"))
     ap.add_argument("--httrack", default=default_httrack())
+    ap.add_argument("--variants", action="store_true")
     add_doc_option(ap)
     a = ap.parse_args()
     ht = a.httrack
@@ -61,14 +132,8 @@ def main():
         run_checked([ht, "synth", "-q", "--force", "-o", seq_dir, "--frames", str(a.frames)] +
                     synth_args)
         for label, opts in SETTINGS:
-            run = os.path.join(a.out, "run-%s-%s" % (seq, label.strip("-").replace(" ", "-")))
-            run_checked([ht, "track", "-q", "--force", seq_dir, "-o", run] + opts)
-            run_checked([ht, "eval", run, seq_dir])
-            ev = json.load(open(os.path.join(run, "eval.json")))["summary"]
-            st = list(csv.DictReader(open(os.path.join(run, "stats.csv"))))
-            n = len(st)
-            spf = sum(float(r["t_total_s"]) for r in st) / n
-            epf = sum(int(r["evals_palm"]) + int(r["evals_fingers"]) for r in st) / n
+            run = os.path.join(a.out, run_label(seq, label))
+            epf, spf, ev = track_and_eval(ht, seq_dir, run, opts)
             lines.append("| %s | %s | %.0f | %.3f | %.4f | %.2f | %.1f |" % (
                 seq_name, "`%s`" % label if label != "default" else "default", epf, spf,
                 ev["middle_pip_error_rad"], ev["keypoint_error_mean_mm"],
@@ -78,6 +143,11 @@ def main():
     print(text)
     if a.doc:
         write_between(a.doc, "evals-table", text)
+    if a.variants:
+        vt = variants_table(ht, a.out, a.frames)
+        print(vt)
+        if a.doc:
+            write_between(a.doc, "evals-variants-table", vt)
 
 
 if __name__ == "__main__":
