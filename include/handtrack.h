@@ -525,10 +525,8 @@ typedef struct ht_options {
     double finger_step_rad;  /* finger angles, default 0.25 */
     /* Each step stops when the simplex has shrunk to size_tol of its start
      * size, or after max_evals evaluations. Defaults 1/64 and 400 (palm),
-     * 1200 (fingers). A later round a (0 first), whose steps start
-     * step_shrink^a as large, stops at the first round's final simplex
-     * size instead, size_tol / step_shrink^a of its own start, but at most
-     * size_tol_max of it (see the end of this struct). */
+     * 1200 (fingers). A later round may stop sooner: see size_tol_max at
+     * the end of this struct. */
     double size_tol;
     int max_evals_palm;
     int max_evals_fingers;
@@ -565,13 +563,16 @@ typedef struct ht_options {
      * hand-sized blob is a frame without hand. 0 (default): the frame as
      * given, segmented by the previous pose's box alone. */
     int segment_frame;
-    /* The most a later round's size tolerance grows to (see size_tol).
-     * Default 1/64, size_tol's default: every round stops at size_tol of
-     * its own start (any size_tol_max <= size_tol does). 1/16: each round
-     * stops at the first round's final simplex size but runs at least 4
-     * contractions (log2 of 16) of its own: about a quarter fewer
-     * evaluations a frame, and finger angles less precise
-     * (docs/benchmarks.md, "Fewer evaluations"). Within (0, 1). */
+    /* Round a (0 the first) of a frame's palm and finger steps starts its
+     * steps step_shrink^a as large as the first round's, and stops at the
+     * first round's final simplex size, size_tol / step_shrink^a of its
+     * own start, but at most at size_tol_max of it and never before
+     * size_tol. Default 1/64, size_tol's default: every round stops at
+     * size_tol of its own start (as any size_tol_max <= size_tol does).
+     * 1/16: each round runs at least 4 contractions (log2 of 16) of its
+     * own; measured, about a quarter fewer evaluations a frame and less
+     * precise finger angles (docs/benchmarks.md, the evals tables).
+     * Within (0, 1). */
     double size_tol_max;
 } ht_options;
 

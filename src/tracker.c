@@ -1289,8 +1289,7 @@ ht_status tk_fit_params(ht_tracker *t, const tk_frame *f, ht_pose *pose, int fir
                                                     : t->opt.max_evals_fingers;
     *cost = HUGE_VAL;
     return minimize_step(t, &e, pose, first, n, steps, t->opt.size_tol, max_evals, &lim_lo,
-                         &lim_hi, cost,
-                         &st.evaluations_palm, &st.iterations_palm);
+                         &lim_hi, cost, &st.evaluations_palm, &st.iterations_palm);
 }
 
 ht_status tk_score(ht_tracker *t, const tk_frame *f, const hm_geometry *geoms, size_t n,
