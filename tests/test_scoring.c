@@ -275,8 +275,8 @@ static void test_a_finger_step_scores_as_differences_as_whole(void **state)
     roi[1].h = roi[0].h / 2 + 3; /* the fingers' rows: the bent index leaves it */
     const rd_score_mode modes[] = {RD_SCORE_F_NEAREST, RD_SCORE_F_TRILINEAR, RD_SCORE_FD,
                                    RD_SCORE_SILHOUETTE};
-    const ht_cost kinds[] = {HT_COST_F_NEAREST, HT_COST_F_TRILINEAR, HT_COST_FD,
-                             HT_COST_SILHOUETTE};
+    _Static_assert(sizeof modes / sizeof modes[0] == sizeof KINDS / sizeof KINDS[0],
+                   "a scoring mode for each of KINDS");
     cost_vparams vp;
     cost_vparams_of(&fx->cv_cl.grid, &vp);
     for (int ri = 0; ri < 2; ri++)
@@ -303,7 +303,7 @@ static void test_a_finger_step_scores_as_differences_as_whole(void **state)
                 assert_int_equal(!whole, rd_scored_as_differences(fx->rd));
             }
             double fr[M];
-            c_reference(fx, kinds[mi], &roi[ri], g, M, fr);
+            c_reference(fx, KINDS[mi], &roi[ri], g, M, fr);
             for (int k = 0; k < M; k++) {
                 const long cr = mi == 3 ? counts[1][k] : cost_last_counts(fx->ctx_c)[k];
                 if (counts[0][k] != counts[1][k] || counts[0][k] != cr)
