@@ -574,6 +574,17 @@ typedef struct ht_options {
      * precise finger angles (docs/benchmarks.md, the evals tables).
      * Within (0, 1). */
     double size_tol_max;
+    /* The tracker scores a frame's poses on every s-th pixel of every
+     * s-th row (a camera of 1/s the focal length and principal point,
+     * whose pixel (u, v) is the frame's (s u, s v)), s the largest step
+     * that leaves the segmented hand at least score_pixels pixels: the
+     * frame's observed points / s^2 >= score_pixels (s at most 8). Default
+     * 2500, about the paper's own hand (320x240, fx 285, 600 mm: 2500 to
+     * 3400 pixels), which keeps it at s = 1; the same hand at 640x480 is
+     * scored at s = 2. The distance volume, the coverage and the
+     * re-initialisation still see every pixel. 0: every pixel always.
+     * At most 10^7. */
+    int score_pixels;
 } ht_options;
 
 HT_API void ht_options_default(ht_options *opt);
@@ -838,6 +849,10 @@ typedef struct ht_frame_stats {
      * coverage fell under options.reinit_below, or the hand was not near
      * the previous pose, and the frame alone explained it better. */
     int reinitialized;
+    /* The poses were scored on every pixel_step-th pixel of every
+     * pixel_step-th row (options.score_pixels); 1: every pixel. 0 when
+     * the frame scored no pose (no hand near the previous pose). */
+    int pixel_step;
 } ht_frame_stats;
 
 /* Tracks one frame: depth_mm is the frame's depth image (camera size, mm,

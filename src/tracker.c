@@ -78,6 +78,7 @@ void ht_options_default(ht_options *opt)
     opt->finger_step_rad = 0.25;
     opt->size_tol = 1.0 / 64.0;
     opt->size_tol_max = 1.0 / 64.0;
+    opt->score_pixels = 2500;
     opt->max_evals_palm = 400;
     opt->max_evals_fingers = 1200;
     opt->speculative = 0;
@@ -135,6 +136,9 @@ ht_status ht_options_check(const ht_options *o, char *err, size_t len)
     if (!isfinite(o->size_tol_max) || !(o->size_tol_max > 0) || o->size_tol_max >= 1)
         return ht_fail(err, len, HT_ERR_INVALID_ARG,
                        "options.size_tol_max %g is not within (0, 1)", o->size_tol_max);
+    if (o->score_pixels < 0 || o->score_pixels > 10000000)
+        return ht_fail(err, len, HT_ERR_INVALID_ARG,
+                       "options.score_pixels %d is not within 0..10000000", o->score_pixels);
     if (o->max_evals_palm < 7 || o->max_evals_fingers < 21)
         return ht_fail(err, len, HT_ERR_INVALID_ARG,
                        "options.max_evals_palm %d / max_evals_fingers %d must be at least "
@@ -702,6 +706,61 @@ fail:
     return s;
 }
 
+/* Frame full (the tracker's camera) on every step-th pixel in both
+ * directions, into *f: its own mask and observed depth, full's volume and
+ * cloud borrowed. Release it with frame_obs_release() before full. */
+static ht_status coarse_frame(ht_tracker *t, const frame_obs *full, int step, frame_obs *f)
+{
+    memset(f, 0, sizeof *f);
+    /* pixel (u, v) of the coarse camera is pixel (step u, step v) of the
+     * tracker's: its centre projects to u = fx / step X / Z + cx / step */
+    ht_camera c = t->cam;
+    c.width = (t->cam.width + step - 1) / step;
+    c.height = (t->cam.height + step - 1) / step;
+    c.fx /= step;
+    c.fy /= step;
+    c.cx /= step;
+    c.cy /= step;
+    uint16_t *sub = malloc((size_t)c.width * c.height * sizeof *sub);
+    if (!sub)
+        return set_error(t, HT_ERR_NO_MEMORY, "cannot allocate a coarse frame");
+    const uint16_t *mask = full->obs.mask_depth_mm;
+    for (int v = 0; v < c.height; v++)
+        for (int u = 0; u < c.width; u++)
+            sub[(size_t)v * c.width + u] =
+                mask[(size_t)(step * v) * t->cam.width + (size_t)(step * u)];
+    f->kind = full->kind;
+    f->cam = c;
+    memcpy(f->lo, full->lo, sizeof f->lo);
+    memcpy(f->hi, full->hi, sizeof f->hi);
+    f->own_mask = sub;
+    f->cv = full->cv;
+    f->obs = full->obs;
+    f->obs.volume = full->obs.volume ? &f->cv : NULL;
+    f->obs.mask_depth_mm = sub;
+    /* FD's and the silhouette's observed depth, at the coarse camera */
+    if (full->obs.depth) {
+        ht_status s = cost_depth_make(t->cost, &c, sub, &f->depth, t->err, sizeof t->err);
+        if (s != HT_OK) {
+            frame_obs_release(f);
+            return s;
+        }
+        f->obs.depth = &f->depth;
+    }
+    return HT_OK;
+}
+
+int tk_pixel_step(size_t hand_pixels, int score_pixels)
+{
+    if (score_pixels <= 0)
+        return 1;
+    int s = 1;
+    while (s < TK_MAX_PIXEL_STEP &&
+           hand_pixels / (size_t)((s + 1) * (s + 1)) >= (size_t)score_pixels)
+        s++;
+    return s;
+}
+
 /* Everything a frame needs, made on first use: renderer, compute backend,
  * scratch buffers. */
 static ht_status ensure_frame(ht_tracker *t)
@@ -1043,9 +1102,17 @@ ht_status ht_track_frame(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
     if (s != HT_OK)
         return s;
 
-    /* 3.-4. palm step and finger step, alternated, from the prediction */
+    /* 3.-4. palm step and finger step, alternated, from the prediction,
+     * against the frame on every pixel_step-th pixel (a large hand) */
+    st->pixel_step = tk_pixel_step(st->observed_points, t->opt.score_pixels);
+    frame_obs coarse;
+    memset(&coarse, 0, sizeof coarse);
+    if (st->pixel_step > 1 && (s = coarse_frame(t, &fo, st->pixel_step, &coarse)) != HT_OK) {
+        frame_obs_release(&fo);
+        return s;
+    }
     eval_ctx e;
-    eval_init(&e, t, &fo, st, lo, hi, t->opt.roi_margin_mm);
+    eval_init(&e, t, st->pixel_step > 1 ? &coarse : &fo, st, lo, hi, t->opt.roi_margin_mm);
     ht_pose lim_lo, lim_hi;
     ht_pose_limits(&lim_lo, &lim_hi);
     if (t->opt.predict && t->history == 2 && !memcmp(pose, &t->last_out, sizeof *pose))
@@ -1053,6 +1120,7 @@ ht_status ht_track_frame(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
             cur.p[i] = fmin(fmax(pose->p[i] + (t->last_out.p[i] - t->prev_out.p[i]),
                                  lim_lo.p[i]), lim_hi.p[i]);
     s = fit_pose(t, &e, &cur, &f);
+    frame_obs_release(&coarse);
     if (s == HT_OK)
         s = coverage_of(t, &cur, t->mask, &st->coverage_data, &st->coverage_model);
     frame_obs_release(&fo);
@@ -1201,48 +1269,18 @@ ht_status tk_frame_make(ht_tracker *t, ht_cost kind, const uint16_t *depth,
 
 ht_status tk_frame_make_coarse(ht_tracker *t, const tk_frame *full, int step, tk_frame **out)
 {
-    ht_status s;
     *out = NULL;
     if (step < 1 || full->cam.width != t->cam.width || full->cam.height != t->cam.height)
         return set_error(t, HT_ERR_INVALID_ARG,
                          "tk_frame_make_coarse: step %d of a %dx%d frame (the tracker's: %dx%d)",
                          step, full->cam.width, full->cam.height, t->cam.width, t->cam.height);
-    /* pixel (u, v) of the coarse camera is pixel (step u, step v) of the
-     * tracker's: its centre projects to u = fx / step X / Z + cx / step */
-    ht_camera c = t->cam;
-    c.width = (t->cam.width + step - 1) / step;
-    c.height = (t->cam.height + step - 1) / step;
-    c.fx /= step;
-    c.fy /= step;
-    c.cx /= step;
-    c.cy /= step;
-    tk_frame *f = calloc(1, sizeof *f);
-    uint16_t *sub = malloc((size_t)c.width * c.height * sizeof *sub);
-    if (!f || !sub) {
-        free(f);
-        free(sub);
+    tk_frame *f = malloc(sizeof *f);
+    if (!f)
         return set_error(t, HT_ERR_NO_MEMORY, "cannot allocate a coarse frame");
-    }
-    for (int v = 0; v < c.height; v++)
-        for (int u = 0; u < c.width; u++)
-            sub[(size_t)v * c.width + u] = full->own_mask[(size_t)(step * v) * t->cam.width +
-                                                          (size_t)(step * u)];
-    /* full's volume and cloud, borrowed: f owns its mask and depth alone */
-    f->kind = full->kind;
-    f->cam = c;
-    memcpy(f->lo, full->lo, sizeof f->lo);
-    memcpy(f->hi, full->hi, sizeof f->hi);
-    f->own_mask = sub;
-    f->cv = full->cv;
-    f->obs = full->obs;
-    f->obs.volume = full->obs.volume ? &f->cv : NULL;
-    f->obs.mask_depth_mm = sub;
-    if (f->kind == HT_COST_FD) {
-        if ((s = cost_depth_make(t->cost, &c, sub, &f->depth, t->err, sizeof t->err)) != HT_OK) {
-            tk_frame_destroy(f);
-            return s;
-        }
-        f->obs.depth = &f->depth;
+    ht_status s = coarse_frame(t, full, step, f);
+    if (s != HT_OK) {
+        free(f);
+        return s;
     }
     *out = f;
     return HT_OK;

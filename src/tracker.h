@@ -34,6 +34,13 @@ ht_status tk_frame_make(ht_tracker *t, ht_cost kind, const uint16_t *depth,
  * before full; nothing is segmented or built again. Costs against a coarse
  * frame compare only with costs against the same frame. */
 ht_status tk_frame_make_coarse(ht_tracker *t, const tk_frame *full, int step, tk_frame **out);
+
+/* The step at which ht_track_frame() scores a frame whose segmented hand
+ * has hand_pixels pixels (options.score_pixels): the largest s in
+ * 1 .. TK_MAX_PIXEL_STEP with hand_pixels / s^2 >= score_pixels (integer
+ * division), 1 when none is or score_pixels is 0. */
+#define TK_MAX_PIXEL_STEP 8
+int tk_pixel_step(size_t hand_pixels, int score_pixels);
 void tk_frame_destroy(tk_frame *f);
 
 /* The camera that f's poses are rendered with (the tracker's, or the

@@ -295,6 +295,8 @@ static void test_options_check_rejects_out_of_range_counts(void **state)
     OPT_BAD(restarts, 101, "restarts");
     OPT_BAD(segment_frame, 2, "segment_frame");
     OPT_BAD(segment_frame, -1, "segment_frame");
+    OPT_BAD(score_pixels, -1, "score_pixels");
+    OPT_BAD(score_pixels, 10000001, "score_pixels");
 #undef OPT_BAD
     char longname[300];
     memset(longname, 'x', sizeof longname - 1);

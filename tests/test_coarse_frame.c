@@ -1,6 +1,8 @@
 /* tk_frame_make_coarse() (tracker.h), white-box: the coarse frame's camera
  * against an independent render at full resolution, and its costs against
- * the full frame's. Links the static library for the internal header. */
+ * the full frame's; and ht_track_frame() on a large hand, which fits the
+ * pose against such a frame (options.score_pixels, tk_pixel_step()).
+ * Links the static library for the internal header. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -12,6 +14,7 @@
 #include <cmocka.h>
 
 #include "handtrack.h"
+#include "track_seq.h"
 #include "tracker.h"
 
 enum { STEP = 2 };
@@ -140,11 +143,142 @@ static void test_coarse_costs_follow_the_full_frames(void **state)
     ht_tracker_destroy(t);
 }
 
+/* The step keeps at least score_pixels of the hand's pixels: the values
+ * at each boundary, worked by hand (10000 / 2^2 = 2500, 22500 / 3^2 =
+ * 2500), and the cap. */
+static void test_pixel_step_keeps_score_pixels_of_the_hand(void **state)
+{
+    (void)state;
+    const struct {
+        size_t pixels;
+        int score, step;
+    } cases[] = {
+        {0, 2500, 1},        {2937, 2500, 1},    {9999, 2500, 1},      {10000, 2500, 2},
+        {12500, 2500, 2},    {22499, 2500, 2},   {22500, 2500, 3},     {39999, 2500, 3},
+        {40000, 2500, 4},    {100, 0, 1},        {1000000, 0, 1},      {1000000, 1, 8},
+        {64, 1, 8},          {63, 1, 7},         {3, 1, 1},            {4, 1, 2},
+        {12500, 10000000, 1}, {400, 100, 2},     {899, 100, 2},        {900, 100, 3},
+    };
+    for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
+        const int got = tk_pixel_step(cases[c].pixels, cases[c].score);
+        if (got != cases[c].step)
+            print_error("%zu pixels, score_pixels %d: step %d, want %d\n", cases[c].pixels,
+                        cases[c].score, got, cases[c].step);
+        assert_int_equal(cases[c].step, got);
+    }
+}
+
+/* A hand that fills a 640x480 frame (about 12000 pixels) is tracked on the
+ * coarse frame: ht_track_frame()'s first frame (no prediction) gives, bit
+ * for bit, the pose that tk_fit_pose() fits against tk_frame_make_coarse()
+ * of the frame at the step that stats.pixel_step reports (2 here), and with
+ * score_pixels 0 the pose fitted against the frame itself (step 1). Both
+ * land on the truth. A tracker that fitted on the full frame whatever the
+ * step, or sampled another step than it reports, fails the comparison. */
+static void test_track_frame_fits_a_large_hand_on_the_coarse_frame(void **state)
+{
+    (void)state;
+    ht_camera cam;
+    ht_camera_default(&cam);
+    cam.width = 640;
+    cam.height = 480;
+    cam.fx = cam.fy = 588;
+    cam.cx = 320;
+    cam.cy = 240;
+    ht_pose truth, start;
+    hand_pose(&truth);
+    truth.p[HT_PALM_TZ] = 600;
+    start = truth;
+    start.p[HT_PALM_TX] += 3;
+    start.p[HT_INDEX_MCP_FLEX] += 0.1;
+    start.p[HT_MIDDLE_PIP_FLEX] += 0.1;
+    const size_t npix = (size_t)cam.width * cam.height;
+    uint16_t *depth = malloc(npix * sizeof *depth);
+    assert_non_null(depth);
+    ht_pose tracked[2];
+    for (int k = 0; k < 2; k++) {
+        ht_options o;
+        ht_options_default(&o);
+        if (k == 1)
+            o.score_pixels = 0;
+        ht_tracker *t = NULL;
+        assert_int_equal(HT_OK, ht_tracker_create(&cam, NULL, &o, &t));
+        assert_int_equal(HT_OK, ht_render_depth(t, &truth, 1, depth));
+        ht_frame_stats st;
+        tracked[k] = start;
+        assert_int_equal(HT_OK, ht_track_frame(t, depth, &tracked[k], &st));
+        print_message("score_pixels %d: %zu observed pixels, step %d, keypoints within %.2f mm\n",
+                      o.score_pixels, st.observed_points, st.pixel_step,
+                      ts_max_keypoint_error_mm(&tracked[k], &truth));
+        assert_true(st.observed_points > 10000 && st.observed_points < 22500);
+        assert_int_equal(k == 0 ? 2 : 1, st.pixel_step);
+        assert_int_equal(0, st.reinitialized);
+        assert_true(ts_max_keypoint_error_mm(&tracked[k], &truth) < 3.0);
+
+        /* the same fit through the internal frames */
+        tk_frame *f = NULL, *fc = NULL;
+        assert_int_equal(HT_OK, tk_frame_make(t, HT_COST_FD, depth, &start, &f));
+        if (st.pixel_step > 1)
+            assert_int_equal(HT_OK, tk_frame_make_coarse(t, f, st.pixel_step, &fc));
+        ht_pose fitted = start;
+        double cost = 0;
+        assert_int_equal(HT_OK, tk_fit_pose(t, fc ? fc : f, &fitted, &cost));
+        assert_memory_equal(&fitted, &tracked[k], sizeof fitted);
+        assert_true(cost == st.cost);
+        tk_frame_destroy(fc);
+        tk_frame_destroy(f);
+        ht_tracker_destroy(t);
+    }
+    assert_memory_not_equal(&tracked[0], &tracked[1], sizeof tracked[0]);
+    free(depth);
+}
+
+/* The silhouette cost on a coarse frame compares with the coarse mask (its
+ * own observed depth, made at the coarse camera): the pose that made the
+ * frame costs nearly nothing there, and the moved poses more. */
+static void test_the_silhouette_cost_on_a_coarse_frame(void **state)
+{
+    (void)state;
+    ht_camera cam;
+    ht_tracker *t = NULL;
+    ht_pose truth;
+    uint16_t *depth = render_hand(&cam, &t, &truth);
+    tk_frame *f = NULL, *fc = NULL;
+    assert_int_equal(HT_OK, tk_frame_make(t, HT_COST_SILHOUETTE, depth, NULL, &f));
+    assert_int_equal(HT_OK, tk_frame_make_coarse(t, f, STEP, &fc));
+    enum { N = 3 };
+    ht_pose poses[N];
+    hm_geometry geoms[N];
+    ht_hand_shape shape;
+    ht_tracker_get_shape(t, &shape);
+    for (int k = 0; k < N; k++) {
+        poses[k] = truth;
+        if (k == 1) poses[k].p[HT_PALM_TX] += 6;
+        if (k == 2) poses[k].p[HT_INDEX_MCP_FLEX] += 0.6;
+        assert_int_equal(HT_OK, hm_geometry_of(&shape, &poses[k], &geoms[k]));
+    }
+    double full[N], coarse[N];
+    assert_int_equal(HT_OK, tk_score(t, f, geoms, N, full));
+    assert_int_equal(HT_OK, tk_score(t, fc, geoms, N, coarse));
+    for (int k = 0; k < N; k++)
+        print_message("silhouette, pose %d: full %.4f coarse %.4f\n", k, full[k], coarse[k]);
+    assert_true(coarse[0] < 0.02 && full[0] < 0.02);
+    assert_true(coarse[1] > coarse[0] + 0.05 && coarse[2] > coarse[0] + 0.02);
+    assert_true(fabs(coarse[1] - full[1]) < 0.05 && fabs(coarse[2] - full[2]) < 0.05);
+    tk_frame_destroy(fc);
+    tk_frame_destroy(f);
+    free(depth);
+    ht_tracker_destroy(t);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_the_coarse_camera_samples_every_other_pixel),
         cmocka_unit_test(test_coarse_costs_follow_the_full_frames),
+        cmocka_unit_test(test_pixel_step_keeps_score_pixels_of_the_hand),
+        cmocka_unit_test(test_track_frame_fits_a_large_hand_on_the_coarse_frame),
+        cmocka_unit_test(test_the_silhouette_cost_on_a_coarse_frame),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -33,7 +33,8 @@ enum {
     O_INIT = 256, O_COST, O_VOXEL, O_ALTS, O_ALT_TOL, O_SHRINK, O_EV_PALM, O_EV_FING,
     O_SIZE_TOL, O_SPEC, O_RESTARTS, O_NO_PREDICT, O_PALM_FIRST, O_SHAPE, O_BACKEND,
     O_DEVICE, O_FD_W, O_FD_TAU, O_SEG, O_DMIN, O_DMAX, O_PALM_MM, O_PALM_RAD, O_FING_RAD,
-    O_CAMERA, O_DSCALE, O_DFORMAT, O_SEGMENT, O_REINIT, O_RENDERER, O_SIZE_TOL_MAX
+    O_CAMERA, O_DSCALE, O_DFORMAT, O_SEGMENT, O_REINIT, O_RENDERER, O_SIZE_TOL_MAX,
+    O_SCORE_PIXELS
 };
 
 const struct option track_opts[TRACK_OPTS_COUNT] = {
@@ -47,6 +48,7 @@ const struct option track_opts[TRACK_OPTS_COUNT] = {
     {"max-evals-fingers", required_argument, 0, O_EV_FING},
     {"size-tol", required_argument, 0, O_SIZE_TOL},
     {"size-tol-max", required_argument, 0, O_SIZE_TOL_MAX},
+    {"score-pixels", required_argument, 0, O_SCORE_PIXELS},
     {"speculative", no_argument, 0, O_SPEC},
     {"restarts", required_argument, 0, O_RESTARTS},
     {"no-predict", no_argument, 0, O_NO_PREDICT},
@@ -150,6 +152,11 @@ void track_opts_help(FILE *f)
         "                          (default 0.015625: every round at --size-tol of its\n"
         "                          start; 0.0625: about a quarter fewer evaluations,\n"
         "                          finger angles less precise)\n"
+        "      --score-pixels N    score the poses on every s-th pixel of every s-th\n"
+        "                          row, s the largest step (at most 8) that keeps at\n"
+        "                          least N of the segmented hand's pixels (default\n"
+        "                          2500, about the paper's 320x240 hand: every pixel\n"
+        "                          there, every other one at 640x480); 0: every pixel\n"
         "      --speculative       Torczon's speculative batches of 3n points\n"
         "      --palm-first        only palm step then finger step in the first round\n"
         "                          (default: also the other order, keep the better)\n"
@@ -273,6 +280,12 @@ int track_opts_handle(const char *cmd, int c, const char *arg, track_cli *tc)
             return cli_usage_error(cmd, "--size-tol-max wants a number in (0, 1), not '%s'",
                                    arg);
         o->size_tol_max = v;
+        return 0;
+    case O_SCORE_PIXELS:
+        if (cli_parse_int(arg, &iv) || iv < 0 || iv > 10000000)
+            return cli_usage_error(cmd, "--score-pixels wants an integer in 0..10000000, not '%s'",
+                                   arg);
+        o->score_pixels = iv;
         return 0;
     }
     return -1;

@@ -128,6 +128,7 @@ class Options_c(Structure):
         ("renderer", c_int),
         ("segment_frame", c_int),
         ("size_tol_max", c_double),
+        ("score_pixels", c_int),
     ]
 
 
@@ -159,6 +160,7 @@ class FrameStats_c(Structure):
         ("coverage_data", c_double),
         ("coverage_model", c_double),
         ("reinitialized", c_int),
+        ("pixel_step", c_int),
     ]
 
 
