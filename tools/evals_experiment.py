@@ -27,10 +27,18 @@ palm motion with 0.5 mm noise, seeds 1-2, and at 8 mm + 4 deg and 12 mm
 move its sequence's mean by millimetres, so a lever is judged on the
 five's means.
 
-usage: evals_experiment.py [--frames N] [--out DIR] [--variants] [--doc docs/benchmarks.md]
+With --vga, a third table: the default against --score-pixels 0 (every
+pixel) on five sequences seen by a 640x480 camera (`httrack synth --camera
+kinect1`: the paper's sequence, with 0.5 mm noise, seeds 1-2, the palm
+motion, and the palm motion with noise, seed 1), whose hand the default
+scores on every other pixel.
+
+usage: evals_experiment.py [--frames N] [--out DIR] [--variants] [--vga] [--doc docs/benchmarks.md]
   --frames N   frames of each sequence (default 100)
   --out DIR    sequences and runs (default build/evals)
   --variants   also the second table ("<!-- evals-variants-table -->")
+  --vga        also the third table ("<!-- evals-vga-table -->")
+  --no-main-table  leave the first table out (with --variants or --vga)
   --doc F      write the tables into F (docs/benchmarks.md) between their
                "<!-- evals-table -->" markers (--readme F: the old name)
 Needs only the standard library and build/tools/httrack (--httrack PATH).
@@ -67,6 +75,13 @@ VARIANTS = [("paper", "paper sequence, 5 sequences",
               ("motion-12", ["--motion-mm", "12", "--motion-deg", "6"])])]
 VARIANT_SETTINGS = [("default", []), ("--size-tol-max 0.0625", ["--size-tol-max", "0.0625"]),
                     ("--size-tol-max 0.03125", ["--size-tol-max", "0.03125"])]
+# --vga: the same hand and motions seen by a 640x480 camera (fx 588), whose
+# hand (about 12000 pixels) the default scores on every other pixel
+KINECT = ["--camera", "kinect1"]
+VGA = [("vga", "640x480, 5 sequences",
+        [("vga", KINECT), ("vga-n1", KINECT + NOISE + ["1"]), ("vga-n2", KINECT + NOISE + ["2"]),
+         ("vga-motion", KINECT + MOTION), ("vga-motion-n1", KINECT + MOTION + NOISE + ["1"])])]
+VGA_SETTINGS = [("default", []), ("--score-pixels 0", ["--score-pixels", "0"])]
 
 
 def run_label(seq, label):
@@ -86,19 +101,21 @@ def track_and_eval(ht, seq_dir, run, opts):
     return epf, spf, ev
 
 
-def variants_table(ht, out, frames):
+def variants_table(ht, out, frames, groups=VARIANTS, settings=VARIANT_SETTINGS):
     lines = ["| sequences | setting | evaluations/frame | s/frame | middle PIP error (rad), "
              "each | keypoint error mean (mm), each | worst frame (mm), each | means: PIP, "
              "keypoints, worst |", "|---|---|---|---|---|---|---|---|"]
-    for kind, name, seqs in VARIANTS:
+    for kind, name, seqs in groups:
         dirs = []
         for tag, synth_args in seqs:
             d = os.path.join(out, "seq-" + tag)
+            if synth_args is None and not os.path.isdir(d):  # the first table's, not made
+                synth_args = dict((q, x) for q, _, x in SEQUENCES)[tag]
             if synth_args is not None:
                 run_checked([ht, "synth", "-q", "--force", "-o", d, "--frames", str(frames)] +
                             synth_args)
             dirs.append((tag, d))
-        for label, opts in VARIANT_SETTINGS:
+        for label, opts in settings:
             rows = [track_and_eval(ht, d, os.path.join(out, run_label(tag, label)), opts)
                     for tag, d in dirs]
             k = len(rows)
@@ -121,33 +138,46 @@ def main():
     ap.add_argument("--out", default=os.path.join(ROOT, "build", "evals"))
     ap.add_argument("--httrack", default=default_httrack())
     ap.add_argument("--variants", action="store_true")
+    ap.add_argument("--vga", action="store_true")
+    ap.add_argument("--no-main-table", action="store_true")
     add_doc_option(ap)
     a = ap.parse_args()
     ht = a.httrack
     os.makedirs(a.out, exist_ok=True)
+    if not a.no_main_table:
+        text = main_table(ht, a.out, a.frames)
+        print(text)
+        if a.doc:
+            write_between(a.doc, "evals-table", text)
+    if a.variants:
+        vt = variants_table(ht, a.out, a.frames)
+        print(vt)
+        if a.doc:
+            write_between(a.doc, "evals-variants-table", vt)
+    if a.vga:
+        vt = variants_table(ht, a.out, a.frames, VGA, VGA_SETTINGS)
+        print(vt)
+        if a.doc:
+            write_between(a.doc, "evals-vga-table", vt)
+
+
+def main_table(ht, out, frames):
+    """The first table: every setting of SETTINGS on both SEQUENCES."""
     lines = ["| sequence | setting | evaluations/frame | s/frame | middle PIP error (rad) | "
              "keypoint error mean (mm) | worst frame (mm) |", "|---|---|---|---|---|---|---|"]
     for seq, seq_name, synth_args in SEQUENCES:
-        seq_dir = os.path.join(a.out, "seq-" + seq)
-        run_checked([ht, "synth", "-q", "--force", "-o", seq_dir, "--frames", str(a.frames)] +
+        seq_dir = os.path.join(out, "seq-" + seq)
+        run_checked([ht, "synth", "-q", "--force", "-o", seq_dir, "--frames", str(frames)] +
                     synth_args)
         for label, opts in SETTINGS:
-            run = os.path.join(a.out, run_label(seq, label))
+            run = os.path.join(out, run_label(seq, label))
             epf, spf, ev = track_and_eval(ht, seq_dir, run, opts)
             lines.append("| %s | %s | %.0f | %.3f | %.4f | %.2f | %.1f |" % (
                 seq_name, "`%s`" % label if label != "default" else "default", epf, spf,
                 ev["middle_pip_error_rad"], ev["keypoint_error_mean_mm"],
                 ev["keypoint_error_max_mm"]))
             print(lines[-1], flush=True)
-    text = "\n".join(lines)
-    print(text)
-    if a.doc:
-        write_between(a.doc, "evals-table", text)
-    if a.variants:
-        vt = variants_table(ht, a.out, a.frames)
-        print(vt)
-        if a.doc:
-            write_between(a.doc, "evals-variants-table", vt)
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":
