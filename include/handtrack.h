@@ -851,7 +851,8 @@ typedef struct ht_frame_stats {
     int reinitialized;
     /* The poses were scored on every pixel_step-th pixel of every
      * pixel_step-th row (options.score_pixels); 1: every pixel. 0 when
-     * the frame scored no pose (no hand near the previous pose). */
+     * the palm and finger steps did not run (no hand near the previous
+     * pose: no pose, or the re-initialisation's alone). */
     int pixel_step;
 } ht_frame_stats;
 

@@ -667,9 +667,12 @@ int cmd_track(int argc, char **argv)
     }
     /* times over the frames this run tracked; the counts over all */
     double ev = 0, tr = 0, tcs = 0, tv = 0, to = 0, time_sum = 0;
-    size_t reinit = 0, lost = 0, failed = 0;
+    size_t reinit = 0, lost = 0, failed = 0, coarse = 0;
+    int step_max = 1;
     for (size_t i = 0; i < nrun; i++) {
         reinit += (size_t)r.rows[i].st.reinitialized;
+        coarse += r.rows[i].st.pixel_step > 1;
+        step_max = r.rows[i].st.pixel_step > step_max ? r.rows[i].st.pixel_step : step_max;
         lost += r.rows[i].status == HT_ERR_NO_HAND;
         failed += r.rows[i].status != HT_OK && r.rows[i].status != HT_ERR_NO_HAND;
         if (base + i < from)
@@ -689,12 +692,19 @@ int cmd_track(int argc, char **argv)
     if (from > base)
         snprintf(resumed + l, sizeof resumed - l, " (%zu resumed, %zu tracked now)",
                  from - base, n - from);
+    /* a large hand's frames scored on a pixel grid (--score-pixels) */
+    char grid[96] = "";
+    if (coarse && step_max == 2)
+        snprintf(grid, sizeof grid, "; %zu scored on every other pixel", coarse);
+    else if (coarse)
+        snprintf(grid, sizeof grid, "; %zu scored on every s-th pixel, s up to %d", coarse,
+                 step_max);
     const char *renderer = ht_tracker_renderer(r.t);
     printf("track: %zu frames%s, %.3f s/frame (render %.3f, cost %.3f, volume %.3f, "
            "optimizer %.3f), %.0f evaluations/frame, %zu without hand, %zu failed, %zu "
-           "re-initialised; cost %s; %s; renderer %s\n",
+           "re-initialised; cost %s; %s; renderer %s%s\n",
            nrun, resumed, time_sum / nt, tr / nt, tcs / nt, tv / nt, to / nt, ev / nt, lost, failed,
-           reinit, track_cost_name(tc.opt.cost), device, renderer ? renderer : "none");
+           reinit, track_cost_name(tc.opt.cost), device, renderer ? renderer : "none", grid);
     rc = failed ? CLI_FAIL : CLI_OK;
 done:
     signal(SIGINT, SIG_DFL);
