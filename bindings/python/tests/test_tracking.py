@@ -74,6 +74,33 @@ def test_track_updates_the_pose_and_reports_stats(camera):
         assert set(stats) >= {"cost", "batches", "time_total_s"}
 
 
+def test_a_large_hand_is_scored_on_every_other_pixel():
+    """score_pixels (default 2500): the same hand at 600 mm fills about
+    12000 pixels of a 640x480 frame and is scored on every other pixel
+    (stats' pixel_step 2, as httrack track's stats.csv reports it); with
+    0, on every pixel. Both poses land on the truth and differ."""
+    camera = ht.Camera(640, 480, 588.0, 588.0, 320.0, 240.0)
+    truth = ht.Pose(palm_tz=600.0, palm_rx=0.15, index_pip_flex=0.3)
+    start = ht.Pose(palm_tx=2.0, palm_tz=600.0, palm_rx=0.15, index_pip_flex=0.4)
+    poses = []
+    for score_pixels, step in ((None, 2), (0, 1)):
+        opts = dict(FAST) if score_pixels is None else dict(FAST, score_pixels=score_pixels)
+        with ht.Tracker(camera, **opts) as t:
+            assert ht.default_options()["score_pixels"] == 2500
+            depth = t.render_depth(truth)[0]
+            pose, stats = t.track(depth, start)
+            assert 10000 <= stats["observed_points"] < 22500
+            assert stats["pixel_step"] == step
+            err = np.linalg.norm(t.keypoints(pose) - t.keypoints(truth), axis=1).max()
+            print("score_pixels %s: step %d, largest keypoint error %.2f mm"
+                  % (score_pixels, stats["pixel_step"], err))
+            assert err < 3.0
+            poses.append(pose.as_array())
+    assert not np.array_equal(poses[0], poses[1])
+    with pytest.raises(ht.HandtrackError, match="score_pixels"):
+        ht.Tracker(camera, score_pixels=-1)
+
+
 def test_a_frame_without_hand_raises_and_keeps_the_pose(camera):
     with ht.Tracker(camera, backend="c", **FAST) as t:
         t.pose = ht.Pose(palm_tx=7.0)
