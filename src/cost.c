@@ -578,6 +578,27 @@ static rd_score_mode score_mode(const cost_ctx *c, ht_cost kind, const cost_obse
     }
 }
 
+void cost_score_args(const cost_ctx *c, rd_score_mode mode, const cost_observation *obs,
+                     rd_score_args *a)
+{
+    memset(a, 0, sizeof *a);
+    a->mode = mode;
+    a->cl = c->cl;
+    if (mode != RD_SCORE_SILHOUETTE) {
+        cost_vparams p;
+        cost_vparams_of(&obs->volume->grid, &p);
+        a->volume = obs->volume->device;
+        memcpy(a->lo, p.lo, sizeof a->lo);
+        memcpy(a->hi, p.hi, sizeof a->hi);
+        a->inv_voxel = p.inv_voxel;
+        memcpy(a->n, p.n, sizeof a->n);
+        a->pitch = p.pitch;
+    }
+    if (mode == RD_SCORE_FD || mode == RD_SCORE_SILHOUETTE)
+        a->observed = obs->depth->device;
+    a->tau_mm = (float)c->fd_tau_mm;
+}
+
 ht_status cost_eval_poses(cost_ctx *c, rd_renderer *r, ht_cost kind,
                           const cost_observation *obs, const ht_camera *cam, const rd_roi *roi,
                           const hm_geometry *geoms, size_t n, double *costs, double *render_s,
@@ -594,27 +615,13 @@ ht_status cost_eval_poses(cost_ctx *c, rd_renderer *r, ht_cost kind,
         *scored = mode != 0;
     ht_status s;
     if (mode) {
+        if (mode != RD_SCORE_SILHOUETTE &&
+            ((s = check_volume(kind, obs->volume, err, err_len)) != HT_OK ||
+             (s = check_int_indices(&obs->volume->grid, "cost_eval_poses", err, err_len)) !=
+                 HT_OK))
+            return s;
         rd_score_args a;
-        memset(&a, 0, sizeof a);
-        a.mode = mode;
-        a.cl = c->cl;
-        if (mode != RD_SCORE_SILHOUETTE) {
-            const vol_grid *g = &obs->volume->grid;
-            if ((s = check_volume(kind, obs->volume, err, err_len)) != HT_OK ||
-                (s = check_int_indices(g, "cost_eval_poses", err, err_len)) != HT_OK)
-                return s;
-            cost_vparams p;
-            cost_vparams_of(g, &p);
-            a.volume = obs->volume->device;
-            memcpy(a.lo, p.lo, sizeof a.lo);
-            memcpy(a.hi, p.hi, sizeof a.hi);
-            a.inv_voxel = p.inv_voxel;
-            memcpy(a.n, p.n, sizeof a.n);
-            a.pitch = p.pitch;
-        }
-        if (mode == RD_SCORE_FD || mode == RD_SCORE_SILHOUETTE)
-            a.observed = obs->depth->device;
-        a.tau_mm = (float)c->fd_tau_mm;
+        cost_score_args(c, mode, obs, &a);
         s = rd_score(r, cam, roi, geoms, n, &a, c->sums, c->counts, c->data_sums, err,
                      err_len);
         if (s == HT_OK) {

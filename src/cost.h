@@ -204,6 +204,13 @@ ht_status cost_eval(cost_ctx *c, ht_cost kind, const cost_observation *obs,
  * NULL) receives the seconds spent rendering, apart from the costs; a
  * scoring renderer's time is all render. Returns 1 in *scored (may be
  * NULL) when the renderer scored. */
+/* The arguments with which cost_eval_poses() has a renderer score in
+ * `mode`: the context's OpenCL context and data term's tau, obs's volume
+ * (every mode but the silhouette) and observed depth (FD, the silhouette)
+ * on the device; whole 0 (the renderer may score differences). */
+void cost_score_args(const cost_ctx *c, rd_score_mode mode, const cost_observation *obs,
+                     rd_score_args *a);
+
 ht_status cost_eval_poses(cost_ctx *c, rd_renderer *r, ht_cost kind,
                           const cost_observation *obs, const ht_camera *cam, const rd_roi *roi,
                           const hm_geometry *geoms, size_t n, double *costs, double *render_s,

@@ -277,25 +277,16 @@ static void test_a_finger_step_scores_as_differences_as_whole(void **state)
                                    RD_SCORE_SILHOUETTE};
     _Static_assert(sizeof modes / sizeof modes[0] == sizeof KINDS / sizeof KINDS[0],
                    "a scoring mode for each of KINDS");
-    cost_vparams vp;
-    cost_vparams_of(&fx->cv_cl.grid, &vp);
+    /* the arguments the tracker's cost_eval_poses() passes, but whole
+     * forced one way and the other */
+    const cost_observation o_cl = {&fx->cv_cl, NULL, fx->obs, &fx->dep_cl};
     for (int ri = 0; ri < 2; ri++)
         for (int mi = 0; mi < 4; mi++) {
             double sums[2][M], data[2][M];
             long counts[2][M];
             for (int whole = 0; whole < 2; whole++) {
                 rd_score_args a;
-                memset(&a, 0, sizeof a);
-                a.mode = modes[mi];
-                a.cl = fx->cl;
-                a.volume = fx->cv_cl.device;
-                memcpy(a.lo, vp.lo, sizeof a.lo);
-                memcpy(a.hi, vp.hi, sizeof a.hi);
-                a.inv_voxel = vp.inv_voxel;
-                memcpy(a.n, vp.n, sizeof a.n);
-                a.pitch = vp.pitch;
-                a.observed = fx->dep_cl.device;
-                a.tau_mm = 25.0f;
+                cost_score_args(fx->ctx_cl, modes[mi], &o_cl, &a);
                 a.whole = whole;
                 assert_int_equal(HT_OK, rd_score(fx->rd, &fx->cam, &roi[ri], g, M, &a,
                                                  sums[whole], counts[whole], data[whole], err,
