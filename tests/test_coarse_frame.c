@@ -93,6 +93,47 @@ static void test_the_coarse_camera_samples_every_other_pixel(void **state)
     ht_tracker_destroy(t);
 }
 
+/* hand_pose() rendered, and the costs under `kind` of hand_pose() moved
+ * as move(k, pose) says for k = 0 .. n - 1 (k = 0 unmoved, n at most 8),
+ * against the frame itself (full) and its coarse frame at STEP
+ * (coarse). */
+static void costs_full_and_coarse(ht_cost kind, void (*move)(int k, ht_pose *p), int n,
+                                  double *full, double *coarse)
+{
+    ht_camera cam;
+    ht_tracker *t = NULL;
+    ht_pose truth;
+    uint16_t *depth = render_hand(&cam, &t, &truth);
+    tk_frame *f = NULL, *fc = NULL;
+    assert_int_equal(HT_OK, tk_frame_make(t, kind, depth, NULL, &f));
+    assert_int_equal(HT_OK, tk_frame_make_coarse(t, f, STEP, &fc));
+    hm_geometry geoms[8];
+    ht_hand_shape shape;
+    ht_tracker_get_shape(t, &shape);
+    assert_true(n <= 8);
+    for (int k = 0; k < n; k++) {
+        ht_pose p = truth;
+        move(k, &p);
+        assert_int_equal(HT_OK, hm_geometry_of(&shape, &p, &geoms[k]));
+    }
+    assert_int_equal(HT_OK, tk_score(t, f, geoms, (size_t)n, full));
+    assert_int_equal(HT_OK, tk_score(t, fc, geoms, (size_t)n, coarse));
+    tk_frame_destroy(fc);
+    tk_frame_destroy(f);
+    free(depth);
+    ht_tracker_destroy(t);
+}
+
+static void move_hand(int k, ht_pose *p)
+{
+    if (k == 1) p->p[HT_PALM_TX] += 6;
+    if (k == 2) p->p[HT_PALM_TZ] += 10;
+    if (k == 3) p->p[HT_PALM_RZ] += 0.2;
+    if (k == 4) p->p[HT_INDEX_MCP_FLEX] += 0.6;
+    if (k == 5) p->p[HT_THUMB_CMC_ABD] -= 0.5;
+    if (k == 6) p->p[HT_PALM_TY] -= 15;
+}
+
 /* Against the coarse frame a pose costs about what it costs against the
  * frame itself (F's lookups in the same volume, the data term over a
  * quarter of the observed pixels): within 5% here (measured: at most 1.7%),
@@ -102,32 +143,9 @@ static void test_the_coarse_camera_samples_every_other_pixel(void **state)
 static void test_coarse_costs_follow_the_full_frames(void **state)
 {
     (void)state;
-    ht_camera cam;
-    ht_tracker *t = NULL;
-    ht_pose truth;
-    uint16_t *depth = render_hand(&cam, &t, &truth);
-    tk_frame *f = NULL, *fc = NULL;
-    assert_int_equal(HT_OK, tk_frame_make(t, HT_COST_FD, depth, NULL, &f));
-    assert_int_equal(HT_OK, tk_frame_make_coarse(t, f, STEP, &fc));
-
     enum { N = 7 };
-    ht_pose poses[N];
-    hm_geometry geoms[N];
-    ht_hand_shape shape;
-    ht_tracker_get_shape(t, &shape);
-    for (int k = 0; k < N; k++) {
-        poses[k] = truth;
-        if (k == 1) poses[k].p[HT_PALM_TX] += 6;
-        if (k == 2) poses[k].p[HT_PALM_TZ] += 10;
-        if (k == 3) poses[k].p[HT_PALM_RZ] += 0.2;
-        if (k == 4) poses[k].p[HT_INDEX_MCP_FLEX] += 0.6;
-        if (k == 5) poses[k].p[HT_THUMB_CMC_ABD] -= 0.5;
-        if (k == 6) poses[k].p[HT_PALM_TY] -= 15;
-        assert_int_equal(HT_OK, hm_geometry_of(&shape, &poses[k], &geoms[k]));
-    }
     double full[N], coarse[N];
-    assert_int_equal(HT_OK, tk_score(t, f, geoms, N, full));
-    assert_int_equal(HT_OK, tk_score(t, fc, geoms, N, coarse));
+    costs_full_and_coarse(HT_COST_FD, move_hand, N, full, coarse);
     for (int k = 0; k < N; k++) {
         print_message("pose %d: full %.3f coarse %.3f\n", k, full[k], coarse[k]);
         assert_true(isfinite(full[k]) && isfinite(coarse[k]));
@@ -137,10 +155,6 @@ static void test_coarse_costs_follow_the_full_frames(void **state)
             assert_true(coarse[k] > coarse[0]);
         }
     }
-    tk_frame_destroy(fc);
-    tk_frame_destroy(f);
-    free(depth);
-    ht_tracker_destroy(t);
 }
 
 /* The step keeps at least score_pixels of the hand's pixels: the values
@@ -235,40 +249,20 @@ static void test_track_frame_fits_a_large_hand_on_the_coarse_frame(void **state)
 
 /* The silhouette cost on a coarse frame compares with the coarse mask (its
  * own observed depth, made at the coarse camera): the pose that made the
- * frame costs nearly nothing there, and the moved poses more. */
+ * frame costs nearly nothing there, and the moved poses (the palm 6 mm
+ * aside, the index bent) more, as on the frame itself. */
 static void test_the_silhouette_cost_on_a_coarse_frame(void **state)
 {
     (void)state;
-    ht_camera cam;
-    ht_tracker *t = NULL;
-    ht_pose truth;
-    uint16_t *depth = render_hand(&cam, &t, &truth);
-    tk_frame *f = NULL, *fc = NULL;
-    assert_int_equal(HT_OK, tk_frame_make(t, HT_COST_SILHOUETTE, depth, NULL, &f));
-    assert_int_equal(HT_OK, tk_frame_make_coarse(t, f, STEP, &fc));
-    enum { N = 3 };
-    ht_pose poses[N];
-    hm_geometry geoms[N];
-    ht_hand_shape shape;
-    ht_tracker_get_shape(t, &shape);
-    for (int k = 0; k < N; k++) {
-        poses[k] = truth;
-        if (k == 1) poses[k].p[HT_PALM_TX] += 6;
-        if (k == 2) poses[k].p[HT_INDEX_MCP_FLEX] += 0.6;
-        assert_int_equal(HT_OK, hm_geometry_of(&shape, &poses[k], &geoms[k]));
-    }
+    enum { N = 5 };
     double full[N], coarse[N];
-    assert_int_equal(HT_OK, tk_score(t, f, geoms, N, full));
-    assert_int_equal(HT_OK, tk_score(t, fc, geoms, N, coarse));
+    costs_full_and_coarse(HT_COST_SILHOUETTE, move_hand, N, full, coarse);
     for (int k = 0; k < N; k++)
         print_message("silhouette, pose %d: full %.4f coarse %.4f\n", k, full[k], coarse[k]);
     assert_true(coarse[0] < 0.02 && full[0] < 0.02);
-    assert_true(coarse[1] > coarse[0] + 0.05 && coarse[2] > coarse[0] + 0.02);
-    assert_true(fabs(coarse[1] - full[1]) < 0.05 && fabs(coarse[2] - full[2]) < 0.05);
-    tk_frame_destroy(fc);
-    tk_frame_destroy(f);
-    free(depth);
-    ht_tracker_destroy(t);
+    assert_true(coarse[1] > coarse[0] + 0.05 && coarse[4] > coarse[0] + 0.02);
+    for (int k = 1; k < N; k++)
+        assert_true(fabs(coarse[k] - full[k]) < 0.05);
 }
 
 int main(void)
