@@ -585,6 +585,15 @@ typedef struct ht_options {
      * re-initialisation still see every pixel. 0: every pixel always.
      * At most 10^7. */
     int score_pixels;
+    /* 2 (default): the first round's two orders of palm and finger steps
+     * (both_orders) run on two threads at once when the renderer is the
+     * OpenCL ray caster scoring in the tracker's context, each with its own
+     * renderer state: the same poses, bit for bit, as one after the other,
+     * in less time where the device leaves a core idle between launches (a
+     * CPU device such as PoCL). The frame's stats count both orders'
+     * evaluations, iterations and batches, and the times of the calling
+     * thread only. 1: one thread. 1 or 2. */
+    int search_threads;
 } ht_options;
 
 HT_API void ht_options_default(ht_options *opt);

@@ -461,18 +461,25 @@ static ht_status eval_volume_costs(cost_ctx *c, ht_cost kind, const cost_volume 
 }
 
 /* F or FD (depth != NULL) of n poses from c->sums, counts and data_sums. */
-static void volume_costs(cost_ctx *c, const cost_depth *depth, size_t n, double *costs)
+static void volume_costs_of(const cost_ctx *c, const cost_sums *m, const cost_depth *depth,
+                            size_t n, double *costs)
 {
-    c->have_last = 1;
-    c->have_last_data = depth != NULL;
     /* D = (tau |O| - S) / |O|: every observed pixel costs tau unless a
      * model pixel at it, inside the ROI, says less */
     const double tau = c->fd_tau_mm, w = c->fd_weight, no = (double)(depth ? depth->count : 0);
     for (size_t k = 0; k < n; k++) {
-        costs[k] = c->counts[k] > 0 ? c->sums[k] / (double)c->counts[k] : INFINITY;
+        costs[k] = m->counts[k] > 0 ? m->sums[k] / (double)m->counts[k] : INFINITY;
         if (depth && no > 0)
-            costs[k] += w * ((tau * no - c->data_sums[k]) / no);
+            costs[k] += w * ((tau * no - m->data_sums[k]) / no);
     }
+}
+
+static void volume_costs(cost_ctx *c, const cost_depth *depth, size_t n, double *costs)
+{
+    c->have_last = 1;
+    c->have_last_data = depth != NULL;
+    const cost_sums own = {c->sums, c->counts, c->data_sums};
+    volume_costs_of(c, &own, depth, n, costs);
 }
 
 ht_status cost_eval(cost_ctx *c, ht_cost kind, const cost_observation *obs,
@@ -599,6 +606,56 @@ void cost_score_args(const cost_ctx *c, rd_score_mode mode, const cost_observati
     a->tau_mm = (float)c->fd_tau_mm;
 }
 
+/* The scoring renderer's part of cost_eval_poses() (mode != 0), its sums
+ * into m. */
+static ht_status score_in_renderer(const cost_ctx *c, const clx_ctx *cl, rd_renderer *r,
+                                   ht_cost kind, rd_score_mode mode, const cost_observation *obs,
+                                   const ht_camera *cam, const rd_roi *roi,
+                                   const hm_geometry *geoms, size_t n, const cost_sums *m,
+                                   double *costs, char *err, size_t err_len)
+{
+    ht_status s;
+    if (mode != RD_SCORE_SILHOUETTE &&
+        ((s = check_volume(kind, obs->volume, err, err_len)) != HT_OK ||
+         (s = check_int_indices(&obs->volume->grid, "cost_eval_poses", err, err_len)) !=
+             HT_OK))
+        return s;
+    rd_score_args a;
+    cost_score_args(c, mode, obs, &a);
+    a.cl = cl;
+    if ((s = rd_score(r, cam, roi, geoms, n, &a, m->sums, m->counts, m->data_sums, err,
+                      err_len)) != HT_OK)
+        return s;
+    if (mode == RD_SCORE_SILHOUETTE)
+        for (size_t k = 0; k < n; k++)
+            costs[k] = cost_silhouette_of((size_t)m->counts[k], (size_t)m->data_sums[k],
+                                          obs->depth->count);
+    else
+        volume_costs_of(c, m, mode == RD_SCORE_FD ? obs->depth : NULL, n, costs);
+    return HT_OK;
+}
+
+ht_status cost_score_poses(const cost_ctx *c, const clx_ctx *cl, rd_renderer *r, ht_cost kind,
+                           const cost_observation *obs, const ht_camera *cam,
+                           const rd_roi *roi, const hm_geometry *geoms, size_t n,
+                           const cost_sums *m, double *costs, char *err, size_t err_len)
+{
+    if (!c || !cl || !r || !obs || !cam || !roi || !geoms || !m || !costs)
+        return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "cost_score_poses: NULL argument");
+    if (n == 0 || n > c->max_batch)
+        return ht_fail(err, err_len, n ? HT_ERR_SIZE : HT_ERR_INVALID_ARG,
+                       "cost_score_poses: batch of %zu poses (1..%zu)", n, c->max_batch);
+    const rd_score_mode mode = c->cl && cl->context == c->cl->context && rd_can_score(r, cl)
+                                   ? score_mode(c, kind, obs)
+                                   : 0;
+    if (!mode)
+        return ht_fail(err, err_len, HT_ERR_UNSUPPORTED,
+                       "cost_score_poses: the %s renderer cannot score this cost here",
+                       rd_backend_name(r));
+    return score_in_renderer(c, cl, r, kind, mode, obs, cam, roi, geoms, n, m, costs, err,
+                             err_len);
+}
+
 ht_status cost_eval_poses(cost_ctx *c, rd_renderer *r, ht_cost kind,
                           const cost_observation *obs, const ht_camera *cam, const rd_roi *roi,
                           const hm_geometry *geoms, size_t n, double *costs, double *render_s,
@@ -615,22 +672,12 @@ ht_status cost_eval_poses(cost_ctx *c, rd_renderer *r, ht_cost kind,
         *scored = mode != 0;
     ht_status s;
     if (mode) {
-        if (mode != RD_SCORE_SILHOUETTE &&
-            ((s = check_volume(kind, obs->volume, err, err_len)) != HT_OK ||
-             (s = check_int_indices(&obs->volume->grid, "cost_eval_poses", err, err_len)) !=
-                 HT_OK))
-            return s;
-        rd_score_args a;
-        cost_score_args(c, mode, obs, &a);
-        s = rd_score(r, cam, roi, geoms, n, &a, c->sums, c->counts, c->data_sums, err,
-                     err_len);
-        if (s == HT_OK) {
-            if (mode == RD_SCORE_SILHOUETTE)
-                for (size_t k = 0; k < n; k++)
-                    costs[k] = cost_silhouette_of((size_t)c->counts[k], (size_t)c->data_sums[k],
-                                                  obs->depth->count);
-            else
-                volume_costs(c, mode == RD_SCORE_FD ? obs->depth : NULL, n, costs);
+        const cost_sums own = {c->sums, c->counts, c->data_sums};
+        s = score_in_renderer(c, c->cl, r, kind, mode, obs, cam, roi, geoms, n, &own, costs,
+                              err, err_len);
+        if (s == HT_OK && mode != RD_SCORE_SILHOUETTE) {
+            c->have_last = 1;
+            c->have_last_data = mode == RD_SCORE_FD;
         }
         if (render_s)
             *render_s = ht_now_s() - t0;

@@ -204,6 +204,29 @@ ht_status cost_eval(cost_ctx *c, ht_cost kind, const cost_observation *obs,
  * NULL) receives the seconds spent rendering, apart from the costs; a
  * scoring renderer's time is all render. Returns 1 in *scored (may be
  * NULL) when the renderer scored. */
+/* A batch's per-pose sums as a scoring renderer returns them (rd_score()),
+ * each array max_batch long: cost_eval_poses() fills the context's own,
+ * cost_score_poses() a caller's. */
+typedef struct cost_sums {
+    double *sums;
+    long *counts;
+    double *data_sums;
+} cost_sums;
+
+/* cost_eval_poses() where the renderer scores, with the sums in the
+ * caller's m instead of the context's (cost_last_sums() does not see
+ * them): so that another thread can score batches with its own renderer
+ * while this context's owner scores its own. The renderer was made with
+ * rd_create_in() on cl, the context's OpenCL context with a command queue
+ * of its own (a copy of c's clx_ctx but for the queue), so that the two
+ * threads' launches run side by side. It reads c only. HT_ERR_UNSUPPORTED
+ * when the renderer cannot score `kind` there (cost_eval_poses() would
+ * render depth tiles into the context's buffer instead). */
+ht_status cost_score_poses(const cost_ctx *c, const clx_ctx *cl, rd_renderer *r, ht_cost kind,
+                           const cost_observation *obs, const ht_camera *cam,
+                           const rd_roi *roi, const hm_geometry *geoms, size_t n,
+                           const cost_sums *m, double *costs, char *err, size_t err_len);
+
 /* The arguments with which cost_eval_poses() has a renderer score in
  * `mode`: the context's OpenCL context and data term's tau, obs's volume
  * (every mode but the silhouette) and observed depth (FD, the silhouette)

@@ -2,6 +2,7 @@
  * opened on first need, the OpenCL context and the distance volume. The
  * public entry points that need such state live here. */
 #include <math.h>
+#include <pthread.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -20,6 +21,21 @@
 /* The renderer's framebuffer: fixed per context (see render.h). 2048^2 holds
  * 48 full 320x240 frames or 64 tiles of a 256x256 region of interest. */
 enum { FB_SIDE = 2048 };
+
+/* What a search needs of its own to run beside the tracker's first one on
+ * another thread: a ray caster in the tracker's OpenCL context (its own
+ * kernel object and arena), the per-pose sums, the batch's poses and
+ * geometry, the optimizer's workspace and an error buffer. The tracker's
+ * own search uses the tracker's fields for these. */
+typedef struct tk_lane {
+    clx_ctx cl;         /* the tracker's, but for a command queue of its own */
+    rd_renderer *rd;
+    cost_sums sums;
+    hm_geometry *geoms;
+    ht_pose *batch_poses;
+    void *mds_work;
+    char err[1024];
+} tk_lane;
 
 struct ht_tracker {
     ht_camera cam;
@@ -47,6 +63,9 @@ struct ht_tracker {
     ht_pose *batch_poses;
     void *mds_work;
     size_t mds_work_size;
+    /* the second search lane (search_threads 2), made on first need */
+    tk_lane *lane;
+    int lane_tried;     /* 1 once lane was made or could not be */
 
     /* the last two poses ht_track_frame() returned, for the prediction */
     int history;        /* how many of them are valid: 0, 1 or 2 */
@@ -79,6 +98,7 @@ void ht_options_default(ht_options *opt)
     opt->size_tol = 1.0 / 64.0;
     opt->size_tol_max = 1.0 / 64.0;
     opt->score_pixels = 2500;
+    opt->search_threads = 2;
     opt->max_evals_palm = 400;
     opt->max_evals_fingers = 1200;
     opt->speculative = 0;
@@ -139,6 +159,9 @@ ht_status ht_options_check(const ht_options *o, char *err, size_t len)
     if (o->score_pixels < 0 || o->score_pixels > 10000000)
         return ht_fail(err, len, HT_ERR_INVALID_ARG,
                        "options.score_pixels %d is not within 0..10000000", o->score_pixels);
+    if (o->search_threads != 1 && o->search_threads != 2)
+        return ht_fail(err, len, HT_ERR_INVALID_ARG, "options.search_threads %d is not 1 or 2",
+                       o->search_threads);
     if (o->max_evals_palm < 7 || o->max_evals_fingers < 21)
         return ht_fail(err, len, HT_ERR_INVALID_ARG,
                        "options.max_evals_palm %d / max_evals_fingers %d must be at least "
@@ -219,10 +242,27 @@ ht_status ht_tracker_create(const ht_camera *cam, const ht_hand_shape *shape,
     return HT_OK;
 }
 
+static void lane_destroy(tk_lane *l)
+{
+    if (!l)
+        return;
+    rd_destroy(l->rd);
+    if (l->cl.queue)
+        clReleaseCommandQueue(l->cl.queue);
+    free(l->sums.sums);
+    free(l->sums.counts);
+    free(l->sums.data_sums);
+    free(l->geoms);
+    free(l->batch_poses);
+    free(l->mds_work);
+    free(l);
+}
+
 void ht_tracker_destroy(ht_tracker *t)
 {
     if (!t)
         return;
+    lane_destroy(t->lane); /* its renderer borrows t->cl */
     rd_destroy(t->rd); /* it may borrow t->cl */
     cost_destroy(t->cost);
     vol_destroy(t->vol);
@@ -397,9 +437,9 @@ static ht_status reserve_tiles(ht_tracker *t, size_t floats)
 
 /* The most of n tiles of roi size that the framebuffer holds, at least 1
  * (rd_layout_for() then says why not even one fits). */
-static size_t tiles_that_fit(const ht_tracker *t, const rd_roi *roi, size_t n)
+static size_t tiles_that_fit(const rd_renderer *rd, const rd_roi *roi, size_t n)
 {
-    const size_t fit = rd_max_tiles(t->rd, roi);
+    const size_t fit = rd_max_tiles(rd, roi);
     return fit >= n ? n : fit > 0 ? fit : 1;
 }
 
@@ -427,7 +467,7 @@ ht_status ht_render_depth(ht_tracker *t, const ht_pose *poses, size_t count,
     const rd_roi full = {0, 0, w < fb_w ? w : fb_w, h < fb_h ? h : fb_h};
     /* The largest batch of full blocks that the framebuffer holds. */
     size_t per_pass = count < (size_t)t->opt.max_batch ? count : (size_t)t->opt.max_batch;
-    per_pass = tiles_that_fit(t, &full, per_pass);
+    per_pass = tiles_that_fit(t->rd, &full, per_pass);
     if ((s = rd_layout_for(t->rd, &full, per_pass, &lay, t->err, sizeof t->err)) != HT_OK)
         return s;
     hm_geometry *geoms = malloc(per_pass * sizeof *geoms);
@@ -786,6 +826,7 @@ typedef struct eval_ctx {
     ht_frame_stats *st;
     double time_in_callback_s;
     ht_status status;      /* first error inside the callback */
+    tk_lane *lane;         /* the second search lane's, or NULL: the tracker's own */
 } eval_ctx;
 
 /* The callback's context for one frame's observation: the silhouette's
@@ -818,11 +859,20 @@ static ht_status score_chunk(eval_ctx *e, const hm_geometry *geoms, size_t *m, d
     rd_roi roi = e->roi;
     if (e->fo->kind != HT_COST_SILHOUETTE)
         rd_roi_covering(&e->fo->cam, geoms, *m, &roi);
-    *m = tiles_that_fit(t, &roi, *m); /* the region still covers the first m */
+    /* the region still covers the first m */
+    *m = tiles_that_fit(e->lane ? e->lane->rd : t->rd, &roi, *m);
     const double tr = ht_now_s();
     double render_s = 0;
-    ht_status s = cost_eval_poses(t->cost, t->rd, e->fo->kind, &e->fo->obs, &e->fo->cam, &roi,
-                                  geoms, *m, f, &render_s, NULL, t->err, sizeof t->err);
+    ht_status s;
+    if (e->lane) {
+        s = cost_score_poses(t->cost, &e->lane->cl, e->lane->rd, e->fo->kind, &e->fo->obs,
+                             &e->fo->cam, &roi, geoms, *m, &e->lane->sums, f, e->lane->err,
+                             sizeof e->lane->err);
+        render_s = ht_now_s() - tr;
+    } else {
+        s = cost_eval_poses(t->cost, t->rd, e->fo->kind, &e->fo->obs, &e->fo->cam, &roi, geoms,
+                            *m, f, &render_s, NULL, t->err, sizeof t->err);
+    }
     if (s != HT_OK)
         return s;
     const double te = ht_now_s();
@@ -838,16 +888,18 @@ static int eval_batch(void *user, const double *x, size_t k, size_t n, double *f
     ht_tracker *t = e->t;
     const double t0 = ht_now_s();
     size_t m = 0;
+    ht_pose *poses = e->lane ? e->lane->batch_poses : t->batch_poses;
+    hm_geometry *geoms = e->lane ? e->lane->geoms : t->geoms;
     for (size_t first = 0; first < k; first += m) {
         m = k - first < e->max_tiles ? k - first : e->max_tiles;
         const double tr = ht_now_s();
         for (size_t j = 0; j < m; j++) {
-            ht_pose *p = &t->batch_poses[j];
+            ht_pose *p = &poses[j];
             *p = e->base;
             memcpy(&p->p[e->first], x + (first + j) * n, n * sizeof(double));
-            hm_geometry_of(&t->shape, p, &t->geoms[j]);
+            hm_geometry_of(&t->shape, p, &geoms[j]);
         }
-        if ((e->status = score_chunk(e, t->geoms, &m, f + first, tr)) != HT_OK)
+        if ((e->status = score_chunk(e, geoms, &m, f + first, tr)) != HT_OK)
             return 1;
     }
     e->time_in_callback_s += ht_now_s() - t0;
@@ -878,11 +930,16 @@ static ht_status minimize_step(ht_tracker *t, eval_ctx *e, ht_pose *pose, int fi
     const double t0 = ht_now_s();
     e->time_in_callback_s = 0;
     e->status = HT_OK;
-    ht_status s = ht_mds_minimize(&prob, x0, steps, &mo, t->mds_work, t->mds_work_size, xb,
-                                  &res, err, sizeof err);
+    ht_status s = ht_mds_minimize(&prob, x0, steps, &mo,
+                                  e->lane ? e->lane->mds_work : t->mds_work, t->mds_work_size,
+                                  xb, &res, err, sizeof err);
     e->st->time_optimizer_s += ht_now_s() - t0 - e->time_in_callback_s;
     if (s == HT_ERR_CALLBACK)
         return e->status;
+    if (s != HT_OK && e->lane) {
+        snprintf(e->lane->err, sizeof e->lane->err, "optimizer: %s", err);
+        return s;
+    }
     if (s != HT_OK)
         return set_error(t, s, "optimizer: %s", err);
     memcpy(&pose->p[first], xb, (size_t)n * sizeof(double));
@@ -908,9 +965,91 @@ static double start_step(const ht_tracker *t, int k)
          : k < HT_THUMB_CMC_FLEX ? t->opt.palm_step_rad : t->opt.finger_step_rad;
 }
 
+/* The second search lane, made once when options.search_threads is 2, the
+ * first round runs both orders and the renderer is the ray caster scoring
+ * in the tracker's OpenCL context; NULL otherwise, or when it cannot be
+ * made (the first round then runs its orders one after the other). */
+static tk_lane *ensure_lane(ht_tracker *t)
+{
+    if (t->lane_tried)
+        return t->lane;
+    t->lane_tried = 1;
+    if (t->opt.search_threads < 2 || !t->opt.both_orders || !t->cl || !rd_can_score(t->rd, t->cl))
+        return NULL;
+    tk_lane *l = calloc(1, sizeof *l);
+    const size_t mb = (size_t)t->opt.max_batch;
+    if (!l)
+        return NULL;
+    l->sums.sums = malloc(mb * sizeof *l->sums.sums);
+    l->sums.counts = malloc(mb * sizeof *l->sums.counts);
+    l->sums.data_sums = malloc(mb * sizeof *l->sums.data_sums);
+    l->geoms = malloc(mb * sizeof *l->geoms);
+    l->batch_poses = malloc(mb * sizeof *l->batch_poses);
+    l->mds_work = malloc(t->mds_work_size);
+    cl_int rc = CL_SUCCESS;
+    l->cl = *t->cl;
+    l->cl.queue = clCreateCommandQueue(t->cl->context, t->cl->device, 0, &rc);
+    if (rc != CL_SUCCESS)
+        l->cl.queue = NULL;
+    if (!l->sums.sums || !l->sums.counts || !l->sums.data_sums || !l->geoms ||
+        !l->batch_poses || !l->mds_work || !l->cl.queue ||
+        rd_create_in("opencl", &l->cl, FB_SIDE, FB_SIDE, &l->rd, l->err, sizeof l->err) !=
+            HT_OK ||
+        !rd_can_score(l->rd, &l->cl)) {
+        lane_destroy(l);
+        return NULL;
+    }
+    t->lane = l;
+    return l;
+}
+
+int tk_search_lanes(const ht_tracker *t)
+{
+    return t && t->lane ? 2 : 1;
+}
+
+/* The first round's other order (finger step, then palm step), for a
+ * thread of its own. */
+typedef struct other_order {
+    ht_tracker *t;
+    eval_ctx e;
+    ht_frame_stats st;
+    ht_pose pose;
+    const double *palm_steps, *finger_steps;
+    double size_tol, f;
+    const ht_pose *lo, *hi;
+    ht_status s;
+} other_order;
+
+static ht_status run_other_order(other_order *o)
+{
+    ht_tracker *t = o->t;
+    ht_status s;
+    o->f = HUGE_VAL;
+    if ((s = minimize_step(t, &o->e, &o->pose, HT_THUMB_CMC_FLEX, 20, o->finger_steps,
+                           o->size_tol, t->opt.max_evals_fingers, o->lo, o->hi, &o->f,
+                           &o->st.evaluations_fingers, &o->st.iterations_fingers)) != HT_OK)
+        return s;
+    return minimize_step(t, &o->e, &o->pose, HT_PALM_TX, 6, o->palm_steps, o->size_tol,
+                         t->opt.max_evals_palm, o->lo, o->hi, &o->f, &o->st.evaluations_palm,
+                         &o->st.iterations_palm);
+}
+
+static void *other_order_thread(void *arg)
+{
+    other_order *o = arg;
+    o->s = run_other_order(o);
+    return NULL;
+}
+
 /* Steps 3-4 of a frame: the palm step and the finger step, alternated, from
  * *cur (the start pose, inside the joint limits or clamped there) against
- * the observation of e. *cur receives the pose, *f_out its cost. */
+ * the observation of e. *cur receives the pose, *f_out its cost. With a
+ * second search lane (ensure_lane()), the first round's other order runs
+ * on its own thread beside this one: the same two searches as one after
+ * the other, so the same poses bit for bit; its evaluations, iterations
+ * and batches count in e's stats, its times do not (they overlap this
+ * thread's). */
 static ht_status fit_pose(ht_tracker *t, eval_ctx *e, ht_pose *cur, double *f_out)
 {
     ht_status s;
@@ -927,31 +1066,62 @@ static ht_status fit_pose(ht_tracker *t, eval_ctx *e, ht_pose *cur, double *f_ou
     for (int a = 0; a < t->opt.alternations; a++) {
         /* later rounds stop where the first did (tk_round_size_tol()) */
         const double size_tol = tk_round_size_tol(&t->opt, a);
-        /* palm step, then finger step */
-        ht_pose alt = *cur;
-        double f_alt = HUGE_VAL;
-        if ((s = minimize_step(t, e, cur, HT_PALM_TX, 6, palm_steps, size_tol,
-                               t->opt.max_evals_palm, &lim_lo, &lim_hi, &f,
-                               &st->evaluations_palm, &st->iterations_palm)) != HT_OK ||
-            (s = minimize_step(t, e, cur, HT_THUMB_CMC_FLEX, 20, finger_steps, size_tol,
-                               t->opt.max_evals_fingers, &lim_lo, &lim_hi, &f,
-                               &st->evaluations_fingers, &st->iterations_fingers)) != HT_OK)
-            return s;
         /* The first round also tries the other order from the same start and
          * keeps the better: with the fingers fixed at the previous frame's
          * angles, the palm step drifts to explain moving fingers; with the
          * palm fixed, the finger step bends to explain a moving palm. */
-        if (a == 0 && t->opt.both_orders) {
-            if ((s = minimize_step(t, e, &alt, HT_THUMB_CMC_FLEX, 20, finger_steps, size_tol,
-                                   t->opt.max_evals_fingers, &lim_lo, &lim_hi, &f_alt,
-                                   &st->evaluations_fingers, &st->iterations_fingers)) != HT_OK ||
-                (s = minimize_step(t, e, &alt, HT_PALM_TX, 6, palm_steps, size_tol,
-                                   t->opt.max_evals_palm, &lim_lo, &lim_hi, &f_alt,
-                                   &st->evaluations_palm, &st->iterations_palm)) != HT_OK)
-                return s;
-            if (f_alt < f) {
-                *cur = alt;
-                f = f_alt;
+        const int other = a == 0 && t->opt.both_orders;
+        other_order oo;
+        memset(&oo, 0, sizeof oo);
+        oo.t = t;
+        oo.e = *e;
+        oo.e.st = &oo.st;
+        oo.pose = *cur;
+        oo.palm_steps = palm_steps;
+        oo.finger_steps = finger_steps;
+        oo.size_tol = size_tol;
+        oo.lo = &lim_lo;
+        oo.hi = &lim_hi;
+        pthread_t thread;
+        int threaded = 0;
+        /* the lane's queue reads what this one wrote (the volume, the
+         * observed depth): all of it done first */
+        if (other && (oo.e.lane = ensure_lane(t)) != NULL && clFinish(t->cl->queue) == CL_SUCCESS)
+            threaded = pthread_create(&thread, NULL, other_order_thread, &oo) == 0;
+        /* palm step, then finger step */
+        if ((s = minimize_step(t, e, cur, HT_PALM_TX, 6, palm_steps, size_tol,
+                               t->opt.max_evals_palm, &lim_lo, &lim_hi, &f,
+                               &st->evaluations_palm, &st->iterations_palm)) == HT_OK)
+            s = minimize_step(t, e, cur, HT_THUMB_CMC_FLEX, 20, finger_steps, size_tol,
+                              t->opt.max_evals_fingers, &lim_lo, &lim_hi, &f,
+                              &st->evaluations_fingers, &st->iterations_fingers);
+        if (threaded)
+            pthread_join(thread, NULL);
+        else if (other && s == HT_OK) {
+            oo.e.lane = NULL;
+            oo.s = run_other_order(&oo);
+        }
+        if (s != HT_OK)
+            return s;
+        if (other) {
+            st->evaluations_palm += oo.st.evaluations_palm;
+            st->evaluations_fingers += oo.st.evaluations_fingers;
+            st->iterations_palm += oo.st.iterations_palm;
+            st->iterations_fingers += oo.st.iterations_fingers;
+            st->batches += oo.st.batches;
+            if (!threaded) { /* one after the other: its times are this thread's */
+                st->time_render_s += oo.st.time_render_s;
+                st->time_cost_s += oo.st.time_cost_s;
+                st->time_optimizer_s += oo.st.time_optimizer_s;
+            }
+            if (oo.s != HT_OK) {
+                if (threaded)
+                    set_error(t, oo.s, "%s", oo.e.lane->err);
+                return oo.s;
+            }
+            if (oo.f < f) {
+                *cur = oo.pose;
+                f = oo.f;
             }
         }
         /* another round only while the last one still paid */

@@ -297,6 +297,8 @@ static void test_options_check_rejects_out_of_range_counts(void **state)
     OPT_BAD(segment_frame, -1, "segment_frame");
     OPT_BAD(score_pixels, -1, "score_pixels");
     OPT_BAD(score_pixels, 10000001, "score_pixels");
+    OPT_BAD(search_threads, 0, "search_threads");
+    OPT_BAD(search_threads, 3, "search_threads");
 #undef OPT_BAD
     char longname[300];
     memset(longname, 'x', sizeof longname - 1);

@@ -262,6 +262,75 @@ static void test_later_rounds_at_the_first_rounds_size_evaluate_less(void **stat
     assert_true(evals[0] < evals[1]);
 }
 
+/* options.search_threads 2 runs the first round's other order on a second
+ * thread, with a renderer and a command queue of its own, when the
+ * renderer is the OpenCL ray caster: the same poses, bit for bit, and the
+ * same counts of evaluations, iterations and batches as one thread, under
+ * FD, F and the silhouette cost; tk_search_lanes() says the second lane
+ * ran (and that one thread, or another renderer, made none). */
+static void test_two_search_threads_give_one_threads_poses(void **state)
+{
+    const fixture *fx = *state;
+    const size_t npix = (size_t)fx->cam.width * fx->cam.height;
+    const ht_cost costs[] = {HT_COST_FD, HT_COST_F_TRILINEAR, HT_COST_SILHOUETTE};
+    for (size_t c = 0; c < sizeof costs / sizeof costs[0]; c++) {
+        ht_pose poses[2][3];
+        ht_frame_stats stats[2][3];
+        int lanes[2] = {0, 0};
+        const char *renderer = NULL;
+        for (int k = 0; k < 2; k++) {
+            ht_options o;
+            ht_options_default(&o);
+            o.cost = costs[c];
+            o.search_threads = 2 - k;
+            ht_tracker *t = NULL;
+            assert_int_equal(ht_tracker_create(&fx->cam, NULL, &o, &t), HT_OK);
+            ht_pose pose = fx->truth[0];
+            for (int i = 0; i < 3; i++) {
+                assert_int_equal(ht_track_frame(t, fx->depth + i * npix, &pose,
+                                                &stats[k][i]), HT_OK);
+                poses[k][i] = pose;
+            }
+            lanes[k] = tk_search_lanes(t);
+            renderer = ht_tracker_renderer(t);
+            ht_tracker_destroy(t);
+        }
+        print_message("cost %d, renderer %s: %d search lanes with search_threads 2, %d with 1\n",
+                      (int)costs[c], renderer, lanes[0], lanes[1]);
+        assert_int_equal(strcmp(renderer, "opencl") == 0 ? 2 : 1, lanes[0]);
+        assert_int_equal(1, lanes[1]);
+        for (int i = 0; i < 3; i++) {
+            assert_memory_equal(&poses[0][i], &poses[1][i], sizeof poses[0][i]);
+            assert_true(stats[0][i].cost == stats[1][i].cost);
+            assert_int_equal(stats[0][i].evaluations_palm, stats[1][i].evaluations_palm);
+            assert_int_equal(stats[0][i].evaluations_fingers, stats[1][i].evaluations_fingers);
+            assert_int_equal(stats[0][i].iterations_palm, stats[1][i].iterations_palm);
+            assert_int_equal(stats[0][i].iterations_fingers, stats[1][i].iterations_fingers);
+            assert_int_equal(stats[0][i].batches, stats[1][i].batches);
+        }
+    }
+    /* the other order's counts are in the frame's: one round, from the
+     * same start, with it and without it (the first order's searches are
+     * the same in both) */
+    ht_frame_stats one[2];
+    for (int both = 0; both < 2; both++) {
+        ht_options o;
+        ht_options_default(&o);
+        o.alternations = 1;
+        o.both_orders = both;
+        ht_tracker *t = NULL;
+        assert_int_equal(ht_tracker_create(&fx->cam, NULL, &o, &t), HT_OK);
+        ht_pose pose = fx->truth[0];
+        assert_int_equal(ht_track_frame(t, fx->depth + npix, &pose, &one[both]), HT_OK);
+        ht_tracker_destroy(t);
+    }
+    assert_true(one[1].evaluations_palm > one[0].evaluations_palm);
+    assert_true(one[1].evaluations_fingers > one[0].evaluations_fingers);
+    assert_true(one[1].iterations_palm > one[0].iterations_palm);
+    assert_true(one[1].iterations_fingers > one[0].iterations_fingers);
+    assert_true(one[1].batches > one[0].batches);
+}
+
 static void test_frame_without_hand_keeps_the_pose(void **state)
 {
     const fixture *fx = *state;
@@ -354,6 +423,7 @@ int main(void)
         cmocka_unit_test(test_tracking_follows_the_truth_c),
         cmocka_unit_test(test_later_rounds_stop_at_the_first_rounds_simplex_size),
         cmocka_unit_test(test_later_rounds_at_the_first_rounds_size_evaluate_less),
+        cmocka_unit_test(test_two_search_threads_give_one_threads_poses),
         cmocka_unit_test(test_frame_without_hand_keeps_the_pose),
         cmocka_unit_test(test_track_frame_rejects_misuse),
         cmocka_unit_test(test_costs_prefer_the_true_pose),

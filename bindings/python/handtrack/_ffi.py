@@ -129,6 +129,7 @@ class Options_c(Structure):
         ("segment_frame", c_int),
         ("size_tol_max", c_double),
         ("score_pixels", c_int),
+        ("search_threads", c_int),
     ]
 
 
