@@ -460,7 +460,7 @@ static ht_status eval_volume_costs(cost_ctx *c, ht_cost kind, const cost_volume 
     return HT_OK;
 }
 
-/* F or FD (depth != NULL) of n poses from c->sums, counts and data_sums. */
+/* F or FD (depth != NULL) of n poses from m's sums, counts and data sums. */
 static void volume_costs_of(const cost_ctx *c, const cost_sums *m, const cost_depth *depth,
                             size_t n, double *costs)
 {
@@ -633,6 +633,12 @@ static ht_status score_in_renderer(const cost_ctx *c, const clx_ctx *cl, rd_rend
     else
         volume_costs_of(c, m, mode == RD_SCORE_FD ? obs->depth : NULL, n, costs);
     return HT_OK;
+}
+
+int cost_scores_in_renderer(const cost_ctx *c, const rd_renderer *r, ht_cost kind,
+                            const cost_observation *obs)
+{
+    return c && r && obs && rd_can_score(r, c->cl) && score_mode(c, kind, obs) != 0;
 }
 
 ht_status cost_score_poses(const cost_ctx *c, const clx_ctx *cl, rd_renderer *r, ht_cost kind,

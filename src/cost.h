@@ -213,6 +213,12 @@ typedef struct cost_sums {
     double *data_sums;
 } cost_sums;
 
+/* Whether cost_eval_poses() has renderer r score `kind` against obs (F,
+ * FD and the silhouette with their buffers on the device, r the ray caster
+ * in c's OpenCL context) rather than render depth tiles. */
+int cost_scores_in_renderer(const cost_ctx *c, const rd_renderer *r, ht_cost kind,
+                            const cost_observation *obs);
+
 /* cost_eval_poses() where the renderer scores, with the sums in the
  * caller's m instead of the context's (cost_last_sums() does not see
  * them): so that another thread can score batches with its own renderer

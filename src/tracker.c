@@ -968,7 +968,9 @@ static double start_step(const ht_tracker *t, int k)
 /* The second search lane, made once when options.search_threads is 2, the
  * first round runs both orders and the renderer is the ray caster scoring
  * in the tracker's OpenCL context; NULL otherwise, or when it cannot be
- * made (the first round then runs its orders one after the other). */
+ * made (the first round then runs its orders one after the other, as it
+ * does for a cost the ray caster does not score: d1, d2, or F without a
+ * device volume). */
 static tk_lane *ensure_lane(ht_tracker *t)
 {
     if (t->lane_tried)
@@ -1086,7 +1088,8 @@ static ht_status fit_pose(ht_tracker *t, eval_ctx *e, ht_pose *cur, double *f_ou
         int threaded = 0;
         /* the lane's queue reads what this one wrote (the volume, the
          * observed depth): all of it done first */
-        if (other && (oo.e.lane = ensure_lane(t)) != NULL && clFinish(t->cl->queue) == CL_SUCCESS)
+        if (other && cost_scores_in_renderer(t->cost, t->rd, e->fo->kind, &e->fo->obs) &&
+            (oo.e.lane = ensure_lane(t)) != NULL && clFinish(t->cl->queue) == CL_SUCCESS)
             threaded = pthread_create(&thread, NULL, other_order_thread, &oo) == 0;
         /* palm step, then finger step */
         if ((s = minimize_step(t, e, cur, HT_PALM_TX, 6, palm_steps, size_tol,

@@ -386,6 +386,60 @@ static void test_the_cut_roi_loses_pixels_at_its_edges(void **state)
 /* What cannot be scored goes the long way and says so: the exact
  * baselines, an observation without its device buffers, a renderer of
  * another context; and rd_score() itself refuses them. */
+/* cost_score_poses(): a second ray caster on a command queue of its own in
+ * the same OpenCL context (a copy of the context's clx_ctx but for the
+ * queue), its sums in the caller's arrays, gives every kind's costs bit
+ * for bit as cost_eval_poses() with the context's own renderer, and leaves
+ * the context's last sums alone; it refuses what it cannot score (a
+ * renderer of another context or queue than the one named, a baseline
+ * cost) instead of rendering tiles. */
+static void test_a_second_renderer_scores_into_its_own_sums(void **state)
+{
+    fixture *fx = *state;
+    if (!fx->cl)
+        skip();
+    char err[2048] = "";
+    rd_roi roi[2];
+    rois(fx, N, roi);
+    clx_ctx lane = *fx->cl;
+    cl_int rc;
+    lane.queue = clCreateCommandQueue(lane.context, lane.device, 0, &rc);
+    assert_int_equal(CL_SUCCESS, rc);
+    rd_renderer *r2 = NULL;
+    assert_int_equal(HT_OK, rd_create_in("opencl", &lane, FB, FB, &r2, err, sizeof err));
+    double sums[N], data[N];
+    long counts[N];
+    const cost_sums mine = {sums, counts, data};
+    const cost_observation o_cl = {&fx->cv_cl, NULL, fx->obs, &fx->dep_cl};
+    for (size_t ki = 0; ki < sizeof KINDS / sizeof KINDS[0]; ki++) {
+        double a[N], b[N];
+        assert_int_equal(HT_OK, cost_eval_poses(fx->ctx_cl, fx->rd, KINDS[ki], &o_cl, &fx->cam,
+                                                &roi[0], fx->g, N, a, NULL, NULL, err,
+                                                sizeof err));
+        const double s0 = cost_last_sums(fx->ctx_cl) ? cost_last_sums(fx->ctx_cl)[0] : 0;
+        assert_int_equal(HT_OK, cost_score_poses(fx->ctx_cl, &lane, r2, KINDS[ki], &o_cl,
+                                                 &fx->cam, &roi[0], fx->g, N, &mine, b, err,
+                                                 sizeof err));
+        assert_memory_equal(a, b, sizeof a);
+        if (cost_last_sums(fx->ctx_cl))
+            assert_true(cost_last_sums(fx->ctx_cl)[0] == s0);
+    }
+    assert_int_equal(HT_ERR_UNSUPPORTED,
+                     cost_score_poses(fx->ctx_cl, fx->cl, r2, HT_COST_FD, &o_cl, &fx->cam,
+                                      &roi[0], fx->g, N, &mine, sums, err, sizeof err));
+    assert_non_null(strstr(err, "cannot score"));
+    const cost_observation with_cloud = {&fx->cv_cl, NULL, fx->obs, &fx->dep_cl};
+    assert_int_equal(HT_ERR_UNSUPPORTED,
+                     cost_score_poses(fx->ctx_cl, &lane, r2, HT_COST_D1_MODEL, &with_cloud,
+                                      &fx->cam, &roi[0], fx->g, N, &mine, sums, err,
+                                      sizeof err));
+    assert_int_equal(HT_ERR_SIZE,
+                     cost_score_poses(fx->ctx_cl, &lane, r2, HT_COST_FD, &o_cl, &fx->cam,
+                                      &roi[0], fx->g, N + 1, &mine, sums, err, sizeof err));
+    rd_destroy(r2);
+    clReleaseCommandQueue(lane.queue);
+}
+
 static void test_what_cannot_be_scored_is_rendered_and_costed(void **state)
 {
     fixture *fx = *state;
@@ -474,6 +528,7 @@ int main(void)
         cmocka_unit_test(test_a_finger_step_scores_as_differences_as_whole),
         cmocka_unit_test(test_poses_with_other_primitive_counts_are_scored_whole),
         cmocka_unit_test(test_the_cut_roi_loses_pixels_at_its_edges),
+        cmocka_unit_test(test_a_second_renderer_scores_into_its_own_sums),
         cmocka_unit_test(test_what_cannot_be_scored_is_rendered_and_costed),
     };
     return cmocka_run_group_tests_name("scoring in the ray caster", tests, setup, teardown);

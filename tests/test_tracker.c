@@ -309,6 +309,25 @@ static void test_two_search_threads_give_one_threads_poses(void **state)
             assert_int_equal(stats[0][i].batches, stats[1][i].batches);
         }
     }
+    /* a cost the ray caster does not score (d1, the exact baseline): the
+     * orders one after the other, on either setting, with the same pose */
+    ht_pose d1[2];
+    for (int k = 0; k < 2; k++) {
+        ht_options o;
+        ht_options_default(&o);
+        o.cost = HT_COST_D1_MODEL;
+        o.alternations = 1;
+        o.max_evals_palm = 60;
+        o.max_evals_fingers = 120;
+        o.search_threads = 2 - k;
+        ht_tracker *t = NULL;
+        assert_int_equal(ht_tracker_create(&fx->cam, NULL, &o, &t), HT_OK);
+        d1[k] = fx->truth[0];
+        assert_int_equal(ht_track_frame(t, fx->depth + npix, &d1[k], NULL), HT_OK);
+        assert_int_equal(1, tk_search_lanes(t));
+        ht_tracker_destroy(t);
+    }
+    assert_memory_equal(&d1[0], &d1[1], sizeof d1[0]);
     /* the other order's counts are in the frame's: one round, from the
      * same start, with it and without it (the first order's searches are
      * the same in both) */
