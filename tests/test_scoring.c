@@ -383,9 +383,6 @@ static void test_the_cut_roi_loses_pixels_at_its_edges(void **state)
         assert_true(c[1][k] + 100 < c[0][k]);
 }
 
-/* What cannot be scored goes the long way and says so: the exact
- * baselines, an observation without its device buffers, a renderer of
- * another context; and rd_score() itself refuses them. */
 /* cost_score_poses(): a second ray caster on a command queue of its own in
  * the same OpenCL context (a copy of the context's clx_ctx but for the
  * queue), its sums in the caller's arrays, gives every kind's costs bit
@@ -428,9 +425,8 @@ static void test_a_second_renderer_scores_into_its_own_sums(void **state)
                      cost_score_poses(fx->ctx_cl, fx->cl, r2, HT_COST_FD, &o_cl, &fx->cam,
                                       &roi[0], fx->g, N, &mine, sums, err, sizeof err));
     assert_non_null(strstr(err, "cannot score"));
-    const cost_observation with_cloud = {&fx->cv_cl, NULL, fx->obs, &fx->dep_cl};
     assert_int_equal(HT_ERR_UNSUPPORTED,
-                     cost_score_poses(fx->ctx_cl, &lane, r2, HT_COST_D1_MODEL, &with_cloud,
+                     cost_score_poses(fx->ctx_cl, &lane, r2, HT_COST_D1_MODEL, &o_cl,
                                       &fx->cam, &roi[0], fx->g, N, &mine, sums, err,
                                       sizeof err));
     assert_int_equal(HT_ERR_SIZE,
@@ -440,6 +436,9 @@ static void test_a_second_renderer_scores_into_its_own_sums(void **state)
     clReleaseCommandQueue(lane.queue);
 }
 
+/* What cannot be scored goes the long way and says so: the exact
+ * baselines, an observation without its device buffers, a renderer of
+ * another context; and rd_score() itself refuses them. */
 static void test_what_cannot_be_scored_is_rendered_and_costed(void **state)
 {
     fixture *fx = *state;
