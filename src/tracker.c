@@ -262,7 +262,7 @@ void ht_tracker_destroy(ht_tracker *t)
 {
     if (!t)
         return;
-    lane_destroy(t->lane); /* its renderer borrows t->cl */
+    lane_destroy(t->lane); /* its renderer and queue are in t->cl's context */
     rd_destroy(t->rd); /* it may borrow t->cl */
     cost_destroy(t->cost);
     vol_destroy(t->vol);
@@ -976,12 +976,14 @@ static tk_lane *ensure_lane(ht_tracker *t)
     if (t->lane_tried)
         return t->lane;
     t->lane_tried = 1;
-    if (t->opt.search_threads < 2 || !t->opt.both_orders || !t->cl || !rd_can_score(t->rd, t->cl))
+    /* the caller has checked that the ray caster scores the frame's cost
+     * (cost_scores_in_renderer()), so t->cl is there */
+    if (t->opt.search_threads < 2 || !t->opt.both_orders || !t->cl)
         return NULL;
     tk_lane *l = calloc(1, sizeof *l);
-    const size_t mb = (size_t)t->opt.max_batch;
     if (!l)
         return NULL;
+    const size_t mb = (size_t)t->opt.max_batch;
     l->sums.sums = malloc(mb * sizeof *l->sums.sums);
     l->sums.counts = malloc(mb * sizeof *l->sums.counts);
     l->sums.data_sums = malloc(mb * sizeof *l->sums.data_sums);
@@ -996,8 +998,7 @@ static tk_lane *ensure_lane(ht_tracker *t)
     if (!l->sums.sums || !l->sums.counts || !l->sums.data_sums || !l->geoms ||
         !l->batch_poses || !l->mds_work || !l->cl.queue ||
         rd_create_in("opencl", &l->cl, FB_SIDE, FB_SIDE, &l->rd, l->err, sizeof l->err) !=
-            HT_OK ||
-        !rd_can_score(l->rd, &l->cl)) {
+            HT_OK) {
         lane_destroy(l);
         return NULL;
     }
