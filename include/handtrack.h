@@ -594,6 +594,15 @@ typedef struct ht_options {
      * evaluations, iterations and batches, and the times of the calling
      * thread only. 1: one thread. 1 or 2. */
     int search_threads;
+    /* Torczon's contraction factor (ht_mds_options.theta) in the palm and
+     * finger steps of ht_track_frame(): a step that finds no better point
+     * shrinks its simplex to this fraction. Default 0.5, as the paper's
+     * search and ht_initialize() (which keeps 0.5 whatever this is). 0.25
+     * reaches size_tol in half the contractions: measured, a quarter
+     * fewer evaluations a frame; the 320x240 sequences tracked as well or
+     * better, the 640x480 ones less precisely (docs/benchmarks.md, the
+     * contraction table). Within (0, 1). */
+    double contraction;
 } ht_options;
 
 HT_API void ht_options_default(ht_options *opt);

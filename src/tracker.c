@@ -99,6 +99,7 @@ void ht_options_default(ht_options *opt)
     opt->size_tol_max = 1.0 / 64.0;
     opt->score_pixels = 2500;
     opt->search_threads = 2;
+    opt->contraction = 0.5;
     opt->max_evals_palm = 400;
     opt->max_evals_fingers = 1200;
     opt->speculative = 0;
@@ -159,6 +160,9 @@ ht_status ht_options_check(const ht_options *o, char *err, size_t len)
     if (o->score_pixels < 0 || o->score_pixels > 10000000)
         return ht_fail(err, len, HT_ERR_INVALID_ARG,
                        "options.score_pixels %d is not within 0..10000000", o->score_pixels);
+    if (!isfinite(o->contraction) || !(o->contraction > 0) || o->contraction >= 1)
+        return ht_fail(err, len, HT_ERR_INVALID_ARG,
+                       "options.contraction %g is not within (0, 1)", o->contraction);
     if (o->search_threads != 1 && o->search_threads != 2)
         return ht_fail(err, len, HT_ERR_INVALID_ARG, "options.search_threads %d is not 1 or 2",
                        o->search_threads);
@@ -827,6 +831,7 @@ typedef struct eval_ctx {
     double time_in_callback_s;
     ht_status status;      /* first error inside the callback */
     tk_lane *lane;         /* the second search lane's, or NULL: the tracker's own */
+    double contraction;    /* Torczon's contraction factor of the steps */
 } eval_ctx;
 
 /* The callback's context for one frame's observation: the silhouette's
@@ -842,6 +847,9 @@ static void eval_init(eval_ctx *e, ht_tracker *t, const frame_obs *fo, ht_frame_
     e->max_tiles = (size_t)t->opt.max_batch;
     if (e->max_tiles > cost_max_batch(t->cost))
         e->max_tiles = cost_max_batch(t->cost);
+    ht_mds_options mo;
+    ht_mds_options_default(&mo);
+    e->contraction = mo.theta; /* a frame's own fit: options.contraction */
 }
 
 /* Renders the first *m geometries (at most e->max_tiles) as one tiled batch
@@ -917,6 +925,7 @@ static ht_status minimize_step(ht_tracker *t, eval_ctx *e, ht_pose *pose, int fi
     ht_mds_options_default(&mo);
     mo.mode = t->opt.speculative ? HT_MDS_SPECULATIVE : HT_MDS_SEQUENTIAL;
     mo.size_tol = size_tol;
+    mo.theta = e->contraction;
     mo.max_evaluations = (size_t)max_evals;
     mo.max_restarts = (size_t)t->opt.restarts;
     double x0[HT_POSE_DOF], xb[HT_POSE_DOF];
@@ -1287,6 +1296,7 @@ ht_status ht_track_frame(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
     }
     eval_ctx e;
     eval_init(&e, t, st->pixel_step > 1 ? &coarse : &fo, st, lo, hi, t->opt.roi_margin_mm);
+    e.contraction = t->opt.contraction;
     ht_pose lim_lo, lim_hi;
     ht_pose_limits(&lim_lo, &lim_hi);
     if (t->opt.predict && t->history == 2 && !memcmp(pose, &t->last_out, sizeof *pose))

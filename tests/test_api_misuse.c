@@ -299,6 +299,9 @@ static void test_options_check_rejects_out_of_range_counts(void **state)
     OPT_BAD(score_pixels, 10000001, "score_pixels");
     OPT_BAD(search_threads, 0, "search_threads");
     OPT_BAD(search_threads, 3, "search_threads");
+    OPT_BAD(contraction, 0.0, "contraction");
+    OPT_BAD(contraction, 1.0, "contraction");
+    OPT_BAD(contraction, NAN, "contraction");
 #undef OPT_BAD
     char longname[300];
     memset(longname, 'x', sizeof longname - 1);

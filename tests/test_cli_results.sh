@@ -233,6 +233,13 @@ rc=$?
 set -e
 [ "$rc" = 1 ] && grep -q "made from another run: options differ" "$tmp/err" ||
     fail "resume with other options: exit $rc: $(cat "$tmp/err")"
+set +e # the contraction changes the poses, so run.json holds it too
+"$httrack" track "$tmp/seq" -o "$tmp/full" -q --resume --contraction 0.25 "${fast[@]}" \
+    2>"$tmp/err"
+rc=$?
+set -e
+[ "$rc" = 1 ] && grep -q "made from another run: options differ" "$tmp/err" ||
+    fail "resume with another --contraction: exit $rc: $(cat "$tmp/err")"
 rm "$tmp/forced/run.json"
 set +e
 "$httrack" track "$tmp/seq" -o "$tmp/forced" -q --resume "${fast[@]}" 2>"$tmp/err"

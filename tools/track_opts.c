@@ -34,7 +34,7 @@ enum {
     O_SIZE_TOL, O_SPEC, O_RESTARTS, O_NO_PREDICT, O_PALM_FIRST, O_SHAPE, O_BACKEND,
     O_DEVICE, O_FD_W, O_FD_TAU, O_SEG, O_DMIN, O_DMAX, O_PALM_MM, O_PALM_RAD, O_FING_RAD,
     O_CAMERA, O_DSCALE, O_DFORMAT, O_SEGMENT, O_REINIT, O_RENDERER, O_SIZE_TOL_MAX,
-    O_SCORE_PIXELS, O_SEARCH_THREADS
+    O_SCORE_PIXELS, O_SEARCH_THREADS, O_CONTRACTION
 };
 
 const struct option track_opts[TRACK_OPTS_COUNT] = {
@@ -50,6 +50,7 @@ const struct option track_opts[TRACK_OPTS_COUNT] = {
     {"size-tol-max", required_argument, 0, O_SIZE_TOL_MAX},
     {"score-pixels", required_argument, 0, O_SCORE_PIXELS},
     {"search-threads", required_argument, 0, O_SEARCH_THREADS},
+    {"contraction", required_argument, 0, O_CONTRACTION},
     {"speculative", no_argument, 0, O_SPEC},
     {"restarts", required_argument, 0, O_RESTARTS},
     {"no-predict", no_argument, 0, O_NO_PREDICT},
@@ -161,6 +162,10 @@ void track_opts_help(FILE *f)
         "      --search-threads N  2 (default): the first round's two step orders run\n"
         "                          on two threads with the OpenCL ray caster (the same\n"
         "                          poses as one after the other); 1: one thread\n"
+        "      --contraction X     a step that finds no better point shrinks its\n"
+        "                          simplex to X (default 0.5; 0.25: a quarter fewer\n"
+        "                          evaluations, measured less precise at 640x480; the\n"
+        "                          start pose's search keeps 0.5)\n"
         "      --speculative       Torczon's speculative batches of 3n points\n"
         "      --palm-first        only palm step then finger step in the first round\n"
         "                          (default: also the other order, keep the better)\n"
@@ -295,6 +300,11 @@ int track_opts_handle(const char *cmd, int c, const char *arg, track_cli *tc)
         if (cli_parse_int(arg, &iv) || iv < 1 || iv > 2)
             return cli_usage_error(cmd, "--search-threads wants 1 or 2, not '%s'", arg);
         o->search_threads = iv;
+        return 0;
+    case O_CONTRACTION:
+        if (cli_parse_double(arg, &v) || !(v > 0) || v >= 1)
+            return cli_usage_error(cmd, "--contraction wants a number in (0, 1), not '%s'", arg);
+        o->contraction = v;
         return 0;
     }
     return -1;

@@ -130,6 +130,7 @@ class Options_c(Structure):
         ("size_tol_max", c_double),
         ("score_pixels", c_int),
         ("search_threads", c_int),
+        ("contraction", c_double),
     ]
 
 

@@ -101,6 +101,27 @@ def test_a_large_hand_is_scored_on_every_other_pixel():
         ht.Tracker(camera, score_pixels=-1)
 
 
+def test_a_quicker_contraction_evaluates_fewer_poses(camera):
+    """contraction (default 0.5, Torczon's): at 0.25 each step reaches its
+    size tolerance in half the contractions, so a frame's steps evaluate
+    fewer poses, and the pose still lands on the truth."""
+    truth = ht.Pose(palm_tz=560.0, palm_rx=0.15, middle_pip_flex=0.4)
+    start = ht.Pose(palm_tx=2.0, palm_tz=560.0, palm_rx=0.15, middle_pip_flex=0.5)
+    evals = {}
+    assert ht.default_options()["contraction"] == 0.5
+    for contraction in (0.5, 0.25):
+        with ht.Tracker(camera, contraction=contraction) as t:
+            pose, stats = t.track(t.render_depth(truth)[0], start)
+            err = np.linalg.norm(t.keypoints(pose) - t.keypoints(truth), axis=1).max()
+            evals[contraction] = stats["evaluations_palm"] + stats["evaluations_fingers"]
+            print("contraction %g: %d evaluations, largest keypoint error %.2f mm"
+                  % (contraction, evals[contraction], err))
+            assert err < 3.0
+    assert evals[0.25] < 0.9 * evals[0.5]
+    with pytest.raises(ht.HandtrackError, match="contraction"):
+        ht.Tracker(camera, contraction=1.0)
+
+
 def test_a_frame_without_hand_raises_and_keeps_the_pose(camera):
     with ht.Tracker(camera, backend="c", **FAST) as t:
         t.pose = ht.Pose(palm_tx=7.0)
