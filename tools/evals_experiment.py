@@ -27,18 +27,27 @@ palm motion with 0.5 mm noise, seeds 1-2, and at 8 mm + 4 deg and 12 mm
 move its sequence's mean by millimetres, so a lever is judged on the
 five's means.
 
+With --contraction, a fourth table: the default (Torczon's contraction
+factor 0.5) against --contraction 0.25, over the variants' ten sequences
+and five more noise seeds of each kind (paper 5-9, palm motion 3-7), and
+the VGA table's five and six more (the paper's sequence, seeds 3-4; the
+palm motion, seeds 2-5).
+
 With --vga, a third table: the default against --score-pixels 0 (every
 pixel) on five sequences seen by a 640x480 camera (`httrack synth --camera
 kinect1`: the paper's sequence, with 0.5 mm noise, seeds 1-2, the palm
 motion, and the palm motion with noise, seed 1), whose hand the default
 scores on every other pixel.
 
-usage: evals_experiment.py [--frames N] [--out DIR] [--variants] [--vga] [--doc docs/benchmarks.md]
+usage: evals_experiment.py [--frames N] [--out DIR] [--variants] [--vga] [--contraction]
+                           [--no-main-table] [--doc docs/benchmarks.md]
   --frames N   frames of each sequence (default 100)
   --out DIR    sequences and runs (default build/evals)
   --variants   also the second table ("<!-- evals-variants-table -->")
   --vga        also the third table ("<!-- evals-vga-table -->")
-  --no-main-table  leave the first table out (with --variants or --vga)
+  --contraction  also the fourth ("<!-- evals-contraction-table -->")
+  --no-main-table  leave the first table out (with --variants, --vga or
+               --contraction)
   --doc F      write the tables into F (docs/benchmarks.md) between their
                "<!-- evals-table -->" markers (--readme F: the old name)
 Needs only the standard library and build/tools/httrack (--httrack PATH).
@@ -82,6 +91,16 @@ VGA = [("vga", "640x480, 5 sequences",
         [("vga", KINECT), ("vga-n1", KINECT + NOISE + ["1"]), ("vga-n2", KINECT + NOISE + ["2"]),
          ("vga-motion", KINECT + MOTION), ("vga-motion-n1", KINECT + MOTION + NOISE + ["1"])])]
 VGA_SETTINGS = [("default", []), ("--score-pixels 0", ["--score-pixels", "0"])]
+# --contraction: Torczon's contraction factor, over more sequences of each
+# kind (the variants' and the VGA table's, and more noise seeds of each)
+PAPER_MORE = [("paper-n%d" % k, NOISE + [str(k)]) for k in range(5, 10)]
+MOTION_MORE = [("motion-n%d" % k, MOTION + NOISE + [str(k)]) for k in range(3, 8)]
+VGA_MORE = ([("vga-n%d" % k, KINECT + NOISE + [str(k)]) for k in (3, 4)] +
+            [("vga-motion-n%d" % k, KINECT + MOTION + NOISE + [str(k)]) for k in range(2, 6)])
+CONTRACTION = [("paper", "paper sequence, 10 sequences", VARIANTS[0][2] + PAPER_MORE),
+               ("motion", "palm motion, 10 sequences", VARIANTS[1][2] + MOTION_MORE),
+               ("vga", "640x480, 11 sequences", VGA[0][2] + VGA_MORE)]
+CONTRACTION_SETTINGS = [("default", []), ("--contraction 0.25", ["--contraction", "0.25"])]
 
 
 def run_label(seq, label):
@@ -139,6 +158,7 @@ def main():
     ap.add_argument("--httrack", default=default_httrack())
     ap.add_argument("--variants", action="store_true")
     ap.add_argument("--vga", action="store_true")
+    ap.add_argument("--contraction", action="store_true")
     ap.add_argument("--no-main-table", action="store_true")
     add_doc_option(ap)
     a = ap.parse_args()
@@ -159,6 +179,11 @@ def main():
         print(vt)
         if a.doc:
             write_between(a.doc, "evals-vga-table", vt)
+    if a.contraction:
+        vt = variants_table(ht, a.out, a.frames, CONTRACTION, CONTRACTION_SETTINGS)
+        print(vt)
+        if a.doc:
+            write_between(a.doc, "evals-contraction-table", vt)
 
 
 def main_table(ht, out, frames):
