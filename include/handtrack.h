@@ -600,8 +600,9 @@ typedef struct ht_options {
      * search and ht_initialize() (which keeps 0.5 whatever this is). 0.25
      * reaches size_tol in half the contractions: measured, a quarter
      * fewer evaluations a frame; the 320x240 sequences tracked as well or
-     * better, the 640x480 ones less precisely (docs/benchmarks.md, the
-     * contraction table). Within (0, 1). */
+     * better, the 640x480 ones (scored on every other pixel) less
+     * precisely, and a start with two fingers swapped was not undone
+     * (docs/benchmarks.md, the contraction table). Within (0, 1). */
     double contraction;
 } ht_options;
 

@@ -76,7 +76,6 @@ void tk_segment_options(const ht_tracker *t, ht_segment_options *so);
 void tk_camera(const ht_tracker *t, ht_camera *cam);
 void tk_options(const ht_tracker *t, ht_options *opt);
 
-/* The tracker's last-error text, formatted; returns s. */
 /* The size tolerance of round `round` (0 the first) of a frame's palm and
  * finger steps under the options: size_tol for the first; later rounds,
  * whose steps start step_shrink^round as large, stop at the first round's
@@ -84,6 +83,7 @@ void tk_options(const ht_tracker *t, ht_options *opt);
  * but at most at size_tol_max of it, and never before size_tol. */
 double tk_round_size_tol(const ht_options *opt, int round);
 
+/* The tracker's last-error text, formatted; returns s. */
 ht_status tk_fail(ht_tracker *t, ht_status s, const char *fmt, ...) HT_PRINTF(3, 4);
 
 #endif
