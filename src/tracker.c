@@ -849,7 +849,10 @@ static void eval_init(eval_ctx *e, ht_tracker *t, const frame_obs *fo, ht_frame_
         e->max_tiles = cost_max_batch(t->cost);
     ht_mds_options mo;
     ht_mds_options_default(&mo);
-    e->contraction = mo.theta; /* a frame's own fit: options.contraction */
+    /* 0.5, the optimizer's default, for the start pose's search and the
+     * calibration's refits; ht_track_frame() gives its own frame's steps
+     * options.contraction */
+    e->contraction = mo.theta;
 }
 
 /* Renders the first *m geometries (at most e->max_tiles) as one tiled batch
