@@ -597,13 +597,13 @@ typedef struct ht_options {
     /* Torczon's contraction factor (ht_mds_options.theta) in the palm and
      * finger steps of ht_track_frame(): a step that finds no better point
      * shrinks its simplex to this fraction. Default 0.5, as the paper's
-     * search; ht_initialize() and ht_calibrate_shape() keep 0.5 for
-     * their fits whatever this is. 0.25
-     * reaches size_tol in half the contractions: measured, a quarter
-     * fewer evaluations a frame; the 320x240 sequences tracked as well or
-     * better, the 640x480 ones (scored on every other pixel) less
-     * precisely, and a start with two fingers swapped was not undone
-     * (docs/benchmarks.md, the contraction table). Within (0, 1). */
+     * search; ht_initialize() and ht_calibrate_shape() keep 0.5 for their
+     * fits whatever this is. 0.25 reaches size_tol in half the
+     * contractions: measured, a quarter fewer evaluations a frame; the
+     * 320x240 sequences tracked as well or better, the 640x480 ones
+     * (scored on every other pixel) less precisely, and a start with two
+     * fingers swapped was not undone (docs/benchmarks.md, the contraction
+     * table). Within (0, 1). */
     double contraction;
 } ht_options;
 
