@@ -17,6 +17,8 @@ Settings (each an `httrack track` option; "default" is none):
   --size-tol-max 0.0625   later rounds stop at the first round's final
                           simplex size (at most 1/16 of their own start)
   --max-evals-fingers 600 half the finger step's budget
+  --contraction 0.25      a failed iteration shrinks the simplex to a
+                          quarter (Torczon's factor, default a half)
   --speculative           Torczon's speculative batches (3n points)
 
 With --variants, a second table: the default against the settings of
@@ -67,6 +69,7 @@ SETTINGS = [
     ("--size-tol 0.03125", ["--size-tol", "0.03125"]),
     ("--size-tol-max 0.0625", ["--size-tol-max", "0.0625"]),
     ("--max-evals-fingers 600", ["--max-evals-fingers", "600"]),
+    ("--contraction 0.25", ["--contraction", "0.25"]),
     ("--speculative", ["--speculative"]),
 ]
 SEQUENCES = [("paper", "paper sequence", []),
