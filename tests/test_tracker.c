@@ -134,8 +134,8 @@ static void run_sequence_with(const fixture *fx, ht_backend backend, ht_cost cos
                   "keypoint error %.2f mm (bound %.1f), finger angle errors: largest %.3f rad "
                   "(bound %.2f), mean %.4f rad (bound %.3f)\n",
                   backend == HT_BACKEND_C ? "C" : "auto", cost == HT_COST_FD ? "FD" : "F",
-                  ht_tracker_renderer(t), o.contraction, evals[0], evals[1], worst_kp, kp_mm, worst_angle,
-                  angle_rad, mean_angle, mean_rad);
+                  ht_tracker_renderer(t), o.contraction, evals[0], evals[1], worst_kp, kp_mm,
+                  worst_angle, angle_rad, mean_angle, mean_rad);
     assert_true(worst_kp < kp_mm);
     assert_true(worst_angle < angle_rad);
     assert_true(mean_angle < mean_rad);
