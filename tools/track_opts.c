@@ -196,6 +196,16 @@ static const char *opt_name(int c)
     return "?";
 }
 
+/* --NAME X with X in (0, 1): the simplex tolerances and the contraction. */
+static int open_unit_option(const char *cmd, const char *name, const char *arg, double *out)
+{
+    double v = 0;
+    if (cli_parse_double(arg, &v) || !(v > 0) || v >= 1)
+        return cli_usage_error(cmd, "--%s wants a number in (0, 1), not '%s'", name, arg);
+    *out = v;
+    return 0;
+}
+
 int track_opts_handle(const char *cmd, int c, const char *arg, track_cli *tc)
 {
     ht_options *o = &tc->opt;
@@ -281,16 +291,9 @@ int track_opts_handle(const char *cmd, int c, const char *arg, track_cli *tc)
         o->step_shrink = v;
         return 0;
     case O_SIZE_TOL:
-        if (cli_parse_double(arg, &v) || !(v > 0) || v >= 1)
-            return cli_usage_error(cmd, "--size-tol wants a number in (0, 1), not '%s'", arg);
-        o->size_tol = v;
-        return 0;
+        return open_unit_option(cmd, name, arg, &o->size_tol);
     case O_SIZE_TOL_MAX:
-        if (cli_parse_double(arg, &v) || !(v > 0) || v >= 1)
-            return cli_usage_error(cmd, "--size-tol-max wants a number in (0, 1), not '%s'",
-                                   arg);
-        o->size_tol_max = v;
-        return 0;
+        return open_unit_option(cmd, name, arg, &o->size_tol_max);
     case O_SCORE_PIXELS:
         if (cli_parse_int(arg, &iv) || iv < 0 || iv > 10000000)
             return cli_usage_error(cmd, "--score-pixels wants an integer in 0..10000000, not '%s'",
@@ -303,10 +306,7 @@ int track_opts_handle(const char *cmd, int c, const char *arg, track_cli *tc)
         o->search_threads = iv;
         return 0;
     case O_CONTRACTION:
-        if (cli_parse_double(arg, &v) || !(v > 0) || v >= 1)
-            return cli_usage_error(cmd, "--contraction wants a number in (0, 1), not '%s'", arg);
-        o->contraction = v;
-        return 0;
+        return open_unit_option(cmd, name, arg, &o->contraction);
     }
     return -1;
 }
