@@ -191,19 +191,6 @@ size_t cost_max_batch(const cost_ctx *c);
 ht_status cost_eval(cost_ctx *c, ht_cost kind, const cost_observation *obs,
                     const cost_batch *batch, double *costs, char *err, size_t err_len);
 
-/* Costs of n poses' geometry under `kind`, rendered by r over the ROI, into
- * costs[0..n-1]. Where the renderer can score in this context's OpenCL
- * context (rd_can_score(): the ray caster made with rd_create_in() on the
- * context given to cost_create()) and the kind is F, FD or the silhouette
- * with their buffers on the device, it does, and no depth tile is made:
- * the same per-pixel values, summed in another order. Otherwise the poses
- * are rendered into the context's tile buffer and scored by cost_eval().
- * n: at most cost_max_batch() and the tiles of roi size that the
- * renderer's framebuffer holds. The silhouette reads obs->depth when it is
- * set (its count and device copy), else mask_depth_mm. *render_s (may be
- * NULL) receives the seconds spent rendering, apart from the costs; a
- * scoring renderer's time is all render. Returns 1 in *scored (may be
- * NULL) when the renderer scored. */
 /* A batch's per-pose sums as a scoring renderer returns them (rd_score()),
  * each array max_batch long: cost_eval_poses() fills the context's own,
  * cost_score_poses() a caller's. */
@@ -240,6 +227,19 @@ ht_status cost_score_poses(const cost_ctx *c, const clx_ctx *cl, rd_renderer *r,
 void cost_score_args(const cost_ctx *c, rd_score_mode mode, const cost_observation *obs,
                      rd_score_args *a);
 
+/* Costs of n poses' geometry under `kind`, rendered by r over the ROI, into
+ * costs[0..n-1]. Where the renderer can score in this context's OpenCL
+ * context (rd_can_score(): the ray caster made with rd_create_in() on the
+ * context given to cost_create()) and the kind is F, FD or the silhouette
+ * with their buffers on the device, it does, and no depth tile is made:
+ * the same per-pixel values, summed in another order. Otherwise the poses
+ * are rendered into the context's tile buffer and scored by cost_eval().
+ * n: at most cost_max_batch() and the tiles of roi size that the
+ * renderer's framebuffer holds. The silhouette reads obs->depth when it is
+ * set (its count and device copy), else mask_depth_mm. *render_s (may be
+ * NULL) receives the seconds spent rendering, apart from the costs; a
+ * scoring renderer's time is all render. Returns 1 in *scored (may be
+ * NULL) when the renderer scored. */
 ht_status cost_eval_poses(cost_ctx *c, rd_renderer *r, ht_cost kind,
                           const cost_observation *obs, const ht_camera *cam, const rd_roi *roi,
                           const hm_geometry *geoms, size_t n, double *costs, double *render_s,

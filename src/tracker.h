@@ -41,12 +41,12 @@ ht_status tk_frame_make_coarse(ht_tracker *t, const tk_frame *full, int step, tk
  * division), 1 when none is or score_pixels is 0. */
 #define TK_MAX_PIXEL_STEP 8
 int tk_pixel_step(size_t hand_pixels, int score_pixels);
+void tk_frame_destroy(tk_frame *f);
 
 /* How many searches of a frame's first round have run at once: 2 once the
  * second search lane exists (options.search_threads 2 with the OpenCL ray
  * caster scoring, see fit_pose()), else 1. */
 int tk_search_lanes(const ht_tracker *t);
-void tk_frame_destroy(tk_frame *f);
 
 /* The camera that f's poses are rendered with (the tracker's, or the
  * subsampled one of tk_frame_make_coarse()). */
