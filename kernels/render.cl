@@ -158,6 +158,21 @@ static void patch8(__global const float *p, hv dx, float dy, hv dd, hv *z)
 #define RD_WHOLE 0
 #define RD_DELTA 1
 
+/* The records of the set bits of lo (records 0-31) and hi (32-63), in
+ * ascending order, into list; returns how many. */
+static int list_bits(__global const float *refs, uint lo, uint hi, __global const float **list)
+{
+    int n = 0;
+    for (int h = 0; h < 2; h++)
+        for (uint m = h ? hi : lo; m != 0; m &= m - 1) {
+            const int r = 32 * h + 31 - (int)clz(m & (0u - m));
+            list[n++] = refs + (size_t)r * RD_CL_FLOATS;
+        }
+    return n;
+}
+
+/* Whether record p's pixel box meets the block at (bx, by) (the host's
+ * block masks test the same, src/render_cl.c's block_masks()). */
 static int box_meets(__global const float *p, int bx, int by)
 {
     return !(p[16] > (float)(bx + 15) || p[18] < (float)bx || p[17] > (float)(by + RD_BLOCK_ROWS - 1) ||
@@ -296,17 +311,22 @@ static vf depth_of(const hv z0, const hv z1)
  * dl.x floats into the arena, dl.y of them, and each tile's int4 at dl.z:
  * the mask of the reference records it replaces (x: 0-31, y: 32-63) and
  * z = 1 for the tile that is the reference itself (scored whole, no own
- * records). Tile k is then the reference with the masked records
- * replaced by its own, and its partials are the differences from the
- * reference: only the rows where a replacing or replaced record may draw
- * are cast, both depths there (the unchanged records once), and only the
- * pixels whose depth changed are scored, plus and minus. */
+ * records); and at bm_at floats into the arena, an int2 a block (blocks
+ * in the partials' order): the mask of the reference records whose pixel
+ * box meets the block, the same for every tile (the host's
+ * block_masks(), which spares each tile's blocks that test). Tile k is
+ * then the reference with the masked records replaced by its own, and its
+ * partials are the differences from the reference: only the rows where
+ * a replacing or replaced record may draw are cast, both depths there
+ * (the unchanged records once), and only the pixels whose depth changed
+ * are scored, plus and minus. */
 __kernel void render_tiles(__global const float *arena, const int2 at, const float4 cam, const int4 roi, const int2 grid,
                            __global const float *base, const int base_pitch,
                            __global float *out, const int mode, const float2 inv_f,
                            __global const float *vol, const float4 lo_inv, const float4 hi,
                            const int4 dims, __global const ushort *obs, const int obs_w,
-                           const float tau, __global float4 *parts, const int4 dl)
+                           const float tau, __global float4 *parts, const int4 dl,
+                           const int bm_at)
 {
     __global const float *prims = arena + at.x;
     __global const int *tile_first = (__global const int *)(arena + at.y);
@@ -345,19 +365,16 @@ __kernel void render_tiles(__global const float *arena, const int2 at, const flo
             kept[nk++] = p;
     }
     if (dl.w == RD_DELTA && mode != RD_MODE_DEPTH) {
-        for (int r = 0; r < dl.y; r++) {
-            __global const float *p = refs + (size_t)r * RD_CL_FLOATS;
-            if (!box_meets(p, bx, by))
-                continue;
-            if (((r < 32 ? tile.x >> r : tile.y >> (r - 32)) & 1) != 0)
-                rep[nrep++] = p;
-            else
-                kept[nk++] = p;
-        }
-        if (delta && no == 0 && nrep == 0) { /* nothing changed here */
+        /* the reference's records whose box meets this block: the host's
+         * mask of the block (bits 0-31, 32-63), split by the tile's */
+        const int2 bm = ((__global const int2 *)(arena + bm_at))[part - (size_t)k * blocks];
+        const uint rl = (uint)(bm.x & tile.x), rh = (uint)(bm.y & tile.y);
+        if (delta && no == 0 && (rl | rh) == 0) { /* nothing changed here */
             parts[part] = (float4)(0.0f, as_float(0), 0.0f, 0.0f);
             return;
         }
+        nrep = list_bits(refs, rl, rh, rep);
+        nk += list_bits(refs, (uint)(bm.x & ~tile.x), (uint)(bm.y & ~tile.y), kept + nk);
     }
 
     const vf lane = (vf)(0.0f, 1.0f, 2.0f, 3.0f, 4.0f, 5.0f, 6.0f, 7.0f, 8.0f, 9.0f, 10.0f,

@@ -81,15 +81,18 @@ typedef struct rd_cl {
      * the records (rec, room for every slot of the batch), the tile
      * offsets (tile_first), the shared primitives' records (base_rec; a
      * delta batch's reference records instead) and their tile offsets
-     * {0, count} (base_first), and a delta batch's per-tile int4s (mask).
-     * Grown as needed. */
+     * {0, count} (base_first), a delta batch's per-tile int4s (mask) and
+     * its per-block masks of the reference records whose pixel box meets
+     * the block (bmask: 2 ints a block, records 0-31 and 32-63). Grown as
+     * needed. */
     float *arena;
     size_t arena_cap;    /* floats */
     float *rec, *base_rec;
     int *tile_first, *base_first;
     int *mask; /* a delta batch's int4 a tile: the reference records it replaces, and
                 * whether it is the reference */
-    size_t rec_off, first_off, base_off, base_first_off, mask_off; /* floats into the arena */
+    int *bmask;
+    size_t rec_off, first_off, base_off, base_first_off, mask_off, bmask_off; /* floats in */
     size_t arena_floats; /* this call's */
     /* the base tile the shared primitives are drawn into (device only,
      * grown as needed) */
@@ -539,6 +542,8 @@ static cl_int launch(rd_cl *st, cl_mem arena, size_t prims_off, size_t first_off
     rc |= clSetKernelArg(st->kernel, a++, sizeof sc->tau, &sc->tau);
     rc |= clSetKernelArg(st->kernel, a++, sizeof sc->parts, &sc->parts);
     rc |= clSetKernelArg(st->kernel, a++, sizeof dl, &dl);
+    const cl_int bm_at = (cl_int)st->bmask_off;
+    rc |= clSetKernelArg(st->kernel, a++, sizeof bm_at, &bm_at);
     if (rc != CL_SUCCESS)
         return CL_INVALID_KERNEL_ARGS;
     /* on a CPU device, one work-item a work-group: PoCL compiles a kernel
@@ -551,6 +556,8 @@ static cl_int launch(rd_cl *st, cl_mem arena, size_t prims_off, size_t first_off
     return clEnqueueNDRangeKernel(st->cl->queue, st->kernel, 3, NULL, gs, st->cpu ? one : NULL,
                                   0, NULL, NULL);
 }
+
+static size_t score_blocks(const rd_cl *st, const rd_roi *roi);
 
 /* f rounded up to a multiple of 32 floats (128 bytes). */
 static size_t align32(size_t f)
@@ -571,7 +578,8 @@ static ht_status prepare_fill(rd_cl *st, const ht_camera *cam, const rd_roi *roi
     st->base_off = align32(st->first_off + cells + 1);
     st->base_first_off = align32(st->base_off + PER_POSE * RD_CL_FLOATS);
     st->mask_off = align32(st->base_first_off + 2);
-    st->arena_floats = align32(st->mask_off + 4 * (n + 1));
+    st->bmask_off = align32(st->mask_off + 4 * (n + 1));
+    st->arena_floats = align32(st->bmask_off + 2 * score_blocks(st, roi));
     if (st->arena_floats > st->arena_cap) {
         size_t c = st->arena_cap ? st->arena_cap : 8192;
         while (c < st->arena_floats)
@@ -588,6 +596,7 @@ static ht_status prepare_fill(rd_cl *st, const ht_camera *cam, const rd_roi *roi
     st->base_rec = st->arena + st->base_off;
     st->base_first = (int *)(st->arena + st->base_first_off);
     st->mask = (int *)(st->arena + st->mask_off);
+    st->bmask = (int *)(st->arena + st->bmask_off);
     if (st->present_cap < n * PER_POSE) {
         unsigned char *pr = realloc(st->present, n * PER_POSE);
         if (pr)
@@ -831,6 +840,30 @@ static ht_status score_batch(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
     return HT_OK;
 }
 
+/* After choose_reference(): for each block of the launch (16 x
+ * st->block_rows pixels, row-major, as the kernel's blocks), the mask of
+ * the reference's nr records whose pixel box meets it, into st->bmask;
+ * the test is the kernel's box_meets(), on the same floats, so that a
+ * block keeps the records it kept when it tested each one itself. */
+static void block_masks(rd_cl *st, const rd_roi *roi, size_t nr)
+{
+    const int gx = (roi->w + 15) / 16, gy = (roi->h + st->block_rows - 1) / st->block_rows;
+    for (int j = 0; j < gy; j++) {
+        const float by = (float)(j * st->block_rows), by1 = by + (float)(st->block_rows - 1);
+        for (int i = 0; i < gx; i++) {
+            const float bx = (float)(i * 16), bx1 = bx + 15.0f;
+            uint32_t mk[2] = {0, 0};
+            for (size_t r = 0; r < nr; r++) {
+                const float *p = st->base_rec + r * RD_CL_FLOATS;
+                if (!(p[16] > bx1 || p[18] < bx || p[17] > by1 || p[19] < by))
+                    mk[r / 32] |= 1u << (r % 32);
+            }
+            const int t[2] = {(int)mk[0], (int)mk[1]};
+            memcpy(st->bmask + 2 * ((size_t)j * (size_t)gx + (size_t)i), t, sizeof t);
+        }
+    }
+}
+
 /* After choose_reference(), the batch as differences from the reference
  * (nr records in st->base_rec), in one launch of n + 1 tiles: the poses'
  * own records packed into tiles 0 .. n - 1, and tile n the reference,
@@ -841,6 +874,7 @@ static ht_status score_delta(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
                              long *counts, double *datas, char *err, size_t err_len)
 {
     const size_t m = pack_tiles(st, n, NULL);
+    block_masks(st, roi, nr);
     const int ref_tile[4] = {0, 0, 1, 0};
     memcpy(st->mask + 4 * n, ref_tile, sizeof ref_tile);
     ht_status s = finish_arena(st, roi, n, n + 1, m, 0, arena, err, err_len);

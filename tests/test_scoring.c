@@ -253,22 +253,30 @@ static void test_scored_costs_equal_render_then_the_c_reference(void **state)
  * the cut ROI's tile (a record the reference has and the pose lacks).
  * Scored as differences and whole, the same counts and, to float
  * rounding, the same sums as the depth tiles scored by the C reference. */
+enum { M = 12 };
+
+/* That batch's geometry: pose 0 the observed pose, 1 .. M - 2 one finger
+ * parameter each moved, M - 1 the index bent far past its limits. */
+static void finger_step(const fixture *fx, hm_geometry g[M])
+{
+    for (int k = 0; k < M; k++) {
+        ht_pose p = observed_pose();
+        if (k > 0 && k < M - 1)
+            p.p[HT_FINGER_PARAM(k % 5) + k / 5] += k % 2 ? 0.2 : -0.15;
+        if (k == M - 1)
+            p.p[HT_FINGER_PARAM(HT_INDEX)] = 2.5;
+        assert_int_equal(HT_OK, hm_geometry_of(&fx->shape, &p, &g[k]));
+    }
+}
+
 static void test_a_finger_step_scores_as_differences_as_whole(void **state)
 {
     fixture *fx = *state;
     if (!fx->cl)
         skip();
-    enum { M = 12 };
     char err[2048] = "";
     hm_geometry g[M];
-    for (int k = 0; k < M; k++) {
-        ht_pose p = observed_pose();
-        if (k > 0 && k < M - 1)
-            p.p[HT_FINGER_PARAM(k % 5) + k / 5] += k % 2 ? 0.2 : -0.15;
-        if (k == M - 1) /* the index bent far past its limits */
-            p.p[HT_FINGER_PARAM(HT_INDEX)] = 2.5;
-        assert_int_equal(HT_OK, hm_geometry_of(&fx->shape, &p, &g[k]));
-    }
+    finger_step(fx, g);
     rd_roi roi[2];
     rd_roi_covering(&fx->cam, g, M, &roi[0]);
     roi[1] = roi[0];
@@ -321,6 +329,63 @@ static void test_a_finger_step_scores_as_differences_as_whole(void **state)
              * order; the bent index lost model pixels */
             assert_true(counts[0][M - 1] < counts[0][0]);
         }
+}
+
+/* A difference tile's block keeps the reference's records whose pixel box
+ * meets it, as the host's mask of the block says (src/render_cl.c's
+ * block_masks()); a whole tile's block tests each of its records itself.
+ * Over the finger step's ROI widened left by 0-15 columns and up by 0-15
+ * rows, so that the records' box edges fall on every column and row of
+ * a block (its first and last among them), FD scored as differences has
+ * the model pixels and, to float rounding, the sums of the same batch
+ * scored whole. */
+static void test_block_masks_keep_the_records_at_block_edges(void **state)
+{
+    fixture *fx = *state;
+    if (!fx->cl)
+        skip();
+    char err[2048] = "";
+    hm_geometry g[M];
+    finger_step(fx, g);
+    rd_roi cover;
+    rd_roi_covering(&fx->cam, g, M, &cover);
+    assert_true(cover.u0 >= 16 && cover.v0 >= 16);
+    const cost_observation o_cl = {&fx->cv_cl, NULL, fx->obs, &fx->dep_cl};
+    rd_score_args a;
+    cost_score_args(fx->ctx_cl, RD_SCORE_FD, &o_cl, &a);
+    int rois = 0;
+    for (int axis = 0; axis < 2; axis++)
+        for (int s = 0; s < 16; s++) {
+            rd_roi roi = cover;
+            if (axis == 0) {
+                roi.u0 -= s;
+                roi.w += s;
+            } else {
+                roi.v0 -= s;
+                roi.h += s;
+            }
+            double sums[2][M], data[2][M];
+            long counts[2][M];
+            for (int whole = 0; whole < 2; whole++) {
+                a.whole = whole;
+                assert_int_equal(HT_OK, rd_score(fx->rd, &fx->cam, &roi, g, M, &a, sums[whole],
+                                                 counts[whole], data[whole], err, sizeof err));
+                assert_int_equal(!whole, rd_scored_as_differences(fx->rd));
+            }
+            for (int k = 0; k < M; k++) {
+                if (counts[0][k] != counts[1][k])
+                    fail_msg("ROI moved %d %s, pose %d: %ld model pixels as differences, %ld "
+                             "whole", s, axis ? "up" : "left", k, counts[0][k], counts[1][k]);
+                if (!(fabs(sums[0][k] - sums[1][k]) <= 2e-6 * sums[1][k]) ||
+                    !(fabs(data[0][k] - data[1][k]) <= 2e-6 * data[1][k] + 1e-6))
+                    fail_msg("ROI moved %d %s, pose %d: sums %.9g and %.9g as differences, "
+                             "%.9g and %.9g whole", s, axis ? "up" : "left", k, sums[0][k],
+                             data[0][k], sums[1][k], data[1][k]);
+                assert_true(counts[1][k] > 500);
+            }
+            rois++;
+        }
+    assert_int_equal(32, rois);
 }
 
 /* A batch whose poses have different primitive counts (a geometry made by
@@ -525,6 +590,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_scored_costs_equal_render_then_the_c_reference),
         cmocka_unit_test(test_a_finger_step_scores_as_differences_as_whole),
+        cmocka_unit_test(test_block_masks_keep_the_records_at_block_edges),
         cmocka_unit_test(test_poses_with_other_primitive_counts_are_scored_whole),
         cmocka_unit_test(test_the_cut_roi_loses_pixels_at_its_edges),
         cmocka_unit_test(test_a_second_renderer_scores_into_its_own_sums),
