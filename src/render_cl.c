@@ -557,7 +557,12 @@ static cl_int launch(rd_cl *st, cl_mem arena, size_t prims_off, size_t first_off
                                   0, NULL, NULL);
 }
 
-static size_t score_blocks(const rd_cl *st, const rd_roi *roi);
+/* The blocks of a scoring launch over the ROI (its partials a tile). */
+static size_t score_blocks(const rd_cl *st, const rd_roi *roi)
+{
+    return (size_t)((roi->w + 15) / 16) *
+           (size_t)((roi->h + st->block_rows - 1) / st->block_rows);
+}
 
 /* f rounded up to a multiple of 32 floats (128 bytes). */
 static size_t align32(size_t f)
@@ -750,13 +755,6 @@ static score_launch score_args(const rd_cl *st, const ht_camera *cam, const rd_s
         a->tau_mm,
     };
     return sc;
-}
-
-/* The blocks of a scoring launch over the ROI (its partials a tile). */
-static size_t score_blocks(const rd_cl *st, const rd_roi *roi)
-{
-    return (size_t)((roi->w + 15) / 16) *
-           (size_t)((roi->h + st->block_rows - 1) / st->block_rows);
 }
 
 /* Room for `tiles` tiles of partials. */
