@@ -12,7 +12,7 @@
 #   - info: the version line and the selected device;
 #   - eval: eval.json's keys, the CSV headers (frame, the 20 angles, mean;
 #     frame, the 21 keypoints, mean, max), one row a frame;
-#   - bench edt and bench mds: their JSON's keys.
+#   - bench edt and bench mds: their JSON's keys; bench cost --loop's.
 # usage: test_cli_commands.sh HTTRACK
 set -euo pipefail
 httrack=$1
@@ -70,6 +70,11 @@ expect_failure "$tmp/no.png" volume "$tmp/no.png" -o "$tmp/v.npy"
 expect_failure "nosuchdevice" info --device nosuchdevice
 expect_failure "nosuchdevice" bench edt --device nosuchdevice --repeat 1
 expect_failure "camera.json" bench cost --seq "$tmp/empty"
+set +e
+"$httrack" bench cost --loop 0 >/dev/null 2>"$tmp/err"; rc=$?
+set -e
+[ "$rc" = 2 ] && grep -q -- "--loop wants a positive integer, not '0'" "$tmp/err" ||
+    fail "bench cost --loop 0: exit $rc, $(cat "$tmp/err")"
 
 # render: the PNG's header and the PLY's vertices
 "$httrack" render -o "$tmp/r.png" --ply "$tmp/r.ply" >"$tmp/out"
@@ -133,6 +138,8 @@ PY
 # bench edt and bench mds: their JSON
 "$httrack" bench edt --json --repeat 1 >"$tmp/edt.json"
 "$httrack" bench mds --json --budget 20 >"$tmp/mds.json"
+"$httrack" bench cost --seq "$tmp/seq" --frame 1 --finger-step --batch 6 --loop 2 --json \
+    >"$tmp/loop.json"
 python3 - "$tmp/edt.json" "$tmp/mds.json" <<'PY' || fail "bench edt|mds: the JSON's shape"
 import json, sys
 e, m = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
@@ -147,5 +154,17 @@ assert m["bench"] == "mds" and m["budget_per_simplex"] == 20 and len(m["problems
 for p in m["problems"]:
     assert set(p["modes"]) == {"sequential", "speculative"}, p["name"]
     assert p["budget"] == 20 * (p["n"] + 1), p["name"]
+PY
+python3 - "$tmp/loop.json" <<'PY' || fail "bench cost --loop: the JSON's shape"
+import json, sys
+j = json.load(open(sys.argv[1]))
+assert j["batch"] == 6 and j["rounds"] == 2 and j["calls_a_round"] == 10, j
+assert j["finger_step"] is True and j["as_differences"] is True, j
+t, r = j["per_eval_s"], j["gl_over_scored"]
+assert 0 < t["scored_fastest"] <= t["scored_median"], t
+assert 0 < t["gl_render_fd_fastest"] <= t["gl_render_fd_median"], t
+# each ratio is its two times' (printed to 4 digits)
+assert abs(r["fastest"] - t["gl_render_fd_fastest"] / t["scored_fastest"]) <= 2e-3 * r["fastest"]
+assert abs(r["median"] - t["gl_render_fd_median"] / t["scored_median"]) <= 2e-3 * r["median"]
 PY
 echo "test_cli_commands: every subcommand's exit codes 0, 1, 2 and output shapes"

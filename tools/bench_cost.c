@@ -47,6 +47,13 @@ static void usage(FILE *f)
         "and again (the fastest repetition is reported); the last line times\n"
         "render then F in turn, as in tracking, where F reads tiles fresh from\n"
         "the renderer, and the same for FD, interleaved with F (medians).\n"
+        "With --loop R it times only what tracking does with the batch, FD\n"
+        "scored in the OpenCL ray caster's kernel, against the GL renderer's\n"
+        "tiles then FD's kernel: R rounds of each, alternating, each round 10\n"
+        "calls back to back after one warm-up round, and prints the fastest\n"
+        "and the median round per evaluation and their ratio, nothing else\n"
+        "(a shared machine's speed moves single timings; the fastest of many\n"
+        "short rounds moves least).\n"
         "\n"
         "Options:\n"
         "      --seq DIR        sequence folder (camera.json, depth/, poses.csv)\n"
@@ -61,17 +68,19 @@ static void usage(FILE *f)
         "      --wg N           OpenCL work-items per pose (default: the library's)\n"
         "      --device SEL     OpenCL device (see httrack info); default: HT_OPENCL_DEVICE\n"
         "                       or the first\n"
+        "      --loop R         only the rounds above, R of each (needs OpenCL)\n"
         "      --json           one JSON object on stdout instead of the table\n"
         "  -h, --help           this text\n"
         "\n"
         "Example:\n"
         "  httrack bench cost --reps 3\n"
+        "  httrack bench cost --finger-step --batch 20 --loop 30\n"
         "  httrack synth -o seq && httrack bench cost --seq seq --frame 50 --json\n");
 }
 
 typedef struct opts {
     const char *seq, *device;
-    int frame, batch, reps, wg, json;
+    int frame, batch, reps, wg, json, loop;
     double voxel_mm, spread_rad, spread_mm;
     int finger_step;
 } opts;
@@ -308,6 +317,87 @@ static void destroy(bench *b)
     free(b->a);
 }
 
+/* --loop: rounds of 10 calls back to back, alternating: FD scored in the
+ * ray caster (as tracking scores), then the GL renderer's tiles and FD's
+ * kernel on them; the fastest and median round of each, per evaluation. */
+enum { LOOP_CALLS = 10 };
+static int score_loop(bench *b, const char *cmd, size_t n)
+{
+    if (!b->rd_score || !b->cost_cl)
+        return cli_error(cmd, "--loop needs the OpenCL ray caster in an OpenCL context%s%s",
+                         b->err[0] ? ": " : "", b->err);
+    const cost_observation obs = {&b->cv_cl, b->cloud, b->obs, &b->dep_cl};
+    const int rounds = b->o.loop;
+    double *costs = malloc(n * sizeof *costs);
+    double *t = malloc(2 * (size_t)rounds * sizeof *t);
+    if (!costs || !t) {
+        free(costs);
+        free(t);
+        return cli_error(cmd, "out of memory");
+    }
+    int rc = CLI_OK;
+    for (int r = -1; r < rounds && rc == CLI_OK; r++) /* r = -1: warm-up */
+        for (int k = 0; k < 2 && rc == CLI_OK; k++) {
+            const double ta = ht_now_s();
+            for (int q = 0; q < LOOP_CALLS && rc == CLI_OK; q++) {
+                if (k == 0) {
+                    if (cost_eval_poses(b->cost_cl, b->rd_score, HT_COST_FD, &obs, &b->cam,
+                                        &b->roi, b->geoms, n, costs, NULL, NULL, b->err,
+                                        sizeof b->err) != HT_OK)
+                        rc = cli_error(cmd, "scoring in the ray caster: %s", b->err);
+                    continue;
+                }
+                if (cost_tiles_acquire(b->cost_cl, &b->tiles, b->err, sizeof b->err) != HT_OK ||
+                    rd_render(b->rd, &b->cam, &b->roi, b->geoms, n, b->tiles, b->err,
+                              sizeof b->err) != HT_OK) {
+                    rc = cli_error(cmd, "%s render: %s", rd_backend_name(b->rd), b->err);
+                    continue;
+                }
+                const cost_batch batch = {&b->cam, b->roi, b->lay, b->tiles, n};
+                if (cost_eval(b->cost_cl, HT_COST_FD, &obs, &batch, costs, b->err,
+                              sizeof b->err) != HT_OK)
+                    rc = cli_error(cmd, "FD on the %s tiles: %s", rd_backend_name(b->rd),
+                                   b->err);
+            }
+            if (r >= 0)
+                t[k * rounds + r] = (ht_now_s() - ta) / (double)(LOOP_CALLS * n);
+        }
+    if (rc == CLI_OK) {
+        const int delta = rd_scored_as_differences(b->rd_score);
+        double fast[2], med[2];
+        for (int k = 0; k < 2; k++) {
+            med[k] = median(t + k * rounds, rounds); /* sorts: [0] is the fastest */
+            fast[k] = t[k * rounds];
+        }
+        const char *gl = rd_backend_name(b->rd);
+        if (b->o.json)
+            printf("{\"batch\": %zu, \"finger_step\": %s, \"as_differences\": %s, "
+                   "\"rounds\": %d, \"calls_a_round\": %d, \"gl_renderer\": \"%s\",\n"
+                   " \"per_eval_s\": {\"scored_fastest\": %.4g, \"scored_median\": %.4g, "
+                   "\"gl_render_fd_fastest\": %.4g, \"gl_render_fd_median\": %.4g},\n"
+                   " \"gl_over_scored\": {\"fastest\": %.4g, \"median\": %.4g}}\n",
+                   n, b->o.finger_step ? "true" : "false", delta ? "true" : "false", rounds,
+                   LOOP_CALLS, gl, fast[0], med[0], fast[1], med[1], fast[1] / fast[0],
+                   med[1] / med[0]);
+        else
+        {
+            char what[64];
+            snprintf(what, sizeof what, "%s render + FD's kernel", gl);
+            printf("batch of %zu %s poses (%s), %d rounds of %d calls each, per evaluation:\n"
+                   "  %-30s fastest %7.1f us, median %7.1f us\n"
+                   "  %-30s fastest %7.1f us, median %7.1f us\n"
+                   "  %-30s fastest %7.2fx,   median %7.2fx\n",
+                   n, b->o.finger_step ? "finger-step" : "random",
+                   delta ? "scored as differences" : "scored whole", rounds, LOOP_CALLS,
+                   "FD scored in the ray caster", 1e6 * fast[0], 1e6 * med[0], what,
+                   1e6 * fast[1], 1e6 * med[1], "ratio", fast[1] / fast[0], med[1] / med[0]);
+        }
+    }
+    free(costs);
+    free(t);
+    return rc;
+}
+
 int bench_cost(int argc, char **argv)
 {
     const char *cmd = "bench cost";
@@ -317,12 +407,12 @@ int bench_cost(int argc, char **argv)
         {"voxel", required_argument, NULL, 'v'},   {"spread-rad", required_argument, NULL, 'a'},
         {"spread-mm", required_argument, NULL, 'm'}, {"device", required_argument, NULL, 'd'},
         {"wg", required_argument, NULL, 'w'},     {"json", no_argument, NULL, 'j'},
-        {"finger-step", no_argument, NULL, 'F'},  {"help", no_argument, NULL, 'h'},
-        {NULL, 0, NULL, 0}};
+        {"finger-step", no_argument, NULL, 'F'},  {"loop", required_argument, NULL, 'l'},
+        {"help", no_argument, NULL, 'h'},         {NULL, 0, NULL, 0}};
     bench *b = calloc(1, sizeof *b);
     if (!b)
         return cli_error(cmd, "out of memory");
-    b->o = (opts){NULL, NULL, 50, 60, 15, 0, 0, 2.0, 0.15, 5.0, 0};
+    b->o = (opts){NULL, NULL, 50, 60, 15, 0, 0, 0, 2.0, 0.15, 5.0, 0};
     optind = 1;
     int c, rc = CLI_OK;
     while ((c = getopt_long(argc, argv, "h", lopts, NULL)) != -1) {
@@ -334,15 +424,24 @@ int bench_cost(int argc, char **argv)
         case 'f':
         case 'b':
         case 'r':
+        case 'l':
         case 'w': {
             int v;
-            const char *name = c == 'f' ? "frame" : c == 'b' ? "batch" : c == 'r' ? "reps" : "wg";
+            const char *name = c == 'f'   ? "frame"
+                               : c == 'b' ? "batch"
+                               : c == 'r' ? "reps"
+                               : c == 'l' ? "loop"
+                                          : "wg";
             if (cli_parse_int(optarg, &v) != 0 || v < (c == 'f' ? 0 : 1)) {
                 free(b);
                 return cli_usage_error(cmd, "--%s wants a%s integer, not '%s'", name,
                                        c == 'f' ? " non-negative" : " positive", optarg);
             }
-            *(c == 'f' ? &b->o.frame : c == 'b' ? &b->o.batch : c == 'r' ? &b->o.reps : &b->o.wg) = v;
+            *(c == 'f'   ? &b->o.frame
+              : c == 'b' ? &b->o.batch
+              : c == 'r' ? &b->o.reps
+              : c == 'l' ? &b->o.loop
+                         : &b->o.wg) = v;
             break;
         }
         case 'v':
@@ -476,6 +575,10 @@ int bench_cost(int argc, char **argv)
     }
     const double t_depth = ht_now_s() - t0;
     cost_ctx *own = b->cost_cl ? b->cost_cl : b->cost_c;
+    if (b->o.loop > 0) {
+        rc = score_loop(b, cmd, n);
+        goto out;
+    }
     for (int r = -1; r < reps; r++) {
         double tr = ht_now_s();
         if (cost_tiles_acquire(own, &b->tiles, b->err, sizeof b->err) != HT_OK ||
