@@ -639,6 +639,15 @@ HT_API const char *ht_tracker_device(ht_tracker *t);
  * HT_RENDERER_AUTO chose). It is opened on first need, so this call opens
  * it; NULL when it cannot be opened (ht_tracker_last_error() says why). */
 HT_API const char *ht_tracker_renderer(ht_tracker *t);
+/* Why the renderer is not the OpenCL ray caster under HT_RENDERER_AUTO:
+ * "" when it is, or when options.renderer named a renderer; else the
+ * reason AUTO fell back to a GL renderer (no OpenCL compute backend, or
+ * the ray caster's error on the tracker's device), which renders and
+ * scores each evaluation several times slower (docs/benchmarks.md).
+ * Opens the renderer, as ht_tracker_renderer() does; when that fails,
+ * the error (ht_tracker_last_error()). Never NULL; "tracker is NULL" for
+ * NULL. */
+HT_API const char *ht_tracker_renderer_note(ht_tracker *t);
 
 /* 1 when this library was built with that renderer, else 0 (also for a
  * value that is not a renderer). HT_RENDERER_OPENCL and HT_RENDERER_AUTO

@@ -53,6 +53,9 @@ struct ht_tracker {
     vol_ctx *vol;
     cost_ctx *cost;
     char device_text[640];
+    /* why HT_RENDERER_AUTO did not get the ray caster ("" when it did, or
+     * when another renderer was asked for); ht_tracker_renderer_note() */
+    char renderer_note[1024];
 
     /* per-frame scratch, grown on demand and kept */
     uint16_t *mask;     /* segmented depth, camera size */
@@ -399,9 +402,18 @@ static ht_status ensure_renderer(ht_tracker *t)
         ht_status s = ensure_compute(t);
         if (s != HT_OK)
             return s;
-        if (t->cl && rd_create_in("opencl", t->cl, FB_SIDE, FB_SIDE, &t->rd, t->err,
-                                  sizeof t->err) == HT_OK)
+        if (!t->cl) {
+            snprintf(t->renderer_note, sizeof t->renderer_note,
+                     "the OpenCL ray caster needs an OpenCL compute backend, and it is %s",
+                     t->device_text);
+        } else if (rd_create_in("opencl", t->cl, FB_SIDE, FB_SIDE, &t->rd, t->err,
+                                sizeof t->err) == HT_OK) {
+            t->renderer_note[0] = '\0';
             return HT_OK;
+        } else {
+            snprintf(t->renderer_note, sizeof t->renderer_note,
+                     "the OpenCL ray caster did not open: %.900s", t->err);
+        }
         t->err[0] = '\0';
     }
     if (t->opt.renderer == HT_RENDERER_OPENCL) {
@@ -423,6 +435,15 @@ const char *ht_tracker_renderer(ht_tracker *t)
     if (!t || ensure_renderer(t) != HT_OK)
         return NULL;
     return rd_backend_name(t->rd);
+}
+
+const char *ht_tracker_renderer_note(ht_tracker *t)
+{
+    if (!t)
+        return "tracker is NULL";
+    if (ensure_renderer(t) != HT_OK)
+        return t->err;
+    return t->renderer_note;
 }
 
 static ht_status reserve_tiles(ht_tracker *t, size_t floats)

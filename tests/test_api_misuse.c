@@ -103,6 +103,8 @@ static void test_void_functions_accept_null(void **state)
     assert_true(hi.p[HT_PALM_TX] == HUGE_VAL);
     assert_non_null(ht_tracker_last_error(NULL)); /* "tracker is NULL" */
     assert_non_null(ht_tracker_device(NULL));
+    assert_null(ht_tracker_renderer(NULL));
+    assert_string_equal(ht_tracker_renderer_note(NULL), "tracker is NULL");
 }
 
 static void test_mds_workspace_size_zero_and_overflow(void **state)

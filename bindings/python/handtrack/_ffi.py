@@ -388,6 +388,7 @@ _SIGNATURES = {
     "ht_tracker_last_error": (c_char_p, [TrackerPtr]),
     "ht_tracker_device": (c_char_p, [TrackerPtr]),
     "ht_tracker_renderer": (c_char_p, [TrackerPtr]),
+    "ht_tracker_renderer_note": (c_char_p, [TrackerPtr]),
     "ht_renderer_built": (c_int, [c_int]),
     "ht_render_depth": (_status, [TrackerPtr, _f64, c_size_t, _u16]),
     "ht_tracker_get_shape": (_status, [TrackerPtr, POINTER(HandShape_c)]),

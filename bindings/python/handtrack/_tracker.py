@@ -175,6 +175,15 @@ class Tracker:
             raise error(_ffi.HT_ERR_RENDER, self.last_error, "ht_tracker_renderer")
         return _ffi.text(name)
 
+    @property
+    def renderer_note(self):
+        """Why renderer="auto" did not get the OpenCL ray caster: "" when it
+        did or when a renderer was named; else the reason (no OpenCL compute
+        backend, or the ray caster's error on this device). Opens the
+        renderer; HandtrackError when it cannot."""
+        self.renderer  # noqa: B018 (opens it, or raises)
+        return _ffi.text(_ffi.lib.ht_tracker_renderer_note(self._handle()))
+
     # ---- rendering and model ----------------------------------------------
 
     def render_depth(self, poses):

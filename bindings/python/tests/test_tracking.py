@@ -1,6 +1,8 @@
 """Tracking from Python against the CLI and against the ground truth."""
 
+import os
 import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -218,8 +220,48 @@ def test_the_default_renderer_follows_the_backend(synth):
     with ht.Tracker(synth.camera) as t:
         assert t.device.startswith("OpenCL:")
         assert t.renderer == "opencl"
+        assert t.renderer_note == ""
     with ht.Tracker(synth.camera, backend="c") as t:
         assert t.renderer == gl
+        assert t.renderer_note == ("the OpenCL ray caster needs an OpenCL compute backend, "
+                                   "and it is C (backend chosen by options)")
     for r in ht.renderers_built():
         with ht.Tracker(synth.camera, renderer=r) as t:
             assert t.renderer == r
+            assert t.renderer_note == ""
+
+
+AUTO_PROBE = """
+import sys, handtrack as ht
+with ht.Tracker(ht.Camera(320, 240, 285.0, 285.0, 160.0, 120.0)) as t:
+    print(t.device)
+    print(t.renderer)
+    print(t.renderer_note)
+"""
+
+
+def test_auto_says_why_it_did_not_get_the_ray_caster(cli, synth, tmp_path):
+    """The ray caster's program broken on PoCL (POCL_EXTRA_BUILD_FLAGS
+    redefines the block height that only kernels/render.cl reads): the
+    volume and the costs still build, renderer="auto" falls back to a GL
+    renderer, renderer_note gives the build error, and httrack track warns
+    with it (the silent fallback is several times slower)."""
+    env = dict(os.environ, POCL_EXTRA_BUILD_FLAGS="-DRD_BLOCK_ROWS=notanumber")
+    p = subprocess.run([sys.executable, "-c", AUTO_PROBE], env=env, check=True,
+                       capture_output=True, text=True)
+    device, renderer, note = p.stdout.splitlines()[:3]
+    if "Portable Computing Language" not in device:
+        pytest.skip("the OpenCL platform is not PoCL: %s" % device)
+    gl = "osmesa" if "osmesa" in ht.renderers_built() else "egl"
+    assert renderer == gl, p.stdout
+    assert note.startswith("the OpenCL ray caster did not open: clBuildProgram"), note
+    assert "notanumber" in p.stdout, p.stdout  # the build log, on the lines after
+    r = subprocess.run([cli, "track", "-q", synth.folder, "-o", str(tmp_path / "run"),
+                        "--frames", "1"], env=env, check=True, capture_output=True, text=True)
+    assert ("httrack track: warning: the OpenCL ray caster did not open: clBuildProgram"
+            in r.stderr), r.stderr
+    assert ("; rendering with %s, several times slower" % gl) in r.stderr, r.stderr
+    # without the break: no warning
+    r = subprocess.run([cli, "track", "-q", synth.folder, "-o", str(tmp_path / "run2"),
+                        "--frames", "1"], check=True, capture_output=True, text=True)
+    assert "warning" not in r.stderr, r.stderr
