@@ -41,8 +41,15 @@ kinect1`: the paper's sequence, with 0.5 mm noise, seeds 1-2, the palm
 motion, and the palm motion with noise, seed 1), whose hand the default
 scores on every other pixel.
 
+With --try OPTIONS (repeatable; one string of `httrack track` options),
+only a try table: the default against each OPTIONS over the fourth
+table's 31 sequences, printed and never written to a doc: how a lever not
+in the tables above is weighed (docs/benchmarks.md, "Measured and not
+kept").
+
 usage: evals_experiment.py [--frames N] [--out DIR] [--variants] [--vga] [--contraction]
                            [--no-main-table] [--doc docs/benchmarks.md]
+       evals_experiment.py --try "--alternation-tol 0.02" [--try ...] [--frames N] [--out DIR]
   --frames N   frames of each sequence (default 100)
   --out DIR    sequences and runs (default build/evals)
   --variants   also the second table ("<!-- evals-variants-table -->")
@@ -50,12 +57,14 @@ usage: evals_experiment.py [--frames N] [--out DIR] [--variants] [--vga] [--cont
   --contraction  also the fourth ("<!-- evals-contraction-table -->")
   --no-main-table  leave the first table out (with --variants, --vga or
                --contraction)
+  --try OPTS   the try table alone (above), the default and OPTS
   --doc F      write the tables into F (docs/benchmarks.md) between their
                "<!-- evals-table -->" markers (--readme F: the old name)
 Needs only the standard library and build/tools/httrack (--httrack PATH).
 """
 import argparse
 import csv
+import shlex
 import json
 import os
 
@@ -154,6 +163,13 @@ def variants_table(ht, out, frames, groups=VARIANTS, settings=VARIANT_SETTINGS):
     return "\n".join(lines)
 
 
+def try_table(ht, out, frames, tries, groups=CONTRACTION):
+    """The default against `httrack track` with each string of tries (its
+    options, split as a shell would), over groups' sequences."""
+    settings = [("default", [])] + [(t, shlex.split(t)) for t in tries]
+    return variants_table(ht, out, frames, groups, settings)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--frames", type=int, default=100)
@@ -163,10 +179,17 @@ def main():
     ap.add_argument("--vga", action="store_true")
     ap.add_argument("--contraction", action="store_true")
     ap.add_argument("--no-main-table", action="store_true")
+    ap.add_argument("--try", dest="tries", action="append", default=[], metavar="OPTIONS")
     add_doc_option(ap)
     a = ap.parse_args()
     ht = a.httrack
     os.makedirs(a.out, exist_ok=True)
+    if a.tries:
+        if a.variants or a.vga or a.contraction or a.doc:
+            ap.error("--try makes its own table alone: no --variants, --vga, --contraction "
+                     "or --doc with it")
+        print(try_table(ht, a.out, a.frames, a.tries))
+        return
     if not a.no_main_table:
         text = main_table(ht, a.out, a.frames)
         print(text)

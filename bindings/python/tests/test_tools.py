@@ -292,3 +292,29 @@ def test_real_frames_init_ab_times_two_libraries_on_the_same_frames(tmp_path):
     assert "1 alternating runs of each" in r.stdout
     text = doc.read_text()
     assert "old" not in text and rows[0] in text
+
+
+def test_evals_experiment_try_weighs_a_setting_against_the_default(cli, tmp_path):
+    """--try OPTIONS: the default and each OPTIONS tracked over the same
+    sequences, one row each, the options reaching `httrack track` (one
+    round a frame takes fewer evaluations than up to six); and --try alone
+    (no --doc: its table is never written to a doc)."""
+    sys.path.insert(0, str(TOOLS))
+    try:
+        import evals_experiment as E
+    finally:
+        sys.path.remove(str(TOOLS))
+    groups = [("paper", "paper sequence, 2 sequences",
+               [("paper", []), ("paper-n1", E.NOISE + ["1"])])]
+    text = E.try_table(cli, str(tmp_path), 3, ["--alternations 1"], groups)
+    rows = [r.split(" | ") for r in text.splitlines()[2:]]
+    assert [r[1] for r in rows] == ["default", "`--alternations 1`"], text
+    evals = [float(r[2]) for r in rows]
+    assert evals[1] < evals[0], text
+    for r in rows:  # two sequences' figures in each "each" column
+        assert len(r[4].split()) == 2 and len(r[6].split()) == 2, text
+    assert (tmp_path / "run-paper-n1-alternations-1" / "eval.json").exists()
+    r = subprocess.run([sys.executable, str(TOOLS / "evals_experiment.py"), "--try",
+                        "--alternations 1", "--doc", str(tmp_path / "d.md"), "--httrack", cli],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "--try makes its own table alone" in r.stderr, r.stderr
