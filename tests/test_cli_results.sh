@@ -424,6 +424,12 @@ grep -q "; C (no OpenCL.*; renderer $gl$" "$tmp/out-c" || fail "auto renderer, n
 [ "$(wc -l < "$tmp/err-c")" = 1 ] &&
     grep -q "^httrack track: warning: .*no OpenCL platform.*plain-C fallback$" "$tmp/err-c" ||
     fail "auto backend, no OpenCL: the warning: $(cat "$tmp/err-c")"
+# and so does calibrate, which shares the warning (track_warn_fallbacks())
+OCL_ICD_VENDORS="$tmp/no-vendors" "$httrack" calibrate "$tmp/seq" -o "$tmp/cal-c.json" -q \
+    --frames 1 --params scale >/dev/null 2>"$tmp/err-cal" || fail "calibrate, no OpenCL: exit $?"
+[ "$(wc -l < "$tmp/err-cal")" = 1 ] &&
+    grep -q "^httrack calibrate: warning: .*no OpenCL platform.*plain-C fallback$" "$tmp/err-cal" ||
+    fail "calibrate, no OpenCL: the warning: $(cat "$tmp/err-cal")"
 
 # the progress bar: on standard error when it is a terminal (script(1) makes
 # one), with frames a second; not when it is a file, nor with -q

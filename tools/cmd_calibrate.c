@@ -204,6 +204,7 @@ int cmd_calibrate(int argc, char **argv)
         cli_error(cmd, "cannot create the tracker");
         goto done;
     }
+    track_warn_fallbacks(cmd, t);
     /* the frames and their poses: given, or tracked with the start shape */
     for (size_t i = 0; i < n; i++) {
         if (!depth[m] && !(depth[m] = malloc(npix * sizeof **depth))) {

@@ -570,11 +570,7 @@ int cmd_track(int argc, char **argv)
             goto done;
         }
     }
-    if (!strncmp(device, "C (no OpenCL", 12))
-        fprintf(stderr, "httrack track: warning: %s; using the plain-C fallback\n", device);
-    else if (!strncmp(device, "OpenCL", 6) && *ht_tracker_renderer_note(r.t))
-        fprintf(stderr, "httrack track: warning: %s; rendering with %s, several times slower\n",
-                ht_tracker_renderer_note(r.t), ht_tracker_renderer(r.t));
+    track_warn_fallbacks(cmd, r.t);
     if ((rc = results_prepare(cmd, argv[optind], out, force, resume, &had)) != CLI_OK)
         goto done;
     rc = CLI_FAIL;

@@ -361,3 +361,16 @@ int track_cli_finish(const char *cmd, track_cli *tc, const seq_dir *seq, const h
         tc->segment = tc->auto_init;
     return CLI_OK;
 }
+
+void track_warn_fallbacks(const char *cmd, ht_tracker *t)
+{
+    const char *device = ht_tracker_device(t);
+    if (!strncmp(device, "C (no OpenCL", 12)) {
+        fprintf(stderr, "httrack %s: warning: %s; using the plain-C fallback\n", cmd, device);
+        return;
+    }
+    const char *renderer = ht_tracker_renderer(t);
+    if (renderer && !strncmp(device, "OpenCL", 6) && *ht_tracker_renderer_note(t))
+        fprintf(stderr, "httrack %s: warning: %s; rendering with %s, several times slower\n",
+                cmd, ht_tracker_renderer_note(t), renderer);
+}

@@ -50,6 +50,13 @@ int track_cli_check_args(const char *cmd, int argc, char **argv, const char *out
 int track_cli_finish(const char *cmd, track_cli *tc, const seq_dir *seq, const ht_pose *gt,
                      ht_hand_shape *shape, ht_pose *start);
 
+/* The tracker's slow fallbacks as warnings on stderr, one line each: no
+ * OpenCL device (the plain-C backend; ht_tracker_device()), or the default
+ * renderer without the OpenCL ray caster (ht_tracker_renderer_note()).
+ * Opens the device and the renderer; says nothing when the renderer does
+ * not open (the caller's next call reports that). */
+void track_warn_fallbacks(const char *cmd, ht_tracker *t);
+
 /* A cost's name as --cost spells it ("fd", "d2-model", ...). */
 const char *track_cost_name(ht_cost c);
 

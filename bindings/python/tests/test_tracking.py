@@ -244,8 +244,9 @@ def test_auto_says_why_it_did_not_get_the_ray_caster(cli, synth, tmp_path):
     """The ray caster's program broken on PoCL (POCL_EXTRA_BUILD_FLAGS
     redefines the block height that only kernels/render.cl reads): the
     volume and the costs still build, renderer="auto" falls back to a GL
-    renderer, renderer_note gives the build error, and httrack track warns
-    with it (the silent fallback is several times slower)."""
+    renderer, renderer_note gives the build error, and httrack track and
+    httrack calibrate warn with it (the silent fallback is several times
+    slower)."""
     env = dict(os.environ, POCL_EXTRA_BUILD_FLAGS="-DRD_BLOCK_ROWS=notanumber")
     p = subprocess.run([sys.executable, "-c", AUTO_PROBE], env=env, check=True,
                        capture_output=True, text=True)
@@ -261,6 +262,12 @@ def test_auto_says_why_it_did_not_get_the_ray_caster(cli, synth, tmp_path):
     assert ("httrack track: warning: the OpenCL ray caster did not open: clBuildProgram"
             in r.stderr), r.stderr
     assert ("; rendering with %s, several times slower" % gl) in r.stderr, r.stderr
+    # httrack calibrate, which evaluates many more poses, warns the same
+    r = subprocess.run([cli, "calibrate", "-q", synth.folder, "-o", str(tmp_path / "s.json"),
+                        "--frames", "1", "--params", "scale"], env=env, check=True,
+                       capture_output=True, text=True)
+    assert ("httrack calibrate: warning: the OpenCL ray caster did not open: clBuildProgram"
+            in r.stderr), r.stderr
     # without the break: no warning
     r = subprocess.run([cli, "track", "-q", synth.folder, "-o", str(tmp_path / "run2"),
                         "--frames", "1"], check=True, capture_output=True, text=True)
