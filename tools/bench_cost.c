@@ -240,6 +240,16 @@ static void candidates(bench *b, ht_pose *poses)
     }
 }
 
+/* The batch's n poses rendered by rd into fresh tiles of ctx (b->tiles),
+ * as tracking renders before a cost launch; b->err on failure. */
+static ht_status render_batch(bench *b, cost_ctx *ctx, rd_renderer *rd, size_t n)
+{
+    ht_status s = cost_tiles_acquire(ctx, &b->tiles, b->err, sizeof b->err);
+    return s != HT_OK ? s
+                      : rd_render(rd, &b->cam, &b->roi, b->geoms, n, b->tiles, b->err,
+                                  sizeof b->err);
+}
+
 typedef struct timing {
     double batch_s; /* the fastest of the reps (the machine may be shared) */
     double median_s;
@@ -347,9 +357,7 @@ static int score_loop(bench *b, const char *cmd, size_t n)
                         rc = cli_error(cmd, "scoring in the ray caster: %s", b->err);
                     continue;
                 }
-                if (cost_tiles_acquire(b->cost_cl, &b->tiles, b->err, sizeof b->err) != HT_OK ||
-                    rd_render(b->rd, &b->cam, &b->roi, b->geoms, n, b->tiles, b->err,
-                              sizeof b->err) != HT_OK) {
+                if (render_batch(b, b->cost_cl, b->rd, n) != HT_OK) {
                     rc = cli_error(cmd, "%s render: %s", rd_backend_name(b->rd), b->err);
                     continue;
                 }
@@ -370,7 +378,7 @@ static int score_loop(bench *b, const char *cmd, size_t n)
             fast[k] = t[k * rounds];
         }
         const char *gl = rd_backend_name(b->rd);
-        if (b->o.json)
+        if (b->o.json) {
             printf("{\"batch\": %zu, \"finger_step\": %s, \"as_differences\": %s, "
                    "\"rounds\": %d, \"calls_a_round\": %d, \"gl_renderer\": \"%s\",\n"
                    " \"per_eval_s\": {\"scored_fastest\": %.4g, \"scored_median\": %.4g, "
@@ -379,8 +387,7 @@ static int score_loop(bench *b, const char *cmd, size_t n)
                    n, b->o.finger_step ? "true" : "false", delta ? "true" : "false", rounds,
                    LOOP_CALLS, gl, fast[0], med[0], fast[1], med[1], fast[1] / fast[0],
                    med[1] / med[0]);
-        else
-        {
+        } else {
             char what[64];
             snprintf(what, sizeof what, "%s render + FD's kernel", gl);
             printf("batch of %zu %s poses (%s), %d rounds of %d calls each, per evaluation:\n"
@@ -581,9 +588,7 @@ int bench_cost(int argc, char **argv)
     }
     for (int r = -1; r < reps; r++) {
         double tr = ht_now_s();
-        if (cost_tiles_acquire(own, &b->tiles, b->err, sizeof b->err) != HT_OK ||
-            rd_render(b->rd, &b->cam, &b->roi, b->geoms, n, b->tiles, b->err, sizeof b->err) !=
-                HT_OK) {
+        if (render_batch(b, own, b->rd, n) != HT_OK) {
             rc = cli_error(cmd, "render: %s", b->err);
             goto out;
         }
@@ -667,9 +672,7 @@ int bench_cost(int argc, char **argv)
         /* each repetition: render, F; render, FD */
         for (int r = 0; r < 2 * reps; r++) {
             const double ta = ht_now_s();
-            if (cost_tiles_acquire(own, &b->tiles, b->err, sizeof b->err) != HT_OK ||
-                rd_render(b->rd, &b->cam, &b->roi, b->geoms, n, b->tiles, b->err,
-                          sizeof b->err) != HT_OK) {
+            if (render_batch(b, own, b->rd, n) != HT_OK) {
                 free(costs);
                 free(tfd);
                 rc = cli_error(cmd, "render: %s", b->err);
@@ -743,9 +746,7 @@ int bench_cost(int argc, char **argv)
                 if (!rds[k])
                     continue;
                 const double ta = ht_now_s();
-                if (cost_tiles_acquire(own, &b->tiles, b->err, sizeof b->err) != HT_OK ||
-                    rd_render(rds[k], &b->cam, &b->roi, b->geoms, n, b->tiles, b->err,
-                              sizeof b->err) != HT_OK) {
+                if (render_batch(b, own, rds[k], n) != HT_OK) {
                     rc = cli_error(cmd, "render (%s): %s", rd_backend_name(rds[k]), b->err);
                     break;
                 }

@@ -64,9 +64,9 @@ Needs only the standard library and build/tools/httrack (--httrack PATH).
 """
 import argparse
 import csv
-import shlex
 import json
 import os
+import shlex
 
 from tool_common import ROOT, default_httrack, run_checked, add_doc_option, write_between
 
