@@ -28,6 +28,19 @@
 #error "EDT_LINE_MAX must be defined by the host"
 #endif
 
+/* The grid's fill with EDT_INF before the marks: work-item i writes the
+ * run of `run` int4 from i * run (n4 in all). The host picks the run: a
+ * long one on a CPU device (one work-item's contiguous stores, which
+ * PoCL's clEnqueueFillBuffer and one int4 a work-item both took about
+ * twice as long for), 1 on a GPU (neighbouring work-items, neighbouring
+ * words). */
+__kernel void edt_fill(__global int4 *g, uint n4, uint run)
+{
+    const size_t i0 = get_global_id(0) * (size_t)run, i1 = min(i0 + run, (size_t)n4);
+    for (size_t i = i0; i < i1; i++)
+        g[i] = (int4)EDT_INF;
+}
+
 /* Voxelization: the host has filled g with EDT_INF and computed the linear
  * (padded) index of every point's voxel, so that both backends pick exactly
  * the same feature voxels. Many points may share a voxel: a plain store of

@@ -13,7 +13,7 @@
 struct vol_ctx {
     clx_ctx *cl; /* NULL: C backend */
     cl_program prog;
-    cl_kernel k_mark, k_pass_x, k_lines, k_lines_tile, k_lines_scratch;
+    cl_kernel k_fill, k_mark, k_pass_x, k_lines, k_lines_tile, k_lines_scratch;
     cl_mem buf; /* the volume: nz * ny * pitch 32-bit words */
     size_t buf_bytes;
     cl_mem index; /* feature voxel indices of the points */
@@ -22,6 +22,7 @@ struct vol_ctx {
     size_t scratch_bytes;
     vol_line_kernel line_kernel;
     int device_voxelize;
+    unsigned fill_run; /* int4 a work-item of edt_fill (see kernels/edt.cl) */
 
     int32_t *work; /* host grid of squared distances (C backend, host upload) */
     size_t work_cap;
@@ -35,7 +36,9 @@ struct vol_ctx {
 };
 
 /* Work-group shapes, measured on PoCL (see tools/bench_edt.c). */
-enum { LOCAL_X = 16, LOCAL_LINES = 32, MARK_LOCAL = 64 };
+enum { LOCAL_X = 16, LOCAL_LINES = 32, MARK_LOCAL = 64, FILL_LOCAL_GPU = 64 };
+/* int4 a work-item of edt_fill on a CPU device (16 KiB of stores) */
+enum { FILL_RUN_CPU = 1024 };
 /* Most bytes of global scratch for over-long lines at a time. */
 #define SCRATCH_LIMIT ((size_t)64 << 20)
 
@@ -104,6 +107,7 @@ ht_status vol_create(clx_ctx *cl, vol_ctx **out, char *err, size_t err_len)
     if (cl) {
         snprintf(opts, sizeof opts, "-DEDT_LINE_MAX=%d", VOL_LINE_MAX);
         if ((s = clx_build(cl, ht_kernel_edt, opts, &v->prog, err, err_len)) != HT_OK ||
+            (s = make_kernel(v, "edt_fill", &v->k_fill, err, err_len)) != HT_OK ||
             (s = make_kernel(v, "edt_mark", &v->k_mark, err, err_len)) != HT_OK ||
             (s = make_kernel(v, "edt_pass_x", &v->k_pass_x, err, err_len)) != HT_OK ||
             (s = make_kernel(v, "edt_pass_lines", &v->k_lines, err, err_len)) != HT_OK ||
@@ -112,6 +116,9 @@ ht_status vol_create(clx_ctx *cl, vol_ctx **out, char *err, size_t err_len)
             (s = make_kernel(v, "edt_pass_lines_scratch", &v->k_lines_scratch, err,
                              err_len)) != HT_OK)
             goto fail;
+        cl_device_type type = 0;
+        clGetDeviceInfo(cl->device, CL_DEVICE_TYPE, sizeof type, &type, NULL);
+        v->fill_run = (type & CL_DEVICE_TYPE_CPU) ? FILL_RUN_CPU : 1;
     }
     *out = v;
     return HT_OK;
@@ -126,7 +133,7 @@ void vol_destroy(vol_ctx *v)
         return;
     if (v->cl && v->cl->queue)
         clFinish(v->cl->queue);
-    cl_kernel ks[] = {v->k_mark, v->k_pass_x, v->k_lines, v->k_lines_tile,
+    cl_kernel ks[] = {v->k_fill, v->k_mark, v->k_pass_x, v->k_lines, v->k_lines_tile,
                       v->k_lines_scratch};
     for (size_t i = 0; i < sizeof ks / sizeof ks[0]; i++)
         if (ks[i])
@@ -376,6 +383,11 @@ static ht_status reserve_dev(vol_ctx *v, cl_mem *m, size_t *cap, size_t bytes, c
         clReleaseMemObject(*m);
     *m = NULL;
     *cap = 0;
+    /* a quarter more than asked: a hand's volume grows by a few voxels a
+     * frame, and each new buffer costs its first touch (page faults: the
+     * fill of a fresh 3 MB volume took 3-5 ms on PoCL against 0.4-0.7 ms
+     * in place) */
+    bytes += bytes / 4;
     *m = clCreateBuffer(v->cl->context, CL_MEM_READ_WRITE, bytes ? bytes : 4, NULL, &e);
     if (!*m)
         return ht_fail(err, len, HT_ERR_OPENCL, "clCreateBuffer(%s, %zu bytes): %s (%d)",
@@ -504,14 +516,17 @@ static ht_status build_opencl(vol_ctx *v, const vol_grid *g, size_t m,
         HT_OK)
         return s;
     if (v->device_voxelize) {
-        const cl_int inf = VOL_EDT_INF;
         const cl_uint mu = (cl_uint)m;
         if ((s = reserve_dev(v, &v->index, &v->index_bytes, m * 4, err, len,
                              "voxel indices")) != HT_OK)
             return s;
-        CL_TRY(clEnqueueFillBuffer(v->cl->queue, v->buf, &inf, sizeof inf, 0, words * 4, 0,
-                                   NULL, NULL),
-               "clEnqueueFillBuffer(volume)");
+        const cl_uint n4 = (cl_uint)(words / 4), run = v->fill_run; /* pitch % 16 == 0 */
+        const size_t fl = run > 1 ? 1 : FILL_LOCAL_GPU, fg = round_up((n4 + run - 1) / run, fl);
+        CL_TRY(clSetKernelArg(v->k_fill, 0, sizeof(cl_mem), &v->buf), "clSetKernelArg");
+        CL_TRY(clSetKernelArg(v->k_fill, 1, sizeof(cl_uint), &n4), "clSetKernelArg");
+        CL_TRY(clSetKernelArg(v->k_fill, 2, sizeof(cl_uint), &run), "clSetKernelArg");
+        CL_TRY(clEnqueueNDRangeKernel(v->cl->queue, v->k_fill, 1, NULL, &fg, &fl, 0, NULL, NULL),
+               "edt_fill");
         /* blocking: v->idx is rewritten by the next build */
         CL_TRY(clEnqueueWriteBuffer(v->cl->queue, v->index, CL_TRUE, 0, m * 4, v->idx, 0,
                                     NULL, NULL),

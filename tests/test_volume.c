@@ -663,6 +663,59 @@ static void test_rebuild_smaller_volume_is_correct(void **state)
     free(pts);
 }
 
+/* A build after one whose every voxel was a feature (distance 0 in every
+ * word it wrote) fills every word it reads again: a row of 16 voxels is
+ * its whole pitch, so the fill's last int4 holds voxels, and one word left
+ * at 0 would be a feature there. */
+static void test_rebuild_after_all_features_fills_every_word(void **state)
+{
+    fixture *f = *state;
+    char err[1024];
+    enum { S = 20 };
+    float *full = malloc((size_t)S * S * S * 3 * sizeof *full);
+    assert_non_null(full);
+    size_t n = 0;
+    for (int z = 0; z < S; z++)
+        for (int y = 0; y < S; y++)
+            for (int x = 0; x < S; x++) {
+                full[3 * n] = (float)x;
+                full[3 * n + 1] = (float)y;
+                full[3 * n + 2] = (float)z;
+                n++;
+            }
+    vol_ctx *vs[2] = {f->vc, f->vcl};
+    const float two[] = {0, 0, 0, 9, 0, 0};
+    for (int b = 0; b < 2; b++) {
+        if (!vs[b])
+            continue;
+        vol_grid g;
+        const vol_params all = {1.0, 0.0, 1 << 26}, p = {1.0, 3.0, 1 << 26};
+        assert_int_equal(HT_OK, vol_build(vs[b], full, n, &all, &g, err, sizeof err));
+        assert_int_equal(S, g.nx);
+        float *mm = malloc((size_t)S * S * S * sizeof *mm);
+        assert_non_null(mm);
+        assert_int_equal(HT_OK, vol_read(vs[b], mm, err, sizeof err));
+        for (int i = 0; i < S * S * S; i++)
+            assert_true(mm[i] == 0.0f);
+        assert_int_equal(HT_OK, vol_build(vs[b], two, 2, &p, &g, err, sizeof err));
+        assert_int_equal(16, g.nx);
+        assert_int_equal(16, g.pitch);
+        assert_int_equal(7, g.ny);
+        assert_int_equal(7, g.nz);
+        assert_int_equal(HT_OK, vol_read(vs[b], mm, err, sizeof err));
+        for (int z = 0; z < 7; z++)
+            for (int y = 0; y < 7; y++)
+                for (int x = 0; x < 16; x++) {
+                    /* features at voxels (3,3,3) and (12,3,3) */
+                    const double d1 = hypot(hypot(x - 3, y - 3), z - 3);
+                    const double d2 = hypot(hypot(x - 12, y - 3), z - 3);
+                    assert_near(fmin(d1, d2), mm[(z * 7 + y) * 16 + x], 1e-5);
+                }
+        free(mm);
+    }
+    free(full);
+}
+
 /* ------------------------------------------------------------------------ */
 /* Bad input and misuse                                                     */
 /* ------------------------------------------------------------------------ */
@@ -805,6 +858,7 @@ int main(void)
         cmocka_unit_test(test_opencl_equals_c_on_hand_cloud),
         cmocka_unit_test(test_opencl_equals_c_on_rendered_hand_frame),
         cmocka_unit_test(test_rebuild_smaller_volume_is_correct),
+        cmocka_unit_test(test_rebuild_after_all_features_fills_every_word),
         cmocka_unit_test(test_build_rejects_empty_and_nan_clouds),
         cmocka_unit_test(test_build_rejects_bad_parameters),
         cmocka_unit_test(test_build_rejects_box_over_cap_with_counts),
