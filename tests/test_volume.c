@@ -629,6 +629,19 @@ static void test_opencl_equals_c_on_rendered_hand_frame(void **state)
     free(pts);
 }
 
+/* mm: an nx x 7 x 7 volume of 1 mm voxels whose features are voxels
+ * (3, 3, 3) and (x2, 3, 3), the two points of the rebuild tests. */
+static void assert_two_features(const float *mm, int nx, int x2)
+{
+    for (int z = 0; z < 7; z++)
+        for (int y = 0; y < 7; y++)
+            for (int x = 0; x < nx; x++) {
+                const double d1 = hypot(hypot(x - 3, y - 3), z - 3);
+                const double d2 = hypot(hypot(x - x2, y - 3), z - 3);
+                assert_near(fmin(d1, d2), mm[(z * 7 + y) * nx + x], 1e-5);
+            }
+}
+
 /* A second, smaller build after a larger one reuses the buffers and is
  * still right (no stale data from the larger grid). */
 static void test_rebuild_smaller_volume_is_correct(void **state)
@@ -651,14 +664,7 @@ static void test_rebuild_smaller_volume_is_correct(void **state)
         assert_int_equal(7, g.nz);
         float mm[12 * 7 * 7];
         assert_int_equal(HT_OK, vol_read(vs[b], mm, err, sizeof err));
-        for (int z = 0; z < 7; z++)
-            for (int y = 0; y < 7; y++)
-                for (int x = 0; x < 12; x++) {
-                    /* features at voxels (3,3,3) and (8,3,3) */
-                    const double d1 = hypot(hypot(x - 3, y - 3), z - 3);
-                    const double d2 = hypot(hypot(x - 8, y - 3), z - 3);
-                    assert_near(fmin(d1, d2), mm[(z * 7 + y) * 12 + x], 1e-5);
-                }
+        assert_two_features(mm, 12, 8); /* voxels (3,3,3) and (8,3,3) */
     }
     free(pts);
 }
@@ -703,14 +709,7 @@ static void test_rebuild_after_all_features_fills_every_word(void **state)
         assert_int_equal(7, g.ny);
         assert_int_equal(7, g.nz);
         assert_int_equal(HT_OK, vol_read(vs[b], mm, err, sizeof err));
-        for (int z = 0; z < 7; z++)
-            for (int y = 0; y < 7; y++)
-                for (int x = 0; x < 16; x++) {
-                    /* features at voxels (3,3,3) and (12,3,3) */
-                    const double d1 = hypot(hypot(x - 3, y - 3), z - 3);
-                    const double d2 = hypot(hypot(x - 12, y - 3), z - 3);
-                    assert_near(fmin(d1, d2), mm[(z * 7 + y) * 16 + x], 1e-5);
-                }
+        assert_two_features(mm, 16, 12); /* voxels (3,3,3) and (12,3,3) */
         free(mm);
     }
     free(full);
