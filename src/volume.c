@@ -23,6 +23,7 @@ struct vol_ctx {
     vol_line_kernel line_kernel;
     int device_voxelize;
     unsigned fill_run; /* int4 a work-item of edt_fill (see kernels/edt.cl) */
+    cl_ulong max_alloc; /* CL_DEVICE_MAX_MEM_ALLOC_SIZE (0: not known) */
 
     int32_t *work; /* host grid of squared distances (C backend, host upload) */
     size_t work_cap;
@@ -119,6 +120,9 @@ ht_status vol_create(clx_ctx *cl, vol_ctx **out, char *err, size_t err_len)
         cl_device_type type = 0;
         clGetDeviceInfo(cl->device, CL_DEVICE_TYPE, sizeof type, &type, NULL);
         v->fill_run = (type & CL_DEVICE_TYPE_CPU) ? FILL_RUN_CPU : 1;
+        if (clGetDeviceInfo(cl->device, CL_DEVICE_MAX_MEM_ALLOC_SIZE, sizeof v->max_alloc,
+                            &v->max_alloc, NULL) != CL_SUCCESS)
+            v->max_alloc = 0;
     }
     *out = v;
     return HT_OK;
@@ -373,6 +377,14 @@ static void to_mm(const int32_t *d2, float *mm, const vol_grid *g)
                            clx_error_name(e_), (int)e_);                                 \
     } while (0)
 
+size_t vol_buffer_bytes(size_t asked, unsigned long long max_alloc)
+{
+    const size_t more = asked + asked / 4;
+    if (max_alloc == 0 || more <= max_alloc)
+        return more;
+    return asked > max_alloc ? asked : (size_t)max_alloc;
+}
+
 static ht_status reserve_dev(vol_ctx *v, cl_mem *m, size_t *cap, size_t bytes, char *err,
                              size_t len, const char *what)
 {
@@ -383,11 +395,9 @@ static ht_status reserve_dev(vol_ctx *v, cl_mem *m, size_t *cap, size_t bytes, c
         clReleaseMemObject(*m);
     *m = NULL;
     *cap = 0;
-    /* a quarter more than asked: a hand's volume grows by a few voxels a
-     * frame, and each new buffer costs its first touch (page faults: the
-     * fill of a fresh 3 MB volume took 3-5 ms on PoCL against 0.4-0.7 ms
-     * in place) */
-    bytes += bytes / 4;
+    /* the fill of a fresh 3 MB volume took 3-5 ms on PoCL against 0.4-0.7
+     * ms in place */
+    bytes = vol_buffer_bytes(bytes, v->max_alloc);
     *m = clCreateBuffer(v->cl->context, CL_MEM_READ_WRITE, bytes ? bytes : 4, NULL, &e);
     if (!*m)
         return ht_fail(err, len, HT_ERR_OPENCL, "clCreateBuffer(%s, %zu bytes): %s (%d)",

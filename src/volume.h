@@ -144,4 +144,11 @@ typedef enum vol_line_kernel {
 void vol_set_line_kernel(vol_ctx *v, vol_line_kernel k);
 void vol_set_device_voxelize(vol_ctx *v, int on);
 
+/* The size of a device buffer made for `asked` bytes: a quarter more, so
+ * that a volume growing by a few voxels a frame does not make a new buffer
+ * each frame (a fresh buffer's first touch costs its page faults), but no
+ * more than max_alloc (the device's CL_DEVICE_MAX_MEM_ALLOC_SIZE; 0: no
+ * limit) unless asked is more already. */
+size_t vol_buffer_bytes(size_t asked, unsigned long long max_alloc);
+
 #endif

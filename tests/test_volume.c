@@ -715,6 +715,20 @@ static void test_rebuild_after_all_features_fills_every_word(void **state)
     free(full);
 }
 
+/* A device buffer is made a quarter larger than asked, within the
+ * device's largest allocation, and never smaller than asked. */
+static void test_buffers_grow_a_quarter_within_the_device_limit(void **state)
+{
+    (void)state;
+    assert_int_equal(125, vol_buffer_bytes(100, 0));
+    assert_int_equal(125, vol_buffer_bytes(100, 1000));
+    assert_int_equal(125, vol_buffer_bytes(100, 125));
+    assert_int_equal(110, vol_buffer_bytes(100, 110));
+    assert_int_equal(100, vol_buffer_bytes(100, 100));
+    assert_int_equal(200, vol_buffer_bytes(200, 110)); /* the allocation says no */
+    assert_int_equal(0, vol_buffer_bytes(0, 0));
+}
+
 /* ------------------------------------------------------------------------ */
 /* Bad input and misuse                                                     */
 /* ------------------------------------------------------------------------ */
@@ -858,6 +872,7 @@ int main(void)
         cmocka_unit_test(test_opencl_equals_c_on_rendered_hand_frame),
         cmocka_unit_test(test_rebuild_smaller_volume_is_correct),
         cmocka_unit_test(test_rebuild_after_all_features_fills_every_word),
+        cmocka_unit_test(test_buffers_grow_a_quarter_within_the_device_limit),
         cmocka_unit_test(test_build_rejects_empty_and_nan_clouds),
         cmocka_unit_test(test_build_rejects_bad_parameters),
         cmocka_unit_test(test_build_rejects_box_over_cap_with_counts),
