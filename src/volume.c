@@ -23,6 +23,7 @@ struct vol_ctx {
     vol_line_kernel line_kernel;
     int device_voxelize;
     unsigned fill_run; /* int4 a work-item of edt_fill (see kernels/edt.cl) */
+    unsigned fill_run_default;
     cl_ulong max_alloc; /* CL_DEVICE_MAX_MEM_ALLOC_SIZE (0: not known) */
 
     int32_t *work; /* host grid of squared distances (C backend, host upload) */
@@ -92,6 +93,12 @@ static ht_status make_kernel(vol_ctx *v, const char *name, cl_kernel *k, char *e
     return HT_OK;
 }
 
+void vol_set_fill_run(vol_ctx *v, unsigned run)
+{
+    if (v)
+        v->fill_run = run ? run : v->fill_run_default;
+}
+
 ht_status vol_create(clx_ctx *cl, vol_ctx **out, char *err, size_t err_len)
 {
     ht_status s;
@@ -119,7 +126,7 @@ ht_status vol_create(clx_ctx *cl, vol_ctx **out, char *err, size_t err_len)
             goto fail;
         cl_device_type type = 0;
         clGetDeviceInfo(cl->device, CL_DEVICE_TYPE, sizeof type, &type, NULL);
-        v->fill_run = (type & CL_DEVICE_TYPE_CPU) ? FILL_RUN_CPU : 1;
+        v->fill_run = v->fill_run_default = (type & CL_DEVICE_TYPE_CPU) ? FILL_RUN_CPU : 1;
         if (clGetDeviceInfo(cl->device, CL_DEVICE_MAX_MEM_ALLOC_SIZE, sizeof v->max_alloc,
                             &v->max_alloc, NULL) != CL_SUCCESS)
             v->max_alloc = 0;

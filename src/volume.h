@@ -143,6 +143,9 @@ typedef enum vol_line_kernel {
 } vol_line_kernel;
 void vol_set_line_kernel(vol_ctx *v, vol_line_kernel k);
 void vol_set_device_voxelize(vol_ctx *v, int on);
+/* int4 a work-item of the grid's fill kernel (edt_fill): 0 the device's
+ * default (a run of 1024 on a CPU device, else 1, in groups of 64). */
+void vol_set_fill_run(vol_ctx *v, unsigned run);
 
 /* The size of a device buffer made for `asked` bytes: a quarter more, so
  * that a volume growing by a few voxels a frame does not make a new buffer

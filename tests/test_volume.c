@@ -672,7 +672,9 @@ static void test_rebuild_smaller_volume_is_correct(void **state)
 /* A build after one whose every voxel was a feature (distance 0 in every
  * word it wrote) fills every word it reads again: a row of 16 voxels is
  * its whole pitch, so the fill's last int4 holds voxels, and one word left
- * at 0 would be a feature there. */
+ * at 0 would be a feature there. The OpenCL fill runs with the CPU
+ * device's runs, a GPU's (one int4 a work-item, groups of 64) and runs of
+ * 3 int4 (a last run cut short). */
 static void test_rebuild_after_all_features_fills_every_word(void **state)
 {
     fixture *f = *state;
@@ -689,11 +691,13 @@ static void test_rebuild_after_all_features_fills_every_word(void **state)
                 full[3 * n + 2] = (float)z;
                 n++;
             }
-    vol_ctx *vs[2] = {f->vc, f->vcl};
+    vol_ctx *vs[4] = {f->vc, f->vcl, f->vcl, f->vcl};
+    const unsigned runs[4] = {0, 0, 1, 3};
     const float two[] = {0, 0, 0, 9, 0, 0};
-    for (int b = 0; b < 2; b++) {
+    for (int b = 0; b < 4; b++) {
         if (!vs[b])
             continue;
+        vol_set_fill_run(vs[b], runs[b]);
         vol_grid g;
         const vol_params all = {1.0, 0.0, 1 << 26}, p = {1.0, 3.0, 1 << 26};
         assert_int_equal(HT_OK, vol_build(vs[b], full, n, &all, &g, err, sizeof err));
@@ -711,6 +715,7 @@ static void test_rebuild_after_all_features_fills_every_word(void **state)
         assert_int_equal(HT_OK, vol_read(vs[b], mm, err, sizeof err));
         assert_two_features(mm, 16, 12); /* voxels (3,3,3) and (12,3,3) */
         free(mm);
+        vol_set_fill_run(vs[b], 0);
     }
     free(full);
 }
