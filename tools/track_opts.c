@@ -370,7 +370,10 @@ void track_warn_fallbacks(const char *cmd, ht_tracker *t)
         return;
     }
     const char *renderer = ht_tracker_renderer(t);
-    if (renderer && !strncmp(device, "OpenCL", 6) && *ht_tracker_renderer_note(t))
+    if (!renderer || strncmp(device, "OpenCL", 6) != 0)
+        return;
+    const char *note = ht_tracker_renderer_note(t);
+    if (*note)
         fprintf(stderr, "httrack %s: warning: %s; rendering with %s, several times slower\n",
-                cmd, ht_tracker_renderer_note(t), renderer);
+                cmd, note, renderer);
 }
