@@ -605,6 +605,15 @@ typedef struct ht_options {
      * fingers swapped was not undone (docs/benchmarks.md, the contraction
      * table). Within (0, 1). */
     double contraction;
+    /* 1 (default): the tracker's searches (the frames' palm and finger
+     * steps, ht_initialize()'s and ht_calibrate_shape()'s fits) do not
+     * score again a candidate equal, bit for bit, to one of the last
+     * 4 (n + 1) that the same search scored (ht_mds_options.reuse): about
+     * 5% of a frame's candidate poses on the paper's sequence. 0: every
+     * candidate is scored, as in the paper's search. A pose scored in
+     * another batch may differ from its score in this one by float
+     * rounding, so the two settings track to other bits. 0 or 1. */
+    int reuse_points;
 } ht_options;
 
 HT_API void ht_options_default(ht_options *opt);
@@ -772,7 +781,9 @@ typedef struct ht_mds_options {
     size_t max_iterations;  /* 0 (default): no limit                       */
     /* 0 (default): no limit. Otherwise at least n + 1 (the start simplex is
      * always evaluated); the search stops before a batch that would take the
-     * count past it, so res->evaluations <= max_evaluations. */
+     * count past it, so res->evaluations + res->reused <= max_evaluations
+     * (the points that reuse takes from the memo count: the same search
+     * with and without reuse). */
     size_t max_evaluations;
     /* When the size or f-spread test fires and the last (re)start improved
      * the best f, restart from the best point with the start simplex's
@@ -787,6 +798,16 @@ typedef struct ht_mds_options {
     size_t max_restarts;
     double mu;              /* expansion factor, > 1; default 2            */
     double theta;           /* contraction factor, in (0, 1); default 1/2  */
+    /* 1 (default): a point equal, bit for bit, to one of the last 4 (n + 1)
+     * points that this call passed to the callback is not passed again; it
+     * takes the value it got then (res->reused counts them). Torczon's
+     * lattice brings such points back: once a reflection is kept, the next
+     * reflection of the old best vertex is the expansion point just
+     * evaluated. With an objective that gives a point the same value
+     * whenever it is asked, the search is the same as with 0 (budget and
+     * all: max_evaluations counts the reused points), in fewer
+     * evaluations. 0: every feasible point goes to the callback. */
+    int reuse;
 } ht_mds_options;
 
 HT_API void ht_mds_options_default(ht_mds_options *opt);
@@ -813,6 +834,9 @@ typedef struct ht_mds_result {
      * last (re)start: the size of the final simplex relative to the start */
     double size_rel;
     ht_mds_stop stop;
+    /* feasible points that took a value from an earlier batch of this call
+     * instead of the callback (opt->reuse); not in evaluations */
+    size_t reused;
 } ht_mds_result;
 
 /* Bytes of workspace that ht_mds_minimize*() need for n parameters with

@@ -131,6 +131,9 @@ static ht_status shape_step(cal_ctx *c, const int *idx, int n,
     ht_mds_options_default(&mo);
     mo.size_tol = 1.0 / 64.0;
     mo.max_evaluations = (size_t)o->max_evals;
+    ht_options to;
+    tk_options(c->t, &to);
+    mo.reuse = to.reuse_points;
     const ht_mds_problem prob = {(size_t)n, shape_batch, c, lo, hi};
     ht_mds_result res;
     char err[512];

@@ -15,6 +15,14 @@
  * that the speculative mode hands all 3n points to the callback at once.
  * Nothing is allocated once the loop runs: every buffer is carved out of the
  * caller's workspace.
+ *
+ * Torczon's points lie on a lattice, and the search comes back to some of
+ * them: once a reflection is kept, the next reflection of the old best
+ * vertex is the expansion point just evaluated; once a contraction moves
+ * the best vertex, the next reflection of the old one is a vertex of the
+ * simplex before. With opt->reuse the last MDS_MEMO_PER_VERTEX * (n + 1)
+ * points evaluated are remembered (the memo), and a point equal to one of
+ * them bit for bit takes its value instead of a place in the batch.
  */
 #include <math.h>
 #include <stdint.h>
@@ -51,6 +59,7 @@ void ht_mds_options_default(ht_mds_options *opt)
     opt->max_restarts = 0;
     opt->mu = 2.0;
     opt->theta = 0.5;
+    opt->reuse = 1;
 }
 
 /* a * b, or 0 with *ovf set when it overflows. */
@@ -83,7 +92,19 @@ static size_t mds_add(size_t a, size_t b, int *ovf)
  *   fB  m
  *   xb  n           best point ever evaluated
  *   W   n x n       edges of the start simplex, for restarts
+ *   MX  c x n       the memo's points (c = MDS_MEMO_PER_VERTEX * (n + 1)
+ *                   with opt->reuse, else 0), a ring
+ *   MF  c           their values
+ *   MH  c uint64    their hashes
+ *   BH  m uint64    the hashes of a batch's points
  *   idx m size_t    where each gathered point came from */
+#define MDS_MEMO_PER_VERTEX 4
+
+static size_t mds_memo_cap(size_t n, const ht_mds_options *opt, int *ovf)
+{
+    return opt->reuse ? mds_mul(MDS_MEMO_PER_VERTEX, mds_add(n, 1, ovf), ovf) : 0;
+}
+
 static size_t mds_batch_cap(size_t n, ht_mds_mode mode, int *ovf)
 {
     /* the largest batch: the start simplex (n + 1) or the 3n of a
@@ -112,7 +133,10 @@ size_t ht_mds_workspace_size(size_t n, const ht_mds_options *opt)
     d = mds_add(d, m, &ovf);                         /* fB */
     d = mds_add(d, n, &ovf);                         /* xb */
     d = mds_add(d, mds_mul(n, n, &ovf), &ovf);       /* W  */
+    size_t c = mds_memo_cap(n, opt, &ovf);
+    d = mds_add(d, mds_mul(c, mds_add(n, 1, &ovf), &ovf), &ovf); /* MX, MF */
     size_t bytes = mds_mul(d, sizeof(double), &ovf);
+    bytes = mds_add(bytes, mds_mul(mds_add(c, m, &ovf), sizeof(uint64_t), &ovf), &ovf);
     bytes = mds_add(bytes, mds_mul(m, sizeof(size_t), &ovf), &ovf);
     return ovf ? 0 : bytes;
 }
@@ -122,11 +146,13 @@ typedef struct mds_run {
     const ht_mds_problem *prob;
     const ht_mds_options *opt;
     size_t n;
-    double *V, *fV, *T, *fT, *B, *fB, *xb, *W;
+    double *V, *fV, *T, *fT, *B, *fB, *xb, *W, *MX, *MF;
+    uint64_t *MH, *BH;
     size_t *idx;
     double f_best;
     int have_best;
-    size_t evals, batches;
+    size_t evals, batches, reused;
+    size_t memo_cap, memo_len, memo_next; /* the memo's ring */
 } mds_run;
 
 static void mds_carve(mds_run *r, void *work)
@@ -151,7 +177,17 @@ static void mds_carve(mds_run *r, void *work)
     p += n;
     r->W = p;
     p += n * n;
-    r->idx = (size_t *)(void *)p;
+    r->memo_cap = mds_memo_cap(n, r->opt, &ovf);
+    r->MX = p;
+    p += r->memo_cap * n;
+    r->MF = p;
+    p += r->memo_cap;
+    uint64_t *q = (uint64_t *)(void *)p;
+    r->MH = q;
+    q += r->memo_cap;
+    r->BH = q;
+    q += m;
+    r->idx = (size_t *)(void *)q;
 }
 
 static int mds_has_bounds(const ht_mds_problem *p)
@@ -185,51 +221,97 @@ static void mds_project(const mds_run *r, double *x)
 
 enum { MDS_EVAL_OK = 0, MDS_EVAL_BUDGET = 1, MDS_EVAL_CALLBACK = 2 };
 
+/* FNV-1a over the point's 64-bit words: a filter before the memo's memcmp. */
+static uint64_t mds_hash(const double *x, size_t n)
+{
+    uint64_t h = 14695981039346656037u;
+    for (size_t j = 0; j < n; j++) {
+        uint64_t w;
+        memcpy(&w, &x[j], sizeof w);
+        h = (h ^ w) * 1099511628211u;
+    }
+    return h;
+}
+
+/* The memo's value of x (hash h) into *f: 1 when x is there bit for bit. */
+static int mds_memo_find(const mds_run *r, const double *x, uint64_t h, double *f)
+{
+    const size_t n = r->n;
+    for (size_t i = 0; i < r->memo_len; i++)
+        if (r->MH[i] == h && memcmp(r->MX + i * n, x, n * sizeof(double)) == 0) {
+            *f = r->MF[i];
+            return 1;
+        }
+    return 0;
+}
+
+/* x (hash h) and its value f into the memo, over its oldest entry when full. */
+static void mds_memo_put(mds_run *r, const double *x, uint64_t h, double f)
+{
+    const size_t i = r->memo_next;
+    memcpy(r->MX + i * r->n, x, r->n * sizeof(double));
+    r->MF[i] = f;
+    r->MH[i] = h;
+    r->memo_next = (i + 1) % r->memo_cap;
+    if (r->memo_len < r->memo_cap)
+        r->memo_len++;
+}
+
 /* Evaluates the k points pts (k x n) into f. Infeasible points (outside the
  * box in barrier mode, non-finite coordinates) get +inf without reaching the
  * callback; in projection mode points are first moved onto the box, in
- * place. Returns MDS_EVAL_BUDGET, without evaluating anything, when the
- * feasible points would take the count past max_evaluations. */
+ * place. A feasible point that the memo holds (opt->reuse) takes its value
+ * from there, and only the others reach the callback. Returns
+ * MDS_EVAL_BUDGET, without evaluating anything, when the feasible points
+ * would take the count (evaluated and reused) past max_evaluations. */
 static int mds_eval(mds_run *r, double *pts, size_t k, double *f)
 {
     const size_t n = r->n;
     const ht_mds_problem *p = r->prob;
     const int project = mds_has_bounds(p) && r->opt->bounds == HT_MDS_PROJECT;
-    size_t m = 0;
-    int all = 1;
+    size_t m = 0, known = 0;
     for (size_t i = 0; i < k; i++) {
         double *x = pts + i * n;
         if (project)
             mds_project(r, x);
-        if (mds_inside(r, x)) {
-            r->idx[m++] = i;
-        } else {
-            all = 0;
+        if (!mds_inside(r, x)) {
+            f[i] = HUGE_VAL;
+            continue;
         }
+        if (r->memo_cap) {
+            r->BH[i] = mds_hash(x, n);
+            if (mds_memo_find(r, x, r->BH[i], &f[i])) {
+                known++;
+                continue;
+            }
+        }
+        r->idx[m++] = i;
     }
+    /* the budget counts the memo's points too: reuse changes what the
+     * callback is asked, not the search */
     size_t maxe = r->opt->max_evaluations;
-    if (maxe && m > maxe - r->evals)
+    if (maxe && m + known > maxe - (r->evals + r->reused))
         return MDS_EVAL_BUDGET;
+    r->reused += known;
     if (m > 0) {
         int rc;
         r->batches++;
         r->evals += m;
-        if (all) {
+        if (m == k) {
             rc = p->fn(p->user, pts, k, n, f);
         } else {
             for (size_t i = 0; i < m; i++)
                 memcpy(r->B + i * n, pts + r->idx[i] * n, n * sizeof(double));
             rc = p->fn(p->user, r->B, m, n, r->fB);
-            for (size_t i = 0; i < k; i++)
-                f[i] = HUGE_VAL;
             for (size_t i = 0; i < m; i++)
                 f[r->idx[i]] = r->fB[i];
         }
         if (rc != 0)
             return MDS_EVAL_CALLBACK;
-    } else {
-        for (size_t i = 0; i < k; i++)
-            f[i] = HUGE_VAL;
+        for (size_t i = 0; i < m && r->memo_cap; i++) {
+            const size_t j = r->idx[i];
+            mds_memo_put(r, pts + j * n, r->BH[j], isfinite(f[j]) ? f[j] : HUGE_VAL);
+        }
     }
     for (size_t i = 0; i < k; i++) {
         if (!isfinite(f[i]))
@@ -379,6 +461,7 @@ static void mds_fill_result(const mds_run *r, const mds_counts *k, ht_mds_stop s
     res->f_best = r->have_best ? r->f_best : HUGE_VAL;
     res->iterations = k->it;
     res->evaluations = r->evals;
+    res->reused = r->reused;
     res->batches = r->batches;
     res->expansions = k->ne;
     res->contractions = k->nc;
@@ -421,7 +504,8 @@ static ht_status mds_loop(mds_run *r, double *x_best, ht_mds_result *res, char *
     memset(&k, 0, sizeof k);
     if (res)
         memset(res, 0, sizeof *res);
-    r->evals = r->batches = 0;
+    r->evals = r->batches = r->reused = 0;
+    r->memo_len = r->memo_next = 0;
     r->have_best = 0;
     r->f_best = HUGE_VAL;
 

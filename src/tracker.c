@@ -103,6 +103,7 @@ void ht_options_default(ht_options *opt)
     opt->score_pixels = 2500;
     opt->search_threads = 2;
     opt->contraction = 0.5;
+    opt->reuse_points = 1;
     opt->max_evals_palm = 400;
     opt->max_evals_fingers = 1200;
     opt->speculative = 0;
@@ -166,6 +167,9 @@ ht_status ht_options_check(const ht_options *o, char *err, size_t len)
     if (!isfinite(o->contraction) || !(o->contraction > 0) || o->contraction >= 1)
         return ht_fail(err, len, HT_ERR_INVALID_ARG,
                        "options.contraction %g is not within (0, 1)", o->contraction);
+    if (o->reuse_points != 0 && o->reuse_points != 1)
+        return ht_fail(err, len, HT_ERR_INVALID_ARG, "options.reuse_points %d is not 0 or 1",
+                       o->reuse_points);
     if (o->search_threads != 1 && o->search_threads != 2)
         return ht_fail(err, len, HT_ERR_INVALID_ARG, "options.search_threads %d is not 1 or 2",
                        o->search_threads);
@@ -950,6 +954,7 @@ static ht_status minimize_step(ht_tracker *t, eval_ctx *e, ht_pose *pose, int fi
     mo.mode = t->opt.speculative ? HT_MDS_SPECULATIVE : HT_MDS_SEQUENTIAL;
     mo.size_tol = size_tol;
     mo.theta = e->contraction;
+    mo.reuse = t->opt.reuse_points;
     mo.max_evaluations = (size_t)max_evals;
     mo.max_restarts = (size_t)t->opt.restarts;
     double x0[HT_POSE_DOF], xb[HT_POSE_DOF];

@@ -304,6 +304,8 @@ static void test_options_check_rejects_out_of_range_counts(void **state)
     OPT_BAD(contraction, 0.0, "contraction");
     OPT_BAD(contraction, 1.0, "contraction");
     OPT_BAD(contraction, NAN, "contraction");
+    OPT_BAD(reuse_points, 2, "reuse_points");
+    OPT_BAD(reuse_points, -1, "reuse_points");
 #undef OPT_BAD
     char longname[300];
     memset(longname, 'x', sizeof longname - 1);

@@ -303,6 +303,7 @@ static void test_speculative_and_sequential_reach_the_same_minimum(void **state)
         ht_mds_options o;
         ht_mds_options_default(&o);
         o.mode = m ? HT_MDS_SPECULATIVE : HT_MDS_SEQUENTIAL;
+        o.reuse = 0;
         ht_mds_problem p = {n, batch_cb, &c, NULL, NULL};
         assert_int_equal(HT_OK, ht_mds_minimize(&p, x0, steps, &o, NULL, 0, xb[m], &r[m],
                                                 NULL, 0));
@@ -314,7 +315,8 @@ static void test_speculative_and_sequential_reach_the_same_minimum(void **state)
     /* The speculative mode takes the sequential mode's decisions, so the
      * simplices, counts and size agree, while the evaluations follow the
      * batch sizes: n + 1, then 2n (sequential) or 3n (speculative) per
-     * iteration, in 1 + 2 per iteration or 1 + 1 per iteration calls. */
+     * iteration, in 1 + 2 per iteration or 1 + 1 per iteration calls
+     * (without reuse, which leaves points out of a batch). */
     assert_int_equal(r[0].iterations, r[1].iterations);
     assert_int_equal(r[0].expansions, r[1].expansions);
     assert_int_equal(r[0].contractions, r[1].contractions);
@@ -323,6 +325,130 @@ static void test_speculative_and_sequential_reach_the_same_minimum(void **state)
     assert_int_equal(r[0].batches, 1 + 2 * r[0].iterations);
     assert_int_equal(r[1].batches, 1 + r[1].iterations);
     assert_true(dist_inf(xb[0], xb[1], n) <= 1e-7);
+}
+
+/* The points the callback was given, the last 4 (n + 1) of them in a ring
+ * (the memo's length), so that a run with reuse can be checked never to
+ * pass one of those again. */
+#define MEMO_RING (4 * (MAXN + 1))
+typedef struct ring_ctx {
+    fn_ctx c;
+    int check;  /* fail on a point of the last 4 (n + 1) given */
+    size_t cap, len, next, repeats;
+    double x[MEMO_RING * MAXN];
+} ring_ctx;
+
+static int ring_cb(void *user, const double *x, size_t k, size_t n, double *f)
+{
+    ring_ctx *rc = user;
+    for (size_t i = 0; i < k; i++) {
+        const double *p = x + i * n;
+        for (size_t h = 0; h < rc->len; h++)
+            if (memcmp(rc->x + h * n, p, n * sizeof(double)) == 0) {
+                rc->repeats++;
+                break;
+            }
+    }
+    /* the ring learns the batch after it is checked: the memo is filled
+     * after each batch too */
+    for (size_t i = 0; i < k; i++) {
+        memcpy(rc->x + rc->next * n, x + i * n, n * sizeof(double));
+        rc->next = (rc->next + 1) % rc->cap;
+        if (rc->len < rc->cap)
+            rc->len++;
+    }
+    if (rc->check)
+        assert_int_equal(0, rc->repeats);
+    return batch_cb(&rc->c, x, k, n, f);
+}
+
+/* opt->reuse: with an objective that gives a point the same value every
+ * time (these), the search is the same bit for bit with and without it:
+ * the same best point and value, iterations, expansions, contractions,
+ * restarts and stop, also where the budget stops it (max_evaluations
+ * counts the reused points); with it, the points it takes from the memo
+ * are just not evaluated again (evaluations + reused = the evaluations
+ * without it), and the callback never gets a point that it got among the last
+ * 4 (n + 1). Without reuse the callback does get such points (counted
+ * here), on problems with and without bounds, in both modes. */
+static void test_reuse_evaluates_fewer_points_on_the_same_search(void **state)
+{
+    (void)state;
+    static const double lo[2] = {-2.0, -2.0}, hi[2] = {0.5, 2.0};
+    struct {
+        const char *name;
+        double (*f)(const double *, size_t);
+        size_t n;
+        int bounded;
+    } probs[] = {
+        {"rosenbrock 2", mgh_rosenbrock, 2, 0},
+        {"helical valley 3", mgh_helical, 3, 0},
+        {"rosenbrock 8", mgh_rosenbrock, 8, 0},
+        {"trigonometric 10", mgh_trigonometric, 10, 0},
+        {"powell 20", mgh_powell, 20, 0},
+        {"rosenbrock 2 on a box, restarts", mgh_rosenbrock, 2, 1},
+    };
+    for (size_t q = 0; q < sizeof probs / sizeof probs[0]; q++)
+        for (int mode = 0; mode < 2; mode++) {
+            const size_t n = probs[q].n;
+            double x0[MAXN], steps[MAXN], xb[2][MAXN];
+            ht_mds_result r[2];
+            size_t repeats[2];
+            for (int reuse = 0; reuse < 2; reuse++) {
+                if (probs[q].f == mgh_powell)
+                    start_powell(x0, n);
+                else if (probs[q].f == mgh_rosenbrock)
+                    start_rosenbrock(x0, n);
+                else if (probs[q].f == mgh_helical)
+                    x0[0] = -1.0, x0[1] = x0[2] = 0.0;
+                else
+                    for (size_t i = 0; i < n; i++)
+                        x0[i] = 0.1;
+                default_steps(x0, n, steps);
+                static ring_ctx rc;
+                memset(&rc, 0, sizeof rc);
+                ctx_init(&rc.c, probs[q].f, n);
+                rc.cap = 4 * (n + 1);
+                rc.check = reuse;
+                ht_mds_options o;
+                ht_mds_options_default(&o);
+                assert_int_equal(1, o.reuse); /* the default */
+                o.reuse = reuse;
+                o.mode = mode ? HT_MDS_SPECULATIVE : HT_MDS_SEQUENTIAL;
+                o.max_iterations = 400;
+                o.max_evaluations = 1500; /* stops all but the box's sequential runs */
+                if (probs[q].bounded)
+                    o.max_restarts = 10;
+                ht_mds_problem p = {n, ring_cb, &rc, probs[q].bounded ? lo : NULL,
+                                    probs[q].bounded ? hi : NULL};
+                if (probs[q].bounded) {
+                    rc.c.lower = lo;
+                    rc.c.upper = hi;
+                }
+                assert_int_equal(HT_OK, ht_mds_minimize(&p, x0, steps, &o, NULL, 0, xb[reuse],
+                                                        &r[reuse], NULL, 0));
+                assert_int_equal(r[reuse].evaluations, rc.c.evals);
+                assert_int_equal(r[reuse].batches, rc.c.calls);
+                repeats[reuse] = rc.repeats;
+            }
+            print_message("  %s, %s: %zu evaluations, %zu of them again without reuse; "
+                          "%zu with reuse, %zu reused\n",
+                          probs[q].name, mode ? "speculative" : "sequential", r[0].evaluations,
+                          repeats[0], r[1].evaluations, r[1].reused);
+            assert_memory_equal(xb[0], xb[1], n * sizeof(double));
+            assert_true(r[0].f_best == r[1].f_best);
+            assert_int_equal(r[0].iterations, r[1].iterations);
+            assert_int_equal(r[0].expansions, r[1].expansions);
+            assert_int_equal(r[0].contractions, r[1].contractions);
+            assert_int_equal(r[0].restarts, r[1].restarts);
+            assert_int_equal(r[0].stop, r[1].stop);
+            assert_true(r[0].size_rel == r[1].size_rel);
+            assert_int_equal(0, r[0].reused);
+            assert_true(r[1].reused > 0);
+            assert_true(repeats[0] > 0);
+            assert_int_equal(r[1].evaluations + r[1].reused, r[0].evaluations);
+            assert_true(r[1].batches <= r[0].batches);
+        }
 }
 
 /* f = sum (x_i - c_i)^2 with c outside the box [0, 1]^3 in two coordinates:
@@ -478,9 +604,9 @@ static void test_result_is_the_best_point_ever_evaluated(void **state)
             assert_int_equal(HT_OK,
                              ht_mds_minimize(&p, x0, steps, &o, NULL, 0, xb, &r, NULL, 0));
             assert_int_equal(HT_MDS_STOP_MAX_EVALUATIONS, r.stop);
-            assert_true(r.evaluations <= budgets[b]);
+            assert_true(r.evaluations + r.reused <= budgets[b]);
             /* it stopped because the next batch (n or 3n) did not fit */
-            assert_true(r.evaluations + (mode ? 9 : 3) > budgets[b]);
+            assert_true(r.evaluations + r.reused + (mode ? 9 : 3) > budgets[b]);
             assert_int_equal(r.evaluations, c.evals);
             assert_true(r.f_best == c.seen_min);
             assert_memory_equal(xb, c.seen_x, sizeof xb);
@@ -575,7 +701,7 @@ static void test_stopping_tests_fire_as_documented(void **state)
     assert_int_equal(HT_OK, ht_mds_minimize(&p, x0, steps, &o, NULL, 0, xb, &r, NULL, 0));
     assert_int_equal(HT_MDS_STOP_MAX_ITERATIONS, r.stop);
     assert_int_equal(7, r.iterations);
-    assert_int_equal(n + 1 + 7 * 2 * n, r.evaluations);
+    assert_int_equal(n + 1 + 7 * 2 * n, r.evaluations + r.reused);
 
     assert_string_equal("none", ht_mds_stop_name(HT_MDS_STOP_NONE));
     assert_string_equal("target", ht_mds_stop_name(HT_MDS_STOP_TARGET));
@@ -812,6 +938,7 @@ int main(void)
         cmocka_unit_test(test_ext_powell_20_reaches_1e6_in_1_2m_evals),
         cmocka_unit_test(test_trigonometric_10_reaches_its_local_min_in_16k_evals),
         cmocka_unit_test(test_speculative_and_sequential_reach_the_same_minimum),
+        cmocka_unit_test(test_reuse_evaluates_fewer_points_on_the_same_search),
         cmocka_unit_test(test_minimum_on_a_bound_ends_on_the_bound),
         cmocka_unit_test(test_barrier_without_restarts_stalls_short_of_the_bound),
         cmocka_unit_test(test_bounded_rosenbrock_ends_on_the_bound_and_stays_inside),

@@ -278,6 +278,46 @@ static void test_later_rounds_at_the_first_rounds_size_evaluate_less(void **stat
     assert_true(evals[0] < evals[1]);
 }
 
+/* options.reuse_points (default 1): a step scores no pose again that it
+ * scored among its last 4 (n + 1). With the C backend a pose costs the
+ * same bits in any batch, so the frames' poses must be those of
+ * reuse_points 0 bit for bit, with the same steps' budgets (they count the
+ * reused poses), in fewer evaluations: measured 4-5% fewer on this
+ * sequence. F and FD. */
+static void test_reused_poses_give_the_same_poses_in_fewer_evaluations(void **state)
+{
+    const fixture *fx = *state;
+    const size_t npix = (size_t)fx->cam.width * fx->cam.height;
+    const int frames = frames_to_track() < 4 ? frames_to_track() : 4;
+    const ht_cost costs[2] = {HT_COST_F_TRILINEAR, HT_COST_FD};
+    for (int c = 0; c < 2; c++) {
+        ht_pose out[2][FRAMES];
+        size_t evals[2] = {0, 0};
+        for (int reuse = 0; reuse < 2; reuse++) {
+            ht_options o;
+            ht_options_default(&o);
+            assert_int_equal(1, o.reuse_points);
+            o.backend = HT_BACKEND_C;
+            o.cost = costs[c];
+            o.reuse_points = reuse;
+            ht_tracker *t = NULL;
+            assert_int_equal(ht_tracker_create(&fx->cam, NULL, &o, &t), HT_OK);
+            ht_pose pose = fx->truth[0];
+            for (int i = 0; i < frames; i++) {
+                ht_frame_stats st;
+                assert_int_equal(ht_track_frame(t, fx->depth + i * npix, &pose, &st), HT_OK);
+                evals[reuse] += st.evaluations_palm + st.evaluations_fingers;
+                out[reuse][i] = pose;
+            }
+            ht_tracker_destroy(t);
+        }
+        print_message("%s: %zu evaluations with reuse, %zu without (%.3f), over %d frames\n",
+                      c ? "FD" : "F", evals[1], evals[0], (double)evals[1] / evals[0], frames);
+        assert_memory_equal(out[0], out[1], (size_t)frames * sizeof(ht_pose));
+        assert_true(evals[1] < evals[0]);
+    }
+}
+
 /* options.contraction 0.25: each step's simplex reaches size_tol in half
  * the contractions, so the frames' palm and finger steps each take fewer
  * evaluations (measured over the 10 frames with FD: 3403 against 5681 and
@@ -505,6 +545,7 @@ int main(void)
         cmocka_unit_test(test_later_rounds_at_the_first_rounds_size_evaluate_less),
         cmocka_unit_test(test_two_search_threads_give_one_threads_poses),
         cmocka_unit_test(test_contraction_of_the_frames_steps),
+        cmocka_unit_test(test_reused_poses_give_the_same_poses_in_fewer_evaluations),
         cmocka_unit_test(test_frame_without_hand_keeps_the_pose),
         cmocka_unit_test(test_track_frame_rejects_misuse),
         cmocka_unit_test(test_costs_prefer_the_true_pose),

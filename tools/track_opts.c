@@ -34,7 +34,7 @@ enum {
     O_SIZE_TOL, O_SPEC, O_RESTARTS, O_NO_PREDICT, O_PALM_FIRST, O_SHAPE, O_BACKEND,
     O_DEVICE, O_FD_W, O_FD_TAU, O_SEG, O_DMIN, O_DMAX, O_PALM_MM, O_PALM_RAD, O_FING_RAD,
     O_CAMERA, O_DSCALE, O_DFORMAT, O_SEGMENT, O_REINIT, O_RENDERER, O_SIZE_TOL_MAX,
-    O_SCORE_PIXELS, O_SEARCH_THREADS, O_CONTRACTION
+    O_SCORE_PIXELS, O_SEARCH_THREADS, O_CONTRACTION, O_NO_REUSE
 };
 
 const struct option track_opts[TRACK_OPTS_COUNT] = {
@@ -52,6 +52,7 @@ const struct option track_opts[TRACK_OPTS_COUNT] = {
     {"search-threads", required_argument, 0, O_SEARCH_THREADS},
     {"contraction", required_argument, 0, O_CONTRACTION},
     {"speculative", no_argument, 0, O_SPEC},
+    {"no-reuse", no_argument, 0, O_NO_REUSE},
     {"restarts", required_argument, 0, O_RESTARTS},
     {"no-predict", no_argument, 0, O_NO_PREDICT},
     {"palm-first", no_argument, 0, O_PALM_FIRST},
@@ -168,6 +169,9 @@ void track_opts_help(FILE *f)
         "                          from a start far off; the start pose's search\n"
         "                          keeps 0.5)\n"
         "      --speculative       Torczon's speculative batches of 3n points\n"
+        "      --no-reuse          score every candidate, also one equal to a pose the\n"
+        "                          same step scored a batch or two before (default:\n"
+        "                          reuse that score; about 5%% fewer evaluations)\n"
         "      --palm-first        only palm step then finger step in the first round\n"
         "                          (default: also the other order, keep the better)\n"
         "      --no-predict        start each frame from the previous pose, without the\n"
@@ -231,6 +235,7 @@ int track_opts_handle(const char *cmd, int c, const char *arg, track_cli *tc)
         else return cli_usage_error(cmd, "--segment is on, off or auto, not '%s'", arg);
         return 0;
     case O_SPEC: o->speculative = 1; return 0;
+    case O_NO_REUSE: o->reuse_points = 0; return 0;
     case O_NO_PREDICT: o->predict = 0; return 0;
     case O_PALM_FIRST: o->both_orders = 0; return 0;
     case O_COST:

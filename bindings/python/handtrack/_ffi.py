@@ -131,6 +131,7 @@ class Options_c(Structure):
         ("score_pixels", c_int),
         ("search_threads", c_int),
         ("contraction", c_double),
+        ("reuse_points", c_int),
     ]
 
 
@@ -182,6 +183,7 @@ class MdsOptions_c(Structure):
         ("max_restarts", c_size_t),
         ("mu", c_double),
         ("theta", c_double),
+        ("reuse", c_int),
     ]
 
 
@@ -206,6 +208,7 @@ class MdsResult_c(Structure):
         ("restarts", c_size_t),
         ("size_rel", c_double),
         ("stop", c_int),
+        ("reused", c_size_t),
     ]
 
 

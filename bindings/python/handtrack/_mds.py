@@ -12,18 +12,21 @@ from ._types import as_float_array
 
 class MdsResult:
     """What minimize_mds() found: x (best point), fun (f at x), and the
-    counts: evaluations, batches, iterations, expansions, contractions,
+    counts: evaluations, reused (points that took a value from an earlier
+    batch instead of f_batch, see minimize_mds()'s reuse), batches,
+    iterations, expansions, contractions,
     restarts, size_rel (mu^e * theta^c since the last (re)start) and stop (which test ended
     the search: "target", "size", "f_spread", "max_iterations",
     "max_evaluations")."""
 
-    __slots__ = ("x", "fun", "evaluations", "batches", "iterations", "expansions",
+    __slots__ = ("x", "fun", "evaluations", "reused", "batches", "iterations", "expansions",
                  "contractions", "restarts", "size_rel", "stop")
 
     def __init__(self, x, res):
         self.x = x
         self.fun = float(res.f_best)
         self.evaluations = int(res.evaluations)
+        self.reused = int(res.reused)
         self.batches = int(res.batches)
         self.iterations = int(res.iterations)
         self.expansions = int(res.expansions)
@@ -59,7 +62,7 @@ def _bounds_arrays(bounds, n):
 
 
 def _options(n, mode, bound_mode, size_tol, f_tol, f_target, max_iterations, max_evaluations,
-             max_restarts, mu, theta):
+             max_restarts, mu, theta, reuse):
     o = _ffi.MdsOptions_c()
     _ffi.lib.ht_mds_options_default(ctypes.byref(o))
     if mode not in _ffi.MDS_MODES:
@@ -78,6 +81,7 @@ def _options(n, mode, bound_mode, size_tol, f_tol, f_target, max_iterations, max
     o.max_restarts = int(max_restarts or 0)
     o.mu = mu
     o.theta = theta
+    o.reuse = 1 if reuse else 0
     return o
 
 
@@ -129,7 +133,7 @@ def _run(f_batch, n, call, bounds, opts):
 
 def minimize_mds(f_batch, x0, steps, bounds=None, *, mode="sequential", bound_mode="barrier",
                  size_tol=None, f_tol=0.0, f_target=-math.inf, max_iterations=0,
-                 max_evaluations=0, max_restarts=0, mu=2.0, theta=0.5):
+                 max_evaluations=0, max_restarts=0, mu=2.0, theta=0.5, reuse=True):
     """Minimises f with Torczon's multi-directional search from the simplex
     x0, x0 + steps[i] e_i.
 
@@ -145,7 +149,11 @@ def minimize_mds(f_batch, x0, steps, bounds=None, *, mode="sequential", bound_mo
     max_evaluations (0: no limit). max_restarts: when the size or f-spread
     test fires after an improvement, restart from the best point with the
     start edges, at most this many times (0: Torczon as published; restarts
-    help on bounds). Returns an MdsResult.
+    help on bounds). reuse (default True): a point equal, bit for bit, to one
+    of the last 4 (n + 1) points passed to f_batch is not passed again; it
+    takes the value it got (the result's reused counts them): the same
+    search with an f that gives a point the same value every time, in fewer
+    evaluations. Returns an MdsResult.
     """
     x0 = as_float_array(x0, "x0", shape=(None,))
     n = x0.shape[0]
@@ -155,7 +163,7 @@ def minimize_mds(f_batch, x0, steps, bounds=None, *, mode="sequential", bound_mo
     steps = as_float_array(np.broadcast_to(st, (n,)) if st.ndim == 0 else st, "steps",
                            shape=(n,))
     opts = _options(n, mode, bound_mode, size_tol, f_tol, f_target, max_iterations,
-                    max_evaluations, max_restarts, mu, theta)
+                    max_evaluations, max_restarts, mu, theta, reuse)
 
     def call(prob, x_best, res, err):
         return _ffi.lib.ht_mds_minimize(prob, x0, steps, ctypes.byref(opts), None, 0, x_best,
@@ -175,7 +183,7 @@ def minimize_mds_simplex(f_batch, simplex, bounds=None, **kwargs):
                     kwargs.pop("f_target", -math.inf), kwargs.pop("max_iterations", 0),
                     kwargs.pop("max_evaluations", 0), kwargs.pop("max_restarts", 0),
                     kwargs.pop("mu", 2.0),
-                    kwargs.pop("theta", 0.5))
+                    kwargs.pop("theta", 0.5), kwargs.pop("reuse", True))
     if kwargs:
         raise TypeError("unknown arguments: %s" % ", ".join(kwargs))
 

@@ -53,7 +53,7 @@ def _options_to_dict(c):
             v = _NAMED_OPTIONS[k][1].get(v, v)
         elif k == "opencl_device":
             v = _ffi.text(v) or None
-        elif k in ("speculative", "segment_frame"):
+        elif k in ("speculative", "segment_frame", "reuse_points"):
             v = bool(v)
         d[k] = v
     return d
@@ -77,7 +77,7 @@ def _options_c(options):
         elif k == "opencl_device":
             keep = None if v is None else str(v).encode()
             v = keep
-        elif k in ("speculative", "segment_frame"):
+        elif k in ("speculative", "segment_frame", "reuse_points"):
             v = 1 if v else 0
         setattr(c, k, v)
     err = _ffi.err_buffer()

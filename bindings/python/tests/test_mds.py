@@ -89,19 +89,53 @@ def mds_reference(f, x0, step, iterations, mu=2.0, theta=0.5):
 @pytest.mark.parametrize("iterations", [10, 1000])
 def test_sequential_search_follows_the_headers_iteration(iterations):
     x0 = np.array([-1.2, 1.0])
-    r = ht.minimize_mds(rosen_batch, x0, 0.5, max_iterations=iterations, size_tol=0)
     x, fx, evals, e, c = mds_reference(rosen_batch, x0, 0.5, iterations)
-    np.testing.assert_array_equal(r.x, x)
-    assert (r.fun, r.evaluations, r.expansions, r.contractions) == (fx, evals, e, c)
-    assert r.iterations == iterations and r.stop == "max_iterations"
+    # reuse (the default) passes no point again that the last 4 (n + 1)
+    # evaluations had: the same search, its points counted as reused
+    for reuse in (False, True):
+        r = ht.minimize_mds(rosen_batch, x0, 0.5, max_iterations=iterations, size_tol=0,
+                            reuse=reuse)
+        np.testing.assert_array_equal(r.x, x)
+        assert (r.fun, r.evaluations + r.reused, r.expansions, r.contractions) == \
+            (fx, evals, e, c)
+        assert r.iterations == iterations and r.stop == "max_iterations"
+        assert (r.reused > 0) == reuse
+
+
+@pytest.mark.parametrize("mode", ["sequential", "speculative"])
+def test_reuse_passes_no_recent_point_again(mode):
+    """The points f_batch gets: without reuse some come back within 4 (n + 1)
+    evaluations (Torczon's lattice: the expansion point is the next
+    reflection); with it none does, and the search is the same."""
+    n = 4
+    runs = {}
+    for reuse in (False, True):
+        f = Counted(rosen_batch)
+        r = ht.minimize_mds(f, np.zeros(n), 0.3, max_iterations=300, mode=mode, reuse=reuse)
+        pts = np.vstack(f.points)
+        window = 4 * (n + 1)
+        again = sum(any(np.array_equal(pts[i], pts[j]) for j in range(max(0, i - window), i))
+                    for i in range(len(pts)))
+        runs[reuse] = (r, again, len(pts))
+    (a, again_a, pts_a), (b, again_b, pts_b) = runs[False], runs[True]
+    print("%s: %d evaluations, %d again within the window; with reuse %d, %d reused"
+          % (mode, pts_a, again_a, pts_b, b.reused))
+    assert again_a > 0 and again_b == 0
+    assert pts_a == a.evaluations and pts_b == b.evaluations
+    assert b.evaluations + b.reused == a.evaluations and a.reused == 0
+    np.testing.assert_array_equal(a.x, b.x)
+    assert (a.fun, a.iterations, a.expansions, a.contractions) == \
+        (b.fun, b.iterations, b.expansions, b.contractions)
 
 
 def test_batches_are_the_simplex_and_the_steps():
     n = 3
     seq = Counted(rosen_batch)
     spec = Counted(rosen_batch)
-    a = ht.minimize_mds(seq, np.zeros(n), 0.3, max_iterations=40)
-    b = ht.minimize_mds(spec, np.zeros(n), 0.3, max_iterations=40, mode="speculative")
+    # without reuse, which takes points already evaluated out of a batch
+    a = ht.minimize_mds(seq, np.zeros(n), 0.3, max_iterations=40, reuse=False)
+    b = ht.minimize_mds(spec, np.zeros(n), 0.3, max_iterations=40, mode="speculative",
+                        reuse=False)
     assert seq.shapes[0] == (n + 1, n) and spec.shapes[0] == (n + 1, n)
     assert set(seq.shapes[1:]) == {(n, n)}
     assert set(spec.shapes[1:]) == {(3 * n, n)}

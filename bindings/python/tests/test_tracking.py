@@ -124,6 +124,26 @@ def test_a_quicker_contraction_evaluates_fewer_poses(camera):
         ht.Tracker(camera, contraction=1.0)
 
 
+def test_reused_points_lower_the_evaluations(camera):
+    """reuse_points (default on): a step scores no pose again that it scored
+    among its last 4 (n + 1); off, every candidate is scored. Both land on
+    the truth."""
+    truth = ht.Pose(palm_tz=560.0, palm_rx=0.15, middle_pip_flex=0.4)
+    start = ht.Pose(palm_tx=2.0, palm_tz=560.0, palm_rx=0.15, middle_pip_flex=0.5)
+    assert ht.default_options()["reuse_points"] is True
+    evals = {}
+    for reuse in (True, False):
+        with ht.Tracker(camera, reuse_points=reuse) as t:
+            assert t.options["reuse_points"] is reuse
+            pose, stats = t.track(t.render_depth(truth)[0], start)
+            err = np.linalg.norm(t.keypoints(pose) - t.keypoints(truth), axis=1).max()
+            evals[reuse] = stats["evaluations_palm"] + stats["evaluations_fingers"]
+            print("reuse_points %s: %d evaluations, largest keypoint error %.2f mm"
+                  % (reuse, evals[reuse], err))
+            assert err < 3.0
+    assert evals[True] < evals[False]
+
+
 def test_a_frame_without_hand_raises_and_keeps_the_pose(camera):
     with ht.Tracker(camera, backend="c", **FAST) as t:
         t.pose = ht.Pose(palm_tx=7.0)
