@@ -103,22 +103,31 @@ def test_a_large_hand_is_scored_on_every_other_pixel():
         ht.Tracker(camera, score_pixels=-1)
 
 
+def track_one_frame(camera, **options):
+    """Tracks one rendered frame (the middle PIP at 0.4 rad) from a start 2 mm
+    and 0.1 rad off with these tracker options; returns (the evaluations of
+    its steps, the largest keypoint error in mm)."""
+    truth = ht.Pose(palm_tz=560.0, palm_rx=0.15, middle_pip_flex=0.4)
+    start = ht.Pose(palm_tx=2.0, palm_tz=560.0, palm_rx=0.15, middle_pip_flex=0.5)
+    with ht.Tracker(camera, **options) as t:
+        for k, v in options.items():
+            assert t.options[k] == v
+        pose, stats = t.track(t.render_depth(truth)[0], start)
+        err = np.linalg.norm(t.keypoints(pose) - t.keypoints(truth), axis=1).max()
+    evals = stats["evaluations_palm"] + stats["evaluations_fingers"]
+    print("%s: %d evaluations, largest keypoint error %.2f mm" % (options, evals, err))
+    return evals, err
+
+
 def test_a_quicker_contraction_evaluates_fewer_poses(camera):
     """contraction (default 0.5, Torczon's): at 0.25 each step reaches its
     size tolerance in half the contractions, so a frame's steps evaluate
     fewer poses, and the pose still lands on the truth."""
-    truth = ht.Pose(palm_tz=560.0, palm_rx=0.15, middle_pip_flex=0.4)
-    start = ht.Pose(palm_tx=2.0, palm_tz=560.0, palm_rx=0.15, middle_pip_flex=0.5)
-    evals = {}
     assert ht.default_options()["contraction"] == 0.5
+    evals = {}
     for contraction in (0.5, 0.25):
-        with ht.Tracker(camera, contraction=contraction) as t:
-            pose, stats = t.track(t.render_depth(truth)[0], start)
-            err = np.linalg.norm(t.keypoints(pose) - t.keypoints(truth), axis=1).max()
-            evals[contraction] = stats["evaluations_palm"] + stats["evaluations_fingers"]
-            print("contraction %g: %d evaluations, largest keypoint error %.2f mm"
-                  % (contraction, evals[contraction], err))
-            assert err < 3.0
+        evals[contraction], err = track_one_frame(camera, contraction=contraction)
+        assert err < 3.0
     assert evals[0.25] < 0.9 * evals[0.5]
     with pytest.raises(ht.HandtrackError, match="contraction"):
         ht.Tracker(camera, contraction=1.0)
@@ -128,19 +137,11 @@ def test_reused_points_lower_the_evaluations(camera):
     """reuse_points (default on): a step scores no pose again that it scored
     among its last 4 (n + 1); off, every candidate is scored. Both land on
     the truth."""
-    truth = ht.Pose(palm_tz=560.0, palm_rx=0.15, middle_pip_flex=0.4)
-    start = ht.Pose(palm_tx=2.0, palm_tz=560.0, palm_rx=0.15, middle_pip_flex=0.5)
     assert ht.default_options()["reuse_points"] is True
     evals = {}
     for reuse in (True, False):
-        with ht.Tracker(camera, reuse_points=reuse) as t:
-            assert t.options["reuse_points"] is reuse
-            pose, stats = t.track(t.render_depth(truth)[0], start)
-            err = np.linalg.norm(t.keypoints(pose) - t.keypoints(truth), axis=1).max()
-            evals[reuse] = stats["evaluations_palm"] + stats["evaluations_fingers"]
-            print("reuse_points %s: %d evaluations, largest keypoint error %.2f mm"
-                  % (reuse, evals[reuse], err))
-            assert err < 3.0
+        evals[reuse], err = track_one_frame(camera, reuse_points=reuse)
+        assert err < 3.0
     assert evals[True] < evals[False]
 
 
