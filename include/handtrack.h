@@ -610,9 +610,11 @@ typedef struct ht_options {
      * score again a candidate equal, bit for bit, to one of the last
      * 4 (n + 1) that the same search scored (ht_mds_options.reuse): about
      * 5% of a frame's candidate poses on the paper's sequence. 0: every
-     * candidate is scored, as in the paper's search. A pose scored in
-     * another batch may differ from its score in this one by float
-     * rounding, so the two settings track to other bits. 0 or 1. */
+     * candidate is scored, as in the paper's search. The budgets count
+     * the reused candidates, so with the C backend the poses are the same
+     * bit for bit either way; the ray caster's score of a pose can differ
+     * between two batches by float rounding, and so, rarely, can the
+     * poses (1 of 31 measured sequences, docs/benchmarks.md). 0 or 1. */
     int reuse_points;
 } ht_options;
 
