@@ -250,28 +250,41 @@ static void test_later_rounds_stop_at_the_first_rounds_simplex_size(void **state
                 tk_round_size_tol(&d, 2) == 1.0 / 16 && tk_round_size_tol(&d, 5) == 1.0 / 16);
 }
 
+/* Tracks the first `frames` frames from the true first pose with options o;
+ * returns their steps' evaluations, and the poses into poses (NULL: not
+ * kept). */
+static size_t track_first_frames(const fixture *fx, const ht_options *o, int frames,
+                                 ht_pose *poses)
+{
+    const size_t npix = (size_t)fx->cam.width * fx->cam.height;
+    ht_tracker *t = NULL;
+    assert_int_equal(ht_tracker_create(&fx->cam, NULL, o, &t), HT_OK);
+    ht_pose pose = fx->truth[0];
+    size_t evals = 0;
+    for (int i = 0; i < frames; i++) {
+        ht_frame_stats st;
+        assert_int_equal(ht_track_frame(t, fx->depth + i * npix, &pose, &st), HT_OK);
+        evals += st.evaluations_palm + st.evaluations_fingers;
+        if (poses)
+            poses[i] = pose;
+    }
+    ht_tracker_destroy(t);
+    return evals;
+}
+
 /* The tracker uses those tolerances: size_tol_max 1/16 evaluates fewer
  * poses than the default, every round to size_tol of its start, over the
- * same frames (measured: 6264 against 9276 over these 3). */
+ * same frames (measured: 6020 against 8826 over these 3, with reuse). */
 static void test_later_rounds_at_the_first_rounds_size_evaluate_less(void **state)
 {
     const fixture *fx = *state;
-    const size_t npix = (size_t)fx->cam.width * fx->cam.height;
     size_t evals[2] = {0, 0};
     for (int k = 0; k < 2; k++) {
         ht_options o;
         ht_options_default(&o);
         if (k == 0)
             o.size_tol_max = 1.0 / 16;
-        ht_tracker *t = NULL;
-        assert_int_equal(ht_tracker_create(&fx->cam, NULL, &o, &t), HT_OK);
-        ht_pose pose = fx->truth[0];
-        for (int i = 0; i < 3; i++) {
-            ht_frame_stats st;
-            assert_int_equal(ht_track_frame(t, fx->depth + i * npix, &pose, &st), HT_OK);
-            evals[k] += st.evaluations_palm + st.evaluations_fingers;
-        }
-        ht_tracker_destroy(t);
+        evals[k] = track_first_frames(fx, &o, 3, NULL);
     }
     print_message("3 frames: %zu evaluations (size_tol_max 1/16), %zu (the default, every "
                   "round to size_tol of its start)\n", evals[0], evals[1]);
@@ -287,7 +300,6 @@ static void test_later_rounds_at_the_first_rounds_size_evaluate_less(void **stat
 static void test_reused_poses_give_the_same_poses_in_fewer_evaluations(void **state)
 {
     const fixture *fx = *state;
-    const size_t npix = (size_t)fx->cam.width * fx->cam.height;
     const int frames = frames_to_track() < 4 ? frames_to_track() : 4;
     const ht_cost costs[2] = {HT_COST_F_TRILINEAR, HT_COST_FD};
     for (int c = 0; c < 2; c++) {
@@ -300,16 +312,7 @@ static void test_reused_poses_give_the_same_poses_in_fewer_evaluations(void **st
             o.backend = HT_BACKEND_C;
             o.cost = costs[c];
             o.reuse_points = reuse;
-            ht_tracker *t = NULL;
-            assert_int_equal(ht_tracker_create(&fx->cam, NULL, &o, &t), HT_OK);
-            ht_pose pose = fx->truth[0];
-            for (int i = 0; i < frames; i++) {
-                ht_frame_stats st;
-                assert_int_equal(ht_track_frame(t, fx->depth + i * npix, &pose, &st), HT_OK);
-                evals[reuse] += st.evaluations_palm + st.evaluations_fingers;
-                out[reuse][i] = pose;
-            }
-            ht_tracker_destroy(t);
+            evals[reuse] = track_first_frames(fx, &o, frames, out[reuse]);
         }
         print_message("%s: %zu evaluations with reuse, %zu without (%.3f), over %d frames\n",
                       c ? "FD" : "F", evals[1], evals[0], (double)evals[1] / evals[0], frames);
