@@ -47,7 +47,10 @@
  * (dl.w = RD_DELTA, see render_tiles()): the reference is one tile,
  * scored whole; every other tile casts only where its own primitives or
  * the reference's that they replace may draw, both depths there, and
- * scores the pixels whose depth changed, plus and minus. */
+ * scores the pixels whose depth changed, plus and minus. On a CPU device
+ * such a batch goes to score_deltas() instead (the end of this file): a
+ * work-item takes a block through every tile, casting the reference once
+ * and then each tile's own primitives only. */
 
 /* lookup.cl turned contraction off; the ray tests are built with it on
  * (OpenCL's default), as they always were */
@@ -82,18 +85,19 @@ static hi8 roots8(hv A, hv B, hv C, hv *lo, hv *hi)
     return ok;
 }
 
-static void sphere8(__global const float *p, hv dx, float dy, hv dd, hv *z)
+/* Each kind's exact test on one half-row: the lanes it hits (hit) and the
+ * depth there (*t); the nearest-hit update is the caller's. */
+static hi8 sphere8_t(__global const float *p, hv dx, float dy, hv dd, hv *t)
 {
     const float cx = p[0], cy = p[1], cz = p[2], r = p[3];
     const hv t0 = (cx * dx + cy * dy + cz) / dd;
     const hv ox = t0 * dx - cx, oy = t0 * dy - cy, oz = t0 - cz;
     const hv disc = r * r - (ox * ox + oy * oy + oz * oz);
-    const hv t = t0 - sqrt(fmax(disc, 0.0f) / dd);
-    const hi8 hit = (disc >= 0.0f) & (t > 0.0f) & (t < *z);
-    *z = select(*z, t, hit);
+    *t = t0 - sqrt(fmax(disc, 0.0f) / dd);
+    return (disc >= 0.0f) & (*t > 0.0f);
 }
 
-static void cone8(__global const float *p, hv dx, float dy, hv dd, hv *z)
+static hi8 cone8_t(__global const float *p, hv dx, float dy, hv dd, hv *t)
 {
     /* q0 = (a, ra), q1 = (unit axis e, length L), q2 = (midpoint, k) */
     const float ax = p[0], ay = p[1], az = p[2], ra = p[3];
@@ -113,12 +117,11 @@ static void cone8(__global const float *p, hv dx, float dy, hv dd, hv *z)
     const hi8 in1 = (t1 > 0.0f) & (s1 >= 0.0f) & (s1 <= L);
     const hv s2 = oe + hi * de, t2 = t0 + hi;
     const hi8 in2 = (t2 > 0.0f) & (s2 >= 0.0f) & (s2 <= L);
-    const hv t = select(t2, t1, in1);
-    const hi8 hit = ok & (in1 | in2) & (t < *z);
-    *z = select(*z, t, hit);
+    *t = select(t2, t1, in1);
+    return ok & (in1 | in2);
 }
 
-static void patch8(__global const float *p, hv dx, float dy, hv dd, hv *z)
+static hi8 patch8_t(__global const float *p, hv dx, float dy, hv dd, hv *t)
 {
     /* q0 = (translation c, ylo), q1..q3 = rows of the inverse linear part,
      * q1.w = yhi */
@@ -138,9 +141,8 @@ static void patch8(__global const float *p, hv dx, float dy, hv dd, hv *z)
     const hi8 in1 = (t1 > 0.0f) & (y1 >= ylo) & (y1 <= yhi);
     const hv y2 = osy + hi * dsy, t2 = t0 + hi;
     const hi8 in2 = (t2 > 0.0f) & (y2 >= ylo) & (y2 <= yhi);
-    const hv t = select(t2, t1, in1);
-    const hi8 hit = ok & (in1 | in2) & (t < *z);
-    *z = select(*z, t, hit);
+    *t = select(t2, t1, in1);
+    return ok & (in1 | in2);
 }
 
 /* What a scoring launch reduces (mode): F with nearest or trilinear
@@ -179,42 +181,6 @@ static int box_meets(__global const float *p, int bx, int by)
              p[19] < (float)by);
 }
 
-/* The scoring values of one row's lanes m at depth z (zo: the observed
- * depth there, FD and the silhouette), added to the accumulators. ub: the
- * block's first image column; fy: the row's v - cy. */
-static inline __attribute__((always_inline)) void score_lanes(const int mode, const vf z, const vi m, const vf zo, const int ub,
-                        const float fy, const float4 cam, const float2 inv_f,
-                        const vparams *vp, __global const float *vol, const float tau,
-                        float8 *s8, vf *d16, int *count, int *both)
-{
-    const float8 lane8 = (float8)(0.0f, 1.0f, 2.0f, 3.0f, 4.0f, 5.0f, 6.0f, 7.0f);
-    const int nm = lanes_set8(m.lo) + lanes_set8(m.hi);
-    if (nm == 0)
-        return;
-    *count += nm;
-    if (mode == RD_MODE_FD || mode == RD_MODE_SILHOUETTE) {
-        const vi mo = m & (zo > 0.0f);
-        if (mode == RD_MODE_SILHOUETTE) {
-            *both += lanes_set8(mo.lo) + lanes_set8(mo.hi);
-            return;
-        }
-        *d16 += select((vf)0.0f, fmax(tau - fabs(zo - z), 0.0f), mo);
-    }
-    /* back-projection as cost.cl's: (u - cx) z / fx, (v - cy) z / fy */
-    for (int hf = 0; hf < 2; hf++) {
-        const int8 mh = hf ? m.hi : m.lo;
-        if (lanes_set8(mh) == 0)
-            continue;
-        const float8 zh = hf ? z.hi : z.lo;
-        const float8 u = (float)(ub + 8 * hf) + lane8;
-        const float8 px = (u - cam.z) * zh * inv_f.x;
-        const float8 py = fy * zh * inv_f.y;
-        const float8 v = mode == RD_MODE_F_NEAREST ? lookup_nearest8(vp, vol, px, py, zh, mh)
-                                                   : lookup_trilinear8(vp, vol, px, py, zh, mh);
-        *s8 += select((float8)0.0f, v, mh);
-    }
-}
-
 /* 16 floats of row `row` (w pixels a row, pitch floats apart) from column
  * bx, 0 past w. */
 static vf load_row(__global const float *t, size_t pitch, int row, int bx, int w)
@@ -239,6 +205,77 @@ static float sum8(const float8 v)
     return ((v.s0 + v.s1) + (v.s2 + v.s3)) + ((v.s4 + v.s5) + (v.s6 + v.s7));
 }
 
+/* The lookups of a half-row's lanes m at depth z (first image column ub,
+ * fy = v - cy), back-projected as cost.cl's: (u - cx) z / fx, (v - cy) z / fy. */
+static inline float8 lookups8(const int mode, const float8 z, const int8 m, const int ub,
+                              const float fy, const float4 cam, const float2 inv_f,
+                              const vparams *vp, __global const float *vol)
+{
+    const float8 lane8 = (float8)(0.0f, 1.0f, 2.0f, 3.0f, 4.0f, 5.0f, 6.0f, 7.0f);
+    const float8 u = (float)ub + lane8;
+    const float8 px = (u - cam.z) * z * inv_f.x;
+    const float8 py = fy * z * inv_f.y;
+    return mode == RD_MODE_F_NEAREST ? lookup_nearest8(vp, vol, px, py, z, m)
+                                     : lookup_trilinear8(vp, vol, px, py, z, m);
+}
+
+/* The lookups of a row's lanes m at depth z (ROI row fy = v - cy, first
+ * image column ub), by half-row; 0 in a half-row without lanes and under
+ * the silhouette, which looks nothing up. */
+static inline vf lookups16(const int mode, const vf z, const vi m, const int ub, const float fy,
+                           const float4 cam, const float2 inv_f, const vparams *vp,
+                           __global const float *vol)
+{
+    vf v = 0.0f;
+    if (mode == RD_MODE_SILHOUETTE)
+        return v;
+    if (lanes_set8(m.lo))
+        v.lo = lookups8(mode, z.lo, m.lo, ub, fy, cam, inv_f, vp, vol);
+    if (lanes_set8(m.hi))
+        v.hi = lookups8(mode, z.hi, m.hi, ub + 8, fy, cam, inv_f, vp, vol);
+    return v;
+}
+
+/* The scoring values of one row's lanes m at depth z, their lookups v
+ * given (lookups16()), added to the accumulators (zo: the observed depth
+ * there, FD and the silhouette). */
+static inline __attribute__((always_inline)) void score_given(const int mode, const vf z, const vi m,
+                                                              const vf zo, const vf v,
+                                                              const float tau, float8 *s8,
+                                                              vf *d16, int *count, int *both)
+{
+    const int nm = lanes_set8(m.lo) + lanes_set8(m.hi);
+    if (nm == 0)
+        return;
+    *count += nm;
+    if (mode == RD_MODE_FD || mode == RD_MODE_SILHOUETTE) {
+        const vi mo = m & (zo > 0.0f);
+        if (mode == RD_MODE_SILHOUETTE) {
+            *both += lanes_set8(mo.lo) + lanes_set8(mo.hi);
+            return;
+        }
+        *d16 += select((vf)0.0f, fmax(tau - fabs(zo - z), 0.0f), mo);
+    }
+    for (int hf = 0; hf < 2; hf++) {
+        const int8 mh = hf ? m.hi : m.lo;
+        if (lanes_set8(mh) == 0)
+            continue;
+        *s8 += select((float8)0.0f, hf ? v.hi : v.lo, mh);
+    }
+}
+
+/* The same, the lookups made here (ub: the block's first image column). */
+static inline __attribute__((always_inline)) void score_lanes(const int mode, const vf z, const vi m, const vf zo, const int ub,
+                        const float fy, const float4 cam, const float2 inv_f,
+                        const vparams *vp, __global const float *vol, const float tau,
+                        float8 *s8, vf *d16, int *count, int *both)
+{
+    if (!any16(m))
+        return;
+    const vf v = lookups16(mode, z, m, ub, fy, cam, inv_f, vp, vol);
+    score_given(mode, z, m, zo, v, tau, s8, d16, count, both);
+}
+
 /* Which half-rows of row y (pixel centres xc0 .. xc0 + 7: bit 0, xc0 + 8
  * .. xc0 + 15: bit 1) record p's quad meets: its pixel rows, then its
  * x-range on the row (the edge pairs of src/render_cl.c's put_record()). */
@@ -252,18 +289,31 @@ static inline int row_halves(__global const float *p, const int y, const float x
     return (xl <= xc0 + 7.0f && xr >= xc0 ? 1 : 0) | (xl <= xc0 + 15.0f && xr >= xc0 + 8.0f ? 2 : 0);
 }
 
+/* A difference tile's half-rows of row y (bits as row_halves()) where
+ * its own records or the reference's that they replace may draw. */
+static int changed_halves(__global const float *const *own, const int no,
+                          __global const float *const *rep, const int nrep, const int y,
+                          const float xc0)
+{
+    int halves = 0;
+    for (int j = 0; j < no && halves != 3; j++)
+        halves |= row_halves(own[j], y, xc0);
+    for (int j = 0; j < nrep && halves != 3; j++)
+        halves |= row_halves(rep[j], y, xc0);
+    return halves;
+}
+
 /* Record p's exact test (its kind: 0 sphere, 1 cone, 2 patch) on one
  * half-row. */
 static inline __attribute__((always_inline)) void test8(__global const float *p, const int kind,
                                                         const hv dx, const float dy,
                                                         const hv dd, hv *z)
 {
-    if (kind == 0)
-        sphere8(p, dx, dy, dd, z);
-    else if (kind == 1)
-        cone8(p, dx, dy, dd, z);
-    else
-        patch8(p, dx, dy, dd, z);
+    hv t;
+    const hi8 hit = kind == 0   ? sphere8_t(p, dx, dy, dd, &t)
+                    : kind == 1 ? cone8_t(p, dx, dy, dd, &t)
+                                : patch8_t(p, dx, dy, dd, &t);
+    *z = select(*z, t, hit & (t < *z));
 }
 
 /* The records of a list cast over the half-rows `halves` of row y (bits as
@@ -284,6 +334,20 @@ cast_row(__global const float *const *list, const int n, const int y, const floa
         if (hm & 2)
             test8(p, kind, dx.hi, dy, dd.hi, z1);
     }
+}
+
+/* The observed depth of row y's 16 pixels from ROI column bx (0 past w). */
+static vf obs_row(__global const ushort *obs, const int obs_w, const int4 roi, const int y,
+                  const int bx)
+{
+    const int w = roi.z;
+    __global const ushort *orow = obs + (size_t)(roi.y + y) * (size_t)obs_w + (size_t)(roi.x + bx);
+    if (bx + 16 <= w)
+        return convert_float16(vload16(0, orow));
+    float zz[16];
+    for (int x = 0; x < 16; x++)
+        zz[x] = bx + x < w ? (float)orow[x] : 0.0f;
+    return vload16(0, zz);
 }
 
 /* Depth from two half-rows of nearest hits: no hit is 0. */
@@ -412,15 +476,8 @@ __kernel void render_tiles(__global const float *arena, const int2 at, const flo
          * replaced record may draw (elsewhere both depths are the
          * unchanged records': no difference) */
         int halves = 3;
-        if (delta) {
-            halves = 0;
-            for (int j = 0; j < no && halves != 3; j++)
-                halves |= row_halves(own[j], y, xc0);
-            for (int j = 0; j < nrep && halves != 3; j++)
-                halves |= row_halves(rep[j], y, xc0);
-            if (!halves)
-                continue;
-        }
+        if (delta && !(halves = changed_halves(own, no, rep, nrep, y, xc0)))
+            continue;
         const float dy = ((float)(roi.y + y) - cam.w) / cam.y;
         const vf dd = dx2 + (dy * dy + 1.0f);
         vf zi = (vf)INFINITY;
@@ -461,19 +518,9 @@ __kernel void render_tiles(__global const float *arena, const int2 at, const flo
         } else if (!any16(m)) {
             continue;
         }
-        vf zo = 0.0f;
-        if (mode == RD_MODE_FD || mode == RD_MODE_SILHOUETTE) {
-            __global const ushort *orow =
-                obs + (size_t)(roi.y + y) * (size_t)obs_w + (size_t)(roi.x + bx);
-            if (bx + 16 <= w) {
-                zo = convert_float16(vload16(0, orow));
-            } else {
-                float zz[16];
-                for (int x = 0; x < 16; x++)
-                    zz[x] = bx + x < w ? (float)orow[x] : 0.0f;
-                zo = vload16(0, zz);
-            }
-        }
+        const vf zo = mode == RD_MODE_FD || mode == RD_MODE_SILHOUETTE
+                          ? obs_row(obs, obs_w, roi, y, bx)
+                          : (vf)0.0f;
         const float fy = (float)(roi.y + y) - cam.w;
         score_lanes(mode, z, m, zo, roi.x + bx, fy, cam, inv_f, &vp, vol, tau, &s8, &d16,
                     &count, &both);
@@ -492,4 +539,232 @@ __kernel void render_tiles(__global const float *arena, const int2 at, const flo
                                                   : ds - sum8(d16m.lo + d16m.hi),
                        0.0f);
     parts[part] = res;
+}
+
+/* How many nearest hits of the reference a block keeps a pixel (the
+ * record of each): a difference tile's unchanged depth is the nearest of
+ * them whose record it keeps. */
+#define RD_NEAR_K 4
+
+/* Record p's hits on one half-row inserted into the lanes' sorted lists
+ * of the RD_NEAR_K nearest (zk: depths, INFINITY where none; rk: record
+ * numbers, -1), record number r. The list's first is the nearest hit, the
+ * float that the nearest-hit update of test8() keeps. */
+static inline __attribute__((always_inline)) void insert_near(__global const float *p,
+                                                              const int kind, const int r,
+                                                              const hv dx, const float dy,
+                                                              const hv dd, hv *zk, hi8 *rk)
+{
+    hv t;
+    const hi8 hit = kind == 0   ? sphere8_t(p, dx, dy, dd, &t)
+                    : kind == 1 ? cone8_t(p, dx, dy, dd, &t)
+                                : patch8_t(p, dx, dy, dd, &t);
+    hv tc = select((hv)INFINITY, t, hit);
+    hi8 rc = (hi8)r;
+    for (int i = 0; i < RD_NEAR_K; i++) {
+        const hi8 sw = tc < zk[i];
+        const hv tz = zk[i];
+        const hi8 tr = rk[i];
+        zk[i] = select(zk[i], tc, sw);
+        rk[i] = select(rk[i], rc, sw);
+        tc = select(tc, tz, sw);
+        rc = select(rc, tr, sw);
+    }
+}
+
+/* The nearest of a lane's listed hits whose record is not in the mask
+ * (lo: records 0-31, hi: 32-63); *open: the lanes where every listed hit
+ * is in it (the unchanged depth there is not known from the list). */
+static inline hv nearest_kept(const hv *zk, const hi8 *rk, const uint lo, const uint hi,
+                              hi8 *open)
+{
+    hv z = (hv)INFINITY;
+    hi8 found = (hi8)0;
+    for (int i = 0; i < RD_NEAR_K; i++) {
+        const hi8 r = rk[i];
+        const hi8 word = select((hi8)(int)lo, (hi8)(int)hi, r >= 32);
+        const hi8 in = (r >= 0) & (((word >> (r & 31)) & 1) != 0);
+        const hi8 take = ~found & ~in;
+        z = select(z, zk[i], take);
+        found |= take;
+    }
+    *open = ~found;
+    return z;
+}
+
+/* A batch scored as differences from its reference, as render_tiles()
+ * scores one with dl.w = RD_DELTA (the same arguments, tile `tiles - 1`
+ * the reference), but one work-item a block of the ROI over `per_item`
+ * of the tiles: one dimension, gx * gy * ceil(tiles / per_item)
+ * work-items (gx = ceil(w / 16), gy = ceil(h / RD_BLOCK_ROWS)). The
+ * block casts the reference once, keeping each pixel's RD_NEAR_K nearest
+ * hits with their records and the lookups at the nearest; each of its
+ * difference tiles then casts only its own records, over the nearest
+ * listed hit of a record that it keeps (its kept records cast only where
+ * every listed hit is one it replaces), and takes the reference's depth
+ * and lookups from the block. render_tiles() casts every record that
+ * meets a changed half-row twice or three times (the kept ones, then the
+ * replaced and its own); here a tile tests its own. The same depths and
+ * values, added in the same order: the same partials, bit for bit. */
+__kernel void score_deltas(__global const float *arena, const int2 at, const float4 cam,
+                           const int4 roi, const int mode, const float2 inv_f,
+                           __global const float *vol, const float4 lo_inv, const float4 hi,
+                           const int4 dims, __global const ushort *obs, const int obs_w,
+                           const float tau, __global float4 *parts, const int4 dl,
+                           const int bm_at, const int tiles, const int per_item,
+                           const int gx, const int gy, const int stride)
+{
+    /* one dimension: the block, then the chunk of tiles; blocks taken
+     * `stride` apart (coprime to their count), so that any run of
+     * work-items, as the device hands them out, spreads over the ROI */
+    const int id = (int)get_global_id(0), nbk = gx * gy;
+    const int bi = (int)(((long)(id % nbk) * stride) % nbk);
+    const int ix = bi % gx, iy = bi / gx, iz = id / nbk;
+    __global const float *prims = arena + at.x;
+    __global const int *tile_first = (__global const int *)(arena + at.y);
+    __global const float *refs = arena + dl.x;
+    __global const int4 *tmask = (__global const int4 *)(arena + dl.z);
+    const int bx = ix * 16, by = iy * RD_BLOCK_ROWS;
+    const int w = roi.z, h = roi.w;
+    const size_t blocks = (size_t)gx * (size_t)gy;
+    const size_t b = (size_t)iy * (size_t)gx + (size_t)ix;
+    const int k0 = iz * per_item;
+    const int k1 = min(k0 + per_item, tiles);
+    if (bx >= w || by >= h) {
+        for (int k = k0; k < k1; k++)
+            parts[(size_t)k * blocks + b] = (float4)(0.0f, as_float(0), 0.0f, 0.0f);
+        return;
+    }
+    const int by1 = min(by + RD_BLOCK_ROWS - 1, h - 1);
+    const int2 bm = ((__global const int2 *)(arena + bm_at))[b];
+    const vf lane = (vf)(0.0f, 1.0f, 2.0f, 3.0f, 4.0f, 5.0f, 6.0f, 7.0f, 8.0f, 9.0f, 10.0f,
+                         11.0f, 12.0f, 13.0f, 14.0f, 15.0f);
+    const vf dx = ((float)(roi.x + bx) + lane - cam.z) / cam.x;
+    const vf dx2 = dx * dx;
+    const float xc0 = (float)bx + 0.5f;
+    const vi inside = lane < (float)(w - bx);
+    const vparams vp = {lo_inv.x, lo_inv.y, lo_inv.z, hi.x, hi.y, hi.z,
+                        lo_inv.w, dims.x, dims.y, dims.z, dims.w};
+
+    /* the reference over the block: every row's lists and lookups */
+    hv zk[RD_BLOCK_ROWS][2][RD_NEAR_K];
+    hi8 rk[RD_BLOCK_ROWS][2][RD_NEAR_K];
+    vf vref[RD_BLOCK_ROWS];
+    __global const float *kept[RD_MAX_KEPT];
+    const int nk = list_bits(refs, (uint)bm.x, (uint)bm.y, kept);
+    float lo = (float)by1 + 1.0f, hi_ = (float)by - 1.0f;
+    for (int j = 0; j < nk; j++) {
+        lo = fmin(lo, kept[j][17]);
+        hi_ = fmax(hi_, kept[j][19]);
+    }
+    const int y0 = max(by, (int)lo), y1 = min(by1, (int)hi_);
+    float8 s8 = 0.0f;
+    vf d16 = 0.0f;
+    int count = 0, both = 0;
+    for (int y = by; y <= by1; y++) {
+        const int yi = y - by;
+        for (int hf = 0; hf < 2; hf++)
+            for (int i = 0; i < RD_NEAR_K; i++) {
+                zk[yi][hf][i] = (hv)INFINITY;
+                rk[yi][hf][i] = (hi8)-1;
+            }
+        vref[yi] = 0.0f;
+        if (y < y0 || y > y1)
+            continue;
+        const float dy = ((float)(roi.y + y) - cam.w) / cam.y;
+        const vf dd = dx2 + (dy * dy + 1.0f);
+        for (int j = 0; j < nk; j++) {
+            __global const float *p = kept[j];
+            const int hm = row_halves(p, y, xc0);
+            if (hm == 0)
+                continue;
+            const int kind = (int)p[20], r = (int)((p - refs) / RD_CL_FLOATS);
+            if (hm & 1)
+                insert_near(p, kind, r, dx.lo, dy, dd.lo, zk[yi][0], rk[yi][0]);
+            if (hm & 2)
+                insert_near(p, kind, r, dx.hi, dy, dd.hi, zk[yi][1], rk[yi][1]);
+        }
+        const vf z = depth_of(zk[yi][0][0], zk[yi][1][0]);
+        const vi m = (z > 0.0f) & inside;
+        if (!any16(m))
+            continue;
+        const vf zo = mode == RD_MODE_FD || mode == RD_MODE_SILHOUETTE
+                          ? obs_row(obs, obs_w, roi, y, bx)
+                          : (vf)0.0f;
+        const float fy = (float)(roi.y + y) - cam.w;
+        const vf v = lookups16(mode, z, m, roi.x + bx, fy, cam, inv_f, &vp, vol);
+        vref[yi] = v;
+        score_given(mode, z, m, zo, v, tau, &s8, &d16, &count, &both);
+    }
+    if (k1 == tiles) /* the reference's own partial */
+        parts[(size_t)(tiles - 1) * blocks + b] =
+            (float4)(sum8(s8), as_float(count),
+                     mode == RD_MODE_SILHOUETTE ? as_float(both) : sum8(d16.lo + d16.hi), 0.0f);
+
+    /* each difference tile */
+    for (int k = k0; k < k1 && k < tiles - 1; k++) {
+        const int4 tile = tmask[k];
+        const uint rl = (uint)(bm.x & tile.x), rh = (uint)(bm.y & tile.y);
+        __global const float *own[RD_MAX_KEPT], *rep[RD_MAX_KEPT], *keep[RD_MAX_KEPT];
+        int no = 0;
+        for (int i = tile_first[k]; i < tile_first[k + 1]; i++) {
+            __global const float *p = prims + (size_t)i * RD_CL_FLOATS;
+            if (box_meets(p, bx, by))
+                own[no++] = p;
+        }
+        const size_t part = (size_t)k * blocks + b;
+        if (no == 0 && (rl | rh) == 0) {
+            parts[part] = (float4)(0.0f, as_float(0), 0.0f, 0.0f);
+            continue;
+        }
+        const int nrep = list_bits(refs, rl, rh, rep);
+        int nkeep = -1; /* the kept records' list, made where first needed */
+        float8 sp = 0.0f, sm = 0.0f;
+        vf dp = 0.0f, dm = 0.0f;
+        int cp = 0, bp = 0, cm = 0, bmn = 0;
+        for (int y = by; y <= by1; y++) {
+            const int halves = changed_halves(own, no, rep, nrep, y, xc0);
+            if (!halves)
+                continue;
+            const int yi = y - by;
+            const float dy = ((float)(roi.y + y) - cam.w) / cam.y;
+            const vf dd = dx2 + (dy * dy + 1.0f);
+            hv z0, z1;
+            hi8 open0, open1;
+            z0 = nearest_kept(zk[yi][0], rk[yi][0], rl, rh, &open0);
+            z1 = nearest_kept(zk[yi][1], rk[yi][1], rl, rh, &open1);
+            /* where every listed hit is replaced: the kept records cast */
+            const int need = ((halves & 1) && lanes_set8(open0) ? 1 : 0) |
+                             ((halves & 2) && lanes_set8(open1) ? 2 : 0);
+            if (need) {
+                if (nkeep < 0)
+                    nkeep = list_bits(refs, (uint)(bm.x & ~tile.x), (uint)(bm.y & ~tile.y), keep);
+                hv c0 = (hv)INFINITY, c1 = (hv)INFINITY;
+                cast_row(keep, nkeep, y, xc0, need, dx, dy, dd, &c0, &c1);
+                z0 = select(z0, c0, open0);
+                z1 = select(z1, c1, open1);
+            }
+            cast_row(own, no, y, xc0, halves, dx, dy, dd, &z0, &z1);
+            const vf z = depth_of(z0, z1);
+            const vf zr = depth_of(zk[yi][0][0], zk[yi][1][0]);
+            /* the half-rows cast (elsewhere both depths are the reference's) */
+            const vi hv16 = (vi)((int8)((halves & 1) ? -1 : 0), (int8)((halves & 2) ? -1 : 0));
+            const vi changed = (z != zr) & inside & hv16;
+            const vi m = changed & (z > 0.0f), mr = changed & (zr > 0.0f);
+            if (!any16(m | mr))
+                continue;
+            const vf zo = mode == RD_MODE_FD || mode == RD_MODE_SILHOUETTE
+                              ? obs_row(obs, obs_w, roi, y, bx)
+                              : (vf)0.0f;
+            const float fy = (float)(roi.y + y) - cam.w;
+            score_lanes(mode, z, m, zo, roi.x + bx, fy, cam, inv_f, &vp, vol, tau, &sp, &dp, &cp,
+                        &bp);
+            score_given(mode, zr, mr, zo, vref[yi], tau, &sm, &dm, &cm, &bmn);
+        }
+        const float s = sum8(sp), ds = sum8(dp.lo + dp.hi);
+        parts[part] = (float4)(s - sum8(sm), as_float(cp - cm),
+                               mode == RD_MODE_SILHOUETTE ? as_float(bp - bmn)
+                                                          : ds - sum8(dm.lo + dm.hi),
+                               0.0f);
+    }
 }

@@ -325,6 +325,12 @@ int rd_scored_as_differences(const rd_renderer *r)
            r->backend->scored_as_differences(r->state);
 }
 
+void rd_set_delta_items(rd_renderer *r, int items)
+{
+    if (r && r->backend->set_delta_items)
+        r->backend->set_delta_items(r->state, items);
+}
+
 ht_status rd_score(rd_renderer *r, const ht_camera *cam, const rd_roi *roi,
                    const hm_geometry *geoms, size_t n, const rd_score_args *a,
                    double *sums, long *counts, double *data, char *err, size_t err_len)

@@ -160,6 +160,14 @@ ht_status rd_score(rd_renderer *r, const ht_camera *cam, const rd_roi *roi,
  * reference pose, else 0. */
 int rd_scored_as_differences(const rd_renderer *r);
 
+/* How the ray caster scores a batch as differences: items > 0, that many
+ * of its tiles a work-item of one block (kernels/render.cl's
+ * score_deltas(), the reference cast once a block and work-item), -1 all
+ * of them (a CPU device's default), 0 render_tiles()'s work-item a block
+ * and tile (other devices'). The same sums bit for bit every way; for
+ * tests and measurements. Other backends ignore it. */
+void rd_set_delta_items(rd_renderer *r, int items);
+
 /* The backend behind the interface; a new backend fills one of these. */
 typedef struct rd_backend {
     const char *name;
@@ -179,6 +187,7 @@ typedef struct rd_backend {
                        double *sums, long *counts, double *data, char *err,
                        size_t err_len);
     int (*scored_as_differences)(const void *state); /* optional */
+    void (*set_delta_items)(void *state, int items);  /* optional */
 } rd_backend;
 
 #ifdef HT_HAVE_OSMESA

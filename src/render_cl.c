@@ -26,7 +26,11 @@
  * reference's records they replace may draw, both depths there (the
  * records they share once), and scores only the pixels whose depth
  * changed, as the difference from the reference's values there. The same
- * per-pixel values, added in another order.
+ * per-pixel values, added in another order. On a CPU device that launch
+ * is score_deltas(): a work-item takes one block through every tile,
+ * casting the reference there once (each pixel's nearest hits and their
+ * records kept) and then each tile's own records only; elsewhere
+ * render_tiles(), a work-item a block and tile (rd_set_delta_items()).
  *
  * The backend has its own OpenCL context, on the device it is given (the
  * tracker's), else the one HT_OPENCL_DEVICE names, else the first; or it
@@ -63,6 +67,8 @@
  * reference */
 #define RD_CL_MAX_KEPT 64
 static const cl_int4 no_delta = {{0, 0, 0, RD_CL_WHOLE}};
+/* rd_cl.delta_items: every tile of the batch */
+#define RD_CL_DELTA_ALL (-1)
 
 /* The most primitives a pose has (its slots: kind by kind, index by index);
  * a delta tile's mask of the reference's records has 64 bits */
@@ -75,6 +81,12 @@ typedef struct rd_cl {
     int borrowed;        /* cl is the creator's (rd_create_in()) */
     cl_program prog;
     cl_kernel kernel;
+    /* score_deltas, and how many of a delta batch's tiles a work-item of
+     * it takes (RD_CL_DELTA_ALL: all, on a CPU device; 0: the batch goes
+     * to render_tiles' delta mode instead, a work-item a block and tile,
+     * elsewhere) */
+    cl_kernel k_deltas;
+    int delta_items;
     /* What a call sends the kernel, in one host arena that backs a buffer
      * made for the call (CL_MEM_USE_HOST_PTR: no write command, and no
      * copy on a CPU device such as PoCL), regions at 128-byte multiples:
@@ -121,6 +133,8 @@ static void cl_destroy(void *state)
         clReleaseMemObject(st->parts);
     if (st->kernel)
         clReleaseKernel(st->kernel);
+    if (st->k_deltas)
+        clReleaseKernel(st->k_deltas);
     if (st->prog)
         clReleaseProgram(st->prog);
     if (!st->borrowed)
@@ -155,6 +169,18 @@ static ht_status cl_setup(rd_cl *st, char *err, size_t err_len)
         if (rc != CL_SUCCESS)
             s = clx_fail(err, err_len, "clCreateKernel(render_tiles)", rc);
     }
+    if (s == HT_OK) {
+        cl_int rc;
+        st->k_deltas = clCreateKernel(st->prog, "score_deltas", &rc);
+        if (rc != CL_SUCCESS)
+            s = clx_fail(err, err_len, "clCreateKernel(score_deltas)", rc);
+    }
+    /* on a CPU device a work-item's block through all the batch's tiles
+     * (the reference cast once a block: a finger step of 20 poses in
+     * about 0.75 of render_tiles' time, docs/benchmarks.md); elsewhere,
+     * where work-items are many and cheap, render_tiles' work-item a
+     * block and tile */
+    st->delta_items = st->cpu ? RD_CL_DELTA_ALL : 0;
     return s;
 }
 
@@ -867,6 +893,81 @@ static void block_masks(rd_cl *st, const rd_roi *roi, size_t nr)
  * own records packed into tiles 0 .. n - 1, and tile n the reference,
  * scored whole; each pose's cost is the reference's plus its
  * differences. */
+/* The smallest stride >= 0.618 n that is coprime to n (1 for n <= 2):
+ * score_deltas() takes its blocks that far apart. */
+static int block_stride(int n)
+{
+    int st = (int)(0.618 * n);
+    for (st = st < 1 ? 1 : st;; st++) {
+        int a = st, b = n;
+        while (b) {
+            const int t = a % b;
+            a = b;
+            b = t;
+        }
+        if (a == 1)
+            return st;
+    }
+}
+
+/* A delta batch's launch of score_deltas (n + 1 tiles, the last the
+ * reference; st->delta_items of them a work-item), its partials read
+ * back into st->parts_host. */
+static ht_status launch_deltas(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
+                               const rd_score_args *a, cl_mem arena, size_t n, cl_int4 dl,
+                               size_t blocks, char *err, size_t err_len)
+{
+    const score_launch sc = score_args(st, cam, a, arena);
+    const cl_int2 at = {{(cl_int)st->rec_off, (cl_int)st->first_off}};
+    const cl_float4 camv = cam_vec(cam);
+    const cl_int4 roiv = roi_vec(roi);
+    const cl_int tiles = (cl_int)(n + 1);
+    const cl_int per = st->delta_items > 0 && st->delta_items < tiles ? st->delta_items : tiles;
+    const cl_int bm_at = (cl_int)st->bmask_off;
+    const cl_int gx = (roi->w + 15) / 16, gy = (roi->h + st->block_rows - 1) / st->block_rows;
+    const cl_int stride = block_stride(gx * gy);
+    cl_kernel k = st->k_deltas;
+    cl_uint i = 0;
+    cl_int rc = clSetKernelArg(k, i++, sizeof arena, &arena);
+    rc |= clSetKernelArg(k, i++, sizeof at, &at);
+    rc |= clSetKernelArg(k, i++, sizeof camv, &camv);
+    rc |= clSetKernelArg(k, i++, sizeof roiv, &roiv);
+    rc |= clSetKernelArg(k, i++, sizeof sc.mode, &sc.mode);
+    rc |= clSetKernelArg(k, i++, sizeof sc.inv_f, &sc.inv_f);
+    rc |= clSetKernelArg(k, i++, sizeof sc.vol, &sc.vol);
+    rc |= clSetKernelArg(k, i++, sizeof sc.lo_inv, &sc.lo_inv);
+    rc |= clSetKernelArg(k, i++, sizeof sc.hi, &sc.hi);
+    rc |= clSetKernelArg(k, i++, sizeof sc.dims, &sc.dims);
+    rc |= clSetKernelArg(k, i++, sizeof sc.obs, &sc.obs);
+    rc |= clSetKernelArg(k, i++, sizeof sc.obs_w, &sc.obs_w);
+    rc |= clSetKernelArg(k, i++, sizeof sc.tau, &sc.tau);
+    rc |= clSetKernelArg(k, i++, sizeof sc.parts, &sc.parts);
+    rc |= clSetKernelArg(k, i++, sizeof dl, &dl);
+    rc |= clSetKernelArg(k, i++, sizeof bm_at, &bm_at);
+    rc |= clSetKernelArg(k, i++, sizeof tiles, &tiles);
+    rc |= clSetKernelArg(k, i++, sizeof per, &per);
+    rc |= clSetKernelArg(k, i++, sizeof gx, &gx);
+    rc |= clSetKernelArg(k, i++, sizeof gy, &gy);
+    rc |= clSetKernelArg(k, i++, sizeof stride, &stride);
+    if (rc != CL_SUCCESS)
+        return clx_fail(err, err_len, "score_deltas' arguments", CL_INVALID_KERNEL_ARGS);
+    /* one work-item a work-group on a CPU device, as launch() */
+    static const size_t one[1] = {1};
+    const size_t gs[1] = {(size_t)gx * (size_t)gy * (size_t)((tiles + per - 1) / per)};
+    rc = clEnqueueNDRangeKernel(st->cl->queue, k, 1, NULL, gs, st->cpu ? one : NULL, 0, NULL,
+                                NULL);
+    if (rc == CL_SUCCESS)
+        rc = clEnqueueReadBuffer(st->cl->queue, st->parts, CL_TRUE, 0,
+                                 (size_t)tiles * blocks * sizeof(cl_float4), st->parts_host, 0,
+                                 NULL, NULL);
+    return rc == CL_SUCCESS ? HT_OK : clx_fail(err, err_len, "score_deltas", rc);
+}
+
+/* After choose_reference(), the batch as differences from the reference
+ * (nr records in st->base_rec), in one launch of n + 1 tiles: the poses'
+ * own records packed into tiles 0 .. n - 1, and tile n the reference,
+ * scored whole; each pose's cost is the reference's plus its
+ * differences. */
 static ht_status score_delta(rd_cl *st, const ht_camera *cam, const rd_roi *roi, size_t n,
                              size_t nr, const rd_score_args *a, cl_mem *arena, double *sums,
                              long *counts, double *datas, char *err, size_t err_len)
@@ -877,9 +978,14 @@ static ht_status score_delta(rd_cl *st, const ht_camera *cam, const rd_roi *roi,
     memcpy(st->mask + 4 * n, ref_tile, sizeof ref_tile);
     ht_status s = finish_arena(st, roi, n, n + 1, m, 0, arena, err, err_len);
     const cl_int4 dl = {{(cl_int)st->base_off, (cl_int)nr, (cl_int)st->mask_off, RD_CL_DELTA}};
-    size_t blocks = 0;
-    if (s == HT_OK)
+    size_t blocks = score_blocks(st, roi);
+    if (s == HT_OK && st->delta_items != 0) {
+        s = grow_parts(st, n + 1, blocks, err, err_len);
+        if (s == HT_OK)
+            s = launch_deltas(st, cam, roi, a, *arena, n, dl, blocks, err, err_len);
+    } else if (s == HT_OK) {
         s = score_tiles(st, cam, roi, a, *arena, n + 1, *arena, 0, dl, &blocks, err, err_len);
+    }
     if (s != HT_OK)
         return s;
     double ref_sum = 0, ref_data = 0;
@@ -936,6 +1042,11 @@ static int cl_scored_as_differences(const void *state)
     return ((const rd_cl *)state)->last_delta;
 }
 
+static void cl_set_delta_items(void *state, int items)
+{
+    ((rd_cl *)state)->delta_items = items < 0 ? RD_CL_DELTA_ALL : items;
+}
+
 const rd_backend rd_backend_cl = {
     .name = "opencl",
     .create = cl_create,
@@ -945,4 +1056,5 @@ const rd_backend rd_backend_cl = {
     .scores_in = cl_scores_in,
     .score = cl_score,
     .scored_as_differences = cl_scored_as_differences,
+    .set_delta_items = cl_set_delta_items,
 };

@@ -388,6 +388,117 @@ static void test_block_masks_keep_the_records_at_block_edges(void **state)
     assert_int_equal(32, rois);
 }
 
+/* The poses of a finger step whose every pose also moves a second
+ * finger (pose k: finger k % 5's joint k / 5 % 4, and finger (k + 2) % 5's
+ * base): the tiles replace two fingers' records, in front of and behind
+ * each other. */
+static void two_finger_step(const fixture *fx, hm_geometry g[M])
+{
+    for (int k = 0; k < M; k++) {
+        ht_pose p = observed_pose();
+        if (k > 0) {
+            p.p[HT_FINGER_PARAM(k % 5) + k / 5 % 4] += k % 2 ? 0.25 : -0.2;
+            p.p[HT_FINGER_PARAM((k + 2) % 5)] += k % 3 ? 0.3 : -0.3;
+        }
+        assert_int_equal(HT_OK, hm_geometry_of(&fx->shape, &p, &g[k]));
+    }
+}
+
+/* A finger step of the index bent towards the camera (its MCP at 1.45
+ * rad: its spheres and cones one behind the other along the rays), each
+ * pose moving one of its four parameters: where a tile replaces every
+ * one of a pixel's nearest reference hits, score_deltas() casts the
+ * records it keeps. */
+static void end_on_finger_step(const fixture *fx, hm_geometry g[M])
+{
+    for (int k = 0; k < M; k++) {
+        ht_pose p = observed_pose();
+        p.p[HT_FINGER_PARAM(HT_INDEX)] = 1.45;
+        if (k > 0)
+            p.p[HT_FINGER_PARAM(HT_INDEX) + (k - 1) % 4] += (k % 2 ? 0.2 : -0.25) * (1 + k / 4);
+        assert_int_equal(HT_OK, hm_geometry_of(&fx->shape, &p, &g[k]));
+    }
+}
+
+/* score_deltas() (a work-item a block through several tiles, the
+ * reference cast once a block) gives render_tiles()'s partials of a batch
+ * scored as differences bit for bit (rd_set_delta_items(): 0, then 1, 2,
+ * 5 and all of the batch's tiles a work-item), under every scoring mode,
+ * for finger steps of one and of two fingers a pose and of a finger seen
+ * end on, over the ROI that
+ * covers them, one cut through the fingers' rows (blocks with lanes
+ * outside the ROI) and the covering ROI widened left and up by 5 and 11
+ * (less where the image ends; the records' boxes on other columns and
+ * rows of a block). Either way
+ * the sums are exactly those that render_tiles() scored whole and the C
+ * reference agree with (the tests above). */
+static void test_every_split_of_the_delta_tiles_scores_the_same_bits(void **state)
+{
+    fixture *fx = *state;
+    if (!fx->cl)
+        skip();
+    char err[2048] = "";
+    const rd_score_mode modes[] = {RD_SCORE_F_NEAREST, RD_SCORE_F_TRILINEAR, RD_SCORE_FD,
+                                   RD_SCORE_SILHOUETTE};
+    const int items[] = {0, 1, 2, 5, -1};
+    enum { ITEMS = sizeof items / sizeof items[0] };
+    const cost_observation o_cl = {&fx->cv_cl, NULL, fx->obs, &fx->dep_cl};
+    int compared = 0;
+    for (int batch = 0; batch < 3; batch++) {
+        hm_geometry g[M];
+        if (batch == 0)
+            finger_step(fx, g);
+        else if (batch == 1)
+            two_finger_step(fx, g);
+        else
+            end_on_finger_step(fx, g);
+        rd_roi roi[4];
+        rd_roi_covering(&fx->cam, g, M, &roi[0]);
+        roi[1] = roi[0];
+        roi[1].h = roi[0].h / 2 + 3;
+        for (int r = 2; r < 4; r++) {
+            int d = r == 2 ? 5 : 11;
+            d = d < roi[0].u0 ? d : roi[0].u0;
+            d = d < roi[0].v0 ? d : roi[0].v0;
+            assert_true(d > 0);
+            roi[r] = roi[0];
+            roi[r].u0 -= d;
+            roi[r].v0 -= d;
+            roi[r].w += d;
+            roi[r].h += d;
+        }
+        for (int ri = 0; ri < 4; ri++)
+            for (int mi = 0; mi < 4; mi++) {
+                double sums[ITEMS][M], data[ITEMS][M];
+                long counts[ITEMS][M];
+                rd_score_args a;
+                cost_score_args(fx->ctx_cl, modes[mi], &o_cl, &a);
+                for (int it = 0; it < ITEMS; it++) {
+                    rd_set_delta_items(fx->rd, items[it]);
+                    if (rd_score(fx->rd, &fx->cam, &roi[ri], g, M, &a, sums[it], counts[it],
+                                 data[it], err, sizeof err) != HT_OK)
+                        fail_msg("batch %d, ROI %d, mode %d, %d tiles a work-item: %s", batch,
+                                 ri, mi, items[it], err);
+                    assert_int_equal(1, rd_scored_as_differences(fx->rd));
+                }
+                for (int it = 1; it < ITEMS; it++)
+                    for (int k = 0; k < M; k++)
+                        if (counts[it][k] != counts[0][k] || sums[it][k] != sums[0][k] ||
+                            data[it][k] != data[0][k])
+                            fail_msg("batch %d, ROI %d, mode %d, pose %d: %ld pixels, sums "
+                                     "%.9g %.9g with %d tiles a work-item, %ld, %.9g %.9g "
+                                     "by render_tiles",
+                                     batch, ri, mi, k, counts[it][k], sums[it][k], data[it][k],
+                                     items[it], counts[0][k], sums[0][k], data[0][k]);
+                for (int k = 1; k < M; k++)
+                    assert_true(counts[0][k] > 500);
+                compared++;
+            }
+    }
+    rd_set_delta_items(fx->rd, -1);
+    assert_int_equal(48, compared);
+}
+
 /* A batch whose poses have different primitive counts (a geometry made by
  * hand: the first pose lacks its last sphere, another its last cone) is scored
  * whole, and right: slots no longer name the same primitive across poses. */
@@ -591,6 +702,7 @@ int main(void)
         cmocka_unit_test(test_scored_costs_equal_render_then_the_c_reference),
         cmocka_unit_test(test_a_finger_step_scores_as_differences_as_whole),
         cmocka_unit_test(test_block_masks_keep_the_records_at_block_edges),
+        cmocka_unit_test(test_every_split_of_the_delta_tiles_scores_the_same_bits),
         cmocka_unit_test(test_poses_with_other_primitive_counts_are_scored_whole),
         cmocka_unit_test(test_the_cut_roi_loses_pixels_at_its_edges),
         cmocka_unit_test(test_a_second_renderer_scores_into_its_own_sums),
