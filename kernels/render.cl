@@ -207,7 +207,7 @@ static float sum8(const float8 v)
 
 /* The lookups of a half-row's lanes m at depth z (first image column ub,
  * fy = v - cy), back-projected as cost.cl's: (u - cx) z / fx, (v - cy) z / fy. */
-static inline float8 lookups8(const int mode, const float8 z, const int8 m, const int ub,
+static inline __attribute__((always_inline)) float8 lookups8(const int mode, const float8 z, const int8 m, const int ub,
                               const float fy, const float4 cam, const float2 inv_f,
                               const vparams *vp, __global const float *vol)
 {
@@ -222,7 +222,7 @@ static inline float8 lookups8(const int mode, const float8 z, const int8 m, cons
 /* The lookups of a row's lanes m at depth z (ROI row fy = v - cy, first
  * image column ub), by half-row; 0 in a half-row without lanes and under
  * the silhouette, which looks nothing up. */
-static inline vf lookups16(const int mode, const vf z, const vi m, const int ub, const float fy,
+static inline __attribute__((always_inline)) vf lookups16(const int mode, const vf z, const vi m, const int ub, const float fy,
                            const float4 cam, const float2 inv_f, const vparams *vp,
                            __global const float *vol)
 {
