@@ -888,11 +888,6 @@ static void block_masks(rd_cl *st, const rd_roi *roi, size_t nr)
     }
 }
 
-/* After choose_reference(), the batch as differences from the reference
- * (nr records in st->base_rec), in one launch of n + 1 tiles: the poses'
- * own records packed into tiles 0 .. n - 1, and tile n the reference,
- * scored whole; each pose's cost is the reference's plus its
- * differences. */
 /* The smallest stride >= 0.618 n that is coprime to n (1 for n <= 2):
  * score_deltas() takes its blocks that far apart. */
 static int block_stride(int n)
