@@ -308,10 +308,6 @@ static int mds_eval(mds_run *r, double *pts, size_t k, double *f)
         }
         if (rc != 0)
             return MDS_EVAL_CALLBACK;
-        for (size_t i = 0; i < m && r->memo_cap; i++) {
-            const size_t j = r->idx[i];
-            mds_memo_put(r, pts + j * n, r->BH[j], isfinite(f[j]) ? f[j] : HUGE_VAL);
-        }
     }
     for (size_t i = 0; i < k; i++) {
         if (!isfinite(f[i]))
@@ -323,6 +319,9 @@ static int mds_eval(mds_run *r, double *pts, size_t k, double *f)
             memcpy(r->xb, pts + i * n, n * sizeof(double));
         }
     }
+    /* the callback's values (non-finite ones now +inf) into the memo */
+    for (size_t i = 0; i < m && r->memo_cap; i++)
+        mds_memo_put(r, pts + r->idx[i] * n, r->BH[r->idx[i]], f[r->idx[i]]);
     return MDS_EVAL_OK;
 }
 
