@@ -304,15 +304,23 @@ static int changed_halves(__global const float *const *own, const int no,
 }
 
 /* Record p's exact test (its kind: 0 sphere, 1 cone, 2 patch) on one
- * half-row. */
+ * half-row: the lanes it hits, and the depth there into *t. */
+static inline __attribute__((always_inline)) hi8 hit8(__global const float *p, const int kind,
+                                                      const hv dx, const float dy, const hv dd,
+                                                      hv *t)
+{
+    return kind == 0   ? sphere8_t(p, dx, dy, dd, t)
+           : kind == 1 ? cone8_t(p, dx, dy, dd, t)
+                       : patch8_t(p, dx, dy, dd, t);
+}
+
+/* The same test kept where it is nearer than *z. */
 static inline __attribute__((always_inline)) void test8(__global const float *p, const int kind,
                                                         const hv dx, const float dy,
                                                         const hv dd, hv *z)
 {
     hv t;
-    const hi8 hit = kind == 0   ? sphere8_t(p, dx, dy, dd, &t)
-                    : kind == 1 ? cone8_t(p, dx, dy, dd, &t)
-                                : patch8_t(p, dx, dy, dd, &t);
+    const hi8 hit = hit8(p, kind, dx, dy, dd, &t);
     *z = select(*z, t, hit & (t < *z));
 }
 
@@ -348,6 +356,29 @@ static vf obs_row(__global const ushort *obs, const int obs_w, const int4 roi, c
     for (int x = 0; x < 16; x++)
         zz[x] = bx + x < w ? (float)orow[x] : 0.0f;
     return vload16(0, zz);
+}
+
+/* The rows by .. by1 of a block that records list[0 .. n - 1] may draw on
+ * (their pixel boxes' rows), into *y0 .. *y1 (*y0 > *y1: none). */
+static void list_rows(__global const float *const *list, const int n, const int by,
+                      const int by1, int *y0, int *y1)
+{
+    float lo = (float)by1 + 1.0f, hi = (float)by - 1.0f;
+    for (int j = 0; j < n; j++) {
+        lo = fmin(lo, list[j][17]);
+        hi = fmax(hi, list[j][19]);
+    }
+    *y0 = max(by, (int)lo);
+    *y1 = min(by1, (int)hi);
+}
+
+/* A block's partial (as render_tiles() writes it): the sum of lookups, the
+ * model pixel count's bits, FD's data sum or the silhouette's pixels that
+ * both show, as bits, and 0. */
+static float4 block_partial(const int mode, const float s, const int count, const int both,
+                            const float ds)
+{
+    return (float4)(s, as_float(count), mode == RD_MODE_SILHOUETTE ? as_float(both) : ds, 0.0f);
 }
 
 /* Depth from two half-rows of nearest hits: no hit is 0. */
@@ -459,13 +490,7 @@ __kernel void render_tiles(__global const float *arena, const int2 at, const flo
      * can hold model pixels (none: nothing to score) */
     int y0 = by, y1 = by1;
     if (mode != RD_MODE_DEPTH && !delta && base_pitch == 0) {
-        float lo = (float)by1 + 1.0f, hi_ = (float)by - 1.0f;
-        for (int j = 0; j < nk; j++) {
-            lo = fmin(lo, kept[j][17]);
-            hi_ = fmax(hi_, kept[j][19]);
-        }
-        y0 = max(by, (int)lo);
-        y1 = min(by1, (int)hi_);
+        list_rows(kept, nk, by, by1, &y0, &y1);
         if (y0 > y1) {
             parts[part] = (float4)(0.0f, as_float(0), 0.0f, 0.0f);
             return;
@@ -531,14 +556,9 @@ __kernel void render_tiles(__global const float *arena, const int2 at, const flo
     if (mode == RD_MODE_DEPTH)
         return;
     const float s = sum8(s8), ds = sum8(d16.lo + d16.hi);
-    float4 res = (float4)(s, as_float(count), mode == RD_MODE_SILHOUETTE ? as_float(both) : ds,
-                          0.0f);
-    if (delta)
-        res = (float4)(s - sum8(s8m), as_float(count - count_m),
-                       mode == RD_MODE_SILHOUETTE ? as_float(both - both_m)
-                                                  : ds - sum8(d16m.lo + d16m.hi),
-                       0.0f);
-    parts[part] = res;
+    parts[part] = delta ? block_partial(mode, s - sum8(s8m), count - count_m, both - both_m,
+                                        ds - sum8(d16m.lo + d16m.hi))
+                        : block_partial(mode, s, count, both, ds);
 }
 
 /* How many nearest hits of the reference a block keeps a pixel (the
@@ -556,9 +576,7 @@ static inline __attribute__((always_inline)) void insert_near(__global const flo
                                                               const hv dd, hv *zk, hi8 *rk)
 {
     hv t;
-    const hi8 hit = kind == 0   ? sphere8_t(p, dx, dy, dd, &t)
-                    : kind == 1 ? cone8_t(p, dx, dy, dd, &t)
-                                : patch8_t(p, dx, dy, dd, &t);
+    const hi8 hit = hit8(p, kind, dx, dy, dd, &t);
     hv tc = select((hv)INFINITY, t, hit);
     hi8 rc = (hi8)r;
     for (int i = 0; i < RD_NEAR_K; i++) {
@@ -652,12 +670,8 @@ __kernel void score_deltas(__global const float *arena, const int2 at, const flo
     vf vref[RD_BLOCK_ROWS];
     __global const float *kept[RD_MAX_KEPT];
     const int nk = list_bits(refs, (uint)bm.x, (uint)bm.y, kept);
-    float lo = (float)by1 + 1.0f, hi_ = (float)by - 1.0f;
-    for (int j = 0; j < nk; j++) {
-        lo = fmin(lo, kept[j][17]);
-        hi_ = fmax(hi_, kept[j][19]);
-    }
-    const int y0 = max(by, (int)lo), y1 = min(by1, (int)hi_);
+    int y0, y1;
+    list_rows(kept, nk, by, by1, &y0, &y1);
     float8 s8 = 0.0f;
     vf d16 = 0.0f;
     int count = 0, both = 0;
@@ -698,8 +712,7 @@ __kernel void score_deltas(__global const float *arena, const int2 at, const flo
     }
     if (k1 == tiles) /* the reference's own partial */
         parts[(size_t)(tiles - 1) * blocks + b] =
-            (float4)(sum8(s8), as_float(count),
-                     mode == RD_MODE_SILHOUETTE ? as_float(both) : sum8(d16.lo + d16.hi), 0.0f);
+            block_partial(mode, sum8(s8), count, both, sum8(d16.lo + d16.hi));
 
     /* each difference tile */
     for (int k = k0; k < k1 && k < tiles - 1; k++) {
@@ -761,10 +774,7 @@ __kernel void score_deltas(__global const float *arena, const int2 at, const flo
                         &bp);
             score_given(mode, zr, mr, zo, vref[yi], tau, &sm, &dm, &cm, &bmn);
         }
-        const float s = sum8(sp), ds = sum8(dp.lo + dp.hi);
-        parts[part] = (float4)(s - sum8(sm), as_float(cp - cm),
-                               mode == RD_MODE_SILHOUETTE ? as_float(bp - bmn)
-                                                          : ds - sum8(dm.lo + dm.hi),
-                               0.0f);
+        parts[part] = block_partial(mode, sum8(sp) - sum8(sm), cp - cm, bp - bmn,
+                                    sum8(dp.lo + dp.hi) - sum8(dm.lo + dm.hi));
     }
 }
