@@ -262,51 +262,64 @@ static ht_status check_args(const ht_hand_shape *shape, const ht_pose *pose)
     return ht_hand_shape_check(shape, NULL, 0) == HT_OK ? HT_OK : HT_ERR_INVALID_ARG;
 }
 
-/* Joint positions (camera mm) of every chain and the palm rotation. */
-static void forward(const ht_hand_shape *shape, const ht_pose *pose,
-                    double jp[HT_NUM_FINGERS][HM_JOINTS_PER_FINGER][3],
-                    double palm_r[3][3])
+/* The thumb's rest frame in the palm frame (constant angles). */
+static void thumb_rest_of(double thumb_rest[3][3])
 {
-    const double *q = pose->p;
-    const double s = shape->scale;
-    hm_rotvec_to_matrix(q + HT_PALM_RX, palm_r);
-
-    double thumb_rest[3][3], m[3][3];
+    double m[3][3];
     rot_z(HM_THUMB_REST_Z, thumb_rest);
     rot_x(HM_THUMB_REST_X, m);
     mat_mul(thumb_rest, m, thumb_rest);
     rot_y(HM_THUMB_REST_Y, m);
     mat_mul(thumb_rest, m, thumb_rest);
+}
 
-    for (int f = 0; f < HT_NUM_FINGERS; f++) {
-        const double *a = q + HT_FINGER_PARAM(f);
-        double r[3][3], base[3], p[3];
-        if (f == HT_THUMB)
-            mat_mul(palm_r, thumb_rest, r);
-        else
-            memcpy(r, palm_r, sizeof r);
-        rot_z(a[1], m);
-        mat_mul(r, m, r);
-        rot_x(a[0], m);
-        mat_mul(r, m, r);
+/* Joint positions (camera mm) of finger f's chain, given the palm rotation
+ * and the thumb's rest frame. */
+static void forward_finger(const ht_hand_shape *shape, const ht_pose *pose, int f,
+                           double palm_r[3][3], double thumb_rest[3][3],
+                           double jp[HM_JOINTS_PER_FINGER][3])
+{
+    const double *q = pose->p;
+    const double s = shape->scale;
+    const double *a = q + HT_FINGER_PARAM(f);
+    double r[3][3], m[3][3], base[3], p[3];
+    if (f == HT_THUMB)
+        mat_mul(palm_r, thumb_rest, r);
+    else
+        memcpy(r, palm_r, sizeof r);
+    rot_z(a[1], m);
+    mat_mul(r, m, r);
+    rot_x(a[0], m);
+    mat_mul(r, m, r);
 
-        for (int i = 0; i < 3; i++)
-            base[i] = s * shape->finger_base_mm[f][i];
-        mat_vec(palm_r, base, p);
-        for (int i = 0; i < 3; i++)
-            jp[f][0][i] = q[HT_PALM_TX + i] + p[i];
+    for (int i = 0; i < 3; i++)
+        base[i] = s * shape->finger_base_mm[f][i];
+    mat_vec(palm_r, base, p);
+    for (int i = 0; i < 3; i++)
+        jp[0][i] = q[HT_PALM_TX + i] + p[i];
 
-        for (int k = 0; k < 3; k++) {
-            if (k > 0) {
-                rot_x(a[1 + k], m);
-                mat_mul(r, m, r);
-            }
-            /* bone along the frame's -y: p_{k+1} = p_k - l * (column 1 of r) */
-            double l = s * shape->finger_length_mm[f][k];
-            for (int i = 0; i < 3; i++)
-                jp[f][k + 1][i] = jp[f][k][i] - l * r[i][1];
+    for (int k = 0; k < 3; k++) {
+        if (k > 0) {
+            rot_x(a[1 + k], m);
+            mat_mul(r, m, r);
         }
+        /* bone along the frame's -y: p_{k+1} = p_k - l * (column 1 of r) */
+        double l = s * shape->finger_length_mm[f][k];
+        for (int i = 0; i < 3; i++)
+            jp[k + 1][i] = jp[k][i] - l * r[i][1];
     }
+}
+
+/* Joint positions (camera mm) of every chain and the palm rotation. */
+static void forward(const ht_hand_shape *shape, const ht_pose *pose,
+                    double jp[HT_NUM_FINGERS][HM_JOINTS_PER_FINGER][3],
+                    double palm_r[3][3])
+{
+    hm_rotvec_to_matrix(pose->p + HT_PALM_RX, palm_r);
+    double thumb_rest[3][3];
+    thumb_rest_of(thumb_rest);
+    for (int f = 0; f < HT_NUM_FINGERS; f++)
+        forward_finger(shape, pose, f, palm_r, thumb_rest, jp[f]);
 }
 
 static void wrist_of(const ht_hand_shape *shape, const ht_pose *pose,
@@ -373,6 +386,26 @@ static void set_patch(hm_patch *pt, double palm_r[3][3], const double t[3],
     pt->yhi = yhi;
 }
 
+/* Finger f's primitives from its joints: spheres f * 4 .. f * 4 + 3 (the
+ * joints, base to tip), cones f * 3 .. f * 3 + 2 (the bones). */
+static void finger_prims(const ht_hand_shape *shape, int f,
+                         double jp[HM_JOINTS_PER_FINGER][3], hm_geometry *g)
+{
+    const double s = shape->scale;
+    for (int k = 0; k < HM_JOINTS_PER_FINGER; k++) {
+        hm_sphere *sp = &g->spheres[f * HM_JOINTS_PER_FINGER + k];
+        memcpy(sp->c, jp[k], sizeof sp->c);
+        sp->r = s * shape->finger_radius_mm[f][k];
+    }
+    for (int k = 0; k < 3; k++) {
+        hm_cone *cn = &g->cones[f * 3 + k];
+        memcpy(cn->a, jp[k], sizeof cn->a);
+        memcpy(cn->b, jp[k + 1], sizeof cn->b);
+        cn->ra = s * shape->finger_radius_mm[f][k];
+        cn->rb = s * shape->finger_radius_mm[f][k + 1];
+    }
+}
+
 ht_status hm_geometry_of(const ht_hand_shape *shape, const ht_pose *pose,
                          hm_geometry *g)
 {
@@ -386,20 +419,10 @@ ht_status hm_geometry_of(const ht_hand_shape *shape, const ht_pose *pose,
     const double s = shape->scale;
 
     memset(g, 0, sizeof *g);
-    for (int f = 0; f < HT_NUM_FINGERS; f++) {
-        for (int k = 0; k < HM_JOINTS_PER_FINGER; k++) {
-            hm_sphere *sp = &g->spheres[g->n_spheres++];
-            memcpy(sp->c, jp[f][k], sizeof sp->c);
-            sp->r = s * shape->finger_radius_mm[f][k];
-        }
-        for (int k = 0; k < 3; k++) {
-            hm_cone *cn = &g->cones[g->n_cones++];
-            memcpy(cn->a, jp[f][k], sizeof cn->a);
-            memcpy(cn->b, jp[f][k + 1], sizeof cn->b);
-            cn->ra = s * shape->finger_radius_mm[f][k];
-            cn->rb = s * shape->finger_radius_mm[f][k + 1];
-        }
-    }
+    for (int f = 0; f < HT_NUM_FINGERS; f++)
+        finger_prims(shape, f, jp[f], g);
+    g->n_spheres = HT_NUM_FINGERS * HM_JOINTS_PER_FINGER;
+    g->n_cones = HT_NUM_FINGERS * 3;
 
     const double *t = pose->p + HT_PALM_TX;
     const double len = s * shape->palm_length_mm;
@@ -418,6 +441,50 @@ ht_status hm_geometry_of(const ht_hand_shape *shape, const ht_pose *pose,
     set_patch(&g->patches[1], palm_r, t, wrist_c, cap_ax, 0.0, 1.0);
     set_patch(&g->patches[2], palm_r, t, knuckle_c, cap_ax, -1.0, 0.0);
     g->n_patches = 3;
+    return HT_OK;
+}
+
+static int same_params(const ht_pose *a, const ht_pose *b, int first, int n)
+{
+    return memcmp(&a->p[first], &b->p[first], (size_t)n * sizeof(double)) == 0;
+}
+
+int hm_fingers_apart(const ht_pose *a, const ht_pose *b)
+{
+    if (!same_params(a, b, HT_PALM_TX, 6))
+        return -1;
+    int n = 0;
+    for (int f = 0; f < HT_NUM_FINGERS; f++)
+        n += !same_params(a, b, HT_FINGER_PARAM(f), 4);
+    return n;
+}
+
+ht_status hm_geometry_near(const ht_hand_shape *shape, const ht_pose *pose,
+                           const ht_pose *near, const hm_geometry *near_g, hm_geometry *g)
+{
+    if (!near || !near_g || hm_fingers_apart(pose, near) < 0)
+        return hm_geometry_of(shape, pose, g);
+    ht_status st = check_args(shape, pose);
+    if (st != HT_OK)
+        return st;
+    if (!g)
+        return HT_ERR_INVALID_ARG;
+    if (g != near_g)
+        *g = *near_g;
+    double palm_r[3][3], thumb_rest[3][3];
+    int have_palm = 0;
+    for (int f = 0; f < HT_NUM_FINGERS; f++) {
+        if (same_params(pose, near, HT_FINGER_PARAM(f), 4))
+            continue;
+        if (!have_palm) { /* as forward() makes them */
+            hm_rotvec_to_matrix(pose->p + HT_PALM_RX, palm_r);
+            thumb_rest_of(thumb_rest);
+            have_palm = 1;
+        }
+        double jp[HM_JOINTS_PER_FINGER][3];
+        forward_finger(shape, pose, f, palm_r, thumb_rest, jp);
+        finger_prims(shape, f, jp, g);
+    }
     return HT_OK;
 }
 

@@ -63,6 +63,18 @@ ht_status hm_keypoints(const ht_hand_shape *shape, const ht_pose *pose,
 ht_status hm_geometry_of(const ht_hand_shape *shape, const ht_pose *pose,
                          hm_geometry *g);
 
+/* How many fingers' four angles differ between poses a and b (bit for
+ * bit), 0..5; -1 when their palm parameters differ. */
+int hm_fingers_apart(const ht_pose *a, const ht_pose *b);
+
+/* hm_geometry_of() of pose made from near_g, the geometry of pose near
+ * (the same shape): when the palm's six parameters are near's bit for bit,
+ * only the fingers whose angles differ are computed, the rest copied (the
+ * doubles that hm_geometry_of() gives, bit for bit); otherwise the whole
+ * pose. g may be near_g. */
+ht_status hm_geometry_near(const ht_hand_shape *shape, const ht_pose *pose,
+                           const ht_pose *near, const hm_geometry *near_g, hm_geometry *g);
+
 /* Axis-aligned box (camera mm) containing all of the geometry. */
 void hm_geometry_bounds(const hm_geometry *g, double lo[3], double hi[3]);
 

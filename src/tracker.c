@@ -933,7 +933,18 @@ static int eval_batch(void *user, const double *x, size_t k, size_t n, double *f
             ht_pose *p = &poses[j];
             *p = e->base;
             memcpy(&p->p[e->first], x + (first + j) * n, n * sizeof(double));
-            hm_geometry_of(&t->shape, p, &geoms[j]);
+            /* a finger step's poses differ in a finger or two: from the
+             * batch's first pose or the one before, whichever is nearer */
+            size_t near = j;
+            if (j > 0) {
+                const int a0 = hm_fingers_apart(p, &poses[0]);
+                const int a1 = hm_fingers_apart(p, &poses[j - 1]);
+                near = a1 >= 0 && (a0 < 0 || a1 <= a0) ? j - 1 : a0 >= 0 ? 0 : j;
+            }
+            if (near == j)
+                hm_geometry_of(&t->shape, p, &geoms[j]);
+            else
+                hm_geometry_near(&t->shape, p, &poses[near], &geoms[near], &geoms[j]);
         }
         if ((e->status = score_chunk(e, geoms, &m, f + first, tr)) != HT_OK)
             return 1;

@@ -569,6 +569,64 @@ static void test_bounds_contain_all_geometry_tightly(void **state)
     }
 }
 
+/* hm_geometry_near() from a pose that differs in some fingers (or in the
+ * palm) gives hm_geometry_of()'s geometry byte for byte, in place or not;
+ * hm_fingers_apart() counts the fingers that differ. */
+static void test_geometry_near_equals_the_whole_computation(void **state)
+{
+    (void)state;
+    ht_hand_shape s;
+    ht_hand_shape_default(&s);
+    s.scale = 1.07;
+    uint64_t rs = 23;
+    int fingers_seen[HT_NUM_FINGERS] = {0};
+    for (int n = 0; n < 400; n++) {
+        ht_pose a, b;
+        for (int i = 0; i < HT_POSE_DOF; i++)
+            a.p[i] = i < 3 ? urand(&rs, -100, 100) + (i == 2 ? 600 : 0) : urand(&rs, -1.5, 1.5);
+        b = a;
+        /* one to five fingers moved, one angle each or all four; every
+         * 8th pair the palm too (one parameter) */
+        int moved[HT_NUM_FINGERS] = {0}, n_moved = 0;
+        const int k = 1 + (int)urand(&rs, 0, 4.999);
+        for (int j = 0; j < k; j++) {
+            const int f = (int)urand(&rs, 0, 4.999), q = (int)urand(&rs, 0, 4.999);
+            for (int i = 0; i < 4; i++)
+                if (q == 4 || i == q)
+                    b.p[HT_FINGER_PARAM(f) + i] += urand(&rs, 0.01, 0.3);
+            n_moved += !moved[f];
+            moved[f] = 1;
+        }
+        const int palm = n % 8 == 7;
+        if (palm)
+            b.p[(int)urand(&rs, 0, 5.999)] += 0.5;
+        assert_int_equal(palm ? -1 : n_moved, hm_fingers_apart(&b, &a));
+        assert_int_equal(palm ? -1 : n_moved, hm_fingers_apart(&a, &b));
+        assert_int_equal(0, hm_fingers_apart(&a, &a));
+        for (int f = 0; f < HT_NUM_FINGERS; f++)
+            fingers_seen[f] += moved[f];
+        hm_geometry ga, gb, want, in_place;
+        memset(&gb, 0x5a, sizeof gb); /* no byte left from before */
+        assert_int_equal(HT_OK, hm_geometry_of(&s, &a, &ga));
+        assert_int_equal(HT_OK, hm_geometry_of(&s, &b, &want));
+        assert_int_equal(HT_OK, hm_geometry_near(&s, &b, &a, &ga, &gb));
+        assert_memory_equal(&want, &gb, sizeof want);
+        in_place = ga;
+        assert_int_equal(HT_OK, hm_geometry_near(&s, &b, &a, &in_place, &in_place));
+        assert_memory_equal(&want, &in_place, sizeof want);
+    }
+    for (int f = 0; f < HT_NUM_FINGERS; f++)
+        assert_true(fingers_seen[f] > 20);
+    /* a bad pose is refused as by hm_geometry_of() */
+    ht_pose a, bad;
+    ht_pose_default(&a);
+    bad = a;
+    bad.p[HT_FINGER_PARAM(2)] = NAN;
+    hm_geometry ga, gb;
+    assert_int_equal(HT_OK, hm_geometry_of(&s, &a, &ga));
+    assert_int_equal(HT_ERR_INVALID_ARG, hm_geometry_near(&s, &bad, &a, &ga, &gb));
+}
+
 static void test_limits_are_ordered_and_hold_the_default_pose(void **state)
 {
     (void)state;
@@ -993,6 +1051,7 @@ int main(void)
         cmocka_unit_test(test_palm_caps_close_the_truncated_ellipsoid),
         cmocka_unit_test(test_mcp_joints_sit_on_the_palm_edge),
         cmocka_unit_test(test_bounds_contain_all_geometry_tightly),
+        cmocka_unit_test(test_geometry_near_equals_the_whole_computation),
         cmocka_unit_test(test_limits_are_ordered_and_hold_the_default_pose),
         cmocka_unit_test(test_joint_names_are_h_anim),
         cmocka_unit_test(test_rotvec_matches_rodrigues),
