@@ -462,7 +462,7 @@ int hm_fingers_apart(const ht_pose *a, const ht_pose *b)
 ht_status hm_geometry_near(const ht_hand_shape *shape, const ht_pose *pose,
                            const ht_pose *near, const hm_geometry *near_g, hm_geometry *g)
 {
-    if (!near || !near_g || hm_fingers_apart(pose, near) < 0)
+    if (!pose || !near || !near_g || hm_fingers_apart(pose, near) < 0)
         return hm_geometry_of(shape, pose, g);
     ht_status st = check_args(shape, pose);
     if (st != HT_OK)

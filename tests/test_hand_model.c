@@ -625,6 +625,12 @@ static void test_geometry_near_equals_the_whole_computation(void **state)
     hm_geometry ga, gb;
     assert_int_equal(HT_OK, hm_geometry_of(&s, &a, &ga));
     assert_int_equal(HT_ERR_INVALID_ARG, hm_geometry_near(&s, &bad, &a, &ga, &gb));
+    assert_int_equal(HT_ERR_INVALID_ARG, hm_geometry_near(&s, NULL, &a, &ga, &gb));
+    assert_int_equal(HT_ERR_INVALID_ARG, hm_geometry_near(NULL, &a, &a, &ga, &gb));
+    assert_int_equal(HT_ERR_INVALID_ARG, hm_geometry_near(&s, &a, &a, &ga, NULL));
+    /* no near pose: the whole computation */
+    assert_int_equal(HT_OK, hm_geometry_near(&s, &a, NULL, NULL, &gb));
+    assert_memory_equal(&ga, &gb, sizeof ga);
 }
 
 static void test_limits_are_ordered_and_hold_the_default_pose(void **state)
