@@ -68,7 +68,12 @@ ht_venv() {
 # any report fails the run. LeakSanitizer ignores only the leaks of Mesa,
 # LLVM, PoCL and the loader listed in tests/sanitizers/lsan.supp.
 # verify_asan_link_order=0 is for external_client, a program built without
-# -fsanitize that loads the sanitized libhandtrack. (hardening helper)
+# -fsanitize that loads the sanitized libhandtrack. intercept_tls_get_addr=0:
+# LeakSanitizer's list of dynamic TLS blocks could hold a stale range after
+# PoCL unloads a kernel's library, and its tracer then crashed at exit
+# ("Tracer caught signal 11", test_threads, 2026-12-25; whether it did
+# depended on the environment's size, so a clean clone could meet it).
+# Dynamic TLS is then not tracked, and so not scanned. (hardening helper)
 ht_sanitized_suite() {
     local dir=${ASAN_BUILD_DIR:-build-asan}
     case "$dir" in /*) ;; *) dir="$HT_ROOT/$dir" ;; esac
@@ -81,7 +86,7 @@ ht_sanitized_suite() {
     # HT_TEST_FRAMES: test_tracker's sequences tracked over 4 frames, not 10
     # (the same code; the unsanitized suite keeps all 10)
     HT_TEST_FRAMES=4 \
-    ASAN_OPTIONS=halt_on_error=1:abort_on_error=1:detect_leaks=1:print_stacktrace=1:verify_asan_link_order=0 \
+    ASAN_OPTIONS=halt_on_error=1:abort_on_error=1:detect_leaks=1:print_stacktrace=1:verify_asan_link_order=0:intercept_tls_get_addr=0 \
     UBSAN_OPTIONS=halt_on_error=1:abort_on_error=1:print_stacktrace=1 \
     LSAN_OPTIONS=suppressions=$HT_ROOT/tests/sanitizers/lsan.supp:print_suppressions=0 \
         meson test -C "$dir" --print-errorlogs --timeout-multiplier 3
