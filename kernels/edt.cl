@@ -18,6 +18,8 @@
  * Build options from the host (src/volume.c):
  *   EDT_LINE_MAX  longest line whose parabola stack fits in private memory;
  *                 longer lines use the *_scratch kernels and global memory.
+ *   EDT_SITES_MAX the most sites edt_pass_sites() holds (the end of this
+ *                 file).
  *
  * Every squared distance fits in an int: the host keeps each side <= 16384,
  * so u^2 + h(u) <= 3 * 16384^2 < 2^31 (see VOL_MAX_SIDE). */
@@ -274,4 +276,58 @@ __kernel void edt_pass_lines_scratch(__global int *g, int na, int nb, int b_stri
     __global int *sh = s + n, *t = s + 2 * (size_t)n;
     const int q = edt_envelope___global___global(line, n, (size_t)stride, s, sh, t);
     edt_output___global___global(line, n, (size_t)stride, q, s, sh, t, voxel_mm);
+}
+
+#ifndef EDT_SITES_MAX
+#error "EDT_SITES_MAX must be defined by the host"
+#endif
+
+/* The row or the depth pass (Meijster's second phase) on 16 neighbouring
+ * lines at once, the lanes of an int16, for a CPU device: the lines are
+ * a = 16 id0 .. 16 id0 + 15 (inside the rows' pitch, a multiple of 16; a
+ * lane past the grid's side reads and writes the row's padding, EDT_INF
+ * either way) of b = b0 + id1. A line's sites lie in s0 .. s1, the feature
+ * box's range along the pass (every h outside it is EDT_INF), at most
+ * EDT_SITES_MAX of them; each output u is the least h(i) + (u - i)^2 over
+ * them, the lower envelope that edt_envelope_*() builds, found by trying
+ * every site (s1 - s0 + 1 of them for each of the n outputs, where the
+ * envelope is linear in n; with no branch on the data, 16 lines an
+ * instruction, it is the faster on short ranges). The same integers: an
+ * EDT_INF site gives EDT_INF + (u - i)^2, above every finite value and
+ * below 2^31 for n < 2897 (the host's bound), and the least is clamped
+ * back to EDT_INF, so a line without a site stays EDT_INF. voxel_mm > 0:
+ * millimetres, as edt_pass_lines_tile() writes them. */
+__kernel void edt_pass_sites(__global int *g, int nb, int b_stride, int n, int stride,
+                             float voxel_mm, int b0, int s0, int s1)
+{
+    const int a = 16 * (int)get_global_id(0), b = b0 + (int)get_global_id(1);
+    if (b >= nb)
+        return;
+    __global int *base = g + (size_t)a + (size_t)b * (size_t)b_stride;
+    int16 h[EDT_SITES_MAX];
+    const int m = s1 - s0 + 1;
+    for (int j = 0; j < m; j++)
+        h[j] = vload16(0, base + (size_t)(s0 + j) * (size_t)stride);
+    /* four outputs a sweep over the sites (each site loaded once for the
+     * four; eight in an array were slower, spilled) */
+    for (int u = 0; u < n; u += 4) {
+        int16 b0 = (int16)EDT_INF, b1 = b0, b2 = b0, b3 = b0;
+        for (int j = 0; j < m; j++) {
+            const int d = u - (s0 + j);
+            const int16 hj = h[j];
+            b0 = min(b0, hj + d * d);
+            b1 = min(b1, hj + (d + 1) * (d + 1));
+            b2 = min(b2, hj + (d + 2) * (d + 2));
+            b3 = min(b3, hj + (d + 3) * (d + 3));
+        }
+        const int16 b[4] = {b0, b1, b2, b3};
+        for (int k = 0; k < 4 && u + k < n; k++) {
+            int16 best = min(b[k], (int16)EDT_INF);
+            if (voxel_mm > 0.0f) {
+                const int16 mm = as_int16(sqrt(convert_float16(best)) * voxel_mm);
+                best = select(mm, best, best == (int16)EDT_INF);
+            }
+            vstore16(best, 0, base + (size_t)(u + k) * (size_t)stride);
+        }
+    }
 }

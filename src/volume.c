@@ -13,7 +13,8 @@
 struct vol_ctx {
     clx_ctx *cl; /* NULL: C backend */
     cl_program prog;
-    cl_kernel k_fill, k_mark, k_pass_x, k_lines, k_lines_tile, k_lines_scratch;
+    cl_kernel k_fill, k_mark, k_pass_x, k_lines, k_lines_tile, k_lines_scratch, k_sites;
+    int cpu; /* a CPU device: the passes on short site ranges take k_sites */
     cl_mem buf; /* the volume: nz * ny * pitch 32-bit words */
     size_t buf_bytes;
     cl_mem index; /* feature voxel indices of the points */
@@ -68,7 +69,7 @@ const char *vol_backend_name(const vol_ctx *v)
 
 void vol_set_line_kernel(vol_ctx *v, vol_line_kernel k)
 {
-    if (v && k >= VOL_LINES_AUTO && k <= VOL_LINES_SCRATCH)
+    if (v && k >= VOL_LINES_AUTO && k <= VOL_LINES_SITES)
         v->line_kernel = k;
 }
 
@@ -102,7 +103,7 @@ void vol_set_fill_run(vol_ctx *v, unsigned run)
 ht_status vol_create(clx_ctx *cl, vol_ctx **out, char *err, size_t err_len)
 {
     ht_status s;
-    char opts[64];
+    char opts[96];
     if (!out)
         return ht_fail(err, err_len, HT_ERR_INVALID_ARG, "vol_create: out is NULL");
     *out = NULL;
@@ -113,7 +114,8 @@ ht_status vol_create(clx_ctx *cl, vol_ctx **out, char *err, size_t err_len)
     v->line_kernel = VOL_LINES_AUTO;
     v->device_voxelize = 1;
     if (cl) {
-        snprintf(opts, sizeof opts, "-DEDT_LINE_MAX=%d", VOL_LINE_MAX);
+        snprintf(opts, sizeof opts, "-DEDT_LINE_MAX=%d -DEDT_SITES_MAX=%d", VOL_LINE_MAX,
+                 VOL_SITES_MAX);
         if ((s = clx_build(cl, ht_kernel_edt, opts, &v->prog, err, err_len)) != HT_OK ||
             (s = make_kernel(v, "edt_fill", &v->k_fill, err, err_len)) != HT_OK ||
             (s = make_kernel(v, "edt_mark", &v->k_mark, err, err_len)) != HT_OK ||
@@ -122,11 +124,13 @@ ht_status vol_create(clx_ctx *cl, vol_ctx **out, char *err, size_t err_len)
             (s = make_kernel(v, "edt_pass_lines_tile", &v->k_lines_tile, err, err_len)) !=
                 HT_OK ||
             (s = make_kernel(v, "edt_pass_lines_scratch", &v->k_lines_scratch, err,
-                             err_len)) != HT_OK)
+                             err_len)) != HT_OK ||
+            (s = make_kernel(v, "edt_pass_sites", &v->k_sites, err, err_len)) != HT_OK)
             goto fail;
         cl_device_type type = 0;
         clGetDeviceInfo(cl->device, CL_DEVICE_TYPE, sizeof type, &type, NULL);
         v->fill_run = v->fill_run_default = (type & CL_DEVICE_TYPE_CPU) ? FILL_RUN_CPU : 1;
+        v->cpu = (type & CL_DEVICE_TYPE_CPU) != 0;
         if (clGetDeviceInfo(cl->device, CL_DEVICE_MAX_MEM_ALLOC_SIZE, sizeof v->max_alloc,
                             &v->max_alloc, NULL) != CL_SUCCESS)
             v->max_alloc = 0;
@@ -145,7 +149,7 @@ void vol_destroy(vol_ctx *v)
     if (v->cl && v->cl->queue)
         clFinish(v->cl->queue);
     cl_kernel ks[] = {v->k_fill, v->k_mark, v->k_pass_x, v->k_lines, v->k_lines_tile,
-                      v->k_lines_scratch};
+                      v->k_lines_scratch, v->k_sites};
     for (size_t i = 0; i < sizeof ks / sizeof ks[0]; i++)
         if (ks[i])
             clReleaseKernel(ks[i]);
@@ -439,17 +443,45 @@ static ht_status set_line_args(cl_kernel k, cl_mem buf, int na, int nb, int b_st
     return HT_OK;
 }
 
+/* The pass on 16 lines at once over the sites s0 .. s1 (edt_pass_sites). */
+static ht_status run_sites(vol_ctx *v, int na, int nb, int b_lo, int b_stride, int n,
+                           int stride, float voxel_mm, int s0, int s1, char *err, size_t len)
+{
+    cl_kernel k = v->k_sites;
+    CL_TRY(clSetKernelArg(k, 0, sizeof(cl_mem), &v->buf), "clSetKernelArg");
+    CL_TRY(clSetKernelArg(k, 1, sizeof(int), &nb), "clSetKernelArg");
+    CL_TRY(clSetKernelArg(k, 2, sizeof(int), &b_stride), "clSetKernelArg");
+    CL_TRY(clSetKernelArg(k, 3, sizeof(int), &n), "clSetKernelArg");
+    CL_TRY(clSetKernelArg(k, 4, sizeof(int), &stride), "clSetKernelArg");
+    CL_TRY(clSetKernelArg(k, 5, sizeof(float), &voxel_mm), "clSetKernelArg");
+    CL_TRY(clSetKernelArg(k, 6, sizeof(int), &b_lo), "clSetKernelArg");
+    CL_TRY(clSetKernelArg(k, 7, sizeof(int), &s0), "clSetKernelArg");
+    CL_TRY(clSetKernelArg(k, 8, sizeof(int), &s1), "clSetKernelArg");
+    /* one work-item a work-group on a CPU device, as the ray caster */
+    const size_t gs[2] = {(size_t)(na + 15) / 16, (size_t)(nb - b_lo)}, ls[2] = {1, 1};
+    CL_TRY(clEnqueueNDRangeKernel(v->cl->queue, k, 2, NULL, gs, ls, 0, NULL, NULL),
+           "edt_pass_sites");
+    return HT_OK;
+}
+
 /* One line pass (rows or depth) over lines a + b * b_stride, for b = b_lo ..
- * nb - 1. */
+ * nb - 1, whose sites (values below EDT_INF) all lie in s0 .. s1 (none when
+ * s0 > s1). */
 static ht_status run_lines(vol_ctx *v, int na, int nb, int b_lo, int b_stride, int n,
-                           int stride, float voxel_mm, char *err, size_t len)
+                           int stride, float voxel_mm, int s0, int s1, char *err, size_t len)
 {
     ht_status s;
+    const int fits_sites = s0 <= s1 && s1 - s0 < VOL_SITES_MAX && n <= VOL_SITES_LINE_MAX;
+    if (fits_sites && ((v->line_kernel == VOL_LINES_AUTO && v->cpu) ||
+                       v->line_kernel == VOL_LINES_SITES))
+        return run_sites(v, na, nb, b_lo, b_stride, n, stride, voxel_mm, s0, s1, err, len);
     const size_t tile_bytes = (size_t)LOCAL_LINES * (size_t)n * sizeof(cl_int);
     const int fits_private = n <= VOL_LINE_MAX;
     const int fits_tile = fits_private && tile_bytes <= v->cl->local_mem_bytes &&
                           LOCAL_LINES <= v->cl->max_work_group;
-    const vol_line_kernel want = v->line_kernel;
+    /* SITES that does not fit: as AUTO on another device */
+    const vol_line_kernel want =
+        v->line_kernel == VOL_LINES_SITES ? VOL_LINES_AUTO : v->line_kernel;
     if (fits_tile && (want == VOL_LINES_AUTO || want == VOL_LINES_TILE)) {
         cl_kernel k = v->k_lines_tile;
         if ((s = set_line_args(k, v->buf, na, nb, b_stride, n, stride, voxel_mm, err, len)) !=
@@ -516,12 +548,13 @@ static ht_status run_passes(vol_ctx *v, int nx, int ny, int nz, int pitch, float
                       LOCAL_X, "edt_pass_x", err, len)) != HT_OK)
             return s;
         /* rows: line (x, z) = x + z * ny * pitch, step pitch, z = z0 .. z1 */
-        if ((s = run_lines(v, nx, box->z1 + 1, box->z0, ny * pitch, ny, pitch, 0.0f, err,
-                           len)) != HT_OK)
+        if ((s = run_lines(v, nx, box->z1 + 1, box->z0, ny * pitch, ny, pitch, 0.0f, box->y0,
+                           box->y1, err, len)) != HT_OK)
             return s;
     }
     /* depth: line (x, y) = x + y * pitch, step ny * pitch, every y */
-    return run_lines(v, nx, ny, 0, pitch, nz, ny * pitch, voxel_mm, err, len);
+    return run_lines(v, nx, ny, 0, pitch, nz, ny * pitch, voxel_mm, box->z0, box->z1, err,
+                     len);
 }
 
 static ht_status build_opencl(vol_ctx *v, const vol_grid *g, size_t m,

@@ -126,7 +126,7 @@ void vol_occupancy(const float *points_xyz, size_t n, const vol_grid *grid, uint
 const char *vol_backend_name(const vol_ctx *v);
 
 /* Tuning and test knobs of the OpenCL backend (no effect on the C one).
- * The row and depth passes have three kernels: TILE stages each work-group's
+ * The row and depth passes have four kernels: TILE stages each work-group's
  * lines in local memory (the default where the tile fits the device's local
  * memory and the line fits VOL_LINE_MAX), PRIVATE reads the lines in place
  * with the parabola stacks in private memory (line <= VOL_LINE_MAX), SCRATCH
@@ -135,11 +135,19 @@ const char *vol_backend_name(const vol_ctx *v);
  * device_voxelize: 1 (default) fills the grid and marks the feature voxels
  * with kernels, 0 does it on the host and uploads the grid. */
 #define VOL_LINE_MAX 1024
+/* SITES (AUTO's choice on a CPU device where it fits) takes 16 lines at
+ * once, each output the least over every site of the pass's feature range
+ * (at most VOL_SITES_MAX sites, lines at most VOL_SITES_LINE_MAX long: the
+ * same integers as the envelope); where it does not fit, forced or not,
+ * the pass goes on as AUTO does on other devices. */
+#define VOL_SITES_MAX 128
+#define VOL_SITES_LINE_MAX 2896
 typedef enum vol_line_kernel {
     VOL_LINES_AUTO = 0,
     VOL_LINES_TILE,
     VOL_LINES_PRIVATE,
-    VOL_LINES_SCRATCH
+    VOL_LINES_SCRATCH,
+    VOL_LINES_SITES
 } vol_line_kernel;
 void vol_set_line_kernel(vol_ctx *v, vol_line_kernel k);
 void vol_set_device_voxelize(vol_ctx *v, int on);

@@ -146,10 +146,12 @@ e, m = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
 assert e["bench"] == "edt" and e["repeat"] == 1 and e["points"] > 1000
 assert [r["voxel_mm"] for r in e["results"]] == [2, 1]
 for r in e["results"]:
-    for key in ("shape", "voxels", "opencl_ms", "opencl_host_voxelize_ms", "c_ms", "max_diff_mm"):
+    for key in ("shape", "voxels", "opencl_ms", "opencl_host_voxelize_ms",
+                "opencl_envelope_ms", "c_ms", "max_diff_mm", "envelope_max_diff_mm"):
         assert key in r, key
     assert r["voxels"] == r["shape"][0] * r["shape"][1] * r["shape"][2]
     assert r["max_diff_mm"] == 0  # OpenCL and the C reference agree exactly
+    assert r["envelope_max_diff_mm"] == 0  # and so do both line kernels
 assert m["bench"] == "mds" and m["budget_per_simplex"] == 20 and len(m["problems"]) > 5
 for p in m["problems"]:
     assert set(p["modes"]) == {"sequential", "speculative"}, p["name"]

@@ -143,7 +143,8 @@ static void check_edt(vol_ctx *v, const uint8_t *occ, int nx, int ny, int nz,
 }
 
 /* Every backend configuration under test: C, and OpenCL with each of the
- * three line kernels (local tile, private stacks, global scratch). */
+ * four line kernels (local tile, private stacks, global scratch, every
+ * site of 16 lines at once). */
 static void check_all(fixture *f, const uint8_t *occ, int nx, int ny, int nz,
                       const char *what)
 {
@@ -151,7 +152,7 @@ static void check_all(fixture *f, const uint8_t *occ, int nx, int ny, int nz,
     if (!f->vcl)
         return;
     const vol_line_kernel ks[] = {VOL_LINES_AUTO, VOL_LINES_TILE, VOL_LINES_PRIVATE,
-                                  VOL_LINES_SCRATCH};
+                                  VOL_LINES_SCRATCH, VOL_LINES_SITES};
     for (size_t i = 0; i < sizeof ks / sizeof ks[0]; i++) {
         vol_set_line_kernel(f->vcl, ks[i]);
         check_edt(f->vcl, occ, nx, ny, nz, what);
@@ -313,6 +314,35 @@ static void test_edt_lines_longer_than_private_stack_match_brute_force(void **st
         check_all(f, o, nx, ny, nz, "long lines");
         free(o);
     }
+}
+
+/* The sites kernel takes a pass whose feature range spans at most
+ * VOL_SITES_MAX voxels; the ranges here span VOL_SITES_MAX - 1,
+ * VOL_SITES_MAX and VOL_SITES_MAX + 1 (the last goes to the envelope),
+ * along y (the row pass) and along z (the depth pass), with empty rows
+ * and slices between the range's ends and a side that is no multiple of
+ * 16 (the lanes past it read the rows' padding). */
+static void test_edt_site_ranges_at_the_sites_kernels_limit_match_brute_force(void **state)
+{
+    fixture *f = *state;
+    for (int axis = 1; axis <= 2; axis++)
+        for (int span = VOL_SITES_MAX - 1; span <= VOL_SITES_MAX + 1; span++) {
+            const int len = span + 9, nx = 19;
+            const int ny = axis == 1 ? len : 3, nz = axis == 2 ? len : 2;
+            uint8_t *o = new_occ(nx, ny, nz);
+            const int a = 4, b = 4 + span - 1; /* the range's ends */
+            if (axis == 1) {
+                OCC(o, 2, a, 1) = 1;
+                OCC(o, 17, b, 0) = 1;
+                OCC(o, 9, a + span / 2, 1) = 1;
+            } else {
+                OCC(o, 2, 1, a) = 1;
+                OCC(o, 17, 0, b) = 1;
+                OCC(o, 9, 2, a + span / 3) = 1;
+            }
+            check_all(f, o, nx, ny, nz, axis == 1 ? "site range along y" : "site range along z");
+            free(o);
+        }
 }
 
 static void test_edt_empty_grid_is_infinite_and_full_grid_is_zero(void **state)
@@ -609,8 +639,9 @@ static void test_opencl_equals_c_on_rendered_hand_frame(void **state)
         vol_occupancy(pts, n, &g, occ);
         assert_int_equal(HT_OK, vol_edt_squared(f->vc, occ, g.nx, g.ny, g.nz, d2c, err,
                                                 sizeof err));
-        const vol_line_kernel ks[] = {VOL_LINES_TILE, VOL_LINES_PRIVATE, VOL_LINES_SCRATCH};
-        for (size_t k = 0; k < 3; k++) {
+        const vol_line_kernel ks[] = {VOL_LINES_TILE, VOL_LINES_PRIVATE, VOL_LINES_SCRATCH,
+                                      VOL_LINES_SITES};
+        for (size_t k = 0; k < 4; k++) {
             vol_set_line_kernel(f->vcl, ks[k]);
             assert_int_equal(HT_OK, vol_edt_squared(f->vcl, occ, g.nx, g.ny, g.nz, d2cl, err,
                                                     sizeof err));
@@ -868,6 +899,7 @@ int main(void)
         cmocka_unit_test(test_edt_anisotropic_boxes_match_brute_force),
         cmocka_unit_test(test_edt_random_sparse_and_dense_sets_match_brute_force),
         cmocka_unit_test(test_edt_lines_longer_than_private_stack_match_brute_force),
+        cmocka_unit_test(test_edt_site_ranges_at_the_sites_kernels_limit_match_brute_force),
         cmocka_unit_test(test_edt_empty_grid_is_infinite_and_full_grid_is_zero),
         cmocka_unit_test(test_pitch_pads_rows_away_from_powers_of_two),
         cmocka_unit_test(test_build_box_holds_cloud_with_margin),

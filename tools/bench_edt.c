@@ -22,7 +22,10 @@ static void usage(FILE *f)
         "\n"
         "Median wall time of voxelize + EDT (vol_build, waited for) of a synthetic\n"
         "hand frame at 2 mm and at 1 mm voxels (margin 30 mm): OpenCL with the\n"
-        "voxelization on the device and on the host, and the plain-C reference.\n"
+        "voxelization on the device and on the host, OpenCL with the row and depth\n"
+        "passes on Meijster's envelope in local memory (the 'envelope' column:\n"
+        "what a CPU device ran before its default became each output's least over\n"
+        "every site of the pass, 16 lines at a time), and the plain-C reference.\n"
         "\n"
         "Options:\n"
         "      --json         one JSON object on stdout instead of a table\n"
@@ -183,7 +186,7 @@ static double max_diff(vol_ctx *a, vol_ctx *b, const vol_grid *g)
 typedef struct result {
     double voxel_mm;
     vol_grid g;
-    double cl_dev_s, cl_host_s, c_s, diff_mm;
+    double cl_dev_s, cl_host_s, cl_env_s, c_s, diff_mm, env_diff_mm;
 } result;
 
 int bench_edt(int argc, char **argv)
@@ -245,6 +248,11 @@ int bench_edt(int argc, char **argv)
             time_build(cmd, vc, NULL, pts, n, &p, repeat, &r->c_s, &r->g) != CLI_OK)
             goto done;
         r->diff_mm = max_diff(vcl, vc, &r->g);
+        vol_set_line_kernel(vcl, VOL_LINES_TILE);
+        if (time_build(cmd, vcl, cl, pts, n, &p, repeat, &r->cl_env_s, &r->g) != CLI_OK)
+            goto done;
+        r->env_diff_mm = max_diff(vcl, vc, &r->g);
+        vol_set_line_kernel(vcl, VOL_LINES_AUTO);
         if (dump_dir && dump(cmd, dump_dir, r->voxel_mm, pts, n, vc) != CLI_OK)
             goto done;
     }
@@ -255,29 +263,33 @@ int bench_edt(int argc, char **argv)
         for (int k = 0; k < 2; k++) {
             const result *r = &res[k];
             printf("%s\n  {\"voxel_mm\": %g, \"shape\": [%d, %d, %d], \"voxels\": %zu, "
-                   "\"opencl_ms\": %.4f, \"opencl_host_voxelize_ms\": %.4f, \"c_ms\": %.4f, "
-                   "\"max_diff_mm\": %.3g}",
+                   "\"opencl_ms\": %.4f, \"opencl_host_voxelize_ms\": %.4f, "
+                   "\"opencl_envelope_ms\": %.4f, \"c_ms\": %.4f, \"max_diff_mm\": %.3g, "
+                   "\"envelope_max_diff_mm\": %.3g}",
                    k ? "," : "", r->voxel_mm, r->g.nz, r->g.ny, r->g.nx,
                    (size_t)r->g.nx * r->g.ny * r->g.nz, r->cl_dev_s * 1e3, r->cl_host_s * 1e3,
-                   r->c_s * 1e3, r->diff_mm);
+                   r->cl_env_s * 1e3, r->c_s * 1e3, r->diff_mm, r->env_diff_mm);
         }
         printf("\n]}\n");
     } else {
         printf("voxelize + EDT of a synthetic hand frame (%zu points, margin 30 mm), "
                "median of %d\nOpenCL: %s / %s\n\n",
                n, repeat, cl->platform_name, cl->device_name);
-        printf("%-6s %-14s %10s %12s %18s %10s %9s\n", "voxel", "nx x ny x nz", "voxels",
-               "OpenCL ms", "OpenCL host-vox", "C ms", "C/OpenCL");
+        printf("%-6s %-14s %10s %12s %18s %12s %10s %9s %15s\n", "voxel", "nx x ny x nz",
+               "voxels", "OpenCL ms", "OpenCL host-vox", "envelope ms", "C ms", "C/OpenCL",
+               "envelope/OpenCL");
         for (int k = 0; k < 2; k++) {
             const result *r = &res[k];
             char dims[64];
             snprintf(dims, sizeof dims, "%dx%dx%d", r->g.nx, r->g.ny, r->g.nz);
-            printf("%-6g %-14s %10zu %12.3f %18.3f %10.3f %9.2f\n", r->voxel_mm, dims,
-                   (size_t)r->g.nx * r->g.ny * r->g.nz, r->cl_dev_s * 1e3,
-                   r->cl_host_s * 1e3, r->c_s * 1e3, r->c_s / r->cl_dev_s);
+            printf("%-6g %-14s %10zu %12.3f %18.3f %12.3f %10.3f %9.2f %15.2f\n",
+                   r->voxel_mm, dims, (size_t)r->g.nx * r->g.ny * r->g.nz, r->cl_dev_s * 1e3,
+                   r->cl_host_s * 1e3, r->cl_env_s * 1e3, r->c_s * 1e3, r->c_s / r->cl_dev_s,
+                   r->cl_env_s / r->cl_dev_s);
         }
-        printf("\nlargest |OpenCL - C|: %.3g mm at 2 mm, %.3g mm at 1 mm\n", res[0].diff_mm,
-               res[1].diff_mm);
+        printf("\nlargest |OpenCL - C|: %.3g mm at 2 mm, %.3g mm at 1 mm (envelope: %.3g, "
+               "%.3g)\n",
+               res[0].diff_mm, res[1].diff_mm, res[0].env_diff_mm, res[1].env_diff_mm);
     }
     rc = CLI_OK;
 done:
