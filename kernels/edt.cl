@@ -288,12 +288,15 @@ __kernel void edt_pass_lines_scratch(__global int *g, int na, int nb, int b_stri
  * lane past the grid's side reads and writes the row's padding, EDT_INF
  * either way) of b = b0 + id1. A line's sites lie in s0 .. s1, the feature
  * box's range along the pass (every h outside it is EDT_INF), at most
- * EDT_SITES_MAX of them; each output u is the least h(i) + (u - i)^2 over
- * them, the lower envelope that edt_envelope_*() builds, found by trying
- * every site (s1 - s0 + 1 of them for each of the n outputs, where the
- * envelope is linear in n; with no branch on the data, 16 lines an
- * instruction, it is the faster on short ranges). The same integers: an
- * EDT_INF site gives EDT_INF + (u - i)^2, above every finite value and
+ * EDT_SITES_MAX of them, and the 16 lines' own range within it starts
+ * and ends where one of them first and last has a site (a row pass's
+ * slice holds the hand's rows at its depth only); each output u is the
+ * least h(i) + (u - i)^2 over them, the lower envelope that
+ * edt_envelope_*() builds, found by trying every site (m of them for each
+ * of the n outputs, where the envelope is linear in n; with no branch on
+ * the data, 16 lines an instruction, it is the faster on short ranges).
+ * The same integers: an EDT_INF site gives EDT_INF + (u - i)^2, above
+ * every finite value and
  * below 2^31 for n < 2897 (the host's bound), and the least is clamped
  * back to EDT_INF, so a line without a site stays EDT_INF. voxel_mm > 0:
  * millimetres, as edt_pass_lines_tile() writes them. */
@@ -305,15 +308,25 @@ __kernel void edt_pass_sites(__global int *g, int nb, int b_stride, int n, int s
         return;
     __global int *base = g + (size_t)a + (size_t)b * (size_t)b_stride;
     int16 h[EDT_SITES_MAX];
-    const int m = s1 - s0 + 1;
-    for (int j = 0; j < m; j++)
-        h[j] = vload16(0, base + (size_t)(s0 + j) * (size_t)stride);
+    int m = 0, lo = s1 + 1; /* these 16 lines' sites: lo .. lo + m - 1 */
+    for (int i = s0; i <= s1; i++) {
+        const int16 hi = vload16(0, base + (size_t)i * (size_t)stride);
+        const int has = any(hi != (int16)EDT_INF);
+        if (lo > s1 && !has)
+            continue; /* none yet */
+        if (lo > s1)
+            lo = i;
+        h[i - lo] = hi;
+        if (has)
+            m = i - lo + 1;
+    }
+    const int s0l = lo;
     /* four outputs a sweep over the sites (each site loaded once for the
      * four; eight in an array were slower, spilled) */
     for (int u = 0; u < n; u += 4) {
         int16 b0 = (int16)EDT_INF, b1 = b0, b2 = b0, b3 = b0;
         for (int j = 0; j < m; j++) {
-            const int d = u - (s0 + j);
+            const int d = u - (s0l + j);
             const int16 hj = h[j];
             b0 = min(b0, hj + d * d);
             b1 = min(b1, hj + (d + 1) * (d + 1));
