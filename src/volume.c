@@ -15,6 +15,7 @@ struct vol_ctx {
     cl_program prog;
     cl_kernel k_fill, k_mark, k_pass_x, k_lines, k_lines_tile, k_lines_scratch, k_sites;
     int cpu; /* a CPU device: the passes on short site ranges take k_sites */
+    int sites_max; /* the most sites k_sites holds: VOL_SITES_MAX on a CPU device */
     cl_mem buf; /* the volume: nz * ny * pitch 32-bit words */
     size_t buf_bytes;
     cl_mem index; /* feature voxel indices of the points */
@@ -114,8 +115,15 @@ ht_status vol_create(clx_ctx *cl, vol_ctx **out, char *err, size_t err_len)
     v->line_kernel = VOL_LINES_AUTO;
     v->device_voxelize = 1;
     if (cl) {
+        /* the sites kernel's private array (VOL_SITES_MAX int16, 8 KB) is
+         * for a CPU device's stack; elsewhere it is built small, and used
+         * only when forced (vol_set_line_kernel()) */
+        cl_device_type type = 0;
+        clGetDeviceInfo(cl->device, CL_DEVICE_TYPE, sizeof type, &type, NULL);
+        v->cpu = (type & CL_DEVICE_TYPE_CPU) != 0;
+        v->sites_max = v->cpu ? VOL_SITES_MAX : VOL_SITES_MAX_OTHER;
         snprintf(opts, sizeof opts, "-DEDT_LINE_MAX=%d -DEDT_SITES_MAX=%d", VOL_LINE_MAX,
-                 VOL_SITES_MAX);
+                 v->sites_max);
         if ((s = clx_build(cl, ht_kernel_edt, opts, &v->prog, err, err_len)) != HT_OK ||
             (s = make_kernel(v, "edt_fill", &v->k_fill, err, err_len)) != HT_OK ||
             (s = make_kernel(v, "edt_mark", &v->k_mark, err, err_len)) != HT_OK ||
@@ -127,10 +135,7 @@ ht_status vol_create(clx_ctx *cl, vol_ctx **out, char *err, size_t err_len)
                              err_len)) != HT_OK ||
             (s = make_kernel(v, "edt_pass_sites", &v->k_sites, err, err_len)) != HT_OK)
             goto fail;
-        cl_device_type type = 0;
-        clGetDeviceInfo(cl->device, CL_DEVICE_TYPE, sizeof type, &type, NULL);
-        v->fill_run = v->fill_run_default = (type & CL_DEVICE_TYPE_CPU) ? FILL_RUN_CPU : 1;
-        v->cpu = (type & CL_DEVICE_TYPE_CPU) != 0;
+        v->fill_run = v->fill_run_default = v->cpu ? FILL_RUN_CPU : 1;
         if (clGetDeviceInfo(cl->device, CL_DEVICE_MAX_MEM_ALLOC_SIZE, sizeof v->max_alloc,
                             &v->max_alloc, NULL) != CL_SUCCESS)
             v->max_alloc = 0;
@@ -471,7 +476,7 @@ static ht_status run_lines(vol_ctx *v, int na, int nb, int b_lo, int b_stride, i
                            int stride, float voxel_mm, int s0, int s1, char *err, size_t len)
 {
     ht_status s;
-    const int fits_sites = s0 <= s1 && s1 - s0 < VOL_SITES_MAX && n <= VOL_SITES_LINE_MAX;
+    const int fits_sites = s0 <= s1 && s1 - s0 < v->sites_max && n <= VOL_SITES_LINE_MAX;
     if (fits_sites && ((v->line_kernel == VOL_LINES_AUTO && v->cpu) ||
                        v->line_kernel == VOL_LINES_SITES))
         return run_sites(v, na, nb, b_lo, b_stride, n, stride, voxel_mm, s0, s1, err, len);

@@ -137,10 +137,12 @@ const char *vol_backend_name(const vol_ctx *v);
 #define VOL_LINE_MAX 1024
 /* SITES (AUTO's choice on a CPU device where it fits) takes 16 lines at
  * once, each output the least over every site of the pass's feature range
- * (at most VOL_SITES_MAX sites, lines at most VOL_SITES_LINE_MAX long: the
- * same integers as the envelope); where it does not fit, forced or not,
- * the pass goes on as AUTO does on other devices. */
+ * (at most VOL_SITES_MAX sites on a CPU device, VOL_SITES_MAX_OTHER on
+ * others, lines at most VOL_SITES_LINE_MAX long: the same integers as the
+ * envelope); where it does not fit, forced or not, the pass goes on as
+ * AUTO does on other devices. */
 #define VOL_SITES_MAX 128
+#define VOL_SITES_MAX_OTHER 16
 #define VOL_SITES_LINE_MAX 2896
 typedef enum vol_line_kernel {
     VOL_LINES_AUTO = 0,
