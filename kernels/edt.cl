@@ -296,15 +296,15 @@ __kernel void edt_pass_lines_scratch(__global int *g, int na, int nb, int b_stri
  * of the n outputs, where the envelope is linear in n; with no branch on
  * the data, 16 lines an instruction, it is the faster on short ranges).
  * The same integers: an EDT_INF site gives EDT_INF + (u - i)^2, above
- * every finite value and
- * below 2^31 for n < 2897 (the host's bound), and the least is clamped
- * back to EDT_INF, so a line without a site stays EDT_INF. voxel_mm > 0:
- * millimetres, as edt_pass_lines_tile() writes them. */
-__kernel void edt_pass_sites(__global int *g, int nb, int b_stride, int n, int stride,
-                             float voxel_mm, int b0, int s0, int s1)
+ * every finite value and below 2^31 for n < 2897 (the host's bound), and
+ * the least is clamped back to EDT_INF, so a line without a site stays
+ * EDT_INF. voxel_mm > 0: millimetres, as edt_pass_lines_tile() writes
+ * them. */
+__kernel void edt_pass_sites(__global int *g, int na, int nb, int b_stride, int n,
+                             int stride, float voxel_mm, int b0, int s0, int s1)
 {
     const int a = 16 * (int)get_global_id(0), b = b0 + (int)get_global_id(1);
-    if (b >= nb)
+    if (a >= na || b >= nb)
         return;
     __global int *base = g + (size_t)a + (size_t)b * (size_t)b_stride;
     int16 h[EDT_SITES_MAX];
@@ -320,22 +320,21 @@ __kernel void edt_pass_sites(__global int *g, int nb, int b_stride, int n, int s
         if (has)
             m = i - lo + 1;
     }
-    const int s0l = lo;
     /* four outputs a sweep over the sites (each site loaded once for the
      * four; eight in an array were slower, spilled) */
     for (int u = 0; u < n; u += 4) {
-        int16 b0 = (int16)EDT_INF, b1 = b0, b2 = b0, b3 = b0;
+        int16 c0 = (int16)EDT_INF, c1 = c0, c2 = c0, c3 = c0;
         for (int j = 0; j < m; j++) {
-            const int d = u - (s0l + j);
+            const int d = u - (lo + j);
             const int16 hj = h[j];
-            b0 = min(b0, hj + d * d);
-            b1 = min(b1, hj + (d + 1) * (d + 1));
-            b2 = min(b2, hj + (d + 2) * (d + 2));
-            b3 = min(b3, hj + (d + 3) * (d + 3));
+            c0 = min(c0, hj + d * d);
+            c1 = min(c1, hj + (d + 1) * (d + 1));
+            c2 = min(c2, hj + (d + 2) * (d + 2));
+            c3 = min(c3, hj + (d + 3) * (d + 3));
         }
-        const int16 b[4] = {b0, b1, b2, b3};
+        const int16 c[4] = {c0, c1, c2, c3};
         for (int k = 0; k < 4 && u + k < n; k++) {
-            int16 best = min(b[k], (int16)EDT_INF);
+            int16 best = min(c[k], (int16)EDT_INF);
             if (voxel_mm > 0.0f) {
                 const int16 mm = as_int16(sqrt(convert_float16(best)) * voxel_mm);
                 best = select(mm, best, best == (int16)EDT_INF);

@@ -453,15 +453,12 @@ static ht_status run_sites(vol_ctx *v, int na, int nb, int b_lo, int b_stride, i
                            int stride, float voxel_mm, int s0, int s1, char *err, size_t len)
 {
     cl_kernel k = v->k_sites;
-    CL_TRY(clSetKernelArg(k, 0, sizeof(cl_mem), &v->buf), "clSetKernelArg");
-    CL_TRY(clSetKernelArg(k, 1, sizeof(int), &nb), "clSetKernelArg");
-    CL_TRY(clSetKernelArg(k, 2, sizeof(int), &b_stride), "clSetKernelArg");
-    CL_TRY(clSetKernelArg(k, 3, sizeof(int), &n), "clSetKernelArg");
-    CL_TRY(clSetKernelArg(k, 4, sizeof(int), &stride), "clSetKernelArg");
-    CL_TRY(clSetKernelArg(k, 5, sizeof(float), &voxel_mm), "clSetKernelArg");
-    CL_TRY(clSetKernelArg(k, 6, sizeof(int), &b_lo), "clSetKernelArg");
-    CL_TRY(clSetKernelArg(k, 7, sizeof(int), &s0), "clSetKernelArg");
-    CL_TRY(clSetKernelArg(k, 8, sizeof(int), &s1), "clSetKernelArg");
+    ht_status s = set_line_args(k, v->buf, na, nb, b_stride, n, stride, voxel_mm, err, len);
+    if (s != HT_OK)
+        return s;
+    CL_TRY(clSetKernelArg(k, 7, sizeof(int), &b_lo), "clSetKernelArg");
+    CL_TRY(clSetKernelArg(k, 8, sizeof(int), &s0), "clSetKernelArg");
+    CL_TRY(clSetKernelArg(k, 9, sizeof(int), &s1), "clSetKernelArg");
     /* one work-item a work-group on a CPU device, as the ray caster */
     const size_t gs[2] = {(size_t)(na + 15) / 16, (size_t)(nb - b_lo)}, ls[2] = {1, 1};
     CL_TRY(clEnqueueNDRangeKernel(v->cl->queue, k, 2, NULL, gs, ls, 0, NULL, NULL),
