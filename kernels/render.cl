@@ -381,6 +381,10 @@ static float4 block_partial(const int mode, const float s, const int count, cons
     return (float4)(s, as_float(count), mode == RD_MODE_SILHOUETTE ? as_float(both) : ds, 0.0f);
 }
 
+/* The partial of a block that scores nothing (block_partial() of zeros,
+ * in any mode). */
+#define RD_NO_PARTIAL ((float4)(0.0f, as_float(0), 0.0f, 0.0f))
+
 /* Depth from two half-rows of nearest hits: no hit is 0. */
 static vf depth_of(const hv z0, const hv z1)
 {
@@ -439,7 +443,7 @@ __kernel void render_tiles(__global const float *arena, const int2 at, const flo
     const int delta = mode != RD_MODE_DEPTH && dl.w == RD_DELTA && tile.z == 0;
     if (bx >= w || by >= h) {
         if (mode != RD_MODE_DEPTH)
-            parts[part] = (float4)(0.0f, as_float(0), 0.0f, 0.0f);
+            parts[part] = RD_NO_PARTIAL;
         return;
     }
     const int by1 = by + RD_BLOCK_ROWS - 1;
@@ -465,7 +469,7 @@ __kernel void render_tiles(__global const float *arena, const int2 at, const flo
         const int2 bm = ((__global const int2 *)(arena + bm_at))[part - (size_t)k * blocks];
         const uint rl = (uint)(bm.x & tile.x), rh = (uint)(bm.y & tile.y);
         if (delta && no == 0 && (rl | rh) == 0) { /* nothing changed here */
-            parts[part] = (float4)(0.0f, as_float(0), 0.0f, 0.0f);
+            parts[part] = RD_NO_PARTIAL;
             return;
         }
         nrep = list_bits(refs, rl, rh, rep);
@@ -492,7 +496,7 @@ __kernel void render_tiles(__global const float *arena, const int2 at, const flo
     if (mode != RD_MODE_DEPTH && !delta && base_pitch == 0) {
         list_rows(kept, nk, by, by1, &y0, &y1);
         if (y0 > y1) {
-            parts[part] = (float4)(0.0f, as_float(0), 0.0f, 0.0f);
+            parts[part] = RD_NO_PARTIAL;
             return;
         }
     }
@@ -650,7 +654,7 @@ __kernel void score_deltas(__global const float *arena, const int2 at, const flo
     const int k1 = min(k0 + per_item, tiles);
     if (bx >= w || by >= h) {
         for (int k = k0; k < k1; k++)
-            parts[(size_t)k * blocks + b] = (float4)(0.0f, as_float(0), 0.0f, 0.0f);
+            parts[(size_t)k * blocks + b] = RD_NO_PARTIAL;
         return;
     }
     const int by1 = min(by + RD_BLOCK_ROWS - 1, h - 1);
@@ -727,7 +731,7 @@ __kernel void score_deltas(__global const float *arena, const int2 at, const flo
         }
         const size_t part = (size_t)k * blocks + b;
         if (no == 0 && (rl | rh) == 0) {
-            parts[part] = (float4)(0.0f, as_float(0), 0.0f, 0.0f);
+            parts[part] = RD_NO_PARTIAL;
             continue;
         }
         const int nrep = list_bits(refs, rl, rh, rep);
