@@ -69,6 +69,8 @@ static int setup(void **state)
     if (!fx->depth || ht_tracker_create(&fx->cam, &fx->truth, NULL, &t) != HT_OK ||
         ht_render_depth(t, fx->poses, FRAMES, fx->depth) != HT_OK) {
         ht_tracker_destroy(t);
+        free(fx->depth);
+        free(fx);
         return -1;
     }
     ht_tracker_destroy(t);
@@ -81,6 +83,8 @@ static int setup(void **state)
 static int teardown(void **state)
 {
     fixture *fx = *state;
+    if (!fx) /* the group's setup failed before it set the state */
+        return 0;
     free(fx->depth);
     free(fx);
     return 0;

@@ -117,6 +117,8 @@ static int setup(void **state)
 static int teardown(void **state)
 {
     fixture *fx = *state;
+    if (!fx) /* the group's setup failed before it set the state */
+        return 0;
     free(fx->depth);
     free(fx);
     return 0;

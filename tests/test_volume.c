@@ -43,6 +43,9 @@ static int setup(void **state)
     fixture *f = calloc(1, sizeof *f);
     if (!f)
         return -1;
+    /* the state is set first: cmocka runs the group's teardown after a
+     * failed setup too, which then frees what was made */
+    *state = f;
     if (clx_create(NULL, &f->cl, err, sizeof err) == HT_OK) {
         if (vol_create(f->cl, &f->vcl, err, sizeof err) != HT_OK) {
             fprintf(stderr, "vol_create(OpenCL): %s\n", err);
@@ -51,15 +54,18 @@ static int setup(void **state)
     } else {
         fprintf(stderr, "note: no OpenCL device, OpenCL tests skipped: %s\n", err);
     }
-    if (vol_create(NULL, &f->vc, err, sizeof err) != HT_OK)
+    if (vol_create(NULL, &f->vc, err, sizeof err) != HT_OK) {
+        fprintf(stderr, "vol_create(C): %s\n", err);
         return -1;
-    *state = f;
+    }
     return 0;
 }
 
 static int teardown(void **state)
 {
     fixture *f = *state;
+    if (!f) /* the group's setup failed before it set the state */
+        return 0;
     vol_destroy(f->vcl);
     vol_destroy(f->vc);
     clx_destroy(f->cl);
