@@ -616,6 +616,23 @@ typedef struct ht_options {
      * between two batches by float rounding, and so, rarely, can the
      * poses (1 of 31 measured sequences, docs/benchmarks.md). 0 or 1. */
     int reuse_points;
+    /* The palm step's start simplex follows the palm's motion: when a frame
+     * starts from the pose the last frame returned (history of two frames),
+     * its palm steps start at f times palm_step_mm and palm_step_rad, f =
+     * palm_step_motion * m clamped to [0.25, 1], m the largest of the six
+     * palm parameters' last frame-to-frame changes, each in its own start
+     * step; each palm step still stops at the same simplex size (size_tol
+     * of the unscaled start, at most half of the scaled one). A still palm
+     * starts at a quarter and skips the two contractions that would get
+     * there; at 4, a palm that moved a quarter step or more starts at full
+     * size. Default 0: the start steps always. Measured at 4 over 31
+     * sequences: 6% fewer evaluations a frame on the paper's (0.88x its
+     * time), as many on the moving palm, 2% fewer at 640x480, the means as
+     * accurate, but worst frames of 5.1 mm against 4.8 at most, and at 16
+     * 6.7 mm on the paper table's own sequence: not the default
+     * (docs/benchmarks.md, "The palm steps' start from the palm's motion").
+     * >= 0, finite. */
+    double palm_step_motion;
 } ht_options;
 
 HT_API void ht_options_default(ht_options *opt);
@@ -909,6 +926,10 @@ typedef struct ht_frame_stats {
      * the palm and finger steps did not run (no hand near the previous
      * pose: no pose, or the re-initialisation's alone). */
     int pixel_step;
+    /* The palm steps started at this fraction of the start steps
+     * (options.palm_step_motion: 1 the full steps, 0.25 the least); 0 when
+     * the palm and finger steps did not run, as for pixel_step. */
+    double palm_step_scale;
 } ht_frame_stats;
 
 /* Tracks one frame: depth_mm is the frame's depth image (camera size, mm,

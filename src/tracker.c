@@ -104,6 +104,7 @@ void ht_options_default(ht_options *opt)
     opt->search_threads = 2;
     opt->contraction = 0.5;
     opt->reuse_points = 1;
+    opt->palm_step_motion = 0.0;
     opt->max_evals_palm = 400;
     opt->max_evals_fingers = 1200;
     opt->speculative = 0;
@@ -170,6 +171,10 @@ ht_status ht_options_check(const ht_options *o, char *err, size_t len)
     if (o->reuse_points != 0 && o->reuse_points != 1)
         return ht_fail(err, len, HT_ERR_INVALID_ARG, "options.reuse_points %d is not 0 or 1",
                        o->reuse_points);
+    if (!isfinite(o->palm_step_motion) || o->palm_step_motion < 0)
+        return ht_fail(err, len, HT_ERR_INVALID_ARG,
+                       "options.palm_step_motion %g is not a finite number >= 0",
+                       o->palm_step_motion);
     if (o->search_threads != 1 && o->search_threads != 2)
         return ht_fail(err, len, HT_ERR_INVALID_ARG, "options.search_threads %d is not 1 or 2",
                        o->search_threads);
@@ -857,6 +862,7 @@ typedef struct eval_ctx {
     ht_status status;      /* first error inside the callback */
     tk_lane *lane;         /* the second search lane's, or NULL: the tracker's own */
     double contraction;    /* Torczon's contraction factor of the steps */
+    double palm_scale;     /* the palm steps' start, times the options' (palm_scale_of()) */
 } eval_ctx;
 
 /* The callback's context for one frame's observation: the silhouette's
@@ -878,6 +884,7 @@ static void eval_init(eval_ctx *e, ht_tracker *t, const frame_obs *fo, ht_frame_
      * calibration's refits; ht_track_frame() gives its own frame's steps
      * options.contraction */
     e->contraction = mo.theta;
+    e->palm_scale = 1;
 }
 
 /* Renders the first *m geometries (at most e->max_tiles) as one tiled batch
@@ -1014,6 +1021,24 @@ static double start_step(const ht_tracker *t, int k)
          : k < HT_THUMB_CMC_FLEX ? t->opt.palm_step_rad : t->opt.finger_step_rad;
 }
 
+/* The scale of a frame's palm steps' start (options.palm_step_motion):
+ * palm_step_motion times the largest of the palm's last frame-to-frame
+ * changes, each in its start step, within [TK_PALM_SCALE_MIN, 1]; 1 when
+ * the frame does not start from the last frame's pose with two frames
+ * behind it, or the option is 0. */
+#define TK_PALM_SCALE_MIN 0.25
+static double palm_scale_of(const ht_tracker *t, const ht_pose *start)
+{
+    if (!(t->opt.palm_step_motion > 0) || t->history != 2 ||
+        memcmp(start, &t->last_out, sizeof *start))
+        return 1;
+    double m = 0;
+    for (int i = 0; i < 6; i++)
+        m = ht_max2(m, fabs(t->last_out.p[HT_PALM_TX + i] - t->prev_out.p[HT_PALM_TX + i]) /
+                           start_step(t, HT_PALM_TX + i));
+    return ht_min2(ht_max2(t->opt.palm_step_motion * m, TK_PALM_SCALE_MIN), 1.0);
+}
+
 /* The second search lane, made once when options.search_threads is 2, the
  * first round runs both orders and the renderer is the ray caster scoring
  * in the tracker's OpenCL context; NULL otherwise, or when it cannot be
@@ -1068,7 +1093,7 @@ typedef struct other_order {
     ht_frame_stats st;
     ht_pose pose;
     const double *palm_steps, *finger_steps;
-    double size_tol, f;
+    double size_tol, palm_tol, f;
     const ht_pose *lo, *hi;
     ht_status s;
 } other_order;
@@ -1082,7 +1107,7 @@ static ht_status run_other_order(other_order *o)
                            o->size_tol, t->opt.max_evals_fingers, o->lo, o->hi, &o->f,
                            &o->st.evaluations_fingers, &o->st.iterations_fingers)) != HT_OK)
         return s;
-    return minimize_step(t, &o->e, &o->pose, HT_PALM_TX, 6, o->palm_steps, o->size_tol,
+    return minimize_step(t, &o->e, &o->pose, HT_PALM_TX, 6, o->palm_steps, o->palm_tol,
                          t->opt.max_evals_palm, o->lo, o->hi, &o->f, &o->st.evaluations_palm,
                          &o->st.iterations_palm);
 }
@@ -1110,7 +1135,7 @@ static ht_status fit_pose(ht_tracker *t, eval_ctx *e, ht_pose *cur, double *f_ou
     ht_pose_limits(&lim_lo, &lim_hi);
     double palm_steps[6], finger_steps[20], f = HUGE_VAL;
     for (int i = 0; i < 6; i++)
-        palm_steps[i] = start_step(t, HT_PALM_TX + i);
+        palm_steps[i] = start_step(t, HT_PALM_TX + i) * e->palm_scale;
     for (int i = 0; i < 20; i++)
         finger_steps[i] = start_step(t, HT_THUMB_CMC_FLEX + i);
     const double tol = t->opt.alternation_tol, shrink = t->opt.step_shrink;
@@ -1118,6 +1143,10 @@ static ht_status fit_pose(ht_tracker *t, eval_ctx *e, ht_pose *cur, double *f_ou
     for (int a = 0; a < t->opt.alternations; a++) {
         /* later rounds stop where the first did (tk_round_size_tol()) */
         const double size_tol = tk_round_size_tol(&t->opt, a);
+        /* a palm step from a scaled start stops at the same simplex size,
+         * after one contraction at least (half its start) */
+        const double palm_tol = e->palm_scale < 1
+            ? ht_min2(size_tol / e->palm_scale, ht_max2(size_tol, 0.5)) : size_tol;
         /* The first round also tries the other order from the same start and
          * keeps the better: with the fingers fixed at the previous frame's
          * angles, the palm step drifts to explain moving fingers; with the
@@ -1132,6 +1161,7 @@ static ht_status fit_pose(ht_tracker *t, eval_ctx *e, ht_pose *cur, double *f_ou
         oo.palm_steps = palm_steps;
         oo.finger_steps = finger_steps;
         oo.size_tol = size_tol;
+        oo.palm_tol = palm_tol;
         oo.lo = &lim_lo;
         oo.hi = &lim_hi;
         pthread_t thread;
@@ -1142,7 +1172,7 @@ static ht_status fit_pose(ht_tracker *t, eval_ctx *e, ht_pose *cur, double *f_ou
             (oo.e.lane = ensure_lane(t)) != NULL && clFinish(t->cl->queue) == CL_SUCCESS)
             threaded = pthread_create(&thread, NULL, other_order_thread, &oo) == 0;
         /* palm step, then finger step */
-        if ((s = minimize_step(t, e, cur, HT_PALM_TX, 6, palm_steps, size_tol,
+        if ((s = minimize_step(t, e, cur, HT_PALM_TX, 6, palm_steps, palm_tol,
                                t->opt.max_evals_palm, &lim_lo, &lim_hi, &f,
                                &st->evaluations_palm, &st->iterations_palm)) == HT_OK)
             s = minimize_step(t, e, cur, HT_THUMB_CMC_FLEX, 20, finger_steps, size_tol,
@@ -1343,6 +1373,7 @@ ht_status ht_track_frame(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
         for (int i = 0; i < HT_POSE_DOF; i++)
             cur.p[i] = fmin(fmax(pose->p[i] + (t->last_out.p[i] - t->prev_out.p[i]),
                                  lim_lo.p[i]), lim_hi.p[i]);
+    e.palm_scale = st->palm_step_scale = palm_scale_of(t, pose);
     s = fit_pose(t, &e, &cur, &f);
     frame_obs_release(&coarse);
     if (s == HT_OK)

@@ -306,6 +306,9 @@ static void test_options_check_rejects_out_of_range_counts(void **state)
     OPT_BAD(contraction, NAN, "contraction");
     OPT_BAD(reuse_points, 2, "reuse_points");
     OPT_BAD(reuse_points, -1, "reuse_points");
+    OPT_BAD(palm_step_motion, -0.5, "palm_step_motion");
+    OPT_BAD(palm_step_motion, NAN, "palm_step_motion");
+    OPT_BAD(palm_step_motion, INFINITY, "palm_step_motion");
 #undef OPT_BAD
     char longname[300];
     memset(longname, 'x', sizeof longname - 1);

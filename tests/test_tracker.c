@@ -325,6 +325,88 @@ static void test_reused_poses_give_the_same_poses_in_fewer_evaluations(void **st
     }
 }
 
+/* Tracks the first `frames` frames from the truth's first pose with o;
+ * poses[i], scale[i] and palm[i] receive each frame's pose, its
+ * stats.palm_step_scale and its palm steps' evaluations. */
+static void track_palm_scales(const fixture *fx, const ht_options *o, int frames, ht_pose *poses,
+                              double *scale, size_t *palm)
+{
+    const size_t npix = (size_t)fx->cam.width * fx->cam.height;
+    ht_tracker *t = NULL;
+    assert_int_equal(ht_tracker_create(&fx->cam, NULL, o, &t), HT_OK);
+    ht_pose pose = fx->truth[0];
+    for (int i = 0; i < frames; i++) {
+        ht_frame_stats st;
+        assert_int_equal(ht_track_frame(t, fx->depth + i * npix, &pose, &st), HT_OK);
+        assert_int_equal(0, st.reinitialized);
+        poses[i] = pose;
+        scale[i] = st.palm_step_scale;
+        palm[i] = st.evaluations_palm;
+    }
+    ht_tracker_destroy(t);
+}
+
+/* options.palm_step_motion (default 0: off): a frame with two returned frames
+ * behind it starts its palm steps at palm_step_motion times the palm's
+ * last frame-to-frame change (the largest of the six, each in its start
+ * step), within [1/4, 1], and stops them at the same simplex size. The
+ * scale stats.palm_step_scale reports is computed here again from the
+ * poses returned (1 on the first two frames). At scale 1 the search is the
+ * unscaled one bit for bit (palm_step_motion 1000 against 0, the C
+ * backend); at the floor (palm_step_motion 1 on this palm, which moves
+ * about 0.19 of a step a frame) each palm step skips two contractions, so
+ * the palm steps evaluate fewer poses (measured over frames 2-4: 0.49 of
+ * the unscaled count). palm_step_motion 4 scales them by 0.76-0.91 and
+ * tracks within run_sequence()'s FD bound (measured 2.57 mm, bound 3). */
+static void test_palm_steps_start_from_the_palms_motion(void **state)
+{
+    const fixture *fx = *state;
+    const int frames = frames_to_track() < 5 ? 4 : 5;
+    const double motion[4] = {0, 1000, 1, 4};
+    ht_pose out[4][FRAMES];
+    double scale[4][FRAMES];
+    size_t palm[4][FRAMES], later[4] = {0, 0, 0, 0};
+    for (int k = 0; k < 4; k++) {
+        ht_options o;
+        ht_options_default(&o);
+        assert_true(o.palm_step_motion == 0.0);
+        o.backend = HT_BACKEND_C;
+        o.palm_step_motion = motion[k];
+        track_palm_scales(fx, &o, frames, out[k], scale[k], palm[k]);
+        for (int i = 0; i < frames; i++) {
+            double want = 1;
+            if (i >= 2 && motion[k] > 0) {
+                double m = 0;
+                for (int j = 0; j < 6; j++)
+                    m = fmax(m, fabs(out[k][i - 1].p[HT_PALM_TX + j] -
+                                     out[k][i - 2].p[HT_PALM_TX + j]) /
+                                    (j < 3 ? o.palm_step_mm : o.palm_step_rad));
+                want = fmin(fmax(motion[k] * m, 0.25), 1.0);
+            }
+            assert_float_equal(want, scale[k][i], 1e-12);
+            if (i >= 2)
+                later[k] += palm[k][i];
+        }
+        print_message("palm_step_motion %g: scales %.3f %.3f %.3f, palm evaluations of frames "
+                      "2-%d %zu\n", motion[k], scale[k][2], scale[k][3],
+                      scale[k][frames - 1], frames - 1, later[k]);
+    }
+    /* the first two frames start at full size whatever the option */
+    for (int k = 1; k < 4; k++)
+        assert_memory_equal(out[0], out[k], 2 * sizeof(ht_pose));
+    assert_memory_equal(out[0], out[1], (size_t)frames * sizeof(ht_pose));
+    for (int i = 2; i < frames; i++)
+        assert_float_equal(0.25, scale[2][i], 1e-12);
+    print_message("at the floor: %.2f of the unscaled palm evaluations\n",
+                  (double)later[2] / (double)later[0]);
+    assert_true((double)later[2] < 0.85 * (double)later[0]);
+    double worst = 0;
+    for (int i = 0; i < frames; i++)
+        worst = fmax(worst, ts_max_keypoint_error_mm(&out[3][i], &fx->truth[i]));
+    print_message("palm_step_motion 4: largest keypoint error %.2f mm (bound 3)\n", worst);
+    assert_true(worst < 3.0);
+}
+
 /* options.contraction 0.25: each step's simplex reaches size_tol in half
  * the contractions, so the frames' palm and finger steps each take fewer
  * evaluations (measured over the 10 frames with FD: 3403 against 5681 and
@@ -553,6 +635,7 @@ int main(void)
         cmocka_unit_test(test_two_search_threads_give_one_threads_poses),
         cmocka_unit_test(test_contraction_of_the_frames_steps),
         cmocka_unit_test(test_reused_poses_give_the_same_poses_in_fewer_evaluations),
+        cmocka_unit_test(test_palm_steps_start_from_the_palms_motion),
         cmocka_unit_test(test_frame_without_hand_keeps_the_pose),
         cmocka_unit_test(test_track_frame_rejects_misuse),
         cmocka_unit_test(test_costs_prefer_the_true_pose),

@@ -323,7 +323,8 @@ static char *run_manifest(const track_cli *tc, const seq_dir *seq, size_t first,
                            p->max_evals_fingers, p->speculative, p->restarts, p->predict,
                            p->fd_weight, p->fd_tau_mm, p->coverage_mm, p->reinit_below,
                            tc->segment, calib, p->renderer, p->size_tol_max,
-                           p->score_pixels, p->contraction, p->reuse_points};
+                           p->score_pixels, p->contraction, p->reuse_points,
+                           p->palm_step_motion};
     cJSON_AddStringToObject(o, "httrack", ht_version_string());
     cJSON_AddStringToObject(o, "sequence", rs);
     cJSON_AddNumberToObject(o, "frames", (double)(n - first));

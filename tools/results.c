@@ -26,7 +26,7 @@ const char *const results_owned[] = {"poses.csv",       "keypoints.csv", "stats.
 static const char stats_header[] =
     "frame,status,points,cost,evals_palm,evals_fingers,iters_palm,iters_fingers,batches,"
     "t_segment_s,t_volume_s,t_render_s,t_cost_s,t_optimizer_s,t_total_s,coverage_data,"
-    "coverage_model,pixel_step,reinitialized\n";
+    "coverage_model,pixel_step,palm_scale,reinitialized\n";
 
 /* An absolute path for p with every existing part resolved (symbolic
  * links, "..", "."), whether or not p itself exists yet. */
@@ -324,12 +324,12 @@ int results_append(results *r, const ht_pose *pose, const double *kp, const fram
     n[1] = io_csv_row(1, k, kp, buf[1], sizeof buf[1]);
     n[2] = (size_t)snprintf(
         buf[2], sizeof buf[2],
-        "%zu,%s,%zu,%.6g,%zu,%zu,%zu,%zu,%zu,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.4f,%.4f,%d,%d\n", k,
+        "%zu,%s,%zu,%.6g,%zu,%zu,%zu,%zu,%zu,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.4f,%.4f,%d,%.4g,%d\n", k,
         ht_status_name(row->status), st->observed_points, st->cost, st->evaluations_palm,
         st->evaluations_fingers, st->iterations_palm, st->iterations_fingers, st->batches,
         st->time_segment_s, st->time_volume_s, st->time_render_s, st->time_cost_s,
         st->time_optimizer_s, st->time_total_s, st->coverage_data, st->coverage_model,
-        st->pixel_step, st->reinitialized);
+        st->pixel_step, st->palm_step_scale, st->reinitialized);
     for (int i = 0; i < RES_FILES; i++) {
         if (cli_write_all(r->fd[i], buf[i], n[i]) == 0)
             continue;

@@ -34,7 +34,7 @@ enum {
     O_SIZE_TOL, O_SPEC, O_RESTARTS, O_NO_PREDICT, O_PALM_FIRST, O_SHAPE, O_BACKEND,
     O_DEVICE, O_FD_W, O_FD_TAU, O_SEG, O_DMIN, O_DMAX, O_PALM_MM, O_PALM_RAD, O_FING_RAD,
     O_CAMERA, O_DSCALE, O_DFORMAT, O_SEGMENT, O_REINIT, O_RENDERER, O_SIZE_TOL_MAX,
-    O_SCORE_PIXELS, O_SEARCH_THREADS, O_CONTRACTION, O_NO_REUSE
+    O_SCORE_PIXELS, O_SEARCH_THREADS, O_CONTRACTION, O_NO_REUSE, O_PALM_MOTION
 };
 
 const struct option track_opts[TRACK_OPTS_COUNT] = {
@@ -51,6 +51,7 @@ const struct option track_opts[TRACK_OPTS_COUNT] = {
     {"score-pixels", required_argument, 0, O_SCORE_PIXELS},
     {"search-threads", required_argument, 0, O_SEARCH_THREADS},
     {"contraction", required_argument, 0, O_CONTRACTION},
+    {"palm-step-motion", required_argument, 0, O_PALM_MOTION},
     {"speculative", no_argument, 0, O_SPEC},
     {"no-reuse", no_argument, 0, O_NO_REUSE},
     {"restarts", required_argument, 0, O_RESTARTS},
@@ -146,6 +147,14 @@ void track_opts_help(FILE *f)
         "      --palm-step-mm MM   start simplex steps: palm translation (default 8),\n"
         "      --palm-step-rad R   palm rotation (default 0.08), finger angles\n"
         "      --finger-step-rad R (default 0.25)\n"
+        "      --palm-step-motion X  a frame's palm steps start at X times the palm's\n"
+        "                          last frame-to-frame motion (its largest parameter\n"
+        "                          change, in start steps), within 1/4 and 1 of the\n"
+        "                          start steps above, and stop at the same simplex\n"
+        "                          size (default 0: the start steps always; 4: a\n"
+        "                          still palm starts at a quarter, measured 6%% fewer\n"
+        "                          evaluations on the paper sequences, worst frames\n"
+        "                          less sure)\n"
         "      --max-evals-palm N  evaluation budget of each palm step (default 400)\n"
         "      --max-evals-fingers N  same for each finger step (default 1200)\n"
         "      --size-tol X        stop a step when the simplex is X times its start\n"
@@ -275,9 +284,10 @@ int track_opts_handle(const char *cmd, int c, const char *arg, track_cli *tc)
         if (c == O_FING_RAD) o->finger_step_rad = v;
         return 0;
     /* numbers >= 0 */
-    case O_FD_W: case O_SEG: case O_DMIN: case O_DMAX:
+    case O_FD_W: case O_SEG: case O_DMIN: case O_DMAX: case O_PALM_MOTION:
         if (cli_parse_double(arg, &v) || v < 0)
             return cli_usage_error(cmd, "--%s wants a number >= 0, not '%s'", name, arg);
+        if (c == O_PALM_MOTION) o->palm_step_motion = v;
         if (c == O_FD_W) o->fd_weight = v;
         if (c == O_SEG) o->segment_margin_mm = v;
         if (c == O_DMIN) o->depth_min_mm = v;

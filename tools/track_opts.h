@@ -24,7 +24,7 @@ void track_cli_default(track_cli *tc);
 
 /* The long options (each with a code >= 256), to be copied into a
  * subcommand's own table; TRACK_OPTS_COUNT entries, no terminator. */
-#define TRACK_OPTS_COUNT 35
+#define TRACK_OPTS_COUNT 36
 extern const struct option track_opts[TRACK_OPTS_COUNT];
 
 /* Handles getopt_long's code c (with optarg): 0 when it was one of

@@ -132,6 +132,7 @@ class Options_c(Structure):
         ("search_threads", c_int),
         ("contraction", c_double),
         ("reuse_points", c_int),
+        ("palm_step_motion", c_double),
     ]
 
 
@@ -164,6 +165,7 @@ class FrameStats_c(Structure):
         ("coverage_model", c_double),
         ("reinitialized", c_int),
         ("pixel_step", c_int),
+        ("palm_step_scale", c_double),
     ]
 
 

@@ -145,6 +145,46 @@ def test_reused_points_lower_the_evaluations(camera):
     assert evals[True] < evals[False]
 
 
+
+def test_palm_steps_start_from_the_palms_last_motion(cli, camera, tmp_path):
+    """palm_step_motion (default 0: off; 4 here): from the third frame on, a frame's
+    palm steps start at palm_step_motion times the palm's last
+    frame-to-frame change (each of the six in its start step, the largest),
+    within [0.25, 1]; stats' palm_step_scale, computed again here from the
+    poses returned, and stats.csv's palm_scale column from httrack track on
+    the same frames. A still palm starts at the floor and evaluates fewer
+    palm poses than palm_step_motion 0, which keeps the full steps."""
+    assert ht.default_options()["palm_step_motion"] == 0.0
+    truth = [ht.Pose(palm_tz=450.0, index_pip_flex=0.2 + 0.05 * i, middle_pip_flex=0.1 * i)
+             for i in range(5)]
+    scales, palm_evals = {}, {}
+    for motion in (4.0, 0.0):
+        with ht.Tracker(camera, backend="c", palm_step_motion=motion, **FAST) as t:
+            depths = t.render_depth(truth)
+            seq = ht.Sequence.write(tmp_path / ("seq%g" % motion), camera, depths, truth,
+                                    np.stack([t.keypoints(p) for p in truth]))
+            poses, _, stats = t.track_sequence(seq)
+        steps = np.array([8.0] * 3 + [0.08] * 3)
+        want = [1.0, 1.0]
+        for i in range(2, len(truth)):
+            m = np.max(np.abs(poses[i - 1][:6] - poses[i - 2][:6]) / steps)
+            want.append(min(max(motion * m, 0.25), 1.0) if motion > 0 else 1.0)
+        scales[motion] = [s["palm_step_scale"] for s in stats]
+        print("palm_step_motion %g: scales %s" % (motion, np.round(scales[motion], 3)))
+        np.testing.assert_allclose(scales[motion], want, rtol=0, atol=1e-12)
+        palm_evals[motion] = sum(s["evaluations_palm"] for s in stats[2:])
+    assert min(scales[4.0][2:]) < 1.0
+    assert palm_evals[4.0] < palm_evals[0.0]
+    out = tmp_path / "cli"
+    subprocess.run([cli, "track", str(tmp_path / "seq4"), "-o", str(out), "-q", "--backend", "c",
+                    "--palm-step-motion", "4"] + cli_flags(FAST), check=True,
+                   capture_output=True)
+    rows = np.genfromtxt(out / "stats.csv", delimiter=",", names=True, dtype=None,
+                         encoding="ascii")
+    np.testing.assert_allclose(rows["palm_scale"], scales[4.0], rtol=1e-3)
+    with pytest.raises(ht.HandtrackError, match="palm_step_motion"):
+        ht.Tracker(camera, palm_step_motion=-1.0)
+
 def test_a_frame_without_hand_raises_and_keeps_the_pose(camera):
     with ht.Tracker(camera, backend="c", **FAST) as t:
         t.pose = ht.Pose(palm_tx=7.0)
