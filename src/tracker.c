@@ -1024,13 +1024,12 @@ static double start_step(const ht_tracker *t, int k)
 /* The scale of a frame's palm steps' start (options.palm_step_motion):
  * palm_step_motion times the largest of the palm's last frame-to-frame
  * changes, each in its start step, within [TK_PALM_SCALE_MIN, 1]; 1 when
- * the frame does not start from the last frame's pose with two frames
- * behind it, or the option is 0. */
+ * the frame does not go on from the last two (from_last 0), or the option
+ * is 0. */
 #define TK_PALM_SCALE_MIN 0.25
-static double palm_scale_of(const ht_tracker *t, const ht_pose *start)
+static double palm_scale_of(const ht_tracker *t, int from_last)
 {
-    if (!(t->opt.palm_step_motion > 0) || t->history != 2 ||
-        memcmp(start, &t->last_out, sizeof *start))
+    if (!(t->opt.palm_step_motion > 0) || !from_last)
         return 1;
     double m = 0;
     for (int i = 0; i < 6; i++)
@@ -1369,11 +1368,14 @@ ht_status ht_track_frame(ht_tracker *t, const uint16_t *depth_mm, ht_pose *pose,
     e.contraction = t->opt.contraction;
     ht_pose lim_lo, lim_hi;
     ht_pose_limits(&lim_lo, &lim_hi);
-    if (t->opt.predict && t->history == 2 && !memcmp(pose, &t->last_out, sizeof *pose))
+    /* the pose passed in is the last of two returned: the frame goes on
+     * from their motion (the prediction, the palm steps' scale) */
+    const int from_last = t->history == 2 && !memcmp(pose, &t->last_out, sizeof *pose);
+    if (t->opt.predict && from_last)
         for (int i = 0; i < HT_POSE_DOF; i++)
             cur.p[i] = fmin(fmax(pose->p[i] + (t->last_out.p[i] - t->prev_out.p[i]),
                                  lim_lo.p[i]), lim_hi.p[i]);
-    e.palm_scale = st->palm_step_scale = palm_scale_of(t, pose);
+    e.palm_scale = st->palm_step_scale = palm_scale_of(t, from_last);
     s = fit_pose(t, &e, &cur, &f);
     frame_obs_release(&coarse);
     if (s == HT_OK)
